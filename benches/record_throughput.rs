@@ -1,0 +1,60 @@
+//! Record throughput (frames/s) at 640x480 and 1920x1080 with 20 pedestrians and 5 cars, and
+//! peak memory over a 600-frame recording. `cargo bench --bench record_throughput`; figures go
+//! into BENCHMARKS.md.
+//!
+//! Set `STREETLIFE_BENCH_QUICK=1` for a short smoke run.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use bevy::math::UVec2;
+use streetlife::app::headless::HeadlessConfig;
+use streetlife::app::record::{RecordOptions, record};
+use streetlife::demo::{self, DemoParams};
+use streetlife::render::plugin::builtin_assets;
+use streetlife::simulate::SimSettings;
+
+fn peak_rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn run(scene: &Arc<streetlife::scene::Scene>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = HeadlessConfig {
+        scene: scene.clone(),
+        assets: builtin_assets(),
+        settings: SimSettings { pedestrians: 20, cars: 5, ..Default::default() },
+        seed: 1,
+        size,
+        fps,
+    };
+    let opts = RecordOptions { seconds: frames as f32 / fps as f32, out: tmp.path().join("out"), force: false, mp4: false, progress: false };
+    let t = Instant::now();
+    let report = record(cfg, &opts).unwrap();
+    (t.elapsed().as_secs_f64(), report.frames)
+}
+
+fn main() {
+    // `cargo bench` passes --bench; nothing else to parse.
+    let quick = std::env::var_os("STREETLIFE_BENCH_QUICK").is_some();
+    let scene = Arc::new(demo::render(&DemoParams::default()));
+    let (n_small, n_large, n_long) = if quick { (20, 5, 40) } else { (120, 30, 600) };
+    // Memory first, while nothing larger has run: a short and a long recording at 640x480 have
+    // the same peak if memory does not grow with the video's length.
+    let (_, short) = run(&scene, UVec2::new(640, 480), n_long / 10, 30);
+    let peak_short = peak_rss_mib();
+    let (t, frames) = run(&scene, UVec2::new(640, 480), n_long, 30);
+    println!("record 640x480: peak RSS {peak_short:.0} MiB after {short} frames, {:.0} MiB after {frames} more ({t:.1} s)", peak_rss_mib());
+    // Start-up (app, pipeline compilation, model loading) is measured by a 1-frame run and subtracted.
+    for (size, n) in [(UVec2::new(640, 480), n_small), (UVec2::new(1920, 1080), n_large)] {
+        let (t1, _) = run(&scene, size, 1, 30);
+        let (t, frames) = run(&scene, size, n, 30);
+        let fps = (frames - 1) as f64 / (t - t1).max(1e-6);
+        println!("record {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s", size.x, size.y);
+    }
+}

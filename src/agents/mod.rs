@@ -1,0 +1,27 @@
+//! Agent models: the generated built-in pedestrian and car, and the inspection of any glTF given
+//! instead.
+
+pub mod asset;
+pub mod car_model;
+pub mod glb;
+pub mod pedestrian_model;
+
+pub use asset::{AgentAsset, AgentKind};
+
+/// Typical heights and lengths agents are scaled to, metres.
+pub const PEDESTRIAN_HEIGHT: f32 = 1.72;
+pub const CAR_LENGTH: f32 = 4.3;
+
+/// Distance a walker covers in one walk cycle (two steps), as a fraction of its height.
+pub const CYCLE_DISTANCE_PER_HEIGHT: f32 = 0.83;
+
+/// The built-in pedestrian, inspected.
+pub fn builtin_pedestrian() -> AgentAsset {
+    AgentAsset::from_bytes("pedestrian.glb", pedestrian_model::generate(), None, AgentKind::Pedestrian, None)
+        .expect("the generated pedestrian is valid")
+}
+
+/// The built-in car, inspected.
+pub fn builtin_car() -> AgentAsset {
+    AgentAsset::from_bytes("car.glb", car_model::generate(), None, AgentKind::Car, None).expect("the generated car is valid")
+}

@@ -1,0 +1,202 @@
+//! The frame-exact headless app: Bevy without a window or winit, pumped one update per frame.
+//!
+//! Time is driven, never read from the clock: the fixed step is `1 / (fps * substeps)` and each
+//! frame's update runs exactly `substeps` simulation steps (`TimeUpdateStrategy::FixedTimesteps`),
+//! so frame N shows simulation time N / fps exactly, on any machine.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use bevy::app::AppExit;
+use bevy::asset::RenderAssetUsages;
+use bevy::log::LogPlugin;
+use bevy::prelude::*;
+use bevy::render::RenderPlugin;
+use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat, TextureUsages};
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::time::TimeUpdateStrategy;
+use bevy::window::ExitCondition;
+use bevy::winit::WinitPlugin;
+use crossbeam_channel::{Receiver, Sender};
+
+use crate::render::agents::{AgentAssets, AgentModels, Animator};
+use crate::render::{CompositePlugin, OutputTarget, SceneData};
+use crate::scene::Scene;
+use crate::simulate::ground::ground_from_scene;
+use crate::simulate::{SimSettings, SimulationPlugin};
+
+/// Everything a headless run needs.
+#[derive(Clone)]
+pub struct HeadlessConfig {
+    pub scene: Arc<Scene>,
+    pub assets: AgentAssets,
+    pub settings: SimSettings,
+    pub seed: u64,
+    pub size: UVec2,
+    pub fps: u32,
+}
+
+/// Simulation steps per second at least (the step count per frame is rounded up from this).
+pub const MIN_SIM_RATE: u32 = 60;
+
+/// A captured frame: its index and its RGBA8 (sRGB) pixels.
+pub struct Frame {
+    pub index: u64,
+    pub image: image::RgbaImage,
+}
+
+#[derive(Component)]
+struct FrameIndex(u64);
+
+#[derive(Resource)]
+struct FrameSink(Sender<Frame>);
+
+/// A headless streetlife app that renders frames on request.
+pub struct HeadlessApp {
+    pub app: App,
+    target: Handle<Image>,
+    frames: Receiver<Frame>,
+    substeps: u32,
+    next_frame: u64,
+    warm: bool,
+}
+
+impl HeadlessApp {
+    pub fn new(cfg: HeadlessConfig, frame_buffer: usize) -> Self {
+        let substeps = MIN_SIM_RATE.div_ceil(cfg.fps.max(1)).max(1);
+        let step = Duration::from_nanos((1e9 / (cfg.fps as f64 * substeps as f64)).round() as u64);
+        let mut app = App::new();
+        app.add_plugins(
+            DefaultPlugins
+                .set(WindowPlugin { primary_window: None, exit_condition: ExitCondition::DontExit, ..default() })
+                .set(RenderPlugin { synchronous_pipeline_compilation: true, ..default() })
+                .disable::<WinitPlugin>()
+                .disable::<LogPlugin>(),
+        );
+        let mut image = Image::new_uninit(
+            Extent3d { width: cfg.size.x, height: cfg.size.y, depth_or_array_layers: 1 },
+            TextureDimension::D2,
+            TextureFormat::Rgba8UnormSrgb,
+            RenderAssetUsages::RENDER_WORLD,
+        );
+        image.texture_descriptor.usage |= TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC;
+        let target = app.world_mut().resource_mut::<Assets<Image>>().add(image);
+        let (tx, rx) = crossbeam_channel::bounded(frame_buffer.max(1));
+        app.insert_resource(Time::<Fixed>::from_duration(step))
+            .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO))
+            .insert_resource(ground_from_scene(&cfg.scene))
+            .insert_resource(cfg.settings.clone())
+            .insert_resource(SceneData(cfg.scene.clone()))
+            .insert_resource(OutputTarget::Image(target.clone(), cfg.size))
+            .insert_resource(cfg.assets.clone())
+            .insert_resource(FrameSink(tx))
+            .add_plugins((SimulationPlugin { seed: cfg.seed }, CompositePlugin))
+            .add_observer(forward_frame);
+        app.finish();
+        app.cleanup();
+        Self { app, target, frames: rx, substeps, next_frame: 0, warm: false }
+    }
+
+    /// Update with time standing still until the models are loaded and on their agents.
+    pub fn warm_up(&mut self) -> anyhow::Result<()> {
+        for i in 0..600 {
+            self.app.update();
+            if let Some(exit) = self.app.should_exit() {
+                anyhow::bail!("the renderer stopped during start-up ({exit:?}): is a Vulkan driver installed (mesa-vulkan-drivers)?");
+            }
+            if i > 2 && self.models_ready()? {
+                // Two more updates so spawned scenes are extracted and drawn once.
+                self.app.update();
+                self.app.update();
+                self.warm = true;
+                return Ok(());
+            }
+        }
+        anyhow::bail!("the agent models did not load within 600 updates: check the glTF files")
+    }
+
+    fn models_ready(&mut self) -> anyhow::Result<bool> {
+        let world = self.app.world_mut();
+        let Some(models) = world.get_resource::<AgentModels>().cloned() else { return Ok(false) };
+        let server = world.resource::<AssetServer>();
+        for m in [&models.pedestrian, &models.car] {
+            if let bevy::asset::LoadState::Failed(e) = server.load_state(&m.scene) {
+                anyhow::bail!("{}: Bevy cannot load this model: {e}", m.asset.name);
+            }
+        }
+        let loaded = [&models.pedestrian, &models.car].iter().all(|m| server.is_loaded_with_dependencies(&m.scene));
+        let mut q = world.query::<(&Animator, Has<crate::simulate::Pedestrian>)>();
+        // Every agent whose model has a clip is playing it.
+        let all_playing = q.iter(world).all(|(a, is_ped)| {
+            let has_clip = if is_ped { models.pedestrian.graph.is_some() } else { models.car.graph.is_some() };
+            a.player.is_some() || !has_clip
+        });
+        Ok(loaded && all_playing)
+    }
+
+    /// Render the next frame (frame N shows time N / fps) and request its capture.
+    pub fn render_frame(&mut self) -> anyhow::Result<()> {
+        if !self.warm {
+            self.warm_up()?;
+        }
+        let strategy = if self.next_frame == 0 { TimeUpdateStrategy::ManualDuration(Duration::ZERO) } else { TimeUpdateStrategy::FixedTimesteps(self.substeps) };
+        self.app.insert_resource(strategy);
+        self.app.world_mut().spawn((Screenshot::image(self.target.clone()), FrameIndex(self.next_frame)));
+        self.app.update();
+        self.next_frame += 1;
+        Ok(())
+    }
+
+    /// Update with time standing still so pending captures arrive.
+    pub fn flush(&mut self) {
+        self.app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO));
+        for _ in 0..4 {
+            self.app.update();
+        }
+    }
+
+    pub fn frames(&self) -> &Receiver<Frame> {
+        &self.frames
+    }
+
+    pub fn frames_requested(&self) -> u64 {
+        self.next_frame
+    }
+
+    /// Render `n` frames and return them in order (for tests and small jobs).
+    pub fn render_frames(&mut self, n: u64) -> anyhow::Result<Vec<Frame>> {
+        let mut out = Vec::new();
+        for _ in 0..n {
+            self.render_frame()?;
+            out.extend(self.frames.try_iter());
+        }
+        for _ in 0..10 {
+            if out.len() as u64 >= n {
+                break;
+            }
+            self.flush();
+            out.extend(self.frames.try_iter());
+        }
+        out.sort_by_key(|f| f.index);
+        anyhow::ensure!(out.len() as u64 == n, "only {} of {n} frames came back from the GPU", out.len());
+        Ok(out)
+    }
+
+    pub fn exit(mut self) {
+        self.app.world_mut().write_message(AppExit::Success);
+        self.app.update();
+    }
+}
+
+fn forward_frame(captured: On<ScreenshotCaptured>, index: Query<&FrameIndex>, sink: Res<FrameSink>, mut commands: Commands) {
+    let Ok(&FrameIndex(i)) = index.get(captured.entity) else { return };
+    let img = captured.image.clone();
+    match img.try_into_dynamic() {
+        Ok(d) => {
+            // A closed receiver means the consumer gave up; nothing to do then.
+            let _ = sink.0.send(Frame { index: i, image: d.to_rgba8() });
+        }
+        Err(e) => tracing::error!("frame {i}: cannot read the captured image: {e}"),
+    }
+    commands.entity(captured.entity).despawn();
+}

@@ -1,0 +1,8 @@
+//! The application around the stages: inputs, the headless frame-exact renderer, recording, and
+//! the live window with its panel.
+
+pub mod headless;
+pub mod input;
+pub mod record;
+pub mod ui;
+pub mod view;

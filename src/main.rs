@@ -1,0 +1,249 @@
+//! The `streetlife` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::{Context, bail};
+use bevy::math::UVec2;
+use clap::{Args, Parser, Subcommand};
+
+use streetlife::agents::{AgentAsset, AgentKind};
+use streetlife::app::headless::HeadlessConfig;
+use streetlife::app::{input, record, view};
+use streetlife::reconstruct::{self, FocalOptions, ReconstructOptions};
+use streetlife::render::agents::AgentAssets;
+use streetlife::render::plugin::builtin_assets;
+use streetlife::scene::io::{self, Overwrite};
+use streetlife::simulate::SimSettings;
+
+#[derive(Parser)]
+#[command(name = "streetlife", version, about = "Bring a still street photo to life: reconstruct, simulate, composite.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Reconstruct a scene folder from a photo.
+    Reconstruct {
+        photo: PathBuf,
+        /// The scene folder to write.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Replace the scene folder if it exists.
+        #[arg(long)]
+        force: bool,
+        #[command(flatten)]
+        opts: ReconstructArgs,
+    },
+    /// Open a window with the scene brought to life (no INPUT: the built-in demo).
+    View {
+        input: Option<PathBuf>,
+        #[command(flatten)]
+        agents: AgentArgs,
+        #[command(flatten)]
+        recon: ReconstructArgs,
+    },
+    /// Record the scene headless to PNG frames and video.mp4 (no INPUT: the built-in demo).
+    Record {
+        input: Option<PathBuf>,
+        /// Length of the video, seconds.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f32,
+        /// Frames per second.
+        #[arg(long, default_value_t = 30)]
+        fps: u32,
+        /// Output size WxH (default: the photo's size; the photo is scaled to cover it).
+        #[arg(long)]
+        size: Option<String>,
+        /// Output folder (default: out/record-<time>).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Replace the output folder if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Write PNG frames only, no video.mp4.
+        #[arg(long)]
+        no_mp4: bool,
+        #[command(flatten)]
+        agents: AgentArgs,
+        #[command(flatten)]
+        recon: ReconstructArgs,
+    },
+    /// Write the built-in demo street as a scene folder (with its exact ground truth).
+    Demo {
+        #[arg(short, long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// Write the built-in pedestrian and car models as GLB files.
+    Assets {
+        #[arg(short, long, default_value = "assets")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args, Clone)]
+struct ReconstructArgs {
+    /// 35 mm-equivalent focal length (or the real one, with --sensor-mm), millimetres.
+    #[arg(long)]
+    focal_mm: Option<f32>,
+    /// Sensor's longer side, millimetres (with --focal-mm or the EXIF focal length).
+    #[arg(long)]
+    sensor_mm: Option<f32>,
+    /// Horizontal field of view, degrees.
+    #[arg(long)]
+    fov_deg: Option<f32>,
+    /// Focal length in pixels.
+    #[arg(long)]
+    focal_px: Option<f32>,
+    /// Image row of the horizon (default: the image centre, a level camera).
+    #[arg(long)]
+    horizon_y: Option<f32>,
+    /// Camera height above the ground, metres.
+    #[arg(long, default_value_t = 1.6)]
+    camera_height: f32,
+    /// Sun azimuth, degrees clockwise from the view direction.
+    #[arg(long, default_value_t = 135.0)]
+    sun_azimuth: f32,
+    /// Sun elevation above the horizon, degrees.
+    #[arg(long, default_value_t = 45.0)]
+    sun_elevation: f32,
+    /// Working resolution: longer side in pixels.
+    #[arg(long, default_value_t = 2048)]
+    max_side: u32,
+}
+
+impl ReconstructArgs {
+    fn options(&self) -> ReconstructOptions {
+        ReconstructOptions {
+            focal: FocalOptions { focal_mm: self.focal_mm, sensor_mm: self.sensor_mm, fov_deg: self.fov_deg, focal_px: self.focal_px },
+            horizon_y: self.horizon_y,
+            camera_height: self.camera_height,
+            sun_azimuth_deg: self.sun_azimuth,
+            sun_elevation_deg: self.sun_elevation,
+            max_side: self.max_side,
+        }
+    }
+}
+
+#[derive(Args, Clone)]
+struct AgentArgs {
+    /// Number of pedestrians kept in the scene.
+    #[arg(long, default_value_t = 12)]
+    pedestrians: usize,
+    /// Number of cars kept in the scene (where it has lanes).
+    #[arg(long, default_value_t = 3)]
+    cars: usize,
+    /// Random seed: the same seed gives the same animation.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// An animated, skinned glTF/GLB to use as the pedestrian.
+    #[arg(long)]
+    pedestrian: Option<PathBuf>,
+    /// The pedestrian's walk clip by name (default: one named walk, else move, else the first).
+    #[arg(long)]
+    pedestrian_clip: Option<String>,
+    /// A glTF/GLB to use as the car.
+    #[arg(long)]
+    car: Option<PathBuf>,
+}
+
+impl AgentArgs {
+    fn assets(&self) -> anyhow::Result<AgentAssets> {
+        let mut a = builtin_assets();
+        if let Some(p) = &self.pedestrian {
+            a.pedestrian = AgentAsset::from_file(p, AgentKind::Pedestrian, self.pedestrian_clip.as_deref())?;
+        }
+        if let Some(p) = &self.car {
+            a.car = AgentAsset::from_file(p, AgentKind::Car, None)?;
+        }
+        Ok(a)
+    }
+
+    fn settings(&self) -> SimSettings {
+        SimSettings { pedestrians: self.pedestrians, cars: self.cars, ..Default::default() }
+    }
+}
+
+fn parse_size(s: &str) -> anyhow::Result<UVec2> {
+    let (w, h) = s.split_once(['x', 'X']).with_context(|| format!("--size {s:?}: expected WxH, e.g. 1280x720"))?;
+    let (w, h): (u32, u32) = (w.trim().parse().context("--size: width is not a number")?, h.trim().parse().context("--size: height is not a number")?);
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        bail!("--size {w}x{h}: each side must be between 16 and 8192 pixels");
+    }
+    Ok(UVec2::new(w, h))
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Reconstruct { photo, out, force, opts } => {
+            let scene = reconstruct::reconstruct(&photo, &opts.options())?;
+            io::save(&scene, &out, if force { Overwrite::Replace } else { Overwrite::Refuse })?;
+            println!("wrote {} ({}x{}, camera {:.2} m above the ground)", out.display(), scene.width(), scene.height(), scene.meta.ground_plane.camera_height());
+        }
+        Command::View { input, agents, recon } => {
+            let scene = input::resolve(input.as_deref(), &recon.options())?;
+            view::view(scene, agents.assets()?, agents.settings(), agents.seed)?;
+        }
+        Command::Record { input, seconds, fps, size, out, force, no_mp4, agents, recon } => {
+            let assets = agents.assets()?;
+            let scene = input::resolve(input.as_deref(), &recon.options())?;
+            let size = match size {
+                Some(s) => parse_size(&s)?,
+                None => UVec2::new(scene.width(), scene.height()),
+            };
+            let out = out.unwrap_or_else(|| {
+                let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+                PathBuf::from(format!("out/record-{t}"))
+            });
+            let cfg = HeadlessConfig { scene: Arc::new(scene), assets, settings: agents.settings(), seed: agents.seed, size, fps };
+            let opts = record::RecordOptions { seconds, out: out.clone(), force, mp4: !no_mp4, progress: true };
+            let report = record::record(cfg, &opts)?;
+            println!(
+                "wrote {} frames to {}{} in {:.1} s ({:.1} frames/s)",
+                report.frames,
+                out.display(),
+                report.mp4.as_ref().map_or(String::new(), |p| format!(" and {}", p.display())),
+                report.seconds_wall,
+                report.frames as f64 / report.seconds_wall
+            );
+        }
+        Command::Demo { out, force } => {
+            let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+            io::save(&scene, &out, if force { Overwrite::Replace } else { Overwrite::Refuse })?;
+            println!("wrote the demo scene to {}", out.display());
+        }
+        Command::Assets { out } => {
+            std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+            for (name, bytes) in [("pedestrian.glb", streetlife::agents::pedestrian_model::generate()), ("car.glb", streetlife::agents::car_model::generate())] {
+                let path = out.join(name);
+                let tmp = out.join(format!(".{name}.tmp"));
+                std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+                std::fs::rename(&tmp, &path)?;
+                println!("wrote {}", path.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,wgpu=error,naga=warn,bevy_render=warn,bevy_winit=warn,bevy_app=warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! Reconstruction: a photo in, a scene out.
+//!
+//! Steps of this first, geometric version (each its own file):
+//! 1. [`photo`]: read and check the photo, turn it upright, bring it to the working resolution.
+//! 2. [`camera`]: the focal length (EXIF or options) and so the intrinsics.
+//! 3. [`plane`]: the ground plane from the horizon row and the camera height.
+//! 4. [`regions`]: ground below the horizon is walkable, at the plane's depth.
+//! 5. The origin/destination pool from the BEV grid's border ([`crate::scene::bev`]).
+//!
+//! Later estimators (segmentation, depth, vanishing points, shadows, inpainting) replace steps,
+//! not the scene they produce.
+
+pub mod camera;
+pub mod photo;
+pub mod plane;
+pub mod regions;
+
+use std::path::Path;
+
+use anyhow::bail;
+use glam::Vec3;
+use image::GrayImage;
+
+use crate::scene::bev::{BevConfig, BevGrid, from_sim};
+use crate::scene::{
+    FORMAT_NAME, FORMAT_VERSION, ImageSize, Intrinsics, LightKind, Provenance, Scene, SceneFiles,
+    SceneMeta, Sun,
+};
+pub use camera::FocalOptions;
+
+/// Everything `streetlife reconstruct` can be told.
+#[derive(Clone, Debug)]
+pub struct ReconstructOptions {
+    pub focal: FocalOptions,
+    /// Horizon row in the original photo's pixels; default: the principal point's row (level).
+    pub horizon_y: Option<f32>,
+    pub camera_height: f32,
+    /// Sun azimuth, degrees clockwise from the view direction, and elevation above the horizon.
+    pub sun_azimuth_deg: f32,
+    pub sun_elevation_deg: f32,
+    /// Longer side of the working resolution.
+    pub max_side: u32,
+}
+
+impl Default for ReconstructOptions {
+    fn default() -> Self {
+        Self {
+            focal: FocalOptions::default(),
+            horizon_y: None,
+            camera_height: 1.6,
+            sun_azimuth_deg: 135.0,
+            sun_elevation_deg: 45.0,
+            max_side: 2048,
+        }
+    }
+}
+
+/// Ground farther than this is left unlabelled (its cells are tiny and its depth unreliable).
+const MAX_GROUND_DEPTH: f32 = 150.0;
+
+/// Reconstruct a scene from a photo file.
+pub fn reconstruct(path: &Path, opts: &ReconstructOptions) -> anyhow::Result<Scene> {
+    let p = photo::load(path)?;
+    let (w0, h0) = p.original_size;
+    let focal = camera::focal_length(w0, h0, &opts.focal, p.exif.as_ref())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    reconstruct_image(p.image, focal, opts, &path.display().to_string())
+}
+
+/// Reconstruct from a decoded, upright photo and its focal length (in the photo's pixels).
+pub fn reconstruct_image(
+    image: image::RgbImage,
+    focal: camera::Focal,
+    opts: &ReconstructOptions,
+    source: &str,
+) -> anyhow::Result<Scene> {
+    let (w0, h0) = image.dimensions();
+    if !(opts.camera_height.is_finite() && (0.2..=100.0).contains(&opts.camera_height)) {
+        bail!("--camera-height {} must be between 0.2 and 100 metres", opts.camera_height);
+    }
+    let k0 = Intrinsics::centred(w0, h0, focal.f_px);
+    let horizon0 = opts.horizon_y.unwrap_or(k0.cy);
+    if !horizon0.is_finite() || horizon0 >= h0 as f32 - 1.0 {
+        bail!(
+            "{source}: --horizon-y {horizon0} leaves no ground in the {w0}x{h0} photo (the horizon must be above the bottom row)"
+        );
+    }
+    let (img, s) = photo::to_working_resolution(image, opts.max_side);
+    let (w, h) = img.dimensions();
+    let k = k0.scaled(w as f32 / w0 as f32, h as f32 / h0 as f32);
+    let horizon = (horizon0 + 0.5) * s - 0.5;
+    let plane = plane::plane_from_horizon(&k, horizon, opts.camera_height);
+    if !plane.camera_is_above() {
+        bail!("{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y");
+    }
+    let (labels, depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
+    let sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
+    let mut meta = SceneMeta {
+        format: FORMAT_NAME.into(),
+        version: FORMAT_VERSION,
+        image: ImageSize { width: w, height: h },
+        intrinsics: k,
+        ground_plane: plane,
+        sun,
+        lanes: Vec::new(),
+        crosswalks: Vec::new(),
+        od_pool: Vec::new(),
+        files: SceneFiles::default(),
+        provenance: Provenance {
+            source: source.into(),
+            generator: format!("streetlife {} reconstruct (geometric)", env!("CARGO_PKG_VERSION")),
+            estimators: [
+                ("focal_length".to_string(), focal.source.clone()),
+                ("horizon".into(), if opts.horizon_y.is_some() { "option --horizon-y".into() } else { "default: level camera".into() }),
+                ("camera_height".into(), format!("{} m", opts.camera_height)),
+                ("regions".into(), "geometric: ground below the horizon".into()),
+                ("sun".into(), "options --sun-azimuth/--sun-elevation".into()),
+                ("clean_plate".into(), "the photo itself (no removal)".into()),
+            ]
+            .into_iter()
+            .collect(),
+        },
+    };
+    let mut scene = Scene {
+        meta: meta.clone(),
+        clean_plate: img,
+        labels,
+        depth,
+        shadow: GrayImage::new(w, h),
+    };
+    let frame = scene.frame();
+    let grid = BevGrid::from_scene(&scene, BevConfig::default());
+    meta.od_pool = grid.border_points(12).into_iter().map(|p| from_sim(&frame, p)).collect();
+    scene.meta = meta;
+    Ok(scene)
+}
+
+/// A sun from azimuth (clockwise from the view direction, seen from above) and elevation.
+pub fn sun_from_angles(plane: &crate::scene::GroundPlane, azimuth_deg: f32, elevation_deg: f32) -> Sun {
+    let frame = crate::scene::GroundFrame::new(plane);
+    let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+    // Ground frame: forward is -Z, right is +X, up is +Y.
+    let world = Vec3::new(az.sin() * el.cos(), el.sin(), -az.cos() * el.cos());
+    let direction = frame.rotation.transpose() * world;
+    let (intensity, ambient) = (1.0, 0.45);
+    Sun {
+        direction,
+        intensity,
+        ambient,
+        kind: LightKind::Directional,
+        shadow_ratio: ambient / (ambient + intensity * el.sin().max(0.05)),
+        confidence: 0.0,
+    }
+}

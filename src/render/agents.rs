@@ -1,0 +1,166 @@
+//! Agents on screen: each simulated pedestrian and car gets its glTF model as a child, scaled to
+//! its height (or length), feet on the ground, facing its heading, its clip played at the rate
+//! its speed asks for.
+
+use std::path::Path;
+
+use bevy::animation::{AnimationPlayer, graph::AnimationNodeIndex};
+use bevy::asset::io::embedded::EmbeddedAssetRegistry;
+use bevy::gltf::{GltfAssetLabel, GltfMaterialName};
+use bevy::prelude::*;
+use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldInstanceReady};
+
+use crate::agents::{AgentAsset, AgentKind, CYCLE_DISTANCE_PER_HEIGHT, car_model};
+use crate::simulate::{Car, Look, Motion, Pedestrian};
+
+/// A model kind ready for spawning: its asset facts, scene handle and one-clip graph.
+#[derive(Clone)]
+pub struct AgentModel {
+    pub asset: AgentAsset,
+    pub path: String,
+    /// Held so the model stays loaded between agents.
+    pub scene: Handle<WorldAsset>,
+    pub graph: Option<(Handle<AnimationGraph>, AnimationNodeIndex)>,
+    pub kind: AgentKind,
+}
+
+#[derive(Resource, Clone)]
+pub struct AgentModels {
+    pub pedestrian: AgentModel,
+    pub car: AgentModel,
+}
+
+/// The assets to use (built-in unless the user gave others).
+#[derive(Resource, Clone)]
+pub struct AgentAssets {
+    pub pedestrian: AgentAsset,
+    pub car: AgentAsset,
+}
+
+/// Register an asset's files in the embedded asset source under `streetlife/agents/<slot>/`.
+pub fn register_asset(registry: &EmbeddedAssetRegistry, slot: &str, asset: &AgentAsset) -> String {
+    for (rel, bytes) in &asset.files {
+        let path = Path::new("streetlife/agents").join(slot).join(rel);
+        registry.insert_asset(path.clone(), &path, bytes.clone());
+    }
+    format!("embedded://streetlife/agents/{slot}/{}", asset.name)
+}
+
+pub fn load_models(mut commands: Commands, server: Res<AssetServer>, registry: Res<EmbeddedAssetRegistry>, assets: Res<AgentAssets>, mut graphs: ResMut<Assets<AnimationGraph>>) {
+    let mut load = |slot: &str, asset: &AgentAsset, kind| {
+        let path = register_asset(&registry, slot, asset);
+        let graph = asset.clip.as_ref().map(|(i, _, _)| {
+            let clip = server.load(GltfAssetLabel::Animation(*i).from_asset(path.clone()));
+            let (graph, index) = AnimationGraph::from_clip(clip);
+            (graphs.add(graph), index)
+        });
+        let scene = server.load(GltfAssetLabel::Scene(0).from_asset(path.clone()));
+        AgentModel { asset: asset.clone(), path, scene, graph, kind }
+    };
+    let pedestrian = load("pedestrian", &assets.pedestrian, AgentKind::Pedestrian);
+    let car = load("car", &assets.car, AgentKind::Car);
+    commands.insert_resource(AgentModels { pedestrian, car });
+}
+
+/// On the model child: which agent it belongs to.
+#[derive(Component)]
+pub struct ModelOf(pub Entity);
+
+/// On the agent: its animation player (once the model is spawned) and the clip's rate factor
+/// (playback speed per m/s).
+#[derive(Component)]
+pub struct Animator {
+    pub player: Option<Entity>,
+    pub rate_per_speed: f32,
+}
+
+pub fn attach_models(
+    mut commands: Commands,
+    models: Res<AgentModels>,
+    added: Query<(Entity, &Look, Has<Pedestrian>), Or<(Added<Pedestrian>, Added<Car>)>>,
+) {
+    for (agent, look, is_ped) in &added {
+        let model = if is_ped { &models.pedestrian } else { &models.car };
+        let a = &model.asset;
+        let (target, rate_per_speed) = if is_ped {
+            let h = crate::agents::PEDESTRIAN_HEIGHT * look.scale;
+            let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
+            (h, duration / (CYCLE_DISTANCE_PER_HEIGHT * h))
+        } else {
+            let len = crate::agents::CAR_LENGTH * look.scale;
+            let s = a.scale_to(AgentKind::Car, len);
+            // Built-in wheels are known; other cars are assumed to have ~0.33 m wheels.
+            let radius = if a.name == "car.glb" { car_model::WHEEL_RADIUS * s } else { 0.33 };
+            let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
+            (len, duration / (std::f32::consts::TAU * radius))
+        };
+        let s = a.scale_to(model.kind, target);
+        let centre = 0.5 * (a.min + a.max);
+        let offset = Vec3::new(-centre.x, -a.min.y, -centre.z) * s;
+        let child = commands
+            .spawn((WorldAssetRoot(model.scene.clone()), ModelOf(agent), Transform::from_translation(offset).with_scale(Vec3::splat(s))))
+            .observe(on_model_ready)
+            .id();
+        commands.entity(agent).add_child(child).insert(Animator { player: None, rate_per_speed });
+    }
+}
+
+/// When a model's scene is spawned: start its clip (at the agent's own phase) and give it the
+/// agent's colours.
+#[allow(clippy::too_many_arguments)]
+fn on_model_ready(
+    ready: On<WorldInstanceReady>,
+    mut commands: Commands,
+    models: Res<AgentModels>,
+    model_of: Query<&ModelOf>,
+    agents: Query<(&Look, Has<Pedestrian>, &Motion)>,
+    children: Query<&Children>,
+    mut players: Query<&mut AnimationPlayer>,
+    mut animators: Query<&mut Animator>,
+    named: Query<(&MeshMaterial3d<StandardMaterial>, &GltfMaterialName)>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let Ok(&ModelOf(agent)) = model_of.get(ready.entity) else { return };
+    let Ok((look, is_ped, motion)) = agents.get(agent) else { return };
+    let model = if is_ped { &models.pedestrian } else { &models.car };
+    for e in children.iter_descendants(ready.entity) {
+        if let (Ok(mut player), Some((graph, index))) = (players.get_mut(e), model.graph.as_ref()) {
+            let duration = model.asset.clip.as_ref().map_or(1.0, |c| c.2);
+            // A phase from the agent's start, so people do not walk in lockstep.
+            let phase = (motion.position.x * 0.37 + motion.position.y * 0.61).rem_euclid(1.0) * duration;
+            player.play(*index).repeat().seek_to(phase);
+            commands.entity(e).insert(AnimationGraphHandle(graph.clone()));
+            if let Ok(mut a) = animators.get_mut(agent) {
+                a.player = Some(e);
+            }
+        }
+        if let Ok((mat, name)) = named.get(e) {
+            let tint = match name.0.as_str() {
+                "shirt" | "paint" => Some(look.tint[0]),
+                "pants" => Some(look.tint[1]),
+                _ => None,
+            };
+            if let (Some(tint), Some(base)) = (tint, materials.get(&mat.0).cloned()) {
+                let mut m = base;
+                m.base_color = tint;
+                commands.entity(e).insert(MeshMaterial3d(materials.add(m)));
+            }
+        }
+    }
+}
+
+/// Agents' transforms from their simulated motion; clips at the rate of their speed.
+pub fn sync_agents(mut agents: Query<(&Motion, &mut Transform, Option<&Animator>)>, mut players: Query<&mut AnimationPlayer>) {
+    for (m, mut t, anim) in &mut agents {
+        t.translation = Vec3::new(m.position.x, 0.0, m.position.y);
+        t.rotation = Quat::from_rotation_y(m.heading);
+        if let Some(Animator { player: Some(p), rate_per_speed }) = anim
+            && let Ok(mut player) = players.get_mut(*p)
+        {
+            let rate = m.speed() * rate_per_speed;
+            for (_, active) in player.playing_animations_mut() {
+                active.set_speed(rate);
+            }
+        }
+    }
+}

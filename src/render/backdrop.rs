@@ -1,0 +1,153 @@
+//! The backdrop: the clean plate drawn as the scene's far layer, with the photo's depth in the
+//! depth buffer and the agents' shadows caught on the photo's own geometry
+//! (`shaders/backdrop.wgsl` says how).
+
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::light::NotShadowCaster;
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::pbr::{Material, MaterialPipeline, MaterialPipelineKey};
+use bevy::prelude::*;
+use bevy::render::render_resource::{
+    AsBindGroup, Extent3d, ShaderType, SpecializedMeshPipelineError, TextureDimension, TextureFormat,
+};
+use bevy::shader::ShaderRef;
+
+use super::projection::{NEAR, ViewMapping};
+use crate::scene::Scene;
+
+pub const SHADER_PATH: &str = "embedded://streetlife/backdrop.wgsl";
+
+/// Depth tolerance: the photo's surface is pushed back by max(abs, rel * depth) metres before
+/// agents are tested against it, so feet on the ground and depth noise do not clip agents.
+pub const TOLERANCE_ABS: f32 = 0.3;
+pub const TOLERANCE_REL: f32 = 0.03;
+
+#[derive(Clone, Copy, Debug, ShaderType)]
+pub struct BackdropParams {
+    pub mapping: Vec4,
+    pub photo_size: Vec4,
+    pub intrinsics: Vec4,
+    pub up: Vec4,
+    pub shadow_ratio: f32,
+    pub flags: u32,
+    pub tolerance_abs: f32,
+    pub tolerance_rel: f32,
+    pub near: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
+}
+
+pub const FLAG_SHADOWS: u32 = 1;
+pub const FLAG_OCCLUSION: u32 = 2;
+
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+pub struct BackdropMaterial {
+    #[uniform(0)]
+    pub params: BackdropParams,
+    #[texture(1)]
+    #[sampler(2)]
+    pub clean_plate: Handle<Image>,
+    #[texture(3, sample_type = "float", filterable = false)]
+    pub depth: Handle<Image>,
+    #[texture(4)]
+    pub photo_shadow: Handle<Image>,
+}
+
+impl BackdropMaterial {
+    pub fn set_mapping(&mut self, m: ViewMapping) {
+        self.params.mapping = Vec4::new(m.scale, m.offset.x, m.offset.y, 0.0);
+    }
+
+    pub fn set_flag(&mut self, flag: u32, on: bool) {
+        if on {
+            self.params.flags |= flag;
+        } else {
+            self.params.flags &= !flag;
+        }
+    }
+}
+
+impl Material for BackdropMaterial {
+    fn vertex_shader() -> ShaderRef {
+        SHADER_PATH.into()
+    }
+
+    fn fragment_shader() -> ShaderRef {
+        SHADER_PATH.into()
+    }
+
+    fn enable_prepass() -> bool {
+        false
+    }
+
+    fn enable_shadows() -> bool {
+        false
+    }
+
+    fn specialize(
+        _pipeline: &MaterialPipeline,
+        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
+        _layout: &bevy::mesh::MeshVertexBufferLayoutRef,
+        _key: MaterialPipelineKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        // The triangle covers the screen whichever way it faces.
+        descriptor.primitive.cull_mode = None;
+        Ok(())
+    }
+}
+
+/// GPU images of the scene: clean plate (sRGB), depth (R32Float metres), photo shadows (R8).
+pub fn scene_images(scene: &Scene, images: &mut Assets<Image>) -> (Handle<Image>, Handle<Image>, Handle<Image>) {
+    let size = Extent3d { width: scene.width(), height: scene.height(), depth_or_array_layers: 1 };
+    let rgba: Vec<u8> = scene.clean_plate.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    let plate = Image::new(size, TextureDimension::D2, rgba, TextureFormat::Rgba8UnormSrgb, RenderAssetUsages::RENDER_WORLD);
+    let depth_bytes: Vec<u8> = scene.depth.as_raw().iter().flat_map(|d| d.to_le_bytes()).collect();
+    let depth = Image::new(size, TextureDimension::D2, depth_bytes, TextureFormat::R32Float, RenderAssetUsages::RENDER_WORLD);
+    let shadow = Image::new(size, TextureDimension::D2, scene.shadow.as_raw().clone(), TextureFormat::R8Unorm, RenderAssetUsages::RENDER_WORLD);
+    (images.add(plate), images.add(depth), images.add(shadow))
+}
+
+/// The full-screen triangle (clip-space positions; the vertex shader passes them through).
+pub fn fullscreen_triangle() -> Mesh {
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, vec![[-1.0f32, -1.0, 0.0], [3.0, -1.0, 0.0], [-1.0, 3.0, 0.0]])
+        .with_inserted_indices(Indices::U32(vec![0, 1, 2]))
+}
+
+/// Build the material for a scene.
+pub fn backdrop_material(scene: &Scene, images: (Handle<Image>, Handle<Image>, Handle<Image>), mapping: ViewMapping) -> BackdropMaterial {
+    let k = scene.meta.intrinsics;
+    let (w, h) = (scene.width() as f32, scene.height() as f32);
+    let mut m = BackdropMaterial {
+        params: BackdropParams {
+            mapping: Vec4::ZERO,
+            photo_size: Vec4::new(w, h, 1.0 / w, 1.0 / h),
+            intrinsics: Vec4::new(k.fx, k.fy, k.cx, k.cy),
+            up: Vec4::new(0.0, 1.0, 0.0, 0.0),
+            shadow_ratio: scene.meta.sun.shadow_ratio,
+            flags: FLAG_SHADOWS | FLAG_OCCLUSION,
+            tolerance_abs: TOLERANCE_ABS,
+            tolerance_rel: TOLERANCE_REL,
+            near: NEAR,
+            _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
+        },
+        clean_plate: images.0,
+        depth: images.1,
+        photo_shadow: images.2,
+    };
+    m.set_mapping(mapping);
+    m
+}
+
+/// Marker of the backdrop entity.
+#[derive(Component)]
+pub struct Backdrop;
+
+/// The backdrop entity's components.
+pub fn backdrop_bundle(mesh: Handle<Mesh>, material: Handle<BackdropMaterial>) -> impl Bundle {
+    (Backdrop, Mesh3d(mesh), MeshMaterial3d(material), Transform::default(), NoFrustumCulling, NotShadowCaster)
+}

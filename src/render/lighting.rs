@@ -1,0 +1,52 @@
+//! The photo's light in Bevy units: the sun as a shadow-casting directional light and the sky
+//! as ambient light, scaled so that an agent's lit albedo comes out as `albedo * (I cos + A)`,
+//! the model the scene's [`Sun`] is measured in.
+
+use bevy::light::CascadeShadowConfigBuilder;
+use bevy::prelude::*;
+
+use crate::scene::{GroundFrame, LightKind, Sun};
+
+/// Camera exposure used for every streetlife camera (EV100 0: exposure 1 / 1.2).
+pub const EV100: f32 = 0.0;
+
+fn exposure() -> f32 {
+    2f32.powf(-EV100) / 1.2
+}
+
+/// Bevy's diffuse term carries 1/pi: illuminance that gives a white surface facing the light
+/// a value of `intensity`.
+pub fn illuminance(intensity: f32) -> f32 {
+    intensity * std::f32::consts::PI / exposure()
+}
+
+pub fn ambient_brightness(ambient: f32) -> f32 {
+    ambient / exposure()
+}
+
+/// Sun direction (toward the sun) in the ground frame; a diffuse sky lights from straight up.
+pub fn sun_direction_world(sun: &Sun, frame: &GroundFrame) -> Vec3 {
+    match sun.kind {
+        LightKind::Directional => frame.dir_to_world(sun.direction).normalize(),
+        LightKind::Diffuse => Vec3::Y,
+    }
+}
+
+/// The sun entity's components.
+pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
+    let to_sun = sun_direction_world(sun, frame);
+    let up = if to_sun.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    (
+        DirectionalLight {
+            illuminance: illuminance(sun.intensity),
+            shadow_maps_enabled: sun.kind == LightKind::Directional,
+            ..default()
+        },
+        Transform::from_translation(Vec3::ZERO).looking_to(-to_sun, up),
+        CascadeShadowConfigBuilder { num_cascades: 2, minimum_distance: 0.1, first_cascade_far_bound: 25.0, maximum_distance: 90.0, overlap_proportion: 0.2 }.build(),
+    )
+}
+
+pub fn ambient(sun: &Sun) -> GlobalAmbientLight {
+    GlobalAmbientLight { color: Color::WHITE, brightness: ambient_brightness(sun.ambient), affects_lightmapped_meshes: true }
+}

@@ -1,0 +1,237 @@
+//! The bird's-eye-view (BEV) grid: the label map projected onto the ground plane.
+//!
+//! Each cell of a regular grid on the ground frame's X-Z plane is projected into the photo; the
+//! label it lands on (when the photo's depth there agrees that the ground is visible) says whether
+//! people may walk and cars may drive there.
+
+use glam::{UVec2, Vec2, Vec3};
+
+use super::geometry::{GroundFrame, world_to_pixel};
+use super::{Label, Scene};
+
+/// Cell flags.
+pub const WALKABLE: u8 = 1;
+pub const DRIVABLE: u8 = 2;
+pub const CROSSWALK: u8 = 4;
+pub const OBSTACLE: u8 = 8;
+/// The cell projects inside the photo (it is seen).
+pub const VISIBLE: u8 = 16;
+
+/// How far the grid reaches and how fine it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BevConfig {
+    /// Cell side, metres.
+    pub cell: f32,
+    /// Half width of the grid across the view (X), metres.
+    pub half_width: f32,
+    /// Nearest and farthest ground distance along -Z, metres.
+    pub near: f32,
+    pub far: f32,
+}
+
+impl Default for BevConfig {
+    fn default() -> Self {
+        Self {
+            cell: 0.25,
+            half_width: 40.0,
+            near: 0.5,
+            far: 90.0,
+        }
+    }
+}
+
+/// A grid of cell flags over the ground frame's X-Z plane.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BevGrid {
+    /// (x, z) of the corner of cell (0, 0).
+    pub origin: Vec2,
+    pub cell: f32,
+    pub size: UVec2,
+    pub cells: Vec<u8>,
+}
+
+impl BevGrid {
+    pub fn empty(origin: Vec2, cell: f32, size: UVec2) -> Self {
+        Self {
+            origin,
+            cell,
+            size,
+            cells: vec![0; (size.x * size.y) as usize],
+        }
+    }
+
+    /// Project the scene's label map onto the ground.
+    pub fn from_scene(scene: &Scene, config: BevConfig) -> Self {
+        let frame = scene.frame();
+        let k = scene.meta.intrinsics;
+        let origin = Vec2::new(-config.half_width, -config.far);
+        let nx = (2.0 * config.half_width / config.cell).ceil() as u32;
+        let nz = ((config.far - config.near) / config.cell).ceil() as u32;
+        let mut grid = Self::empty(origin, config.cell, UVec2::new(nx, nz));
+        let (w, h) = (scene.width() as f32, scene.height() as f32);
+        for j in 0..nz {
+            for i in 0..nx {
+                let c = grid.center(i, j);
+                let world = GroundFrame::on_ground(c);
+                let Some(px) = world_to_pixel(&k, &frame, world) else { continue };
+                if px.x < -0.5 || px.y < -0.5 || px.x >= w - 0.5 || px.y >= h - 0.5 {
+                    continue;
+                }
+                let (u, v) = (px.x.round() as u32, px.y.round() as u32);
+                let mut flags = VISIBLE;
+                let label = scene.label_at(u, v);
+                let photo_depth = scene.depth.get_pixel(u, v)[0];
+                let cell_depth = frame.to_camera(world).z;
+                // Ground is seen where the photo's depth reaches the cell (or is unknown).
+                let seen = photo_depth <= 0.0 || photo_depth >= cell_depth - (0.5 + 0.03 * cell_depth);
+                if label.is_walkable() && seen {
+                    flags |= WALKABLE;
+                }
+                if label.is_drivable() && seen {
+                    flags |= DRIVABLE;
+                }
+                if label == Label::Crosswalk && seen {
+                    flags |= CROSSWALK;
+                }
+                if label == Label::Obstacle && (photo_depth - cell_depth).abs() < 0.5 + 0.03 * cell_depth {
+                    flags |= OBSTACLE;
+                }
+                grid.cells[(j * nx + i) as usize] = flags;
+            }
+        }
+        grid
+    }
+
+    pub fn center(&self, i: u32, j: u32) -> Vec2 {
+        self.origin + (Vec2::new(i as f32, j as f32) + 0.5) * self.cell
+    }
+
+    pub fn cell_of(&self, p: Vec2) -> Option<UVec2> {
+        let q = (p - self.origin) / self.cell;
+        (q.x >= 0.0 && q.y >= 0.0 && q.x < self.size.x as f32 && q.y < self.size.y as f32)
+            .then(|| UVec2::new(q.x as u32, q.y as u32))
+    }
+
+    pub fn flags_at(&self, p: Vec2) -> u8 {
+        self.cell_of(p).map_or(0, |c| self.cells[(c.y * self.size.x + c.x) as usize])
+    }
+
+    pub fn has(&self, p: Vec2, flag: u8) -> bool {
+        self.flags_at(p) & flag != 0 && self.flags_at(p) & OBSTACLE == 0
+    }
+
+    /// Whether every point of the segment a-b (sampled at half a cell) has `flag`.
+    pub fn segment_has(&self, a: Vec2, b: Vec2, flag: u8) -> bool {
+        let n = ((b - a).length() / (0.5 * self.cell)).ceil().max(1.0) as u32;
+        (0..=n).all(|s| self.has(a.lerp(b, s as f32 / n as f32), flag))
+    }
+
+    pub fn count(&self, flag: u8) -> usize {
+        self.cells.iter().filter(|&&c| c & flag != 0).count()
+    }
+
+    /// Area with `flag`, square metres.
+    pub fn area(&self, flag: u8) -> f32 {
+        self.count(flag) as f32 * self.cell * self.cell
+    }
+
+    /// Origins and destinations for pedestrians: walkable cells where the walkable region meets
+    /// the edge of the view or the far limit, spread out by farthest-point sampling.
+    pub fn border_points(&self, max_points: usize) -> Vec<Vec2> {
+        let (nx, nz) = (self.size.x as i32, self.size.y as i32);
+        let flag = |i: i32, j: i32| {
+            if i < 0 || j < 0 || i >= nx || j >= nz {
+                0
+            } else {
+                self.cells[(j * nx + i) as usize]
+            }
+        };
+        let mut candidates = Vec::new();
+        for j in 0..nz {
+            for i in 0..nx {
+                let f = flag(i, j);
+                if f & WALKABLE == 0 || f & OBSTACLE != 0 {
+                    continue;
+                }
+                // A walkable cell next to an unseen one: the view's border or the far limit.
+                let at_border = [(-1, 0), (1, 0), (0, -1), (0, 1)]
+                    .iter()
+                    .any(|(di, dj)| flag(i + di, j + dj) & VISIBLE == 0);
+                // Two cells in from the border, so agents start inside the picture.
+                let inner = [(-2, 0), (2, 0), (0, -2), (0, 2)]
+                    .iter()
+                    .all(|(di, dj)| flag(i + di, j + dj) & WALKABLE != 0)
+                    || j == 0;
+                if at_border && inner {
+                    candidates.push(self.center(i as u32, j as u32));
+                }
+            }
+        }
+        farthest_point_sample(&candidates, max_points)
+    }
+}
+
+/// Pick up to `n` points, each the farthest from those already picked (deterministic).
+pub fn farthest_point_sample(points: &[Vec2], n: usize) -> Vec<Vec2> {
+    let mut picked: Vec<Vec2> = Vec::new();
+    if points.is_empty() || n == 0 {
+        return picked;
+    }
+    picked.push(points[0]);
+    let mut dist: Vec<f32> = points.iter().map(|p| p.distance_squared(points[0])).collect();
+    while picked.len() < n {
+        let (best, &d) = dist
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .expect("non-empty");
+        if d <= 1.0 {
+            break;
+        }
+        let p = points[best];
+        picked.push(p);
+        for (di, q) in dist.iter_mut().zip(points) {
+            *di = di.min(q.distance_squared(p));
+        }
+    }
+    picked
+}
+
+/// A ground point (camera coordinates) to simulation coordinates (x, z) of the ground frame.
+pub fn to_sim(frame: &GroundFrame, p_cam: Vec3) -> Vec2 {
+    let w = frame.to_world(p_cam);
+    Vec2::new(w.x, w.z)
+}
+
+/// Simulation coordinates back to a camera-coordinate ground point.
+pub fn from_sim(frame: &GroundFrame, xz: Vec2) -> Vec3 {
+    frame.to_camera(GroundFrame::on_ground(xz))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_and_segments() {
+        let mut g = BevGrid::empty(Vec2::new(-5.0, -10.0), 1.0, UVec2::new(10, 10));
+        for j in 0..10 {
+            for i in 0..10 {
+                g.cells[j * 10 + i] = VISIBLE | if i < 5 { WALKABLE } else { DRIVABLE };
+            }
+        }
+        assert!(g.has(Vec2::new(-4.5, -9.5), WALKABLE));
+        assert!(!g.has(Vec2::new(0.5, -9.5), WALKABLE));
+        assert!(g.segment_has(Vec2::new(-4.0, -9.0), Vec2::new(-1.0, -1.0), WALKABLE));
+        assert!(!g.segment_has(Vec2::new(-4.0, -9.0), Vec2::new(2.0, -1.0), WALKABLE));
+        assert_eq!(g.cell_of(Vec2::new(5.5, 0.0)), None);
+        assert_eq!(g.count(WALKABLE), 50);
+    }
+
+    #[test]
+    fn farthest_point_sampling_spreads_points() {
+        let pts: Vec<Vec2> = (0..100).map(|i| Vec2::new(i as f32, 0.0)).collect();
+        let s = farthest_point_sample(&pts, 3);
+        assert_eq!(s, vec![Vec2::new(0.0, 0.0), Vec2::new(99.0, 0.0), Vec2::new(49.0, 0.0)]);
+    }
+}

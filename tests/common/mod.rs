@@ -1,0 +1,82 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use bevy::prelude::*;
+use glam::Vec3;
+use image::{GrayImage, Luma, Rgb, RgbImage};
+use streetlife::app::headless::{HeadlessApp, HeadlessConfig};
+use streetlife::render::plugin::builtin_assets;
+use streetlife::scene::{
+    DepthMap, FORMAT_NAME, FORMAT_VERSION, GroundPlane, ImageSize, Intrinsics, Label, LightKind,
+    Provenance, Scene, SceneFiles, SceneMeta, Sun,
+};
+use streetlife::simulate::SimSettings;
+
+/// One renderer at a time: lavapipe on two cores gains nothing from more.
+pub fn render_lock() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A flat grey world: level camera 1.6 m up, ground below the horizon at the plane's depth.
+pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
+    let k = Intrinsics::from_hfov(w, h, 60.0);
+    let plane = GroundPlane::from_pose(1.6, 8f32.to_radians(), 0.0);
+    let mut labels = GrayImage::new(w, h);
+    let mut depth = DepthMap::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            if let Some(z) = plane.depth_at(&k, Vec2::new(x as f32, y as f32)) {
+                labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
+                depth.put_pixel(x, y, Luma([z]));
+            }
+        }
+    }
+    let frame = streetlife::scene::GroundFrame::new(&plane);
+    // Sun from the front-left, 40 degrees up: shadows fall back-right, toward the camera.
+    let sun_world = Vec3::new(-0.5, 40f32.to_radians().tan(), -0.866).normalize();
+    let (intensity, ambient) = (1.0, 0.5);
+    let meta = SceneMeta {
+        format: FORMAT_NAME.into(),
+        version: FORMAT_VERSION,
+        image: ImageSize { width: w, height: h },
+        intrinsics: k,
+        ground_plane: plane,
+        sun: Sun {
+            direction: frame.rotation.transpose() * sun_world,
+            intensity,
+            ambient,
+            kind: LightKind::Directional,
+            shadow_ratio: ambient / (ambient + intensity * sun_world.y),
+            confidence: 1.0,
+        },
+        lanes: vec![],
+        crosswalks: vec![],
+        od_pool: vec![],
+        files: SceneFiles::default(),
+        provenance: Provenance::default(),
+    };
+    Scene { meta, clean_plate: RgbImage::from_pixel(w, h, Rgb([grey, grey, grey])), labels, depth, shadow: GrayImage::new(w, h) }
+}
+
+/// A headless app over `scene` with no spawned agents (tests place their own).
+pub fn empty_app(scene: Scene, seed: u64) -> HeadlessApp {
+    let size = UVec2::new(scene.width(), scene.height());
+    let cfg = HeadlessConfig {
+        scene: Arc::new(scene),
+        assets: builtin_assets(),
+        settings: SimSettings { pedestrians: 0, cars: 0, ..Default::default() },
+        seed,
+        size,
+        fps: 30,
+    };
+    HeadlessApp::new(cfg, 16)
+}
+
+/// sRGB 8-bit to linear.
+pub fn linear(v: u8) -> f32 {
+    let s = v as f32 / 255.0;
+    if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
+}
