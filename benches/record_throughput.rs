@@ -28,12 +28,22 @@ fn run(scene: &Arc<streetlife::scene::Scene>, size: UVec2, frames: u32, fps: u32
     let cfg = HeadlessConfig {
         scene: scene.clone(),
         assets: builtin_assets(),
-        settings: SimSettings { pedestrians: 20, cars: 5, ..Default::default() },
+        settings: SimSettings {
+            pedestrians: 20,
+            cars: 5,
+            ..Default::default()
+        },
         seed: 1,
         size,
         fps,
     };
-    let opts = RecordOptions { seconds: frames as f32 / fps as f32, out: tmp.path().join("out"), force: false, mp4: false, progress: false };
+    let opts = RecordOptions {
+        seconds: frames as f32 / fps as f32,
+        out: tmp.path().join("out"),
+        force: false,
+        mp4: false,
+        progress: false,
+    };
     let t = Instant::now();
     let report = record(cfg, &opts).unwrap();
     (t.elapsed().as_secs_f64(), report.frames)
@@ -49,12 +59,21 @@ fn main() {
     let (_, short) = run(&scene, UVec2::new(640, 480), n_long / 10, 30);
     let peak_short = peak_rss_mib();
     let (t, frames) = run(&scene, UVec2::new(640, 480), n_long, 30);
-    println!("record 640x480: peak RSS {peak_short:.0} MiB after {short} frames, {:.0} MiB after {frames} more ({t:.1} s)", peak_rss_mib());
+    println!(
+        "record 640x480: peak RSS {peak_short:.0} MiB after {short} frames, {:.0} MiB after {frames} more ({t:.1} s)",
+        peak_rss_mib()
+    );
     // Start-up (app, pipeline compilation, model loading) is measured by a 1-frame run and subtracted.
-    for (size, n) in [(UVec2::new(640, 480), n_small), (UVec2::new(1920, 1080), n_large)] {
+    for (size, n) in [
+        (UVec2::new(640, 480), n_small),
+        (UVec2::new(1920, 1080), n_large),
+    ] {
         let (t1, _) = run(&scene, size, 1, 30);
         let (t, frames) = run(&scene, size, n, 30);
         let fps = (frames - 1) as f64 / (t - t1).max(1e-6);
-        println!("record {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s", size.x, size.y);
+        println!(
+            "record {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s",
+            size.x, size.y
+        );
     }
 }

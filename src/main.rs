@@ -18,7 +18,11 @@ use streetlife::scene::io::{self, Overwrite};
 use streetlife::simulate::SimSettings;
 
 #[derive(Parser)]
-#[command(name = "streetlife", version, about = "Bring a still street photo to life: reconstruct, simulate, composite.")]
+#[command(
+    name = "streetlife",
+    version,
+    about = "Bring a still street photo to life: reconstruct, simulate, composite."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -120,7 +124,12 @@ struct ReconstructArgs {
 impl ReconstructArgs {
     fn options(&self) -> ReconstructOptions {
         ReconstructOptions {
-            focal: FocalOptions { focal_mm: self.focal_mm, sensor_mm: self.sensor_mm, fov_deg: self.fov_deg, focal_px: self.focal_px },
+            focal: FocalOptions {
+                focal_mm: self.focal_mm,
+                sensor_mm: self.sensor_mm,
+                fov_deg: self.fov_deg,
+                focal_px: self.focal_px,
+            },
             horizon_y: self.horizon_y,
             camera_height: self.camera_height,
             sun_azimuth_deg: self.sun_azimuth,
@@ -156,7 +165,8 @@ impl AgentArgs {
     fn assets(&self) -> anyhow::Result<AgentAssets> {
         let mut a = builtin_assets();
         if let Some(p) = &self.pedestrian {
-            a.pedestrian = AgentAsset::from_file(p, AgentKind::Pedestrian, self.pedestrian_clip.as_deref())?;
+            a.pedestrian =
+                AgentAsset::from_file(p, AgentKind::Pedestrian, self.pedestrian_clip.as_deref())?;
         }
         if let Some(p) = &self.car {
             a.car = AgentAsset::from_file(p, AgentKind::Car, None)?;
@@ -165,13 +175,22 @@ impl AgentArgs {
     }
 
     fn settings(&self) -> SimSettings {
-        SimSettings { pedestrians: self.pedestrians, cars: self.cars, ..Default::default() }
+        SimSettings {
+            pedestrians: self.pedestrians,
+            cars: self.cars,
+            ..Default::default()
+        }
     }
 }
 
 fn parse_size(s: &str) -> anyhow::Result<UVec2> {
-    let (w, h) = s.split_once(['x', 'X']).with_context(|| format!("--size {s:?}: expected WxH, e.g. 1280x720"))?;
-    let (w, h): (u32, u32) = (w.trim().parse().context("--size: width is not a number")?, h.trim().parse().context("--size: height is not a number")?);
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size {s:?}: expected WxH, e.g. 1280x720"))?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().context("--size: width is not a number")?,
+        h.trim().parse().context("--size: height is not a number")?,
+    );
     if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
         bail!("--size {w}x{h}: each side must be between 16 and 8192 pixels");
     }
@@ -180,16 +199,49 @@ fn parse_size(s: &str) -> anyhow::Result<UVec2> {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Reconstruct { photo, out, force, opts } => {
+        Command::Reconstruct {
+            photo,
+            out,
+            force,
+            opts,
+        } => {
             let scene = reconstruct::reconstruct(&photo, &opts.options())?;
-            io::save(&scene, &out, if force { Overwrite::Replace } else { Overwrite::Refuse })?;
-            println!("wrote {} ({}x{}, camera {:.2} m above the ground)", out.display(), scene.width(), scene.height(), scene.meta.ground_plane.camera_height());
+            io::save(
+                &scene,
+                &out,
+                if force {
+                    Overwrite::Replace
+                } else {
+                    Overwrite::Refuse
+                },
+            )?;
+            println!(
+                "wrote {} ({}x{}, camera {:.2} m above the ground)",
+                out.display(),
+                scene.width(),
+                scene.height(),
+                scene.meta.ground_plane.camera_height()
+            );
         }
-        Command::View { input, agents, recon } => {
+        Command::View {
+            input,
+            agents,
+            recon,
+        } => {
             let scene = input::resolve(input.as_deref(), &recon.options())?;
             view::view(scene, agents.assets()?, agents.settings(), agents.seed)?;
         }
-        Command::Record { input, seconds, fps, size, out, force, no_mp4, agents, recon } => {
+        Command::Record {
+            input,
+            seconds,
+            fps,
+            size,
+            out,
+            force,
+            no_mp4,
+            agents,
+            recon,
+        } => {
             let assets = agents.assets()?;
             let scene = input::resolve(input.as_deref(), &recon.options())?;
             let size = match size {
@@ -197,32 +249,66 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 None => UVec2::new(scene.width(), scene.height()),
             };
             let out = out.unwrap_or_else(|| {
-                let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+                let t = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_secs());
                 PathBuf::from(format!("out/record-{t}"))
             });
-            let cfg = HeadlessConfig { scene: Arc::new(scene), assets, settings: agents.settings(), seed: agents.seed, size, fps };
-            let opts = record::RecordOptions { seconds, out: out.clone(), force, mp4: !no_mp4, progress: true };
+            let cfg = HeadlessConfig {
+                scene: Arc::new(scene),
+                assets,
+                settings: agents.settings(),
+                seed: agents.seed,
+                size,
+                fps,
+            };
+            let opts = record::RecordOptions {
+                seconds,
+                out: out.clone(),
+                force,
+                mp4: !no_mp4,
+                progress: true,
+            };
             let report = record::record(cfg, &opts)?;
             println!(
                 "wrote {} frames to {}{} in {:.1} s ({:.1} frames/s)",
                 report.frames,
                 out.display(),
-                report.mp4.as_ref().map_or(String::new(), |p| format!(" and {}", p.display())),
+                report
+                    .mp4
+                    .as_ref()
+                    .map_or(String::new(), |p| format!(" and {}", p.display())),
                 report.seconds_wall,
                 report.frames as f64 / report.seconds_wall
             );
         }
         Command::Demo { out, force } => {
             let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
-            io::save(&scene, &out, if force { Overwrite::Replace } else { Overwrite::Refuse })?;
+            io::save(
+                &scene,
+                &out,
+                if force {
+                    Overwrite::Replace
+                } else {
+                    Overwrite::Refuse
+                },
+            )?;
             println!("wrote the demo scene to {}", out.display());
         }
         Command::Assets { out } => {
-            std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-            for (name, bytes) in [("pedestrian.glb", streetlife::agents::pedestrian_model::generate()), ("car.glb", streetlife::agents::car_model::generate())] {
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("cannot create {}", out.display()))?;
+            for (name, bytes) in [
+                (
+                    "pedestrian.glb",
+                    streetlife::agents::pedestrian_model::generate(),
+                ),
+                ("car.glb", streetlife::agents::car_model::generate()),
+            ] {
                 let path = out.join(name);
                 let tmp = out.join(format!(".{name}.tmp"));
-                std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+                std::fs::write(&tmp, bytes)
+                    .with_context(|| format!("cannot write {}", tmp.display()))?;
                 std::fs::rename(&tmp, &path)?;
                 println!("wrote {}", path.display());
             }
@@ -234,8 +320,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,wgpu=error,naga=warn,bevy_render=warn,bevy_winit=warn,bevy_app=warn")),
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+                tracing_subscriber::EnvFilter::new(
+                    "info,wgpu=error,naga=warn,bevy_render=warn,bevy_winit=warn,bevy_app=warn",
+                )
+            }),
         )
         .with_writer(std::io::stderr)
         .init();

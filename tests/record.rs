@@ -13,11 +13,19 @@ use streetlife::render::plugin::builtin_assets;
 use streetlife::simulate::SimSettings;
 
 fn config(seed: u64) -> HeadlessConfig {
-    let scene = demo::render(&DemoParams { width: 320, height: 180, ..Default::default() });
+    let scene = demo::render(&DemoParams {
+        width: 320,
+        height: 180,
+        ..Default::default()
+    });
     HeadlessConfig {
         scene: Arc::new(scene),
         assets: builtin_assets(),
-        settings: SimSettings { pedestrians: 8, cars: 2, ..Default::default() },
+        settings: SimSettings {
+            pedestrians: 8,
+            cars: 2,
+            ..Default::default()
+        },
         seed,
         size: UVec2::new(320, 180),
         fps: 15,
@@ -26,7 +34,12 @@ fn config(seed: u64) -> HeadlessConfig {
 
 fn frames(seed: u64, n: u64) -> Vec<Vec<u8>> {
     let mut app = HeadlessApp::new(config(seed), 16);
-    let out = app.render_frames(n).unwrap().into_iter().map(|f| f.image.into_raw()).collect();
+    let out = app
+        .render_frames(n)
+        .unwrap()
+        .into_iter()
+        .map(|f| f.image.into_raw())
+        .collect();
     app.exit();
     out
 }
@@ -38,7 +51,10 @@ fn same_seed_same_frames_and_time_moves_on() {
     let b = frames(7, 6);
     assert_eq!(a.len(), 6);
     for (i, (fa, fb)) in a.iter().zip(&b).enumerate() {
-        assert!(fa == fb, "frame {i} differs between two runs with the same seed");
+        assert!(
+            fa == fb,
+            "frame {i} differs between two runs with the same seed"
+        );
     }
     assert_ne!(a[0], a[5], "agents move between frame 0 and 5");
     let c = frames(8, 1);
@@ -50,7 +66,13 @@ fn record_writes_every_frame_and_refuses_to_overwrite() {
     let _lock = render_lock();
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("rec");
-    let opts = RecordOptions { seconds: 0.4, out: out.clone(), force: false, mp4: true, progress: false };
+    let opts = RecordOptions {
+        seconds: 0.4,
+        out: out.clone(),
+        force: false,
+        mp4: true,
+        progress: false,
+    };
     let report = record(config(3), &opts).unwrap();
     assert_eq!(report.frames, 6);
     for i in 0..6 {
@@ -61,7 +83,10 @@ fn record_writes_every_frame_and_refuses_to_overwrite() {
         assert!(out.join("video.mp4").metadata().unwrap().len() > 1000);
     }
     // Only the output folder, no staging folder, is left.
-    let names: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names, vec![std::ffi::OsString::from("rec")]);
     let before = std::fs::read(out.join(frame_name(0))).unwrap();
     let e = record(config(3), &opts).unwrap_err().to_string();
@@ -70,5 +95,8 @@ fn record_writes_every_frame_and_refuses_to_overwrite() {
 }
 
 fn which_ffmpeg() -> bool {
-    std::process::Command::new("ffmpeg").arg("-version").output().is_ok_and(|o| o.status.success())
+    std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success())
 }

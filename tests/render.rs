@@ -17,16 +17,30 @@ const AT: Vec2 = Vec2::new(0.0, -8.0);
 
 fn place_pedestrian(app: &mut HeadlessApp, at: Vec2) {
     app.app.world_mut().spawn((
-        Pedestrian { goal: at + Vec2::new(0.0, -100.0), speed: 0.0, height: 1.72 },
-        Motion { position: at, velocity: Vec2::ZERO, heading: 0.0 },
-        Look { tint: [Color::srgb(0.8, 0.1, 0.1), Color::srgb(0.1, 0.1, 0.7)], scale: 1.0 },
+        Pedestrian {
+            goal: at + Vec2::new(0.0, -100.0),
+            speed: 0.0,
+            height: 1.72,
+        },
+        Motion {
+            position: at,
+            velocity: Vec2::ZERO,
+            heading: 0.0,
+        },
+        Look {
+            tint: [Color::srgb(0.8, 0.1, 0.1), Color::srgb(0.1, 0.1, 0.7)],
+            scale: 1.0,
+        },
         Transform::default(),
         Visibility::default(),
     ));
 }
 
 fn set_agent_shadows(app: &mut HeadlessApp, on: bool) {
-    let mut mats = app.app.world_mut().resource_mut::<Assets<BackdropMaterial>>();
+    let mut mats = app
+        .app
+        .world_mut()
+        .resource_mut::<Assets<BackdropMaterial>>();
     for (_, m) in mats.iter_mut() {
         m.set_flag(FLAG_SHADOWS, on);
     }
@@ -77,12 +91,27 @@ fn agent_pixels_shadow_and_occlusion() {
     // 1. Without agent shadows, what changes is the agent: where the projection puts it.
     let no_shadow = render_one(scene.clone(), false);
     let (x0, y0, x1, y1) = changed_box(&no_shadow, &plate).expect("the agent is visible");
-    assert!((y1 as f32 - feet.y).abs() <= 2.5, "feet at row {y1}, projected {}", feet.y);
-    assert!((y0 as f32 - head.y).abs() <= 3.0, "head at row {y0}, projected {}", head.y);
+    assert!(
+        (y1 as f32 - feet.y).abs() <= 2.5,
+        "feet at row {y1}, projected {}",
+        feet.y
+    );
+    assert!(
+        (y0 as f32 - head.y).abs() <= 3.0,
+        "head at row {y0}, projected {}",
+        head.y
+    );
     let centre = 0.5 * (x0 + x1) as f32;
-    assert!((centre - feet.x).abs() <= 3.0, "agent centred at column {centre}, projected {}", feet.x);
+    assert!(
+        (centre - feet.x).abs() <= 3.0,
+        "agent centred at column {centre}, projected {}",
+        feet.x
+    );
     // Pixels far from the agent are the clean plate, exactly.
-    assert_eq!(no_shadow.get_pixel(5, 235).0[..3], plate.get_pixel(5, 235).0);
+    assert_eq!(
+        no_shadow.get_pixel(5, 235).0[..3],
+        plate.get_pixel(5, 235).0
+    );
 
     // 2. With shadows: the new dark pixels lie on the ground away from the sun and darken it
     //    by the scene's shadow ratio.
@@ -93,7 +122,13 @@ fn agent_pixels_shadow_and_occlusion() {
     for y in 0..240 {
         for x in 0..320 {
             if changed(&with_shadow, &plate, x, y) && !changed(&no_shadow, &plate, x, y) {
-                let g = streetlife::scene::geometry::pixel_to_ground(&k, &scene.meta.ground_plane, &frame, Vec2::new(x as f32, y as f32)).expect("shadow on the ground");
+                let g = streetlife::scene::geometry::pixel_to_ground(
+                    &k,
+                    &scene.meta.ground_plane,
+                    &frame,
+                    Vec2::new(x as f32, y as f32),
+                )
+                .expect("shadow on the ground");
                 sum += g;
                 n += 1;
                 darkest = darkest.min(linear(with_shadow.get_pixel(x, y)[0]) / linear(150));
@@ -102,9 +137,15 @@ fn agent_pixels_shadow_and_occlusion() {
     }
     assert!(n > 30, "only {n} shadow pixels");
     let dir = (sum / n as f32 - AT).normalize();
-    assert!(dir.dot(away) > 0.85, "shadow points {dir}, away from the sun is {away}");
+    assert!(
+        dir.dot(away) > 0.85,
+        "shadow points {dir}, away from the sun is {away}"
+    );
     let k_ratio = scene.meta.sun.shadow_ratio;
-    assert!((darkest - k_ratio).abs() < 0.06, "darkest shadow ratio {darkest}, scene k {k_ratio}");
+    assert!(
+        (darkest - k_ratio).abs() < 0.06,
+        "darkest shadow ratio {darkest}, scene k {k_ratio}"
+    );
 
     // 3. A wall in the photo nearer than the agent hides it; one behind it does not.
     let wall = |depth: f32| {
@@ -113,16 +154,27 @@ fn agent_pixels_shadow_and_occlusion() {
             for x in (feet.x as u32 - 25)..(feet.x as u32 + 25) {
                 s.depth.put_pixel(x, y, image::Luma([depth]));
                 s.clean_plate.put_pixel(x, y, Rgb([40, 90, 40]));
-                s.labels.put_pixel(x, y, image::Luma([streetlife::scene::Label::Building.id()]));
+                s.labels
+                    .put_pixel(x, y, image::Luma([streetlife::scene::Label::Building.id()]));
             }
         }
         s
     };
     let near_wall = wall(4.0);
     let hidden = render_one(near_wall.clone(), true);
-    assert!(changed_box(&hidden, &near_wall.clean_plate).is_none(), "the agent behind a wall 4 m away must be hidden");
+    // (Its shadow may still fall on the ground beside the wall: the wall's columns must be intact.)
+    let wall_cols = (feet.x as u32 - 25)..(feet.x as u32 + 25);
+    let leaks = wall_cols
+        .clone()
+        .flat_map(|x| (0..240).map(move |y| (x, y)))
+        .filter(|&(x, y)| changed(&hidden, &near_wall.clean_plate, x, y))
+        .count();
+    assert_eq!(leaks, 0, "the agent behind a wall 4 m away must be hidden");
+    // Outside the wall the scene renders as usual: the shadow beside the wall still shows.
+    assert!(changed_box(&hidden, &near_wall.clean_plate).is_some());
     let far_wall = wall(14.0);
     let shown = render_one(far_wall.clone(), false);
-    let (_, fy0, _, fy1) = changed_box(&shown, &far_wall.clean_plate).expect("visible before a wall 14 m away");
+    let (_, fy0, _, fy1) =
+        changed_box(&shown, &far_wall.clean_plate).expect("visible before a wall 14 m away");
     assert!((fy1 as f32 - feet.y).abs() <= 2.5 && (fy0 as f32 - head.y).abs() <= 3.0);
 }

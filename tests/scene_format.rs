@@ -8,7 +8,11 @@ use streetlife::demo::{self, DemoParams};
 use streetlife::scene::io::{self, Overwrite};
 
 fn demo_scene() -> streetlife::scene::Scene {
-    demo::render(&DemoParams { width: 160, height: 90, ..Default::default() })
+    demo::render(&DemoParams {
+        width: 160,
+        height: 90,
+        ..Default::default()
+    })
 }
 
 fn edit_json(dir: &Path, f: impl FnOnce(&mut serde_json::Value)) {
@@ -18,7 +22,11 @@ fn edit_json(dir: &Path, f: impl FnOnce(&mut serde_json::Value)) {
     fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
 }
 
-fn saved() -> (tempfile::TempDir, std::path::PathBuf, streetlife::scene::Scene) {
+fn saved() -> (
+    tempfile::TempDir,
+    std::path::PathBuf,
+    streetlife::scene::Scene,
+) {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("scene");
     let scene = demo_scene();
@@ -35,10 +43,19 @@ fn round_trip_keeps_everything() {
     assert_eq!(back.labels, scene.labels);
     assert_eq!(back.shadow, scene.shadow);
     for (a, b) in back.depth.pixels().zip(scene.depth.pixels()) {
-        assert!((a[0] - b[0]).abs() <= 0.5 / 256.0 + 1e-6 || b[0] > 255.9, "{} vs {}", a[0], b[0]);
+        assert!(
+            (a[0] - b[0]).abs() <= 0.5 / 256.0 + 1e-6 || b[0] > 255.9,
+            "{} vs {}",
+            a[0],
+            b[0]
+        );
     }
     // No staging folders are left beside it.
-    let leftovers: Vec<_> = fs::read_dir(dir.parent().unwrap()).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    let leftovers: Vec<_> = fs::read_dir(dir.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
     assert!(leftovers.is_empty());
 }
 
@@ -46,7 +63,9 @@ fn round_trip_keeps_everything() {
 fn saving_over_an_existing_scene_is_refused_unless_forced() {
     let (_tmp, dir, scene) = saved();
     let before = fs::read(dir.join("scene.json")).unwrap();
-    let e = io::save(&scene, &dir, Overwrite::Refuse).unwrap_err().to_string();
+    let e = io::save(&scene, &dir, Overwrite::Refuse)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("exists already") && e.contains("--force"), "{e}");
     assert_eq!(fs::read(dir.join("scene.json")).unwrap(), before);
     io::save(&scene, &dir, Overwrite::Replace).unwrap();
@@ -76,15 +95,23 @@ fn missing_file() {
     let (_tmp, dir, _) = saved();
     fs::remove_file(dir.join("depth.png")).unwrap();
     let e = load_err(&dir);
-    assert!(e.file.ends_with("depth.png") && e.to_string().contains("missing"), "{e}");
+    assert!(
+        e.file.ends_with("depth.png") && e.to_string().contains("missing"),
+        "{e}"
+    );
 }
 
 #[test]
 fn size_mismatch() {
     let (_tmp, dir, _) = saved();
-    image::GrayImage::new(10, 10).save(dir.join("labels.png")).unwrap();
+    image::GrayImage::new(10, 10)
+        .save(dir.join("labels.png"))
+        .unwrap();
     let e = load_err(&dir);
-    assert!(e.file.ends_with("labels.png") && e.to_string().contains("10x10"), "{e}");
+    assert!(
+        e.file.ends_with("labels.png") && e.to_string().contains("10x10"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -99,7 +126,9 @@ fn nan_and_bad_numbers() {
     let mut s = demo_scene();
     s.meta.sun.intensity = f32::NAN;
     let tmp = tempfile::tempdir().unwrap();
-    let e = io::save(&s, &tmp.path().join("x"), Overwrite::Refuse).unwrap_err().to_string();
+    let e = io::save(&s, &tmp.path().join("x"), Overwrite::Refuse)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("sun.intensity"), "{e}");
     assert!(!tmp.path().join("x").exists());
 }
@@ -119,6 +148,8 @@ fn camera_under_the_plane() {
 #[test]
 fn lane_off_the_plane() {
     let (_tmp, dir, _) = saved();
-    edit_json(&dir, |v| v["lanes"][0]["points"][0] = serde_json::json!([0.0, -5.0, 10.0]));
+    edit_json(&dir, |v| {
+        v["lanes"][0]["points"][0] = serde_json::json!([0.0, -5.0, 10.0])
+    });
     assert_eq!(load_err(&dir).field.as_deref(), Some("lanes[0].points[0]"));
 }

@@ -44,20 +44,37 @@ impl AgentAsset {
     }
 
     /// Inspect GLB or glTF bytes; `dir` resolves external buffers of a .gltf file.
-    pub fn from_bytes(name: &str, bytes: Vec<u8>, dir: Option<&Path>, kind: AgentKind, clip_hint: Option<&str>) -> anyhow::Result<Self> {
-        let gltf = gltf::Gltf::from_slice(&bytes).with_context(|| format!("{name}: is not a valid glTF/GLB file"))?;
+    pub fn from_bytes(
+        name: &str,
+        bytes: Vec<u8>,
+        dir: Option<&Path>,
+        kind: AgentKind,
+        clip_hint: Option<&str>,
+    ) -> anyhow::Result<Self> {
+        let gltf = gltf::Gltf::from_slice(&bytes)
+            .with_context(|| format!("{name}: is not a valid glTF/GLB file"))?;
         let mut files = vec![(PathBuf::from(name), bytes.clone())];
         let mut buffers: Vec<Vec<u8>> = Vec::new();
         for buffer in gltf.buffers() {
             match buffer.source() {
-                gltf::buffer::Source::Bin => buffers.push(gltf.blob.clone().with_context(|| format!("{name}: its GLB has no binary chunk"))?),
+                gltf::buffer::Source::Bin => buffers.push(
+                    gltf.blob
+                        .clone()
+                        .with_context(|| format!("{name}: its GLB has no binary chunk"))?,
+                ),
                 gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                    bail!("{name}: embedded data: URIs are not supported; convert it to .glb (e.g. with gltf-transform copy)")
+                    bail!(
+                        "{name}: embedded data: URIs are not supported; convert it to .glb (e.g. with gltf-transform copy)"
+                    )
                 }
                 gltf::buffer::Source::Uri(uri) => {
-                    let dir = dir.with_context(|| format!("{name}: references {uri}, but no folder to find it in"))?;
+                    let dir = dir.with_context(|| {
+                        format!("{name}: references {uri}, but no folder to find it in")
+                    })?;
                     let path = dir.join(uri);
-                    let data = std::fs::read(&path).with_context(|| format!("{name}: its buffer {} cannot be read", path.display()))?;
+                    let data = std::fs::read(&path).with_context(|| {
+                        format!("{name}: its buffer {} cannot be read", path.display())
+                    })?;
                     files.push((PathBuf::from(uri), data.clone()));
                     buffers.push(data);
                 }
@@ -69,21 +86,33 @@ impl AgentAsset {
                 && let Some(dir) = dir
             {
                 let path = dir.join(uri);
-                let data = std::fs::read(&path).with_context(|| format!("{name}: its texture {} cannot be read", path.display()))?;
+                let data = std::fs::read(&path).with_context(|| {
+                    format!("{name}: its texture {} cannot be read", path.display())
+                })?;
                 files.push((PathBuf::from(uri), data));
             }
         }
-        let scene = gltf.default_scene().or_else(|| gltf.scenes().next()).with_context(|| format!("{name}: has no scene"))?;
+        let scene = gltf
+            .default_scene()
+            .or_else(|| gltf.scenes().next())
+            .with_context(|| format!("{name}: has no scene"))?;
         let has_skin = gltf.skins().next().is_some();
         if kind == AgentKind::Pedestrian && !has_skin {
-            bail!("{name}: has no skin (no skeleton): a pedestrian must be a skinned, animated glTF");
+            bail!(
+                "{name}: has no skin (no skeleton): a pedestrian must be a skinned, animated glTF"
+            );
         }
         let clips: Vec<(usize, String, f32)> = gltf
             .animations()
             .map(|a| {
                 let duration = a
                     .channels()
-                    .filter_map(|c| c.sampler().input().max().and_then(|v| v.as_array().and_then(|a| a.first().and_then(|x| x.as_f64()))))
+                    .filter_map(|c| {
+                        c.sampler().input().max().and_then(|v| {
+                            v.as_array()
+                                .and_then(|a| a.first().and_then(|x| x.as_f64()))
+                        })
+                    })
                     .fold(0.0f64, f64::max) as f32;
                 (a.index(), a.name().unwrap_or("").to_string(), duration)
             })
@@ -116,24 +145,36 @@ impl AgentAsset {
                     .read_inverse_bind_matrices()
                     .map(|it| it.map(|m| Mat4::from_cols_array_2d(&m)).collect())
                     .unwrap_or_else(|| vec![Mat4::IDENTITY; skin.joints().count()]);
-                skin.joints().zip(ibms).map(|(j, ibm)| world[j.index()] * ibm).collect()
+                skin.joints()
+                    .zip(ibms)
+                    .map(|(j, ibm)| world[j.index()] * ibm)
+                    .collect()
             });
             for prim in mesh.primitives() {
                 let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
-                let Some(positions) = reader.read_positions() else { continue };
-                let positions: Vec<Vec3> = positions.map(Vec3::from).collect();
-                let transformed: Vec<Vec3> = match (&joint_mats, reader.read_joints(0), reader.read_weights(0)) {
-                    (Some(mats), Some(joints), Some(weights)) => positions
-                        .iter()
-                        .zip(joints.into_u16().zip(weights.into_f32()))
-                        .map(|(&p, (j, w))| {
-                            (0..4)
-                                .map(|i| mats.get(j[i] as usize).map_or(Vec3::ZERO, |m| m.transform_point3(p) * w[i]))
-                                .sum::<Vec3>()
-                        })
-                        .collect(),
-                    _ => positions.iter().map(|&p| world[node.index()].transform_point3(p)).collect(),
+                let Some(positions) = reader.read_positions() else {
+                    continue;
                 };
+                let positions: Vec<Vec3> = positions.map(Vec3::from).collect();
+                let transformed: Vec<Vec3> =
+                    match (&joint_mats, reader.read_joints(0), reader.read_weights(0)) {
+                        (Some(mats), Some(joints), Some(weights)) => positions
+                            .iter()
+                            .zip(joints.into_u16().zip(weights.into_f32()))
+                            .map(|(&p, (j, w))| {
+                                (0..4)
+                                    .map(|i| {
+                                        mats.get(j[i] as usize)
+                                            .map_or(Vec3::ZERO, |m| m.transform_point3(p) * w[i])
+                                    })
+                                    .sum::<Vec3>()
+                            })
+                            .collect(),
+                        _ => positions
+                            .iter()
+                            .map(|&p| world[node.index()].transform_point3(p))
+                            .collect(),
+                    };
                 for p in transformed.into_iter().filter(|p| p.is_finite()) {
                     min = min.min(p);
                     max = max.max(p);
@@ -143,34 +184,69 @@ impl AgentAsset {
         if !(min.is_finite() && max.is_finite()) || max.y - min.y <= 1e-6 {
             bail!("{name}: has no visible geometry in its default scene");
         }
-        Ok(Self { name: name.into(), files, min, max, clip })
+        Ok(Self {
+            name: name.into(),
+            files,
+            min,
+            max,
+            clip,
+        })
     }
 
     /// Inspect a glTF or GLB file on disk.
-    pub fn from_file(path: &Path, kind: AgentKind, clip_hint: Option<&str>) -> anyhow::Result<Self> {
-        let bytes = std::fs::read(path).with_context(|| format!("{}: cannot be read", path.display()))?;
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    pub fn from_file(
+        path: &Path,
+        kind: AgentKind,
+        clip_hint: Option<&str>,
+    ) -> anyhow::Result<Self> {
+        let bytes =
+            std::fs::read(path).with_context(|| format!("{}: cannot be read", path.display()))?;
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
         if !matches!(ext.as_deref(), Some("glb") | Some("gltf")) {
             bail!("{}: is not a .glb or .gltf file", path.display());
         }
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("agent.glb").to_string();
-        Self::from_bytes(&name, bytes, path.parent(), kind, clip_hint).map_err(|e| anyhow::anyhow!("{} ({})", e, path.display()))
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("agent.glb")
+            .to_string();
+        Self::from_bytes(&name, bytes, path.parent(), kind, clip_hint)
+            .map_err(|e| anyhow::anyhow!("{} ({})", e, path.display()))
     }
 }
 
 /// The walk clip: the one named by the hint, else the first whose name says walk, then move,
 /// then the first clip.
-fn choose_clip(clips: &[(usize, String, f32)], hint: Option<&str>) -> anyhow::Result<Option<(usize, String, f32)>> {
+fn choose_clip(
+    clips: &[(usize, String, f32)],
+    hint: Option<&str>,
+) -> anyhow::Result<Option<(usize, String, f32)>> {
     if let Some(h) = hint {
         return clips
             .iter()
             .find(|c| c.1.eq_ignore_ascii_case(h))
             .cloned()
             .map(Some)
-            .with_context(|| format!("has no clip named {h:?} (it has {:?})", clips.iter().map(|c| &c.1).collect::<Vec<_>>()));
+            .with_context(|| {
+                format!(
+                    "has no clip named {h:?} (it has {:?})",
+                    clips.iter().map(|c| &c.1).collect::<Vec<_>>()
+                )
+            });
     }
-    let by = |word: &str| clips.iter().find(|c| c.1.to_ascii_lowercase().contains(word)).cloned();
-    Ok(by("walk").or_else(|| by("move")).or_else(|| clips.first().cloned()).filter(|c| c.2 > 0.0))
+    let by = |word: &str| {
+        clips
+            .iter()
+            .find(|c| c.1.to_ascii_lowercase().contains(word))
+            .cloned()
+    };
+    Ok(by("walk")
+        .or_else(|| by("move"))
+        .or_else(|| clips.first().cloned())
+        .filter(|c| c.2 > 0.0))
 }
 
 #[cfg(test)]
@@ -179,8 +255,19 @@ mod tests {
 
     #[test]
     fn built_in_pedestrian_is_measured_right() {
-        let a = AgentAsset::from_bytes("p.glb", crate::agents::pedestrian_model::generate(), None, AgentKind::Pedestrian, None).unwrap();
-        assert!((a.height() - crate::agents::pedestrian_model::HEIGHT).abs() < 0.01, "{}", a.height());
+        let a = AgentAsset::from_bytes(
+            "p.glb",
+            crate::agents::pedestrian_model::generate(),
+            None,
+            AgentKind::Pedestrian,
+            None,
+        )
+        .unwrap();
+        assert!(
+            (a.height() - crate::agents::pedestrian_model::HEIGHT).abs() < 0.01,
+            "{}",
+            a.height()
+        );
         assert!(a.min.y.abs() < 1e-4);
         let (_, name, dur) = a.clip.clone().unwrap();
         assert_eq!(name, "Walk");
@@ -190,16 +277,37 @@ mod tests {
 
     #[test]
     fn built_in_car_is_measured_right() {
-        let a = AgentAsset::from_bytes("c.glb", crate::agents::car_model::generate(), None, AgentKind::Car, None).unwrap();
-        assert!((a.max.z - a.min.z - 4.32).abs() < 0.05, "{:?} {:?}", a.min, a.max);
+        let a = AgentAsset::from_bytes(
+            "c.glb",
+            crate::agents::car_model::generate(),
+            None,
+            AgentKind::Car,
+            None,
+        )
+        .unwrap();
+        assert!(
+            (a.max.z - a.min.z - 4.32).abs() < 0.05,
+            "{:?} {:?}",
+            a.min,
+            a.max
+        );
         assert!(a.min.y.abs() < 1e-3, "wheels touch y = 0: {}", a.min.y);
     }
 
     #[test]
     fn a_car_is_not_a_pedestrian() {
-        let e = AgentAsset::from_bytes("c.glb", crate::agents::car_model::generate(), None, AgentKind::Pedestrian, None).unwrap_err();
+        let e = AgentAsset::from_bytes(
+            "c.glb",
+            crate::agents::car_model::generate(),
+            None,
+            AgentKind::Pedestrian,
+            None,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("no skin"), "{e}");
-        let e = AgentAsset::from_bytes("x.glb", b"not a model".to_vec(), None, AgentKind::Car, None).unwrap_err();
+        let e =
+            AgentAsset::from_bytes("x.glb", b"not a model".to_vec(), None, AgentKind::Car, None)
+                .unwrap_err();
         assert!(e.to_string().contains("not a valid glTF"), "{e}");
     }
 }

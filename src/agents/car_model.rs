@@ -26,9 +26,19 @@ pub fn generate() -> Vec<u8> {
     let hub = b.material("hub", [0.55, 0.55, 0.58], 0.4, 0.8);
 
     let hl = LENGTH * 0.5;
-    let mut body = vec![(paint, MeshData::default()), (glass, MeshData::default()), (trim, MeshData::default()), (lights, MeshData::default()), (tail, MeshData::default())];
+    let mut body = vec![
+        (paint, MeshData::default()),
+        (glass, MeshData::default()),
+        (trim, MeshData::default()),
+        (lights, MeshData::default()),
+        (tail, MeshData::default()),
+    ];
     let mut add = |mat: usize, min: [f32; 3], max: [f32; 3]| {
-        body.iter_mut().find(|(m, _)| *m == mat).expect("material").1.add_box(min, max, 0);
+        body.iter_mut()
+            .find(|(m, _)| *m == mat)
+            .expect("material")
+            .1
+            .add_box(min, max, 0);
     };
     add(paint, [-0.9, 0.3, -hl], [0.9, 0.88, hl]);
     add(glass, [-0.82, 0.88, -1.05], [0.82, 1.36, 0.75]);
@@ -41,8 +51,12 @@ pub fn generate() -> Vec<u8> {
     add(lights, [-0.82, 0.62, hl], [-0.5, 0.74, hl + 0.02]);
     add(tail, [0.55, 0.62, -hl - 0.02], [0.85, 0.76, -hl]);
     add(tail, [-0.85, 0.62, -hl - 0.02], [-0.55, 0.76, -hl]);
-    let prims: Vec<_> = body.iter().map(|(m, d)| d.primitive(&mut b, *m, false)).collect();
-    b.meshes.push(json!({ "name": "CarBody", "primitives": prims }));
+    let prims: Vec<_> = body
+        .iter()
+        .map(|(m, d)| d.primitive(&mut b, *m, false))
+        .collect();
+    b.meshes
+        .push(json!({ "name": "CarBody", "primitives": prims }));
 
     // A wheel: an octagonal tyre about X with a hub box on each side.
     let mut tyre_mesh = MeshData::default();
@@ -52,19 +66,40 @@ pub fn generate() -> Vec<u8> {
         let a1 = TAU * (i + 1) as f32 / 8.0;
         let p = |a: f32, x: f32| [x, r * a.cos(), r * a.sin()];
         let mid = 0.5 * (a0 + a1);
-        tyre_mesh.add_quad([p(a0, -w), p(a1, -w), p(a1, w), p(a0, w)], [0.0, mid.cos(), mid.sin()], 0);
-        tyre_mesh.add_quad([p(a0, w), p(a1, w), [w, 0.0, 0.0], [w, 0.0, 0.0]], [1.0, 0.0, 0.0], 0);
-        tyre_mesh.add_quad([p(a1, -w), p(a0, -w), [-w, 0.0, 0.0], [-w, 0.0, 0.0]], [-1.0, 0.0, 0.0], 0);
+        tyre_mesh.add_quad(
+            [p(a0, -w), p(a1, -w), p(a1, w), p(a0, w)],
+            [0.0, mid.cos(), mid.sin()],
+            0,
+        );
+        tyre_mesh.add_quad(
+            [p(a0, w), p(a1, w), [w, 0.0, 0.0], [w, 0.0, 0.0]],
+            [1.0, 0.0, 0.0],
+            0,
+        );
+        tyre_mesh.add_quad(
+            [p(a1, -w), p(a0, -w), [-w, 0.0, 0.0], [-w, 0.0, 0.0]],
+            [-1.0, 0.0, 0.0],
+            0,
+        );
     }
     let mut hub_mesh = MeshData::default();
     hub_mesh.add_box([-w - 0.01, -0.16, -0.05], [w + 0.01, 0.16, 0.05], 0);
     hub_mesh.add_box([-w - 0.01, -0.05, -0.16], [w + 0.01, 0.05, 0.16], 0);
-    let wheel_prims = vec![tyre_mesh.primitive(&mut b, tyre, false), hub_mesh.primitive(&mut b, hub, false)];
-    b.meshes.push(json!({ "name": "Wheel", "primitives": wheel_prims }));
+    let wheel_prims = vec![
+        tyre_mesh.primitive(&mut b, tyre, false),
+        hub_mesh.primitive(&mut b, hub, false),
+    ];
+    b.meshes
+        .push(json!({ "name": "Wheel", "primitives": wheel_prims }));
 
     let body_node = b.node(json!({ "name": "Body", "mesh": 0 }));
     let mut wheels = Vec::new();
-    for (name, x, z) in [("Wheel.FL", 0.8, 1.35), ("Wheel.FR", -0.8, 1.35), ("Wheel.RL", 0.8, -1.35), ("Wheel.RR", -0.8, -1.35)] {
+    for (name, x, z) in [
+        ("Wheel.FL", 0.8, 1.35),
+        ("Wheel.FR", -0.8, 1.35),
+        ("Wheel.RL", 0.8, -1.35),
+        ("Wheel.RR", -0.8, -1.35),
+    ] {
         wheels.push(b.node(json!({ "name": name, "mesh": 1, "translation": [x, r, z] })));
     }
     let mut children = vec![body_node];
@@ -74,10 +109,17 @@ pub fn generate() -> Vec<u8> {
     // Wheel spin: a full turn per cycle, keyed every quarter turn.
     let times: Vec<f32> = (0..=8).map(|i| CYCLE_SECONDS * i as f32 / 8.0).collect();
     let t_acc = b.floats(&times, "SCALAR", 1, false, true);
-    let rot: Vec<f32> = times.iter().flat_map(|&t| quat_x(TAU * t / CYCLE_SECONDS)).collect();
+    let rot: Vec<f32> = times
+        .iter()
+        .flat_map(|&t| quat_x(TAU * t / CYCLE_SECONDS))
+        .collect();
     let r_acc = b.floats(&rot, "VEC4", 4, false, false);
     let samplers = vec![json!({ "input": t_acc, "output": r_acc, "interpolation": "LINEAR" })];
-    let channels: Vec<_> = wheels.iter().map(|&n| json!({ "sampler": 0, "target": { "node": n, "path": "rotation" } })).collect();
-    b.animations.push(json!({ "name": "Drive", "channels": channels, "samplers": samplers }));
+    let channels: Vec<_> = wheels
+        .iter()
+        .map(|&n| json!({ "sampler": 0, "target": { "node": n, "path": "rotation" } }))
+        .collect();
+    b.animations
+        .push(json!({ "name": "Drive", "channels": channels, "samplers": samplers }));
     b.finish(&[root], "streetlife car generator")
 }

@@ -37,7 +37,14 @@ impl GlbBuilder {
     }
 
     /// A float accessor of `kind` ("SCALAR", "VEC3", "VEC4", "MAT4", ...) with `n` components each.
-    pub fn floats(&mut self, data: &[f32], kind: &str, n: usize, vertex: bool, with_bounds: bool) -> usize {
+    pub fn floats(
+        &mut self,
+        data: &[f32],
+        kind: &str,
+        n: usize,
+        vertex: bool,
+        with_bounds: bool,
+    ) -> usize {
         let view = self.push_view(bytemuck::cast_slice(data), vertex.then_some(ARRAY_BUFFER));
         let mut acc = json!({ "bufferView": view, "componentType": FLOAT, "count": data.len() / n, "type": kind });
         if with_bounds {
@@ -140,12 +147,60 @@ impl MeshData {
     /// An axis-aligned box from `min` to `max`, all of it bound to `joint`.
     pub fn add_box(&mut self, min: [f32; 3], max: [f32; 3], joint: u16) {
         let faces: [([f32; 3], [[f32; 3]; 4]); 6] = [
-            ([1.0, 0.0, 0.0], [[max[0], min[1], max[2]], [max[0], min[1], min[2]], [max[0], max[1], min[2]], [max[0], max[1], max[2]]]),
-            ([-1.0, 0.0, 0.0], [[min[0], min[1], min[2]], [min[0], min[1], max[2]], [min[0], max[1], max[2]], [min[0], max[1], min[2]]]),
-            ([0.0, 1.0, 0.0], [[min[0], max[1], max[2]], [max[0], max[1], max[2]], [max[0], max[1], min[2]], [min[0], max[1], min[2]]]),
-            ([0.0, -1.0, 0.0], [[min[0], min[1], min[2]], [max[0], min[1], min[2]], [max[0], min[1], max[2]], [min[0], min[1], max[2]]]),
-            ([0.0, 0.0, 1.0], [[min[0], min[1], max[2]], [max[0], min[1], max[2]], [max[0], max[1], max[2]], [min[0], max[1], max[2]]]),
-            ([0.0, 0.0, -1.0], [[max[0], min[1], min[2]], [min[0], min[1], min[2]], [min[0], max[1], min[2]], [max[0], max[1], min[2]]]),
+            (
+                [1.0, 0.0, 0.0],
+                [
+                    [max[0], min[1], max[2]],
+                    [max[0], min[1], min[2]],
+                    [max[0], max[1], min[2]],
+                    [max[0], max[1], max[2]],
+                ],
+            ),
+            (
+                [-1.0, 0.0, 0.0],
+                [
+                    [min[0], min[1], min[2]],
+                    [min[0], min[1], max[2]],
+                    [min[0], max[1], max[2]],
+                    [min[0], max[1], min[2]],
+                ],
+            ),
+            (
+                [0.0, 1.0, 0.0],
+                [
+                    [min[0], max[1], max[2]],
+                    [max[0], max[1], max[2]],
+                    [max[0], max[1], min[2]],
+                    [min[0], max[1], min[2]],
+                ],
+            ),
+            (
+                [0.0, -1.0, 0.0],
+                [
+                    [min[0], min[1], min[2]],
+                    [max[0], min[1], min[2]],
+                    [max[0], min[1], max[2]],
+                    [min[0], min[1], max[2]],
+                ],
+            ),
+            (
+                [0.0, 0.0, 1.0],
+                [
+                    [min[0], min[1], max[2]],
+                    [max[0], min[1], max[2]],
+                    [max[0], max[1], max[2]],
+                    [min[0], max[1], max[2]],
+                ],
+            ),
+            (
+                [0.0, 0.0, -1.0],
+                [
+                    [max[0], min[1], min[2]],
+                    [min[0], min[1], min[2]],
+                    [min[0], max[1], min[2]],
+                    [max[0], max[1], min[2]],
+                ],
+            ),
         ];
         for (n, quad) in faces {
             self.add_quad(quad, n, joint);
@@ -160,7 +215,8 @@ impl MeshData {
             self.normals.extend_from_slice(&n);
             self.joints.extend_from_slice(&[joint, 0, 0, 0]);
         }
-        self.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        self.indices
+            .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
     }
 
     pub fn is_empty(&self) -> bool {
@@ -175,7 +231,9 @@ impl MeshData {
         let mut attributes = json!({ "POSITION": pos, "NORMAL": nrm });
         if skinned {
             let j = b.joints(&self.joints);
-            let weights: Vec<f32> = (0..self.positions.len() / 3).flat_map(|_| [1.0, 0.0, 0.0, 0.0]).collect();
+            let weights: Vec<f32> = (0..self.positions.len() / 3)
+                .flat_map(|_| [1.0, 0.0, 0.0, 0.0])
+                .collect();
             let w = b.floats(&weights, "VEC4", 4, true, false);
             attributes["JOINTS_0"] = json!(j);
             attributes["WEIGHTS_0"] = json!(w);

@@ -17,11 +17,18 @@ pub const CYCLE_DISTANCE_PER_HEIGHT: f32 = 0.83;
 
 /// The built-in pedestrian, inspected.
 pub fn builtin_pedestrian() -> AgentAsset {
-    AgentAsset::from_bytes("pedestrian.glb", pedestrian_model::generate(), None, AgentKind::Pedestrian, None)
-        .expect("the generated pedestrian is valid")
+    AgentAsset::from_bytes(
+        "pedestrian.glb",
+        pedestrian_model::generate(),
+        None,
+        AgentKind::Pedestrian,
+        None,
+    )
+    .expect("the generated pedestrian is valid")
 }
 
 /// The built-in car, inspected.
 pub fn builtin_car() -> AgentAsset {
-    AgentAsset::from_bytes("car.glb", car_model::generate(), None, AgentKind::Car, None).expect("the generated car is valid")
+    AgentAsset::from_bytes("car.glb", car_model::generate(), None, AgentKind::Car, None)
+        .expect("the generated car is valid")
 }

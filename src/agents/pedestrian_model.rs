@@ -23,18 +23,66 @@ struct Joint {
 }
 
 const JOINTS: [Joint; 12] = [
-    Joint { name: "Hips", parent: None, at: [0.0, 0.95, 0.0] },
-    Joint { name: "Spine", parent: Some(0), at: [0.0, 1.02, 0.0] },
-    Joint { name: "Head", parent: Some(1), at: [0.0, 1.52, 0.0] },
-    Joint { name: "UpperArm.L", parent: Some(1), at: [0.24, 1.46, 0.0] },
-    Joint { name: "LowerArm.L", parent: Some(3), at: [0.24, 1.17, 0.0] },
-    Joint { name: "UpperArm.R", parent: Some(1), at: [-0.24, 1.46, 0.0] },
-    Joint { name: "LowerArm.R", parent: Some(5), at: [-0.24, 1.17, 0.0] },
-    Joint { name: "UpperLeg.L", parent: Some(0), at: [0.095, 0.9, 0.0] },
-    Joint { name: "LowerLeg.L", parent: Some(7), at: [0.095, 0.48, 0.0] },
-    Joint { name: "UpperLeg.R", parent: Some(0), at: [-0.095, 0.9, 0.0] },
-    Joint { name: "LowerLeg.R", parent: Some(9), at: [-0.095, 0.48, 0.0] },
-    Joint { name: "Neck", parent: Some(1), at: [0.0, 1.47, 0.0] },
+    Joint {
+        name: "Hips",
+        parent: None,
+        at: [0.0, 0.95, 0.0],
+    },
+    Joint {
+        name: "Spine",
+        parent: Some(0),
+        at: [0.0, 1.02, 0.0],
+    },
+    Joint {
+        name: "Head",
+        parent: Some(1),
+        at: [0.0, 1.52, 0.0],
+    },
+    Joint {
+        name: "UpperArm.L",
+        parent: Some(1),
+        at: [0.24, 1.46, 0.0],
+    },
+    Joint {
+        name: "LowerArm.L",
+        parent: Some(3),
+        at: [0.24, 1.17, 0.0],
+    },
+    Joint {
+        name: "UpperArm.R",
+        parent: Some(1),
+        at: [-0.24, 1.46, 0.0],
+    },
+    Joint {
+        name: "LowerArm.R",
+        parent: Some(5),
+        at: [-0.24, 1.17, 0.0],
+    },
+    Joint {
+        name: "UpperLeg.L",
+        parent: Some(0),
+        at: [0.095, 0.9, 0.0],
+    },
+    Joint {
+        name: "LowerLeg.L",
+        parent: Some(7),
+        at: [0.095, 0.48, 0.0],
+    },
+    Joint {
+        name: "UpperLeg.R",
+        parent: Some(0),
+        at: [-0.095, 0.9, 0.0],
+    },
+    Joint {
+        name: "LowerLeg.R",
+        parent: Some(9),
+        at: [-0.095, 0.48, 0.0],
+    },
+    Joint {
+        name: "Neck",
+        parent: Some(1),
+        at: [0.0, 1.47, 0.0],
+    },
 ];
 
 /// Generate the pedestrian GLB.
@@ -46,9 +94,17 @@ pub fn generate() -> Vec<u8> {
     let shoes = b.material("shoes", [0.05, 0.05, 0.05], 0.5, 0.0);
     let hair = b.material("hair", [0.08, 0.06, 0.04], 0.9, 0.0);
 
-    let mut parts: Vec<(usize, MeshData)> = [shirt, pants, skin, shoes, hair].iter().map(|&m| (m, MeshData::default())).collect();
+    let mut parts: Vec<(usize, MeshData)> = [shirt, pants, skin, shoes, hair]
+        .iter()
+        .map(|&m| (m, MeshData::default()))
+        .collect();
     let mut add = |mat: usize, min: [f32; 3], max: [f32; 3], joint: u16| {
-        parts.iter_mut().find(|(m, _)| *m == mat).expect("material").1.add_box(min, max, joint);
+        parts
+            .iter_mut()
+            .find(|(m, _)| *m == mat)
+            .expect("material")
+            .1
+            .add_box(min, max, joint);
     };
     // Torso, pelvis, neck, head (with hair and a nose so the facing reads).
     add(shirt, [-0.19, 1.0, -0.11], [0.19, 1.5, 0.11], 1);
@@ -61,23 +117,48 @@ pub fn generate() -> Vec<u8> {
     for (side, ua, la) in [(1.0f32, 3u16, 4u16), (-1.0, 5, 6)] {
         let (x0, x1) = order(side * 0.195, side * 0.285);
         add(shirt, [x0, 1.16, -0.05], [x1, 1.49, 0.05], ua);
-        add(skin, [x0 + 0.005, 0.88, -0.045], [x1 - 0.005, 1.17, 0.045], la);
+        add(
+            skin,
+            [x0 + 0.005, 0.88, -0.045],
+            [x1 - 0.005, 1.17, 0.045],
+            la,
+        );
     }
     for (side, ul, ll) in [(1.0f32, 7u16, 8u16), (-1.0, 9, 10)] {
         let (x0, x1) = order(side * 0.025, side * 0.165);
         add(pants, [x0, 0.47, -0.075], [x1, 0.91, 0.075], ul);
-        add(pants, [x0 + 0.01, 0.07, -0.065], [x1 - 0.01, 0.48, 0.065], ll);
-        add(shoes, [x0 + 0.005, 0.0, -0.07], [x1 - 0.005, 0.08, 0.17], ll);
+        add(
+            pants,
+            [x0 + 0.01, 0.07, -0.065],
+            [x1 - 0.01, 0.48, 0.065],
+            ll,
+        );
+        add(
+            shoes,
+            [x0 + 0.005, 0.0, -0.07],
+            [x1 - 0.005, 0.08, 0.17],
+            ll,
+        );
     }
 
-    let primitives: Vec<_> = parts.iter().filter(|(_, d)| !d.is_empty()).map(|(m, d)| d.primitive(&mut b, *m, true)).collect();
-    b.meshes.push(json!({ "name": "Pedestrian", "primitives": primitives }));
+    let primitives: Vec<_> = parts
+        .iter()
+        .filter(|(_, d)| !d.is_empty())
+        .map(|(m, d)| d.primitive(&mut b, *m, true))
+        .collect();
+    b.meshes
+        .push(json!({ "name": "Pedestrian", "primitives": primitives }));
 
     // Joint nodes with rest translations relative to their parents.
     let first_joint = b.nodes.len();
     for (i, j) in JOINTS.iter().enumerate() {
         let p = j.parent.map_or([0.0; 3], |p| JOINTS[p].at);
-        let children: Vec<usize> = JOINTS.iter().enumerate().filter(|(_, c)| c.parent == Some(i)).map(|(ci, _)| first_joint + ci).collect();
+        let children: Vec<usize> = JOINTS
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.parent == Some(i))
+            .map(|(ci, _)| first_joint + ci)
+            .collect();
         let mut node = json!({ "name": j.name, "translation": [j.at[0] - p[0], j.at[1] - p[1], j.at[2] - p[2]] });
         if !children.is_empty() {
             node["children"] = json!(children);
@@ -86,7 +167,12 @@ pub fn generate() -> Vec<u8> {
     }
     let ibm: Vec<f32> = JOINTS
         .iter()
-        .flat_map(|j| [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -j.at[0], -j.at[1], -j.at[2], 1.0])
+        .flat_map(|j| {
+            [
+                1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -j.at[0], -j.at[1],
+                -j.at[2], 1.0,
+            ]
+        })
         .collect();
     let ibm_acc = b.floats(&ibm, "MAT4", 16, false, false);
     let joints: Vec<usize> = (0..JOINTS.len()).map(|i| first_joint + i).collect();
@@ -106,7 +192,9 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 /// hips bob twice per cycle.
 fn walk_animation(b: &mut GlbBuilder, first_joint: usize) {
     const SAMPLES: usize = 17;
-    let times: Vec<f32> = (0..SAMPLES).map(|i| CYCLE_SECONDS * i as f32 / (SAMPLES - 1) as f32).collect();
+    let times: Vec<f32> = (0..SAMPLES)
+        .map(|i| CYCLE_SECONDS * i as f32 / (SAMPLES - 1) as f32)
+        .collect();
     let phase = |t: f32| TAU * t / CYCLE_SECONDS;
     let time_acc = b.floats(&times, "SCALAR", 1, false, true);
     let mut channels = Vec::new();
@@ -122,16 +210,30 @@ fn walk_animation(b: &mut GlbBuilder, first_joint: usize) {
     // Positive X rotation swings a limb backward (its far end toward -Z).
     rotation_track(b, 7, &|t| -hip * phase(t).sin());
     rotation_track(b, 9, &|t| hip * phase(t).sin());
-    rotation_track(b, 8, &|t| (5.0 + 45.0 * phase(t).cos().max(0.0)).to_radians());
-    rotation_track(b, 10, &|t| (5.0 + 45.0 * (-phase(t).cos()).max(0.0)).to_radians());
+    rotation_track(b, 8, &|t| {
+        (5.0 + 45.0 * phase(t).cos().max(0.0)).to_radians()
+    });
+    rotation_track(b, 10, &|t| {
+        (5.0 + 45.0 * (-phase(t).cos()).max(0.0)).to_radians()
+    });
     rotation_track(b, 3, &|t| arm * phase(t).sin());
     rotation_track(b, 5, &|t| -arm * phase(t).sin());
     rotation_track(b, 4, &|t| (-12.0 - 8.0 * phase(t).sin()).to_radians());
     rotation_track(b, 6, &|t| (-12.0 + 8.0 * phase(t).sin()).to_radians());
     // Hip bob: lowest when both feet are down (twice per cycle).
-    let bob: Vec<f32> = times.iter().flat_map(|&t| [0.0, 0.95 + 0.018 * (2.0 * phase(t)).cos().abs() - 0.009, 0.0]).collect();
+    let bob: Vec<f32> = times
+        .iter()
+        .flat_map(|&t| {
+            [
+                0.0,
+                0.95 + 0.018 * (2.0 * phase(t)).cos().abs() - 0.009,
+                0.0,
+            ]
+        })
+        .collect();
     let bob_acc = b.floats(&bob, "VEC3", 3, false, false);
     samplers.push(json!({ "input": time_acc, "output": bob_acc, "interpolation": "LINEAR" }));
     channels.push(json!({ "sampler": samplers.len() - 1, "target": { "node": first_joint, "path": "translation" } }));
-    b.animations.push(json!({ "name": "Walk", "channels": channels, "samplers": samplers }));
+    b.animations
+        .push(json!({ "name": "Walk", "channels": channels, "samplers": samplers }));
 }

@@ -68,18 +68,30 @@ impl HeadlessApp {
         let mut app = App::new();
         app.add_plugins(
             DefaultPlugins
-                .set(WindowPlugin { primary_window: None, exit_condition: ExitCondition::DontExit, ..default() })
-                .set(RenderPlugin { synchronous_pipeline_compilation: true, ..default() })
+                .set(WindowPlugin {
+                    primary_window: None,
+                    exit_condition: ExitCondition::DontExit,
+                    ..default()
+                })
+                .set(RenderPlugin {
+                    synchronous_pipeline_compilation: true,
+                    ..default()
+                })
                 .disable::<WinitPlugin>()
                 .disable::<LogPlugin>(),
         );
         let mut image = Image::new_uninit(
-            Extent3d { width: cfg.size.x, height: cfg.size.y, depth_or_array_layers: 1 },
+            Extent3d {
+                width: cfg.size.x,
+                height: cfg.size.y,
+                depth_or_array_layers: 1,
+            },
             TextureDimension::D2,
             TextureFormat::Rgba8UnormSrgb,
             RenderAssetUsages::RENDER_WORLD,
         );
-        image.texture_descriptor.usage |= TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC;
+        image.texture_descriptor.usage |=
+            TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC;
         let target = app.world_mut().resource_mut::<Assets<Image>>().add(image);
         let (tx, rx) = crossbeam_channel::bounded(frame_buffer.max(1));
         app.insert_resource(Time::<Fixed>::from_duration(step))
@@ -94,7 +106,14 @@ impl HeadlessApp {
             .add_observer(forward_frame);
         app.finish();
         app.cleanup();
-        Self { app, target, frames: rx, substeps, next_frame: 0, warm: false }
+        Self {
+            app,
+            target,
+            frames: rx,
+            substeps,
+            next_frame: 0,
+            warm: false,
+        }
     }
 
     /// Update with time standing still until the models are loaded and on their agents.
@@ -102,7 +121,9 @@ impl HeadlessApp {
         for i in 0..600 {
             self.app.update();
             if let Some(exit) = self.app.should_exit() {
-                anyhow::bail!("the renderer stopped during start-up ({exit:?}): is a Vulkan driver installed (mesa-vulkan-drivers)?");
+                anyhow::bail!(
+                    "the renderer stopped during start-up ({exit:?}): is a Vulkan driver installed (mesa-vulkan-drivers)?"
+                );
             }
             if i > 2 && self.models_ready()? {
                 // Two more updates so spawned scenes are extracted and drawn once.
@@ -117,18 +138,26 @@ impl HeadlessApp {
 
     fn models_ready(&mut self) -> anyhow::Result<bool> {
         let world = self.app.world_mut();
-        let Some(models) = world.get_resource::<AgentModels>().cloned() else { return Ok(false) };
+        let Some(models) = world.get_resource::<AgentModels>().cloned() else {
+            return Ok(false);
+        };
         let server = world.resource::<AssetServer>();
         for m in [&models.pedestrian, &models.car] {
             if let bevy::asset::LoadState::Failed(e) = server.load_state(&m.scene) {
                 anyhow::bail!("{}: Bevy cannot load this model: {e}", m.asset.name);
             }
         }
-        let loaded = [&models.pedestrian, &models.car].iter().all(|m| server.is_loaded_with_dependencies(&m.scene));
+        let loaded = [&models.pedestrian, &models.car]
+            .iter()
+            .all(|m| server.is_loaded_with_dependencies(&m.scene));
         let mut q = world.query::<(&Animator, Has<crate::simulate::Pedestrian>)>();
         // Every agent whose model has a clip is playing it.
         let all_playing = q.iter(world).all(|(a, is_ped)| {
-            let has_clip = if is_ped { models.pedestrian.graph.is_some() } else { models.car.graph.is_some() };
+            let has_clip = if is_ped {
+                models.pedestrian.graph.is_some()
+            } else {
+                models.car.graph.is_some()
+            };
             a.player.is_some() || !has_clip
         });
         Ok(loaded && all_playing)
@@ -139,9 +168,16 @@ impl HeadlessApp {
         if !self.warm {
             self.warm_up()?;
         }
-        let strategy = if self.next_frame == 0 { TimeUpdateStrategy::ManualDuration(Duration::ZERO) } else { TimeUpdateStrategy::FixedTimesteps(self.substeps) };
+        let strategy = if self.next_frame == 0 {
+            TimeUpdateStrategy::ManualDuration(Duration::ZERO)
+        } else {
+            TimeUpdateStrategy::FixedTimesteps(self.substeps)
+        };
         self.app.insert_resource(strategy);
-        self.app.world_mut().spawn((Screenshot::image(self.target.clone()), FrameIndex(self.next_frame)));
+        self.app.world_mut().spawn((
+            Screenshot::image(self.target.clone()),
+            FrameIndex(self.next_frame),
+        ));
         self.app.update();
         self.next_frame += 1;
         Ok(())
@@ -149,7 +185,8 @@ impl HeadlessApp {
 
     /// Update with time standing still so pending captures arrive.
     pub fn flush(&mut self) {
-        self.app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO));
+        self.app
+            .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO));
         for _ in 0..4 {
             self.app.update();
         }
@@ -178,7 +215,11 @@ impl HeadlessApp {
             out.extend(self.frames.try_iter());
         }
         out.sort_by_key(|f| f.index);
-        anyhow::ensure!(out.len() as u64 == n, "only {} of {n} frames came back from the GPU", out.len());
+        anyhow::ensure!(
+            out.len() as u64 == n,
+            "only {} of {n} frames came back from the GPU",
+            out.len()
+        );
         Ok(out)
     }
 
@@ -188,13 +229,23 @@ impl HeadlessApp {
     }
 }
 
-fn forward_frame(captured: On<ScreenshotCaptured>, index: Query<&FrameIndex>, sink: Res<FrameSink>, mut commands: Commands) {
-    let Ok(&FrameIndex(i)) = index.get(captured.entity) else { return };
+fn forward_frame(
+    captured: On<ScreenshotCaptured>,
+    index: Query<&FrameIndex>,
+    sink: Res<FrameSink>,
+    mut commands: Commands,
+) {
+    let Ok(&FrameIndex(i)) = index.get(captured.entity) else {
+        return;
+    };
     let img = captured.image.clone();
     match img.try_into_dynamic() {
         Ok(d) => {
             // A closed receiver means the consumer gave up; nothing to do then.
-            let _ = sink.0.send(Frame { index: i, image: d.to_rgba8() });
+            let _ = sink.0.send(Frame {
+                index: i,
+                image: d.to_rgba8(),
+            });
         }
         Err(e) => tracing::error!("frame {i}: cannot read the captured image: {e}"),
     }

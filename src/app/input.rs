@@ -9,7 +9,10 @@ use crate::reconstruct::{self, ReconstructOptions};
 use crate::scene::{Scene, io};
 
 /// Load a scene folder, reconstruct a photo, or render the built-in demo when `input` is None.
-pub fn resolve(input: Option<&Path>, reconstruct_opts: &ReconstructOptions) -> anyhow::Result<Scene> {
+pub fn resolve(
+    input: Option<&Path>,
+    reconstruct_opts: &ReconstructOptions,
+) -> anyhow::Result<Scene> {
     match input {
         None => {
             tracing::info!("no input: rendering the built-in demo street");
@@ -18,7 +21,8 @@ pub fn resolve(input: Option<&Path>, reconstruct_opts: &ReconstructOptions) -> a
         Some(p) if p.is_dir() => Ok(io::load(p)?),
         Some(p) if p.exists() => {
             tracing::info!("reconstructing {}", p.display());
-            reconstruct::reconstruct(p, reconstruct_opts).with_context(|| format!("cannot reconstruct {}", p.display()))
+            reconstruct::reconstruct(p, reconstruct_opts)
+                .with_context(|| format!("cannot reconstruct {}", p.display()))
         }
         Some(p) => anyhow::bail!("{}: no such scene folder or photo", p.display()),
     }

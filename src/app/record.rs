@@ -47,7 +47,11 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
     let staging = prepare_output(&opts.out, opts.force)?;
     let (w, h) = (cfg.size.x, cfg.size.y);
     let fps = cfg.fps;
-    let mut ffmpeg = if opts.mp4 { start_ffmpeg(staging.path(), w, h, fps) } else { None };
+    let mut ffmpeg = if opts.mp4 {
+        start_ffmpeg(staging.path(), w, h, fps)
+    } else {
+        None
+    };
 
     let mut app = HeadlessApp::new(cfg, FRAMES_IN_FLIGHT);
     let frames = app.frames().clone();
@@ -68,8 +72,18 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
         Ok(next)
     });
 
-    let bar = if opts.progress { ProgressBar::new(n_frames) } else { ProgressBar::hidden() };
-    bar.set_style(ProgressStyle::with_template("{spinner} recording [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta}").expect("template").progress_chars("=> "));
+    let bar = if opts.progress {
+        ProgressBar::new(n_frames)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} recording [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta}",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
     let render = (|| -> anyhow::Result<()> {
         app.warm_up()?;
         for _ in 0..n_frames {
@@ -89,7 +103,9 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
     })();
     bar.finish_and_clear();
     app.exit();
-    let written = writer.join().map_err(|_| anyhow::anyhow!("the frame writer panicked"))??;
+    let written = writer
+        .join()
+        .map_err(|_| anyhow::anyhow!("the frame writer panicked"))??;
     render?;
     if written != n_frames {
         bail!("only {written} of {n_frames} frames were written");
@@ -100,22 +116,39 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
     };
     let staged = staging.keep();
     if opts.out.exists() {
-        std::fs::remove_dir_all(&opts.out).with_context(|| format!("cannot replace {}", opts.out.display()))?;
+        std::fs::remove_dir_all(&opts.out)
+            .with_context(|| format!("cannot replace {}", opts.out.display()))?;
     }
-    std::fs::rename(&staged, &opts.out).with_context(|| format!("cannot move the recording to {}", opts.out.display()))?;
-    Ok(RecordReport { frames: written, mp4: mp4.map(|_| opts.out.join("video.mp4")), seconds_wall: started.elapsed().as_secs_f64() })
+    std::fs::rename(&staged, &opts.out)
+        .with_context(|| format!("cannot move the recording to {}", opts.out.display()))?;
+    Ok(RecordReport {
+        frames: written,
+        mp4: mp4.map(|_| opts.out.join("video.mp4")),
+        seconds_wall: started.elapsed().as_secs_f64(),
+    })
 }
 
 /// Check the output folder and make the staging folder beside it.
 fn prepare_output(out: &Path, force: bool) -> anyhow::Result<tempfile::TempDir> {
     if out.exists() && !force {
-        bail!("{} exists already: choose another output folder or pass --force to replace it", out.display());
+        bail!(
+            "{} exists already: choose another output folder or pass --force to replace it",
+            out.display()
+        );
     }
     if out.exists() && !out.is_dir() {
         bail!("{} exists and is not a folder", out.display());
     }
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}: check the path and permissions", parent.display()))?;
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).with_context(|| {
+        format!(
+            "cannot create {}: check the path and permissions",
+            parent.display()
+        )
+    })?;
     tempfile::Builder::new()
         .prefix(".streetlife-record-")
         .tempdir_in(parent)
@@ -126,10 +159,15 @@ pub fn frame_name(index: u64) -> String {
     format!("frame_{index:06}.png")
 }
 
-fn write_frame(dir: &Path, f: &Frame, ffmpeg: Option<&mut std::process::ChildStdin>) -> anyhow::Result<()> {
+fn write_frame(
+    dir: &Path,
+    f: &Frame,
+    ffmpeg: Option<&mut std::process::ChildStdin>,
+) -> anyhow::Result<()> {
     let rgb = image::DynamicImage::ImageRgba8(f.image.clone()).to_rgb8();
     let path = dir.join(frame_name(f.index));
-    rgb.save(&path).with_context(|| format!("cannot write {}", path.display()))?;
+    rgb.save(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
     if let Some(stdin) = ffmpeg {
         // A broken pipe means ffmpeg failed; its status is reported when it is reaped.
         let _ = stdin.write_all(rgb.as_raw());
@@ -141,9 +179,29 @@ fn start_ffmpeg(dir: &Path, w: u32, h: u32, fps: u32) -> Option<Child> {
     // yuv420p needs even sizes: crop a pixel off odd ones.
     let (ew, eh) = (w & !1, h & !1);
     let spawned = Command::new("ffmpeg")
-        .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24"])
+        .args([
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+        ])
         .args(["-s", &format!("{w}x{h}"), "-r", &fps.to_string(), "-i", "-"])
-        .args(["-vf", &format!("crop={ew}:{eh}:0:0"), "-c:v", "libx264", "-preset", "veryfast", "-crf", "18", "-pix_fmt", "yuv420p"])
+        .args([
+            "-vf",
+            &format!("crop={ew}:{eh}:0:0"),
+            "-c:v",
+            "libx264",
+            "-preset",
+            "veryfast",
+            "-crf",
+            "18",
+            "-pix_fmt",
+            "yuv420p",
+        ])
         .arg(dir.join("video.mp4"))
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
@@ -152,7 +210,9 @@ fn start_ffmpeg(dir: &Path, w: u32, h: u32, fps: u32) -> Option<Child> {
     match spawned {
         Ok(c) => Some(c),
         Err(_) => {
-            tracing::warn!("ffmpeg is not on PATH: writing PNG frames only (install ffmpeg for video.mp4)");
+            tracing::warn!(
+                "ffmpeg is not on PATH: writing PNG frames only (install ffmpeg for video.mp4)"
+            );
             None
         }
     }
@@ -162,7 +222,11 @@ fn finish_ffmpeg(child: Child, dir: &Path) -> anyhow::Result<Option<PathBuf>> {
     let out = child.wait_with_output().context("ffmpeg did not finish")?;
     if !out.status.success() {
         let _ = std::fs::remove_file(dir.join("video.mp4"));
-        tracing::warn!("ffmpeg failed ({}): {}; the PNG frames are complete", out.status, String::from_utf8_lossy(&out.stderr).trim());
+        tracing::warn!(
+            "ffmpeg failed ({}): {}; the PNG frames are complete",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
         return Ok(None);
     }
     Ok(Some(dir.join("video.mp4")))

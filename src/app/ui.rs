@@ -19,7 +19,13 @@ pub struct ViewState {
 
 impl Default for ViewState {
     fn default() -> Self {
-        Self { shadows: true, occlusion: true, bev: false, speed: 1.0, bev_texture: None }
+        Self {
+            shadows: true,
+            occlusion: true,
+            bev: false,
+            speed: 1.0,
+            bev_texture: None,
+        }
     }
 }
 
@@ -32,49 +38,88 @@ pub fn panel(
     agents: Query<(&Motion, Has<Pedestrian>, Has<Car>)>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    egui::Window::new("streetlife").default_pos([10.0, 10.0]).resizable(false).show(ctx, |ui| {
-        ui.horizontal(|ui| {
-            let label = if time.is_paused() { "Play" } else { "Pause" };
-            if ui.button(label).clicked() {
-                if time.is_paused() { time.unpause() } else { time.pause() }
+    egui::Window::new("streetlife")
+        .default_pos([10.0, 10.0])
+        .resizable(false)
+        .show(ctx, |ui| {
+            ui.horizontal(|ui| {
+                let label = if time.is_paused() { "Play" } else { "Pause" };
+                if ui.button(label).clicked() {
+                    if time.is_paused() {
+                        time.unpause()
+                    } else {
+                        time.pause()
+                    }
+                }
+                ui.label(format!("t = {:.1} s", time.elapsed_secs()));
+            });
+            if ui
+                .add(
+                    egui::Slider::new(&mut state.speed, 0.1..=4.0)
+                        .text("speed")
+                        .logarithmic(true),
+                )
+                .changed()
+            {
+                time.set_relative_speed(state.speed);
             }
-            ui.label(format!("t = {:.1} s", time.elapsed_secs()));
+            ui.add(egui::Slider::new(&mut settings.pedestrians, 0..=200).text("pedestrians"));
+            ui.add(egui::Slider::new(&mut settings.cars, 0..=40).text("cars"));
+            if ground.lanes.is_empty() {
+                ui.label("no lanes: pedestrian-only scene");
+            }
+            ui.checkbox(&mut state.shadows, "agent shadows");
+            ui.checkbox(&mut state.occlusion, "occlusion by the photo");
+            ui.checkbox(&mut state.bev, "bird's-eye view");
+            let (np, nc) = agents.iter().fold((0, 0), |(p, c), (_, ip, ic)| {
+                (p + ip as usize, c + ic as usize)
+            });
+            ui.label(format!("{np} pedestrians, {nc} cars"));
         });
-        if ui.add(egui::Slider::new(&mut state.speed, 0.1..=4.0).text("speed").logarithmic(true)).changed() {
-            time.set_relative_speed(state.speed);
-        }
-        ui.add(egui::Slider::new(&mut settings.pedestrians, 0..=200).text("pedestrians"));
-        ui.add(egui::Slider::new(&mut settings.cars, 0..=40).text("cars"));
-        if ground.lanes.is_empty() {
-            ui.label("no lanes: pedestrian-only scene");
-        }
-        ui.checkbox(&mut state.shadows, "agent shadows");
-        ui.checkbox(&mut state.occlusion, "occlusion by the photo");
-        ui.checkbox(&mut state.bev, "bird's-eye view");
-        let (np, nc) = agents.iter().fold((0, 0), |(p, c), (_, ip, ic)| (p + ip as usize, c + ic as usize));
-        ui.label(format!("{np} pedestrians, {nc} cars"));
-    });
     if state.bev {
-        let tex = state.bev_texture.get_or_insert_with(|| ctx.load_texture("bev", bev_image(&ground), egui::TextureOptions::NEAREST)).clone();
-        egui::Window::new("bird's-eye view").default_pos([10.0, 260.0]).show(ctx, |ui| {
-            let size = egui::vec2(ground.bev.size.x as f32, ground.bev.size.y as f32);
-            let scale = (320.0 / size.x).min(320.0 / size.y);
-            let (rect, _) = ui.allocate_exact_size(size * scale, egui::Sense::hover());
-            ui.painter().image(tex.id(), rect, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), egui::Color32::WHITE);
-            let g = &ground.bev;
-            let to_screen = |p: Vec2| {
-                let q = (p - g.origin) / g.cell;
-                rect.min + egui::vec2(q.x, q.y) * scale
-            };
-            for lane in &ground.lanes {
-                let pts: Vec<_> = lane.points.iter().map(|&p| to_screen(p)).collect();
-                ui.painter().add(egui::Shape::line(pts, egui::Stroke::new(1.5, egui::Color32::YELLOW)));
-            }
-            for (m, is_ped, _) in &agents {
-                let colour = if is_ped { egui::Color32::from_rgb(80, 200, 255) } else { egui::Color32::from_rgb(255, 80, 60) };
-                ui.painter().circle_filled(to_screen(m.position), if is_ped { 2.0 } else { 4.0 }, colour);
-            }
-        });
+        let tex = state
+            .bev_texture
+            .get_or_insert_with(|| {
+                ctx.load_texture("bev", bev_image(&ground), egui::TextureOptions::NEAREST)
+            })
+            .clone();
+        egui::Window::new("bird's-eye view")
+            .default_pos([10.0, 260.0])
+            .show(ctx, |ui| {
+                let size = egui::vec2(ground.bev.size.x as f32, ground.bev.size.y as f32);
+                let scale = (320.0 / size.x).min(320.0 / size.y);
+                let (rect, _) = ui.allocate_exact_size(size * scale, egui::Sense::hover());
+                ui.painter().image(
+                    tex.id(),
+                    rect,
+                    egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                    egui::Color32::WHITE,
+                );
+                let g = &ground.bev;
+                let to_screen = |p: Vec2| {
+                    let q = (p - g.origin) / g.cell;
+                    rect.min + egui::vec2(q.x, q.y) * scale
+                };
+                for lane in &ground.lanes {
+                    let pts: Vec<_> = lane.points.iter().map(|&p| to_screen(p)).collect();
+                    ui.painter().add(egui::Shape::line(
+                        pts,
+                        egui::Stroke::new(1.5, egui::Color32::YELLOW),
+                    ));
+                }
+                for (m, is_ped, _) in &agents {
+                    let colour = if is_ped {
+                        egui::Color32::from_rgb(80, 200, 255)
+                    } else {
+                        egui::Color32::from_rgb(255, 80, 60)
+                    };
+                    ui.painter().circle_filled(
+                        to_screen(m.position),
+                        if is_ped { 2.0 } else { 4.0 },
+                        colour,
+                    );
+                }
+            });
     }
     Ok(())
 }
@@ -100,7 +145,11 @@ fn bev_image(ground: &Ground) -> egui::ColorImage {
             }
         })
         .collect();
-    egui::ColorImage { size: [g.size.x as usize, g.size.y as usize], pixels, source_size: egui::vec2(g.size.x as f32, g.size.y as f32) }
+    egui::ColorImage {
+        size: [g.size.x as usize, g.size.y as usize],
+        pixels,
+        source_size: egui::vec2(g.size.x as f32, g.size.y as f32),
+    }
 }
 
 /// Apply the panel's toggles to the backdrop material and the sun.

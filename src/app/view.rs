@@ -15,7 +15,12 @@ use crate::simulate::ground::ground_from_scene;
 use crate::simulate::{SimSettings, SimulationPlugin};
 
 /// Open the window and run until it is closed.
-pub fn view(scene: Scene, assets: AgentAssets, settings: SimSettings, seed: u64) -> anyhow::Result<()> {
+pub fn view(
+    scene: Scene,
+    assets: AgentAssets,
+    settings: SimSettings,
+    seed: u64,
+) -> anyhow::Result<()> {
     let (w, h) = (scene.width() as f32, scene.height() as f32);
     // Fit the photo into 1600x900 at most, keeping its aspect.
     let s = (1600.0 / w).min(900.0 / h).min(1.0);
@@ -26,7 +31,10 @@ pub fn view(scene: Scene, assets: AgentAssets, settings: SimSettings, seed: u64)
                 .set(WindowPlugin {
                     primary_window: Some(Window {
                         title: "streetlife".into(),
-                        resolution: WindowResolution::new((w * s).round() as u32, (h * s).round() as u32),
+                        resolution: WindowResolution::new(
+                            (w * s).round() as u32,
+                            (h * s).round() as u32,
+                        ),
                         ..default()
                     }),
                     ..default()

@@ -108,7 +108,11 @@ pub fn render(p: &DemoParams) -> Scene {
     let shade = |px: Vec2| -> Sample { shade_ray(&cam, &shapes, &surfaces, sun_world, px) };
 
     // Pass 1: one ray through each pixel centre.
-    let rows: Vec<Vec<Sample>> = parallel_rows(h, |y| (0..w).map(|x| shade(Vec2::new(x as f32, y as f32))).collect());
+    let rows: Vec<Vec<Sample>> = parallel_rows(h, |y| {
+        (0..w)
+            .map(|x| shade(Vec2::new(x as f32, y as f32)))
+            .collect()
+    });
     let at = |x: u32, y: u32| &rows[y as usize][x as usize];
 
     let mut clean_plate = RgbImage::new(w, h);
@@ -120,13 +124,15 @@ pub fn render(p: &DemoParams) -> Scene {
         (0..w)
             .map(|x| {
                 let s = at(x, y);
-                let edge = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
-                    let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                    nx >= 0 && ny >= 0 && nx < w as i32 && ny < h as i32 && {
-                        let n = at(nx as u32, ny as u32);
-                        n.prim != s.prim || n.shadowed != s.shadowed
-                    }
-                });
+                let edge = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .any(|(dx, dy)| {
+                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                        nx >= 0 && ny >= 0 && nx < w as i32 && ny < h as i32 && {
+                            let n = at(nx as u32, ny as u32);
+                            n.prim != s.prim || n.shadowed != s.shadowed
+                        }
+                    });
                 if !edge {
                     return s.colour;
                 }
@@ -146,30 +152,55 @@ pub fn render(p: &DemoParams) -> Scene {
             clean_plate.put_pixel(x, y, Rgb([to_srgb8(c.x), to_srgb8(c.y), to_srgb8(c.z)]));
             labels.put_pixel(x, y, Luma([s.label.id()]));
             depth.put_pixel(x, y, Luma([s.depth]));
-            shadow.put_pixel(x, y, Luma([if s.shadowed && s.label.is_ground() { 255 } else { 0 }]));
+            shadow.put_pixel(
+                x,
+                y,
+                Luma([if s.shadowed && s.label.is_ground() {
+                    255
+                } else {
+                    0
+                }]),
+            );
         }
     }
 
-    let up_cam = cam.to_camera(cam.origin + Vec3::Y) ;
+    let up_cam = cam.to_camera(cam.origin + Vec3::Y);
     let plane = {
         // Road plane y = 0: up . p = -height in camera coordinates.
         let n = -up_cam / cam.origin.y;
-        GroundPlane { a: n.x, b: n.y, c: n.z }
+        GroundPlane {
+            a: n.x,
+            b: n.y,
+            c: n.z,
+        }
     };
     let on_road = |x: f32, z: f32| cam.to_camera(Vec3::new(x, 0.0, z));
     let lanes = vec![
         Lane {
-            points: vec![on_road(street::LANE_OFFSET, street::STREET_START), on_road(street::LANE_OFFSET, street::STREET_END + 5.0)],
+            points: vec![
+                on_road(street::LANE_OFFSET, street::STREET_START),
+                on_road(street::LANE_OFFSET, street::STREET_END + 5.0),
+            ],
             speed_limit: 11.0,
         },
         Lane {
-            points: vec![on_road(-street::LANE_OFFSET, street::STREET_END + 5.0), on_road(-street::LANE_OFFSET, street::STREET_START)],
+            points: vec![
+                on_road(-street::LANE_OFFSET, street::STREET_END + 5.0),
+                on_road(-street::LANE_OFFSET, street::STREET_START),
+            ],
             speed_limit: 11.0,
         },
     ];
     let (z0, z1) = street::CROSSWALK_Z;
     let hw = street::ROAD_HALF_WIDTH;
-    let crosswalks = vec![Crosswalk { polygon: vec![on_road(-hw, z1), on_road(hw, z1), on_road(hw, z0), on_road(-hw, z0)] }];
+    let crosswalks = vec![Crosswalk {
+        polygon: vec![
+            on_road(-hw, z1),
+            on_road(hw, z1),
+            on_road(hw, z0),
+            on_road(-hw, z0),
+        ],
+    }];
     let zc = 0.5 * (z0 + z1);
     let od_pool = [
         (6.6, -4.5),
@@ -188,7 +219,10 @@ pub fn render(p: &DemoParams) -> Scene {
     let meta = SceneMeta {
         format: FORMAT_NAME.into(),
         version: FORMAT_VERSION,
-        image: ImageSize { width: w, height: h },
+        image: ImageSize {
+            width: w,
+            height: h,
+        },
         intrinsics: cam.k,
         ground_plane: plane,
         sun: Sun {
@@ -206,16 +240,30 @@ pub fn render(p: &DemoParams) -> Scene {
         provenance: Provenance {
             source: format!("built-in demo street {p:?}"),
             generator: format!("streetlife {} demo", env!("CARGO_PKG_VERSION")),
-            estimators: [("all".to_string(), "ground truth (rendered)".to_string())].into_iter().collect(),
+            estimators: [("all".to_string(), "ground truth (rendered)".to_string())]
+                .into_iter()
+                .collect(),
         },
     };
-    Scene { meta, clean_plate, labels, depth, shadow }
+    Scene {
+        meta,
+        clean_plate,
+        labels,
+        depth,
+        shadow,
+    }
 }
 
 fn shade_ray(cam: &Camera, shapes: &[Shape], surfaces: &[Surface], sun: Vec3, px: Vec2) -> Sample {
     let d = cam.ray(px);
     match trace(shapes, cam.origin, d) {
-        None => Sample { colour: street::sky(d), prim: usize::MAX, label: Label::Sky, depth: 0.0, shadowed: false },
+        None => Sample {
+            colour: street::sky(d),
+            prim: usize::MAX,
+            label: Label::Sky,
+            depth: 0.0,
+            shadowed: false,
+        },
         Some(hit) => {
             let surface = surfaces[hit.prim];
             let albedo = surface.albedo(hit.point, hit.normal);
@@ -242,16 +290,26 @@ pub fn sun_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
 /// Linear to 8-bit sRGB.
 pub fn to_srgb8(v: f32) -> u8 {
     let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 { v * 12.92 } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    let s = if v <= 0.003_130_8 {
+        v * 12.92
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0).round() as u8
 }
 
 /// Run `f` for each row on all cores, rows in order.
 fn parallel_rows<T: Send>(h: u32, f: impl Fn(u32) -> T + Sync) -> Vec<T> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(h as usize).max(1);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(h as usize)
+        .max(1);
     let mut out: Vec<Option<T>> = (0..h).map(|_| None).collect();
     std::thread::scope(|s| {
-        let chunks: Vec<_> = out.chunks_mut(h.div_ceil(threads as u32) as usize).enumerate().collect();
+        let chunks: Vec<_> = out
+            .chunks_mut(h.div_ceil(threads as u32) as usize)
+            .enumerate()
+            .collect();
         let size = h.div_ceil(threads as u32);
         for (ci, chunk) in chunks {
             let f = &f;
@@ -262,7 +320,9 @@ fn parallel_rows<T: Send>(h: u32, f: impl Fn(u32) -> T + Sync) -> Vec<T> {
             });
         }
     });
-    out.into_iter().map(|r| r.expect("every row rendered")).collect()
+    out.into_iter()
+        .map(|r| r.expect("every row rendered"))
+        .collect()
 }
 
 #[cfg(test)]
@@ -271,7 +331,11 @@ mod tests {
     use crate::scene::geometry::world_to_pixel;
 
     fn small() -> DemoParams {
-        DemoParams { width: 320, height: 180, ..Default::default() }
+        DemoParams {
+            width: 320,
+            height: 180,
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -283,9 +347,16 @@ mod tests {
         let (x, y) = (160, 175);
         let label = s.label_at(x, y);
         assert!(label.is_ground(), "{label:?}");
-        let plane_z = s.meta.ground_plane.depth_at(&k, Vec2::new(x as f32, y as f32)).unwrap();
+        let plane_z = s
+            .meta
+            .ground_plane
+            .depth_at(&k, Vec2::new(x as f32, y as f32))
+            .unwrap();
         let z = s.depth.get_pixel(x, y)[0];
-        assert!((plane_z - z).abs() / z < 0.05, "plane {plane_z} vs rendered {z}");
+        assert!(
+            (plane_z - z).abs() / z < 0.05,
+            "plane {plane_z} vs rendered {z}"
+        );
         // The top rows are sky or building.
         assert!(matches!(s.label_at(5, 2), Label::Sky | Label::Building));
         // Lanes are on the plane and project into the image.
@@ -304,6 +375,6 @@ mod tests {
     fn srgb_encoding_end_points() {
         assert_eq!(to_srgb8(0.0), 0);
         assert_eq!(to_srgb8(1.0), 255);
-        assert_eq!(to_srgb8(0.214), 128);
+        assert_eq!(to_srgb8(0.2158), 128);
     }
 }

@@ -16,8 +16,14 @@ pub struct Hit {
 pub enum Shape {
     /// The plane y = 0, seen from above.
     Ground,
-    Cuboid { min: Vec3, max: Vec3 },
-    Sphere { centre: Vec3, radius: f32 },
+    Cuboid {
+        min: Vec3,
+        max: Vec3,
+    },
+    Sphere {
+        centre: Vec3,
+        radius: f32,
+    },
 }
 
 impl Shape {
@@ -78,7 +84,12 @@ pub fn trace(shapes: &[Shape], o: Vec3, d: Vec3) -> Option<Hit> {
     for (i, s) in shapes.iter().enumerate() {
         let t_max = best.map_or(f32::INFINITY, |h| h.t);
         if let Some((t, n)) = s.intersect(o, d, 1e-4, t_max) {
-            best = Some(Hit { t, point: o + d * t, normal: n, prim: i });
+            best = Some(Hit {
+                t,
+                point: o + d * t,
+                normal: n,
+                prim: i,
+            });
         }
     }
     best
@@ -99,8 +110,14 @@ mod tests {
     fn box_sphere_and_ground_hits() {
         let shapes = [
             Shape::Ground,
-            Shape::Cuboid { min: Vec3::new(-1.0, 0.0, -6.0), max: Vec3::new(1.0, 2.0, -4.0) },
-            Shape::Sphere { centre: Vec3::new(0.0, 1.0, 10.0), radius: 1.0 },
+            Shape::Cuboid {
+                min: Vec3::new(-1.0, 0.0, -6.0),
+                max: Vec3::new(1.0, 2.0, -4.0),
+            },
+            Shape::Sphere {
+                centre: Vec3::new(0.0, 1.0, 10.0),
+                radius: 1.0,
+            },
         ];
         let h = trace(&shapes, Vec3::new(0.0, 1.0, 0.0), Vec3::NEG_Z).unwrap();
         assert_eq!(h.prim, 1);
@@ -111,7 +128,11 @@ mod tests {
         let down = Vec3::new(0.0, -1.0, 1.0).normalize();
         let h = trace(&shapes, Vec3::new(0.0, 1.0, 0.0), down).unwrap();
         assert_eq!(h.prim, 0);
-        assert!(occluded(&shapes, Vec3::new(0.0, 0.0, -8.0), Vec3::new(0.0, 1.0, 1.0).normalize()));
+        assert!(occluded(
+            &shapes,
+            Vec3::new(0.0, 0.0, -8.0),
+            Vec3::new(0.0, 1.0, 1.0).normalize()
+        ));
         assert!(!occluded(&shapes, Vec3::new(0.0, 0.0, -8.0), Vec3::Y));
     }
 }

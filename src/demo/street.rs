@@ -55,14 +55,23 @@ pub fn in_crosswalk(x: f32, z: f32) -> bool {
 }
 
 fn road_albedo(x: f32, z: f32) -> Vec3 {
-    let grain = 0.85 + 0.3 * noise(Vec3::new(x * 7.0, 0.0, z * 7.0)) + 0.08 * noise(Vec3::new(x * 0.3, 1.0, z * 0.3));
+    let grain = 0.85
+        + 0.3 * noise(Vec3::new(x * 7.0, 0.0, z * 7.0))
+        + 0.08 * noise(Vec3::new(x * 0.3, 1.0, z * 0.3));
     let asphalt = Vec3::new(0.085, 0.085, 0.09) * grain;
     let paint = Vec3::splat(0.62) * (0.9 + 0.1 * noise(Vec3::new(x * 20.0, 2.0, z * 20.0)));
-    let stripe = in_crosswalk(x, z) && ((x + ROAD_HALF_WIDTH) / 0.5).floor() as i32 % 2 == 0 && x.abs() < ROAD_HALF_WIDTH - 0.25;
+    let stripe = in_crosswalk(x, z)
+        && ((x + ROAD_HALF_WIDTH) / 0.5).floor() as i32 % 2 == 0
+        && x.abs() < ROAD_HALF_WIDTH - 0.25;
     let centre_dash = x.abs() < 0.07 && z.rem_euclid(9.0) < 3.0 && !in_crosswalk(x, z);
     let edge_line = (x.abs() - (ROAD_HALF_WIDTH - 0.3)).abs() < 0.06;
-    let stop_line = x > 0.0 && (z - (CROSSWALK_Z.1 + 1.5)).abs() < 0.2 && x < ROAD_HALF_WIDTH - 0.25;
-    if stripe || centre_dash || edge_line || stop_line { paint } else { asphalt }
+    let stop_line =
+        x > 0.0 && (z - (CROSSWALK_Z.1 + 1.5)).abs() < 0.2 && x < ROAD_HALF_WIDTH - 0.25;
+    if stripe || centre_dash || edge_line || stop_line {
+        paint
+    } else {
+        asphalt
+    }
 }
 
 fn sidewalk_albedo(p: Vec3, n: Vec3) -> Vec3 {
@@ -87,7 +96,10 @@ fn facade_albedo(p: Vec3, n: Vec3, colour: Vec3, seed: u32) -> Vec3 {
     }
     let floor_h = 3.2;
     let bay = 2.6 + (seed % 3) as f32 * 0.3;
-    let (fu, fv) = (along.rem_euclid(bay) / bay, p.y.rem_euclid(floor_h) / floor_h);
+    let (fu, fv) = (
+        along.rem_euclid(bay) / bay,
+        p.y.rem_euclid(floor_h) / floor_h,
+    );
     let ground_floor = p.y < floor_h;
     let window = if ground_floor {
         fu > 0.12 && fu < 0.88 && p.y > 0.4 && p.y < 2.6 // shop windows
@@ -95,8 +107,15 @@ fn facade_albedo(p: Vec3, n: Vec3, colour: Vec3, seed: u32) -> Vec3 {
         fu > 0.3 && fu < 0.7 && fv > 0.3 && fv < 0.8
     };
     if window {
-        let lit = hash2(Vec2::new((along / bay).floor(), (p.y / floor_h).floor() + seed as f32)) > 0.85;
-        if lit { Vec3::new(0.5, 0.42, 0.25) } else { Vec3::new(0.04, 0.05, 0.06) * (1.0 + fv) }
+        let lit = hash2(Vec2::new(
+            (along / bay).floor(),
+            (p.y / floor_h).floor() + seed as f32,
+        )) > 0.85;
+        if lit {
+            Vec3::new(0.5, 0.42, 0.25)
+        } else {
+            Vec3::new(0.04, 0.05, 0.06) * (1.0 + fv)
+        }
     } else if p.y < 0.4 {
         wall * 0.55 // plinth
     } else {
@@ -115,7 +134,10 @@ pub fn build() -> (Vec<Shape>, Vec<Surface>) {
     for side in [-1.0f32, 1.0] {
         let (x0, x1) = ordered(side * ROAD_HALF_WIDTH, side * SIDEWALK_OUTER);
         add(
-            Shape::Cuboid { min: Vec3::new(x0, -1.0, STREET_END - 20.0), max: Vec3::new(x1, CURB_HEIGHT, STREET_START + 20.0) },
+            Shape::Cuboid {
+                min: Vec3::new(x0, -1.0, STREET_END - 20.0),
+                max: Vec3::new(x1, CURB_HEIGHT, STREET_START + 20.0),
+            },
             Surface::Sidewalk,
         );
         // Buildings: blocks of varied length, height and colour.
@@ -136,8 +158,14 @@ pub fn build() -> (Vec<Shape>, Vec<Surface>) {
             ];
             let colour = palette[((h * 97.0) as usize + i as usize) % palette.len()];
             add(
-                Shape::Cuboid { min: Vec3::new(bx0, 0.0, z - len), max: Vec3::new(bx1, height, z) },
-                Surface::Facade { colour, seed: i * 7 + (side > 0.0) as u32 },
+                Shape::Cuboid {
+                    min: Vec3::new(bx0, 0.0, z - len),
+                    max: Vec3::new(bx1, height, z),
+                },
+                Surface::Facade {
+                    colour,
+                    seed: i * 7 + (side > 0.0) as u32,
+                },
             );
             z -= len;
             i += 1;
@@ -146,20 +174,44 @@ pub fn build() -> (Vec<Shape>, Vec<Surface>) {
         let mut z = -8.0;
         while z > -100.0 {
             let x = side * (ROAD_HALF_WIDTH + 0.6);
-            add(Shape::Cuboid { min: Vec3::new(x - 0.07, 0.0, z - 0.07), max: Vec3::new(x + 0.07, 5.5, z + 0.07) }, Surface::Pole);
+            add(
+                Shape::Cuboid {
+                    min: Vec3::new(x - 0.07, 0.0, z - 0.07),
+                    max: Vec3::new(x + 0.07, 5.5, z + 0.07),
+                },
+                Surface::Pole,
+            );
             z -= 20.0;
         }
     }
     // Trees on the left sidewalk.
     for z in [-24.0f32, -44.0, -64.0, -84.0] {
         let x = -6.5;
-        add(Shape::Cuboid { min: Vec3::new(x - 0.15, 0.0, z - 0.15), max: Vec3::new(x + 0.15, 3.2, z + 0.15) }, Surface::Trunk);
-        add(Shape::Sphere { centre: Vec3::new(x, 4.6, z), radius: 1.8 }, Surface::Foliage);
+        add(
+            Shape::Cuboid {
+                min: Vec3::new(x - 0.15, 0.0, z - 0.15),
+                max: Vec3::new(x + 0.15, 3.2, z + 0.15),
+            },
+            Surface::Trunk,
+        );
+        add(
+            Shape::Sphere {
+                centre: Vec3::new(x, 4.6, z),
+                radius: 1.8,
+            },
+            Surface::Foliage,
+        );
     }
     // A building closing the street.
     add(
-        Shape::Cuboid { min: Vec3::new(-40.0, 0.0, STREET_END - 15.0), max: Vec3::new(40.0, 19.0, STREET_END) },
-        Surface::Facade { colour: Vec3::new(0.6, 0.52, 0.42), seed: 99 },
+        Shape::Cuboid {
+            min: Vec3::new(-40.0, 0.0, STREET_END - 15.0),
+            max: Vec3::new(40.0, 19.0, STREET_END),
+        },
+        Surface::Facade {
+            colour: Vec3::new(0.6, 0.52, 0.42),
+            seed: 99,
+        },
     );
     (shapes, surfaces)
 }

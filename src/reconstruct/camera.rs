@@ -33,18 +33,30 @@ pub fn focal_length(
 ) -> anyhow::Result<Focal> {
     let diag = ((w as f32).powi(2) + (h as f32).powi(2)).sqrt();
     let focal = if let Some(f) = opts.focal_px {
-        Focal { f_px: f, source: "option --focal-px".into() }
+        Focal {
+            f_px: f,
+            source: "option --focal-px".into(),
+        }
     } else if let Some(fov) = opts.fov_deg {
         if !(5.0..=170.0).contains(&fov) {
             bail!("--fov-deg {fov} is not a horizontal field of view between 5 and 170 degrees");
         }
-        Focal { f_px: Intrinsics::from_hfov(w, h, fov).fx, source: format!("option --fov-deg {fov}") }
+        Focal {
+            f_px: Intrinsics::from_hfov(w, h, fov).fx,
+            source: format!("option --fov-deg {fov}"),
+        }
     } else if let Some(f_mm) = opts.focal_mm {
         match opts.sensor_mm {
-            Some(s) if s > 0.0 => Focal { f_px: f_mm * w.max(h) as f32 / s, source: format!("options --focal-mm {f_mm} --sensor-mm {s}") },
+            Some(s) if s > 0.0 => Focal {
+                f_px: f_mm * w.max(h) as f32 / s,
+                source: format!("options --focal-mm {f_mm} --sensor-mm {s}"),
+            },
             Some(s) => bail!("--sensor-mm {s} must be the sensor's longer side in mm, > 0"),
             // Without a sensor size, a focal length is taken as 35 mm equivalent.
-            None => Focal { f_px: f_mm * diag / FULL_FRAME_DIAGONAL_MM, source: format!("option --focal-mm {f_mm} (35 mm equivalent)") },
+            None => Focal {
+                f_px: f_mm * diag / FULL_FRAME_DIAGONAL_MM,
+                source: format!("option --focal-mm {f_mm} (35 mm equivalent)"),
+            },
         }
     } else if let Some(f) = exif.and_then(|e| exif_focal(e, w, h, opts.sensor_mm)) {
         f
@@ -73,14 +85,22 @@ fn exif_focal(e: &exif::Exif, w: u32, h: u32, sensor_mm: Option<f32>) -> Option<
         .and_then(|f| f.value.get_uint(0))
         .filter(|&v| v > 0);
     if let Some(f35) = f35 {
-        return Some(Focal { f_px: f35 as f32 * diag / FULL_FRAME_DIAGONAL_MM, source: format!("EXIF FocalLengthIn35mmFilm {f35} mm") });
+        return Some(Focal {
+            f_px: f35 as f32 * diag / FULL_FRAME_DIAGONAL_MM,
+            source: format!("EXIF FocalLengthIn35mmFilm {f35} mm"),
+        });
     }
-    let f_mm = e.get_field(exif::Tag::FocalLength, exif::In::PRIMARY).and_then(|f| match &f.value {
-        exif::Value::Rational(v) if !v.is_empty() => Some(v[0].to_f64() as f32),
-        _ => None,
-    })?;
+    let f_mm = e
+        .get_field(exif::Tag::FocalLength, exif::In::PRIMARY)
+        .and_then(|f| match &f.value {
+            exif::Value::Rational(v) if !v.is_empty() => Some(v[0].to_f64() as f32),
+            _ => None,
+        })?;
     let s = sensor_mm?;
-    Some(Focal { f_px: f_mm * w.max(h) as f32 / s, source: format!("EXIF FocalLength {f_mm} mm with --sensor-mm {s}") })
+    Some(Focal {
+        f_px: f_mm * w.max(h) as f32 / s,
+        source: format!("EXIF FocalLength {f_mm} mm with --sensor-mm {s}"),
+    })
 }
 
 #[cfg(test)]
@@ -90,24 +110,75 @@ mod tests {
     #[test]
     fn thirty_five_mm_equivalent_uses_the_diagonal() {
         // A 3264x2448 phone photo at 35 mm equivalent: fx about 3300 px.
-        let f = focal_length(3264, 2448, &FocalOptions { focal_mm: Some(35.0), ..Default::default() }, None).unwrap();
+        let f = focal_length(
+            3264,
+            2448,
+            &FocalOptions {
+                focal_mm: Some(35.0),
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap();
         assert!((f.f_px - 3300.5).abs() < 2.0, "{}", f.f_px);
     }
 
     #[test]
     fn fov_and_sensor_options() {
-        let f = focal_length(1000, 500, &FocalOptions { fov_deg: Some(90.0), ..Default::default() }, None).unwrap();
+        let f = focal_length(
+            1000,
+            500,
+            &FocalOptions {
+                fov_deg: Some(90.0),
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap();
         assert!((f.f_px - 500.0).abs() < 0.01);
-        let f = focal_length(4000, 3000, &FocalOptions { focal_mm: Some(4.0), sensor_mm: Some(8.0), ..Default::default() }, None).unwrap();
+        let f = focal_length(
+            4000,
+            3000,
+            &FocalOptions {
+                focal_mm: Some(4.0),
+                sensor_mm: Some(8.0),
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap();
         assert!((f.f_px - 2000.0).abs() < 0.01);
     }
 
     #[test]
     fn missing_and_absurd_focal_lengths_say_which_option_to_use() {
-        let e = focal_length(1000, 500, &FocalOptions::default(), None).unwrap_err().to_string();
+        let e = focal_length(1000, 500, &FocalOptions::default(), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("--fov-deg"), "{e}");
-        let e = focal_length(1000, 500, &FocalOptions { focal_px: Some(1.0), ..Default::default() }, None).unwrap_err().to_string();
+        let e = focal_length(
+            1000,
+            500,
+            &FocalOptions {
+                focal_px: Some(1.0),
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("absurd"), "{e}");
-        assert!(focal_length(1000, 500, &FocalOptions { fov_deg: Some(200.0), ..Default::default() }, None).is_err());
+        assert!(
+            focal_length(
+                1000,
+                500,
+                &FocalOptions {
+                    fov_deg: Some(200.0),
+                    ..Default::default()
+                },
+                None
+            )
+            .is_err()
+        );
     }
 }

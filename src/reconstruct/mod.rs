@@ -76,7 +76,10 @@ pub fn reconstruct_image(
 ) -> anyhow::Result<Scene> {
     let (w0, h0) = image.dimensions();
     if !(opts.camera_height.is_finite() && (0.2..=100.0).contains(&opts.camera_height)) {
-        bail!("--camera-height {} must be between 0.2 and 100 metres", opts.camera_height);
+        bail!(
+            "--camera-height {} must be between 0.2 and 100 metres",
+            opts.camera_height
+        );
     }
     let k0 = Intrinsics::centred(w0, h0, focal.f_px);
     let horizon0 = opts.horizon_y.unwrap_or(k0.cy);
@@ -91,14 +94,19 @@ pub fn reconstruct_image(
     let horizon = (horizon0 + 0.5) * s - 0.5;
     let plane = plane::plane_from_horizon(&k, horizon, opts.camera_height);
     if !plane.camera_is_above() {
-        bail!("{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y");
+        bail!(
+            "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
+        );
     }
     let (labels, depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
     let sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
     let mut meta = SceneMeta {
         format: FORMAT_NAME.into(),
         version: FORMAT_VERSION,
-        image: ImageSize { width: w, height: h },
+        image: ImageSize {
+            width: w,
+            height: h,
+        },
         intrinsics: k,
         ground_plane: plane,
         sun,
@@ -108,12 +116,25 @@ pub fn reconstruct_image(
         files: SceneFiles::default(),
         provenance: Provenance {
             source: source.into(),
-            generator: format!("streetlife {} reconstruct (geometric)", env!("CARGO_PKG_VERSION")),
+            generator: format!(
+                "streetlife {} reconstruct (geometric)",
+                env!("CARGO_PKG_VERSION")
+            ),
             estimators: [
                 ("focal_length".to_string(), focal.source.clone()),
-                ("horizon".into(), if opts.horizon_y.is_some() { "option --horizon-y".into() } else { "default: level camera".into() }),
+                (
+                    "horizon".into(),
+                    if opts.horizon_y.is_some() {
+                        "option --horizon-y".into()
+                    } else {
+                        "default: level camera".into()
+                    },
+                ),
                 ("camera_height".into(), format!("{} m", opts.camera_height)),
-                ("regions".into(), "geometric: ground below the horizon".into()),
+                (
+                    "regions".into(),
+                    "geometric: ground below the horizon".into(),
+                ),
                 ("sun".into(), "options --sun-azimuth/--sun-elevation".into()),
                 ("clean_plate".into(), "the photo itself (no removal)".into()),
             ]
@@ -130,13 +151,21 @@ pub fn reconstruct_image(
     };
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
-    meta.od_pool = grid.border_points(12).into_iter().map(|p| from_sim(&frame, p)).collect();
+    meta.od_pool = grid
+        .border_points(12)
+        .into_iter()
+        .map(|p| from_sim(&frame, p))
+        .collect();
     scene.meta = meta;
     Ok(scene)
 }
 
 /// A sun from azimuth (clockwise from the view direction, seen from above) and elevation.
-pub fn sun_from_angles(plane: &crate::scene::GroundPlane, azimuth_deg: f32, elevation_deg: f32) -> Sun {
+pub fn sun_from_angles(
+    plane: &crate::scene::GroundPlane,
+    azimuth_deg: f32,
+    elevation_deg: f32,
+) -> Sun {
     let frame = crate::scene::GroundFrame::new(plane);
     let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
     // Ground frame: forward is -Z, right is +X, up is +Y.

@@ -19,23 +19,37 @@ pub struct Photo {
 /// Open a photo, check it, turn it upright from its EXIF orientation.
 pub fn load(path: &Path) -> anyhow::Result<Photo> {
     if !path.exists() {
-        bail!("{}: no such file: give the path of a JPEG or PNG photo", path.display());
+        bail!(
+            "{}: no such file: give the path of a JPEG or PNG photo",
+            path.display()
+        );
     }
     let reader = ImageReader::open(path)
         .with_context(|| format!("{}: cannot be opened", path.display()))?
         .with_guessed_format()
         .with_context(|| format!("{}: cannot be read", path.display()))?;
     if reader.format().is_none() {
-        bail!("{}: is not an image (no known image format): give a JPEG or PNG photo", path.display());
+        bail!(
+            "{}: is not an image (no known image format): give a JPEG or PNG photo",
+            path.display()
+        );
     }
-    let (w, h) = reader
-        .into_dimensions()
-        .with_context(|| format!("{}: is not a readable image: give a JPEG or PNG photo", path.display()))?;
+    let (w, h) = reader.into_dimensions().map_err(|e| {
+        anyhow::anyhow!(
+            "{}: is not an image streetlife can read ({e}): give a JPEG or PNG photo",
+            path.display()
+        )
+    })?;
     check_size(path, w, h)?;
     let img = ImageReader::open(path)?
         .with_guessed_format()?
         .decode()
-        .with_context(|| format!("{}: cannot be decoded (truncated or corrupt?): re-export the photo", path.display()))?;
+        .with_context(|| {
+            format!(
+                "{}: cannot be decoded (truncated or corrupt?): re-export the photo",
+                path.display()
+            )
+        })?;
     let exif = read_exif(path);
     let orientation = exif
         .as_ref()
@@ -53,7 +67,10 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
 /// The size rules every input image follows.
 pub fn check_size(path: &Path, w: u32, h: u32) -> anyhow::Result<()> {
     if w == 0 || h == 0 {
-        bail!("{}: is {w}x{h}, an empty image: give a real photo", path.display());
+        bail!(
+            "{}: is {w}x{h}, an empty image: give a real photo",
+            path.display()
+        );
     }
     if w > MAX_SIDE || h > MAX_SIDE {
         bail!(
@@ -62,14 +79,19 @@ pub fn check_size(path: &Path, w: u32, h: u32) -> anyhow::Result<()> {
         );
     }
     if w < 16 || h < 16 {
-        bail!("{}: is {w}x{h}, too small to reconstruct (16 px a side at least)", path.display());
+        bail!(
+            "{}: is {w}x{h}, too small to reconstruct (16 px a side at least)",
+            path.display()
+        );
     }
     Ok(())
 }
 
 fn read_exif(path: &Path) -> Option<exif::Exif> {
     let file = std::fs::File::open(path).ok()?;
-    exif::Reader::new().read_from_container(&mut BufReader::new(file)).ok()
+    exif::Reader::new()
+        .read_from_container(&mut BufReader::new(file))
+        .ok()
 }
 
 /// EXIF orientation 1..=8 to an upright image.
@@ -94,7 +116,10 @@ pub fn to_working_resolution(img: RgbImage, max_side: u32) -> (RgbImage, f32) {
         return (img, 1.0);
     }
     let s = max_side as f32 / longest as f32;
-    let (nw, nh) = (((w as f32 * s).round() as u32).max(1), ((h as f32 * s).round() as u32).max(1));
+    let (nw, nh) = (
+        ((w as f32 * s).round() as u32).max(1),
+        ((h as f32 * s).round() as u32).max(1),
+    );
     let resized = image::imageops::resize(&img, nw, nh, image::imageops::FilterType::Triangle);
     (resized, nw as f32 / w as f32)
 }
@@ -113,8 +138,18 @@ mod tests {
     #[test]
     fn sizes_outside_the_rules_are_refused_with_the_file_name() {
         let p = Path::new("x.jpg");
-        assert!(check_size(p, 0, 0).unwrap_err().to_string().contains("x.jpg"));
-        assert!(check_size(p, 12_001, 10).unwrap_err().to_string().contains("12000"));
+        assert!(
+            check_size(p, 0, 0)
+                .unwrap_err()
+                .to_string()
+                .contains("x.jpg")
+        );
+        assert!(
+            check_size(p, 12_001, 10)
+                .unwrap_err()
+                .to_string()
+                .contains("12000")
+        );
         assert!(check_size(p, 640, 480).is_ok());
     }
 

@@ -7,12 +7,21 @@ use image::{GrayImage, Luma};
 use crate::scene::{DepthMap, GroundPlane, Intrinsics, Label};
 
 /// Label map and depth map of a photo whose only known structure is the ground plane.
-pub fn ground_below_horizon(w: u32, h: u32, k: &Intrinsics, plane: &GroundPlane, max_depth: f32) -> (GrayImage, DepthMap) {
+pub fn ground_below_horizon(
+    w: u32,
+    h: u32,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    max_depth: f32,
+) -> (GrayImage, DepthMap) {
     let mut labels = GrayImage::new(w, h);
     let mut depth = DepthMap::new(w, h);
     for y in 0..h {
         for x in 0..w {
-            if let Some(z) = plane.depth_at(k, Vec2::new(x as f32, y as f32)).filter(|&z| z <= max_depth) {
+            if let Some(z) = plane
+                .depth_at(k, Vec2::new(x as f32, y as f32))
+                .filter(|&z| z <= max_depth)
+            {
                 labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
                 depth.put_pixel(x, y, Luma([z]));
             }

@@ -46,7 +46,13 @@ pub fn register_asset(registry: &EmbeddedAssetRegistry, slot: &str, asset: &Agen
     format!("embedded://streetlife/agents/{slot}/{}", asset.name)
 }
 
-pub fn load_models(mut commands: Commands, server: Res<AssetServer>, registry: Res<EmbeddedAssetRegistry>, assets: Res<AgentAssets>, mut graphs: ResMut<Assets<AnimationGraph>>) {
+pub fn load_models(
+    mut commands: Commands,
+    server: Res<AssetServer>,
+    registry: Res<EmbeddedAssetRegistry>,
+    assets: Res<AgentAssets>,
+    mut graphs: ResMut<Assets<AnimationGraph>>,
+) {
     let mut load = |slot: &str, asset: &AgentAsset, kind| {
         let path = register_asset(&registry, slot, asset);
         let graph = asset.clip.as_ref().map(|(i, _, _)| {
@@ -55,7 +61,13 @@ pub fn load_models(mut commands: Commands, server: Res<AssetServer>, registry: R
             (graphs.add(graph), index)
         });
         let scene = server.load(GltfAssetLabel::Scene(0).from_asset(path.clone()));
-        AgentModel { asset: asset.clone(), path, scene, graph, kind }
+        AgentModel {
+            asset: asset.clone(),
+            path,
+            scene,
+            graph,
+            kind,
+        }
     };
     let pedestrian = load("pedestrian", &assets.pedestrian, AgentKind::Pedestrian);
     let car = load("car", &assets.car, AgentKind::Car);
@@ -80,7 +92,11 @@ pub fn attach_models(
     added: Query<(Entity, &Look, Has<Pedestrian>), Or<(Added<Pedestrian>, Added<Car>)>>,
 ) {
     for (agent, look, is_ped) in &added {
-        let model = if is_ped { &models.pedestrian } else { &models.car };
+        let model = if is_ped {
+            &models.pedestrian
+        } else {
+            &models.car
+        };
         let a = &model.asset;
         let (target, rate_per_speed) = if is_ped {
             let h = crate::agents::PEDESTRIAN_HEIGHT * look.scale;
@@ -90,7 +106,11 @@ pub fn attach_models(
             let len = crate::agents::CAR_LENGTH * look.scale;
             let s = a.scale_to(AgentKind::Car, len);
             // Built-in wheels are known; other cars are assumed to have ~0.33 m wheels.
-            let radius = if a.name == "car.glb" { car_model::WHEEL_RADIUS * s } else { 0.33 };
+            let radius = if a.name == "car.glb" {
+                car_model::WHEEL_RADIUS * s
+            } else {
+                0.33
+            };
             let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
             (len, duration / (std::f32::consts::TAU * radius))
         };
@@ -98,10 +118,17 @@ pub fn attach_models(
         let centre = 0.5 * (a.min + a.max);
         let offset = Vec3::new(-centre.x, -a.min.y, -centre.z) * s;
         let child = commands
-            .spawn((WorldAssetRoot(model.scene.clone()), ModelOf(agent), Transform::from_translation(offset).with_scale(Vec3::splat(s))))
+            .spawn((
+                WorldAssetRoot(model.scene.clone()),
+                ModelOf(agent),
+                Transform::from_translation(offset).with_scale(Vec3::splat(s)),
+            ))
             .observe(on_model_ready)
             .id();
-        commands.entity(agent).add_child(child).insert(Animator { player: None, rate_per_speed });
+        commands.entity(agent).add_child(child).insert(Animator {
+            player: None,
+            rate_per_speed,
+        });
     }
 }
 
@@ -120,16 +147,27 @@ fn on_model_ready(
     named: Query<(&MeshMaterial3d<StandardMaterial>, &GltfMaterialName)>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    let Ok(&ModelOf(agent)) = model_of.get(ready.entity) else { return };
-    let Ok((look, is_ped, motion)) = agents.get(agent) else { return };
-    let model = if is_ped { &models.pedestrian } else { &models.car };
+    let Ok(&ModelOf(agent)) = model_of.get(ready.entity) else {
+        return;
+    };
+    let Ok((look, is_ped, motion)) = agents.get(agent) else {
+        return;
+    };
+    let model = if is_ped {
+        &models.pedestrian
+    } else {
+        &models.car
+    };
     for e in children.iter_descendants(ready.entity) {
         if let (Ok(mut player), Some((graph, index))) = (players.get_mut(e), model.graph.as_ref()) {
             let duration = model.asset.clip.as_ref().map_or(1.0, |c| c.2);
             // A phase from the agent's start, so people do not walk in lockstep.
-            let phase = (motion.position.x * 0.37 + motion.position.y * 0.61).rem_euclid(1.0) * duration;
+            let phase =
+                (motion.position.x * 0.37 + motion.position.y * 0.61).rem_euclid(1.0) * duration;
             player.play(*index).repeat().seek_to(phase);
-            commands.entity(e).insert(AnimationGraphHandle(graph.clone()));
+            commands
+                .entity(e)
+                .insert(AnimationGraphHandle(graph.clone()));
             if let Ok(mut a) = animators.get_mut(agent) {
                 a.player = Some(e);
             }
@@ -150,11 +188,17 @@ fn on_model_ready(
 }
 
 /// Agents' transforms from their simulated motion; clips at the rate of their speed.
-pub fn sync_agents(mut agents: Query<(&Motion, &mut Transform, Option<&Animator>)>, mut players: Query<&mut AnimationPlayer>) {
+pub fn sync_agents(
+    mut agents: Query<(&Motion, &mut Transform, Option<&Animator>)>,
+    mut players: Query<&mut AnimationPlayer>,
+) {
     for (m, mut t, anim) in &mut agents {
         t.translation = Vec3::new(m.position.x, 0.0, m.position.y);
         t.rotation = Quat::from_rotation_y(m.heading);
-        if let Some(Animator { player: Some(p), rate_per_speed }) = anim
+        if let Some(Animator {
+            player: Some(p),
+            rate_per_speed,
+        }) = anim
             && let Ok(mut player) = players.get_mut(*p)
         {
             let rate = m.speed() * rate_per_speed;

@@ -9,7 +9,8 @@ use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::pbr::{Material, MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::render_resource::{
-    AsBindGroup, Extent3d, ShaderType, SpecializedMeshPipelineError, TextureDimension, TextureFormat,
+    AsBindGroup, Extent3d, ShaderType, SpecializedMeshPipelineError, TextureDimension,
+    TextureFormat,
 };
 use bevy::shader::ShaderRef;
 
@@ -99,25 +100,69 @@ impl Material for BackdropMaterial {
 }
 
 /// GPU images of the scene: clean plate (sRGB), depth (R32Float metres), photo shadows (R8).
-pub fn scene_images(scene: &Scene, images: &mut Assets<Image>) -> (Handle<Image>, Handle<Image>, Handle<Image>) {
-    let size = Extent3d { width: scene.width(), height: scene.height(), depth_or_array_layers: 1 };
-    let rgba: Vec<u8> = scene.clean_plate.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-    let plate = Image::new(size, TextureDimension::D2, rgba, TextureFormat::Rgba8UnormSrgb, RenderAssetUsages::RENDER_WORLD);
-    let depth_bytes: Vec<u8> = scene.depth.as_raw().iter().flat_map(|d| d.to_le_bytes()).collect();
-    let depth = Image::new(size, TextureDimension::D2, depth_bytes, TextureFormat::R32Float, RenderAssetUsages::RENDER_WORLD);
-    let shadow = Image::new(size, TextureDimension::D2, scene.shadow.as_raw().clone(), TextureFormat::R8Unorm, RenderAssetUsages::RENDER_WORLD);
+pub fn scene_images(
+    scene: &Scene,
+    images: &mut Assets<Image>,
+) -> (Handle<Image>, Handle<Image>, Handle<Image>) {
+    let size = Extent3d {
+        width: scene.width(),
+        height: scene.height(),
+        depth_or_array_layers: 1,
+    };
+    let rgba: Vec<u8> = scene
+        .clean_plate
+        .pixels()
+        .flat_map(|p| [p[0], p[1], p[2], 255])
+        .collect();
+    let plate = Image::new(
+        size,
+        TextureDimension::D2,
+        rgba,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    let depth_bytes: Vec<u8> = scene
+        .depth
+        .as_raw()
+        .iter()
+        .flat_map(|d| d.to_le_bytes())
+        .collect();
+    let depth = Image::new(
+        size,
+        TextureDimension::D2,
+        depth_bytes,
+        TextureFormat::R32Float,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    let shadow = Image::new(
+        size,
+        TextureDimension::D2,
+        scene.shadow.as_raw().clone(),
+        TextureFormat::R8Unorm,
+        RenderAssetUsages::RENDER_WORLD,
+    );
     (images.add(plate), images.add(depth), images.add(shadow))
 }
 
 /// The full-screen triangle (clip-space positions; the vertex shader passes them through).
 pub fn fullscreen_triangle() -> Mesh {
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, vec![[-1.0f32, -1.0, 0.0], [3.0, -1.0, 0.0], [-1.0, 3.0, 0.0]])
-        .with_inserted_indices(Indices::U32(vec![0, 1, 2]))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::RENDER_WORLD,
+    )
+    .with_inserted_attribute(
+        Mesh::ATTRIBUTE_POSITION,
+        vec![[-1.0f32, -1.0, 0.0], [3.0, -1.0, 0.0], [-1.0, 3.0, 0.0]],
+    )
+    .with_inserted_indices(Indices::U32(vec![0, 1, 2]))
 }
 
 /// Build the material for a scene.
-pub fn backdrop_material(scene: &Scene, images: (Handle<Image>, Handle<Image>, Handle<Image>), mapping: ViewMapping) -> BackdropMaterial {
+pub fn backdrop_material(
+    scene: &Scene,
+    images: (Handle<Image>, Handle<Image>, Handle<Image>),
+    mapping: ViewMapping,
+) -> BackdropMaterial {
     let k = scene.meta.intrinsics;
     let (w, h) = (scene.width() as f32, scene.height() as f32);
     let mut m = BackdropMaterial {
@@ -149,5 +194,12 @@ pub struct Backdrop;
 
 /// The backdrop entity's components.
 pub fn backdrop_bundle(mesh: Handle<Mesh>, material: Handle<BackdropMaterial>) -> impl Bundle {
-    (Backdrop, Mesh3d(mesh), MeshMaterial3d(material), Transform::default(), NoFrustumCulling, NotShadowCaster)
+    (
+        Backdrop,
+        Mesh3d(mesh),
+        MeshMaterial3d(material),
+        Transform::default(),
+        NoFrustumCulling,
+        NotShadowCaster,
+    )
 }

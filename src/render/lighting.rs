@@ -35,7 +35,11 @@ pub fn sun_direction_world(sun: &Sun, frame: &GroundFrame) -> Vec3 {
 /// The sun entity's components.
 pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
     let to_sun = sun_direction_world(sun, frame);
-    let up = if to_sun.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let up = if to_sun.y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
     (
         DirectionalLight {
             illuminance: illuminance(sun.intensity),
@@ -43,10 +47,21 @@ pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
             ..default()
         },
         Transform::from_translation(Vec3::ZERO).looking_to(-to_sun, up),
-        CascadeShadowConfigBuilder { num_cascades: 2, minimum_distance: 0.1, first_cascade_far_bound: 25.0, maximum_distance: 90.0, overlap_proportion: 0.2 }.build(),
+        CascadeShadowConfigBuilder {
+            num_cascades: 2,
+            minimum_distance: 0.1,
+            first_cascade_far_bound: 25.0,
+            maximum_distance: 90.0,
+            overlap_proportion: 0.2,
+        }
+        .build(),
     )
 }
 
 pub fn ambient(sun: &Sun) -> GlobalAmbientLight {
-    GlobalAmbientLight { color: Color::WHITE, brightness: ambient_brightness(sun.ambient), affects_lightmapped_meshes: true }
+    GlobalAmbientLight {
+        color: Color::WHITE,
+        brightness: ambient_brightness(sun.ambient),
+        affects_lightmapped_meshes: true,
+    }
 }

@@ -57,14 +57,23 @@ impl Plugin for CompositePlugin {
         {
             let registry = app.world_mut().resource_mut::<EmbeddedAssetRegistry>();
             let path = std::path::Path::new("streetlife/backdrop.wgsl");
-            registry.insert_asset(path.to_path_buf(), path, include_bytes!("../../shaders/backdrop.wgsl").as_slice());
+            registry.insert_asset(
+                path.to_path_buf(),
+                path,
+                include_bytes!("../../shaders/backdrop.wgsl").as_slice(),
+            );
         }
         app.add_plugins(MaterialPlugin::<BackdropMaterial>::default())
             .add_systems(Startup, (setup, agents::load_models))
-            .add_systems(Update, agents::attach_models.in_set(CompositeSystems::Attach))
+            .add_systems(
+                Update,
+                agents::attach_models.in_set(CompositeSystems::Attach),
+            )
             .add_systems(
                 PostUpdate,
-                (agents::sync_agents, sync_backdrop_mapping).in_set(CompositeSystems::Sync).before(TransformSystems::Propagate),
+                (agents::sync_agents, sync_backdrop_mapping)
+                    .in_set(CompositeSystems::Sync)
+                    .before(TransformSystems::Propagate),
             );
     }
 }
@@ -85,11 +94,14 @@ fn setup(
     let mut camera = commands.spawn((
         PhotoCamera,
         Camera3d::default(),
-        Transform::from_translation(frame.camera_position()).with_rotation(frame.bevy_camera_rotation()),
+        Transform::from_translation(frame.camera_position())
+            .with_rotation(frame.bevy_camera_rotation()),
         Tonemapping::None,
         DebandDither::Disabled,
         Msaa::Off,
-        Exposure { ev100: lighting::EV100 },
+        Exposure {
+            ev100: lighting::EV100,
+        },
     ));
     if let OutputTarget::Image(handle, size) = &*target {
         projection.output_size = size.as_vec2();
@@ -100,7 +112,10 @@ fn setup(
 
     let imgs = backdrop::scene_images(s, &mut images);
     let material = materials.add(backdrop::backdrop_material(s, imgs, mapping));
-    commands.spawn(backdrop::backdrop_bundle(meshes.add(backdrop::fullscreen_triangle()), material));
+    commands.spawn(backdrop::backdrop_bundle(
+        meshes.add(backdrop::fullscreen_triangle()),
+        material,
+    ));
     commands.spawn(lighting::sun_bundle(&s.meta.sun, &frame));
     commands.insert_resource(lighting::ambient(&s.meta.sun));
     if s.meta.sun.kind != crate::scene::LightKind::Directional {
@@ -118,8 +133,12 @@ fn sync_backdrop_mapping(
     mut materials: ResMut<Assets<BackdropMaterial>>,
 ) {
     for projection in &cameras {
-        let Projection::Custom(custom) = projection else { continue };
-        let Some(p) = custom.get::<PhotoProjection>() else { continue };
+        let Projection::Custom(custom) = projection else {
+            continue;
+        };
+        let Some(p) = custom.get::<PhotoProjection>() else {
+            continue;
+        };
         for handle in &backdrops {
             if let Some(mut m) = materials.get_mut(&handle.0) {
                 if m.params.mapping.x != p.mapping().scale {
@@ -134,5 +153,8 @@ pub use agents::AgentModels;
 
 /// Default agent assets: the generated pedestrian and car.
 pub fn builtin_assets() -> AgentAssets {
-    AgentAssets { pedestrian: crate::agents::builtin_pedestrian(), car: crate::agents::builtin_car() }
+    AgentAssets {
+        pedestrian: crate::agents::builtin_pedestrian(),
+        car: crate::agents::builtin_car(),
+    }
 }

@@ -41,7 +41,12 @@ impl ViewMapping {
     /// Intrinsics of the output image.
     pub fn intrinsics(&self, k: &Intrinsics) -> Intrinsics {
         let c = self.apply(Vec2::new(k.cx, k.cy));
-        Intrinsics { fx: k.fx * self.scale, fy: k.fy * self.scale, cx: c.x, cy: c.y }
+        Intrinsics {
+            fx: k.fx * self.scale,
+            fy: k.fy * self.scale,
+            cx: c.x,
+            cy: c.y,
+        }
     }
 }
 
@@ -52,7 +57,12 @@ pub fn clip_from_view(k: &Intrinsics, size: Vec2, near: f32) -> Mat4 {
     Mat4::from_cols(
         Vec4::new(2.0 * k.fx / w, 0.0, 0.0, 0.0),
         Vec4::new(0.0, 2.0 * k.fy / h, 0.0, 0.0),
-        Vec4::new(1.0 - 2.0 * (k.cx + 0.5) / w, 2.0 * (k.cy + 0.5) / h - 1.0, 0.0, -1.0),
+        Vec4::new(
+            1.0 - 2.0 * (k.cx + 0.5) / w,
+            2.0 * (k.cy + 0.5) / h - 1.0,
+            0.0,
+            -1.0,
+        ),
         Vec4::new(0.0, 0.0, near, 0.0),
     )
 }
@@ -68,7 +78,11 @@ pub struct PhotoProjection {
 
 impl PhotoProjection {
     pub fn new(k: Intrinsics, photo_size: UVec2) -> Self {
-        Self { photo_intrinsics: k, photo_size, output_size: photo_size.as_vec2() }
+        Self {
+            photo_intrinsics: k,
+            photo_size,
+            output_size: photo_size.as_vec2(),
+        }
     }
 
     pub fn mapping(&self) -> ViewMapping {
@@ -128,15 +142,27 @@ mod tests {
     fn to_pixel(m: Mat4, p_view: Vec3, size: Vec2) -> Vec2 {
         let c = m * p_view.extend(1.0);
         let ndc = c.truncate() / c.w;
-        Vec2::new((ndc.x + 1.0) * 0.5 * size.x - 0.5, (1.0 - ndc.y) * 0.5 * size.y - 0.5)
+        Vec2::new(
+            (ndc.x + 1.0) * 0.5 * size.x - 0.5,
+            (1.0 - ndc.y) * 0.5 * size.y - 0.5,
+        )
     }
 
     #[test]
     fn clip_matrix_agrees_with_the_pinhole_model() {
-        let k = Intrinsics { fx: 900.0, fy: 880.0, cx: 610.0, cy: 370.0 };
+        let k = Intrinsics {
+            fx: 900.0,
+            fy: 880.0,
+            cx: 610.0,
+            cy: 370.0,
+        };
         let size = Vec2::new(1280.0, 720.0);
         let m = clip_from_view(&k, size, NEAR);
-        for p_cv in [Vec3::new(1.0, 0.5, 10.0), Vec3::new(-3.0, 1.6, 4.0), Vec3::new(0.0, 0.0, 50.0)] {
+        for p_cv in [
+            Vec3::new(1.0, 0.5, 10.0),
+            Vec3::new(-3.0, 1.6, 4.0),
+            Vec3::new(0.0, 0.0, 50.0),
+        ] {
             let expect = k.project(p_cv).unwrap();
             let view = Vec3::new(p_cv.x, -p_cv.y, -p_cv.z);
             let got = to_pixel(m, view, size);
@@ -155,7 +181,10 @@ mod tests {
         let left_edge = m.apply(Vec2::new(-0.5, -0.5));
         let right_edge = m.apply(Vec2::new(1279.5, 719.5));
         assert!((left_edge.y + 0.5).abs() < 1e-4 && (right_edge.y - 479.5).abs() < 1e-4);
-        assert!((left_edge.x + 0.5 + right_edge.x - 639.5).abs() < 1e-3, "symmetric crop");
+        assert!(
+            (left_edge.x + 0.5 + right_edge.x - 639.5).abs() < 1e-3,
+            "symmetric crop"
+        );
         let same = ViewMapping::cover(UVec2::new(100, 50), Vec2::new(100.0, 50.0));
         assert!((same.scale - 1.0).abs() < 1e-6 && same.offset.length() < 1e-6);
     }

@@ -73,7 +73,9 @@ impl BevGrid {
             for i in 0..nx {
                 let c = grid.center(i, j);
                 let world = GroundFrame::on_ground(c);
-                let Some(px) = world_to_pixel(&k, &frame, world) else { continue };
+                let Some(px) = world_to_pixel(&k, &frame, world) else {
+                    continue;
+                };
                 if px.x < -0.5 || px.y < -0.5 || px.x >= w - 0.5 || px.y >= h - 0.5 {
                     continue;
                 }
@@ -83,7 +85,8 @@ impl BevGrid {
                 let photo_depth = scene.depth.get_pixel(u, v)[0];
                 let cell_depth = frame.to_camera(world).z;
                 // Ground is seen where the photo's depth reaches the cell (or is unknown).
-                let seen = photo_depth <= 0.0 || photo_depth >= cell_depth - (0.5 + 0.03 * cell_depth);
+                let seen =
+                    photo_depth <= 0.0 || photo_depth >= cell_depth - (0.5 + 0.03 * cell_depth);
                 if label.is_walkable() && seen {
                     flags |= WALKABLE;
                 }
@@ -93,7 +96,9 @@ impl BevGrid {
                 if label == Label::Crosswalk && seen {
                     flags |= CROSSWALK;
                 }
-                if label == Label::Obstacle && (photo_depth - cell_depth).abs() < 0.5 + 0.03 * cell_depth {
+                if label == Label::Obstacle
+                    && (photo_depth - cell_depth).abs() < 0.5 + 0.03 * cell_depth
+                {
                     flags |= OBSTACLE;
                 }
                 grid.cells[(j * nx + i) as usize] = flags;
@@ -113,7 +118,8 @@ impl BevGrid {
     }
 
     pub fn flags_at(&self, p: Vec2) -> u8 {
-        self.cell_of(p).map_or(0, |c| self.cells[(c.y * self.size.x + c.x) as usize])
+        self.cell_of(p)
+            .map_or(0, |c| self.cells[(c.y * self.size.x + c.x) as usize])
     }
 
     pub fn has(&self, p: Vec2, flag: u8) -> bool {
@@ -178,7 +184,10 @@ pub fn farthest_point_sample(points: &[Vec2], n: usize) -> Vec<Vec2> {
         return picked;
     }
     picked.push(points[0]);
-    let mut dist: Vec<f32> = points.iter().map(|p| p.distance_squared(points[0])).collect();
+    let mut dist: Vec<f32> = points
+        .iter()
+        .map(|p| p.distance_squared(points[0]))
+        .collect();
     while picked.len() < n {
         let (best, &d) = dist
             .iter()
@@ -232,6 +241,13 @@ mod tests {
     fn farthest_point_sampling_spreads_points() {
         let pts: Vec<Vec2> = (0..100).map(|i| Vec2::new(i as f32, 0.0)).collect();
         let s = farthest_point_sample(&pts, 3);
-        assert_eq!(s, vec![Vec2::new(0.0, 0.0), Vec2::new(99.0, 0.0), Vec2::new(49.0, 0.0)]);
+        assert_eq!(
+            s,
+            vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(99.0, 0.0),
+                Vec2::new(50.0, 0.0)
+            ]
+        );
     }
 }

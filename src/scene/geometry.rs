@@ -40,7 +40,8 @@ impl Intrinsics {
 
     /// Pixel of a point in camera coordinates; `None` behind the camera.
     pub fn project(&self, p: Vec3) -> Option<Vec2> {
-        (p.z > 1e-6).then(|| Vec2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
+        (p.z > 1e-6)
+            .then(|| Vec2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
     }
 
     /// Ray through a pixel, scaled so that its Z is 1.
@@ -88,7 +89,11 @@ impl GroundPlane {
         // toward the camera (-Z), then roll turns it about the optical axis.
         let up = Mat3::from_rotation_z(roll) * Mat3::from_rotation_x(pitch) * Vec3::NEG_Y;
         let n = -up / height;
-        Self { a: n.x, b: n.y, c: n.z }
+        Self {
+            a: n.x,
+            b: n.y,
+            c: n.z,
+        }
     }
 
     /// Distance from the camera to the plane, metres.
@@ -240,7 +245,11 @@ mod tests {
         let k = Intrinsics::centred(1280, 720, 900.0);
         let p = GroundPlane::from_pose(1.7, 0.08, 0.03);
         let f = GroundFrame::new(&p);
-        for px in [Vec2::new(100.0, 600.0), Vec2::new(640.0, 500.0), Vec2::new(1200.0, 700.0)] {
+        for px in [
+            Vec2::new(100.0, 600.0),
+            Vec2::new(640.0, 500.0),
+            Vec2::new(1200.0, 700.0),
+        ] {
             let g = pixel_to_ground(&k, &p, &f, px).unwrap();
             let w = GroundFrame::on_ground(g);
             let back = world_to_pixel(&k, &f, w).unwrap();
@@ -276,6 +285,10 @@ mod tests {
         let k = Intrinsics::centred(100, 50, 80.0);
         let k2 = k.scaled(2.0, 2.0);
         assert!(close(k2.cx, 99.5, 1e-5) && close(k2.cy, 49.5, 1e-5) && close(k2.fx, 160.0, 1e-5));
-        assert!(close(Intrinsics::from_hfov(100, 50, 90.0).hfov_deg(100), 90.0, 1e-3));
+        assert!(close(
+            Intrinsics::from_hfov(100, 50, 90.0).hfov_deg(100),
+            90.0,
+            1e-3
+        ));
     }
 }

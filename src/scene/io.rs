@@ -29,7 +29,12 @@ pub struct SceneError {
 }
 
 impl SceneError {
-    fn new(file: &Path, field: Option<&str>, problem: impl Into<String>, fix: impl Into<String>) -> Self {
+    fn new(
+        file: &Path,
+        field: Option<&str>,
+        problem: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> Self {
         Self {
             file: file.to_path_buf(),
             field: field.map(str::to_owned),
@@ -65,12 +70,22 @@ pub fn load(dir: &Path) -> Result<Scene, SceneError> {
         ));
     }
     let text = fs::read_to_string(&json_path).map_err(|e| {
-        SceneError::new(&json_path, None, format!("cannot be read ({e})"), REGENERATE)
+        SceneError::new(
+            &json_path,
+            None,
+            format!("cannot be read ({e})"),
+            REGENERATE,
+        )
     })?;
     // Check the format and version before the full parse, so an old or foreign file gets a
     // message about its version rather than about some field that changed.
     let raw: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        SceneError::new(&json_path, None, format!("is not valid JSON ({e})"), REGENERATE)
+        SceneError::new(
+            &json_path,
+            None,
+            format!("is not valid JSON ({e})"),
+            REGENERATE,
+        )
     })?;
     match raw.get("format").and_then(|v| v.as_str()) {
         Some(FORMAT_NAME) => {}
@@ -103,25 +118,36 @@ pub fn load(dir: &Path) -> Result<Scene, SceneError> {
         }
     }
     let meta: SceneMeta = serde_json::from_value(raw).map_err(|e| {
-        SceneError::new(&json_path, None, format!("does not match the scene format ({e})"), REGENERATE)
+        SceneError::new(
+            &json_path,
+            None,
+            format!("does not match the scene format ({e})"),
+            REGENERATE,
+        )
     })?;
     validate_meta(&meta, &json_path)?;
 
     let (w, h) = (meta.image.width, meta.image.height);
-    let clean_plate = read_image(dir, &meta.files.clean_plate, "files.clean_plate", (w, h))?.to_rgb8();
+    let clean_plate =
+        read_image(dir, &meta.files.clean_plate, "files.clean_plate", (w, h))?.to_rgb8();
     let labels_path = dir.join(&meta.files.labels);
     let labels = read_image(dir, &meta.files.labels, "files.labels", (w, h))?.to_luma8();
     if let Some(bad) = labels.pixels().find(|p| Label::from_id(p[0]).is_none()) {
         return Err(SceneError::new(
             &labels_path,
             None,
-            format!("holds label id {}, which is not a streetlife label (0..=6)", bad[0]),
+            format!(
+                "holds label id {}, which is not a streetlife label (0..=6)",
+                bad[0]
+            ),
             REGENERATE,
         ));
     }
     let depth_img = read_image(dir, &meta.files.depth, "files.depth", (w, h))?;
     let depth16 = depth_img.to_luma16();
-    let depth = ImageBuffer::from_fn(w, h, |x, y| Luma([depth16.get_pixel(x, y)[0] as f32 / DEPTH_SCALE]));
+    let depth = ImageBuffer::from_fn(w, h, |x, y| {
+        Luma([depth16.get_pixel(x, y)[0] as f32 / DEPTH_SCALE])
+    });
     let shadow = read_image(dir, &meta.files.shadow, "files.shadow", (w, h))?.to_luma8();
     Ok(Scene {
         meta,
@@ -140,10 +166,16 @@ fn read_image(
 ) -> Result<image::DynamicImage, SceneError> {
     let path = dir.join(name);
     if !path.is_file() {
-        return Err(SceneError::new(&path, None, "is missing", format!("{REGENERATE} (scene.json `{field}` names it)")));
+        return Err(SceneError::new(
+            &path,
+            None,
+            "is missing",
+            format!("{REGENERATE} (scene.json `{field}` names it)"),
+        ));
     }
-    let img = image::open(&path)
-        .map_err(|e| SceneError::new(&path, None, format!("cannot be decoded ({e})"), REGENERATE))?;
+    let img = image::open(&path).map_err(|e| {
+        SceneError::new(&path, None, format!("cannot be decoded ({e})"), REGENERATE)
+    })?;
     if (img.width(), img.height()) != size {
         return Err(SceneError::new(
             &path,
@@ -167,32 +199,56 @@ fn finite(v: Vec3) -> bool {
 
 /// Check every field of scene.json; `file` names it in the error.
 pub fn validate_meta(meta: &SceneMeta, file: &Path) -> Result<(), SceneError> {
-    let err = |field: &str, problem: String| Err(SceneError::new(file, Some(field), problem, REGENERATE));
+    let err =
+        |field: &str, problem: String| Err(SceneError::new(file, Some(field), problem, REGENERATE));
     let (w, h) = (meta.image.width, meta.image.height);
     if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
-        return err("image", format!("{w}x{h} is not a usable size (1..={MAX_SIDE} a side)"));
+        return err(
+            "image",
+            format!("{w}x{h} is not a usable size (1..={MAX_SIDE} a side)"),
+        );
     }
     let k = &meta.intrinsics;
-    for (name, v) in [("intrinsics.fx", k.fx), ("intrinsics.fy", k.fy), ("intrinsics.cx", k.cx), ("intrinsics.cy", k.cy)] {
+    for (name, v) in [
+        ("intrinsics.fx", k.fx),
+        ("intrinsics.fy", k.fy),
+        ("intrinsics.cx", k.cx),
+        ("intrinsics.cy", k.cy),
+    ] {
         if !v.is_finite() {
             return err(name, format!("is {v}, not a number"));
         }
     }
     if k.fx <= 0.0 || k.fy <= 0.0 {
-        return err("intrinsics.fx", format!("focal lengths must be positive (fx {}, fy {})", k.fx, k.fy));
+        return err(
+            "intrinsics.fx",
+            format!("focal lengths must be positive (fx {}, fy {})", k.fx, k.fy),
+        );
     }
     let hfov = k.hfov_deg(w);
     if !(5.0..=170.0).contains(&hfov) {
-        return err("intrinsics.fx", format!("gives a horizontal field of view of {hfov:.1} degrees (5..170 expected)"));
+        return err(
+            "intrinsics.fx",
+            format!("gives a horizontal field of view of {hfov:.1} degrees (5..170 expected)"),
+        );
     }
     let (wf, hf) = (w as f32, h as f32);
     if !(-0.5..=wf).contains(&k.cx) || !(-0.5..=hf).contains(&k.cy) {
-        return err("intrinsics.cx", format!("principal point ({}, {}) is outside the {w}x{h} image", k.cx, k.cy));
+        return err(
+            "intrinsics.cx",
+            format!(
+                "principal point ({}, {}) is outside the {w}x{h} image",
+                k.cx, k.cy
+            ),
+        );
     }
     let plane = &meta.ground_plane;
     let n = plane.normal();
     if !finite(n) {
-        return err("ground_plane", format!("({}, {}, {}) is not finite", plane.a, plane.b, plane.c));
+        return err(
+            "ground_plane",
+            format!("({}, {}, {}) is not finite", plane.a, plane.b, plane.c),
+        );
     }
     if n.length() < 1e-4 {
         return err("ground_plane", "is (0, 0, 0), which is no plane".into());
@@ -200,47 +256,81 @@ pub fn validate_meta(meta: &SceneMeta, file: &Path) -> Result<(), SceneError> {
     if !plane.camera_is_above() {
         return err(
             "ground_plane",
-            format!("puts the camera under the ground (up is {:?} in camera coordinates)", plane.up()),
+            format!(
+                "puts the camera under the ground (up is {:?} in camera coordinates)",
+                plane.up()
+            ),
         );
     }
     let height = plane.camera_height();
     if !(0.1..=500.0).contains(&height) {
-        return err("ground_plane", format!("puts the camera {height:.2} m above the ground (0.1..500 expected)"));
+        return err(
+            "ground_plane",
+            format!("puts the camera {height:.2} m above the ground (0.1..500 expected)"),
+        );
     }
     let sun = &meta.sun;
     if !finite(sun.direction) || sun.direction.length() < 1e-4 {
-        return err("sun.direction", format!("{:?} is not a direction", sun.direction));
+        return err(
+            "sun.direction",
+            format!("{:?} is not a direction", sun.direction),
+        );
     }
-    for (name, v) in [("sun.intensity", sun.intensity), ("sun.ambient", sun.ambient), ("sun.confidence", sun.confidence)] {
+    for (name, v) in [
+        ("sun.intensity", sun.intensity),
+        ("sun.ambient", sun.ambient),
+        ("sun.confidence", sun.confidence),
+    ] {
         if !v.is_finite() || v < 0.0 {
             return err(name, format!("is {v}, must be a number >= 0"));
         }
     }
     if !(sun.shadow_ratio > 0.0 && sun.shadow_ratio <= 1.0) {
-        return err("sun.shadow_ratio", format!("is {}, must be in (0, 1]", sun.shadow_ratio));
+        return err(
+            "sun.shadow_ratio",
+            format!("is {}, must be in (0, 1]", sun.shadow_ratio),
+        );
     }
     let on_plane = |p: Vec3| finite(p) && plane.height_of(p).abs() <= 0.05 + 0.01 * p.length();
     for (i, lane) in meta.lanes.iter().enumerate() {
         if lane.points.len() < 2 {
-            return err(&format!("lanes[{i}].points"), format!("has {} point(s), a lane needs 2 or more", lane.points.len()));
+            return err(
+                &format!("lanes[{i}].points"),
+                format!("has {} point(s), a lane needs 2 or more", lane.points.len()),
+            );
         }
         if let Some(j) = lane.points.iter().position(|&p| !on_plane(p)) {
-            return err(&format!("lanes[{i}].points[{j}]"), format!("{:?} is not on the ground plane", lane.points[j]));
+            return err(
+                &format!("lanes[{i}].points[{j}]"),
+                format!("{:?} is not on the ground plane", lane.points[j]),
+            );
         }
         if !(lane.speed_limit.is_finite() && lane.speed_limit > 0.0) {
-            return err(&format!("lanes[{i}].speed_limit"), format!("is {}, must be > 0 m/s", lane.speed_limit));
+            return err(
+                &format!("lanes[{i}].speed_limit"),
+                format!("is {}, must be > 0 m/s", lane.speed_limit),
+            );
         }
     }
     for (i, c) in meta.crosswalks.iter().enumerate() {
         if c.polygon.len() < 3 {
-            return err(&format!("crosswalks[{i}].polygon"), "needs 3 or more points".into());
+            return err(
+                &format!("crosswalks[{i}].polygon"),
+                "needs 3 or more points".into(),
+            );
         }
         if let Some(j) = c.polygon.iter().position(|&p| !on_plane(p)) {
-            return err(&format!("crosswalks[{i}].polygon[{j}]"), "is not on the ground plane".into());
+            return err(
+                &format!("crosswalks[{i}].polygon[{j}]"),
+                "is not on the ground plane".into(),
+            );
         }
     }
     if let Some(i) = meta.od_pool.iter().position(|&p| !on_plane(p)) {
-        return err(&format!("od_pool[{i}]"), format!("{:?} is not on the ground plane", meta.od_pool[i]));
+        return err(
+            &format!("od_pool[{i}]"),
+            format!("{:?} is not on the ground plane", meta.od_pool[i]),
+        );
     }
     for (field, name) in [
         ("files.clean_plate", &meta.files.clean_plate),
@@ -249,8 +339,15 @@ pub fn validate_meta(meta: &SceneMeta, file: &Path) -> Result<(), SceneError> {
         ("files.shadow", &meta.files.shadow),
     ] {
         let p = Path::new(name);
-        if name.is_empty() || p.is_absolute() || p.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
-            return err(field, format!("{name:?} must be a file name inside the scene folder"));
+        if name.is_empty()
+            || p.is_absolute()
+            || p.components()
+                .any(|c| matches!(c, std::path::Component::ParentDir))
+        {
+            return err(
+                field,
+                format!("{name:?} must be a file name inside the scene folder"),
+            );
         }
     }
     Ok(())
@@ -268,11 +365,28 @@ pub fn validate(scene: &Scene, file: &Path) -> Result<(), SceneError> {
     ];
     for (what, s) in sizes {
         if s != size {
-            return Err(SceneError::new(file, Some("image"), format!("the {what} is {}x{}, the scene {}x{}", s.0, s.1, size.0, size.1), "Internal error: please report it"));
+            return Err(SceneError::new(
+                file,
+                Some("image"),
+                format!(
+                    "the {what} is {}x{}, the scene {}x{}",
+                    s.0, s.1, size.0, size.1
+                ),
+                "Internal error: please report it",
+            ));
         }
     }
-    if let Some(d) = scene.depth.pixels().find(|p| !p[0].is_finite() || p[0] < 0.0) {
-        return Err(SceneError::new(file, Some("depth"), format!("holds {}, depth must be finite and >= 0", d[0]), "Internal error: please report it"));
+    if let Some(d) = scene
+        .depth
+        .pixels()
+        .find(|p| !p[0].is_finite() || p[0] < 0.0)
+    {
+        return Err(SceneError::new(
+            file,
+            Some("depth"),
+            format!("holds {}, depth must be finite and >= 0", d[0]),
+            "Internal error: please report it",
+        ));
     }
     Ok(())
 }
@@ -289,20 +403,32 @@ pub fn save(scene: &Scene, dir: &Path, overwrite: Overwrite) -> anyhow::Result<(
     use anyhow::Context;
     validate(scene, &dir.join("scene.json"))?;
     if dir.exists() && overwrite == Overwrite::Refuse {
-        anyhow::bail!("{} exists already: choose another output folder or pass --force to replace it", dir.display());
+        anyhow::bail!(
+            "{} exists already: choose another output folder or pass --force to replace it",
+            dir.display()
+        );
     }
-    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = dir
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
     let staging = tempfile::Builder::new()
         .prefix(".streetlife-scene-")
         .tempdir_in(parent)
-        .with_context(|| format!("cannot write in {}: check it exists and is writable", parent.display()))?;
+        .with_context(|| {
+            format!(
+                "cannot write in {}: check it exists and is writable",
+                parent.display()
+            )
+        })?;
     write_contents(scene, staging.path())?;
     let staged = staging.keep();
     let backup = parent.join(format!(".streetlife-old-{}", std::process::id()));
     let had_old = dir.exists();
     if had_old {
-        fs::rename(dir, &backup).with_context(|| format!("cannot move the old {} aside", dir.display()))?;
+        fs::rename(dir, &backup)
+            .with_context(|| format!("cannot move the old {} aside", dir.display()))?;
     }
     if let Err(e) = fs::rename(&staged, dir) {
         if had_old {
@@ -322,10 +448,21 @@ fn write_contents(scene: &Scene, dir: &Path) -> anyhow::Result<()> {
     let m = &scene.meta;
     let json = serde_json::to_string_pretty(m)?;
     fs::write(dir.join("scene.json"), json).context("cannot write scene.json")?;
-    scene.clean_plate.save(dir.join(&m.files.clean_plate)).context("cannot write the clean plate")?;
-    scene.labels.save(dir.join(&m.files.labels)).context("cannot write the label map")?;
-    depth_to_png(&scene.depth).save(dir.join(&m.files.depth)).context("cannot write the depth map")?;
-    scene.shadow.save(dir.join(&m.files.shadow)).context("cannot write the shadow mask")?;
+    scene
+        .clean_plate
+        .save(dir.join(&m.files.clean_plate))
+        .context("cannot write the clean plate")?;
+    scene
+        .labels
+        .save(dir.join(&m.files.labels))
+        .context("cannot write the label map")?;
+    depth_to_png(&scene.depth)
+        .save(dir.join(&m.files.depth))
+        .context("cannot write the depth map")?;
+    scene
+        .shadow
+        .save(dir.join(&m.files.shadow))
+        .context("cannot write the shadow mask")?;
     Ok(())
 }
 
@@ -339,5 +476,10 @@ pub fn depth_to_png(depth: &DepthMap) -> ImageBuffer<Luma<u16>, Vec<u16>> {
 
 /// A blank scene-sized image set, for builders.
 pub fn blank_images(w: u32, h: u32) -> (RgbImage, GrayImage, DepthMap, GrayImage) {
-    (RgbImage::new(w, h), GrayImage::new(w, h), DepthMap::new(w, h), GrayImage::new(w, h))
+    (
+        RgbImage::new(w, h),
+        GrayImage::new(w, h),
+        DepthMap::new(w, h),
+        GrayImage::new(w, h),
+    )
 }

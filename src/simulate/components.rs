@@ -70,7 +70,12 @@ pub struct SimSettings {
 
 impl Default for SimSettings {
     fn default() -> Self {
-        Self { pedestrians: 12, cars: 3, spawn_interval: 0.8, following: Following::default() }
+        Self {
+            pedestrians: 12,
+            cars: 3,
+            spawn_interval: 0.8,
+            following: Following::default(),
+        }
     }
 }
 

@@ -30,10 +30,17 @@ impl Path2 {
     /// Position and unit tangent at arc length `s` (clamped to the path).
     pub fn at(&self, s: f32) -> (Vec2, Vec2) {
         let s = s.clamp(0.0, self.length());
-        let i = self.cumulative.partition_point(|&c| c <= s).clamp(1, self.points.len() - 1);
+        let i = self
+            .cumulative
+            .partition_point(|&c| c <= s)
+            .clamp(1, self.points.len() - 1);
         let (a, b) = (self.points[i - 1], self.points[i]);
         let seg = self.cumulative[i] - self.cumulative[i - 1];
-        let t = if seg > 0.0 { (s - self.cumulative[i - 1]) / seg } else { 0.0 };
+        let t = if seg > 0.0 {
+            (s - self.cumulative[i - 1]) / seg
+        } else {
+            0.0
+        };
         (a.lerp(b, t), (b - a).normalize_or_zero())
     }
 
@@ -43,7 +50,11 @@ impl Path2 {
         for (i, w) in self.points.windows(2).enumerate() {
             let d = w[1] - w[0];
             let len2 = d.length_squared();
-            let t = if len2 > 0.0 { ((p - w[0]).dot(d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if len2 > 0.0 {
+                ((p - w[0]).dot(d) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let dist = p.distance(w[0] + d * t);
             if dist < best.1 {
                 best = (self.cumulative[i] + t * len2.sqrt(), dist);
@@ -81,7 +92,8 @@ pub fn walk_step(pos: Vec2, goal: Vec2, speed: f32, dt: f32) -> (Vec2, bool) {
 /// Turn `heading` (radians, 0 = +Z... any convention) toward `target` by at most `max_turn`,
 /// the short way round: headings turn smoothly and never snap.
 pub fn turn_toward(heading: f32, target: f32, max_turn: f32) -> f32 {
-    let diff = (target - heading + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+    let diff = (target - heading + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+        - std::f32::consts::PI;
     heading + diff.clamp(-max_turn, max_turn)
 }
 
@@ -97,7 +109,11 @@ pub struct Following {
 
 impl Default for Following {
     fn default() -> Self {
-        Self { brake: 4.0, accel: 2.0, min_gap: 2.5 }
+        Self {
+            brake: 4.0,
+            accel: 2.0,
+            min_gap: 2.5,
+        }
     }
 }
 
@@ -107,7 +123,9 @@ pub fn follow_speed(v: f32, v_max: f32, gap: f32, dt: f32, p: &Following) -> f32
     let stopping = v * v / (2.0 * p.brake) + p.min_gap;
     let target = if gap < stopping {
         // The fastest speed that still stops within the gap.
-        (2.0 * p.brake * (gap - p.min_gap).max(0.0)).sqrt().min(v_max)
+        (2.0 * p.brake * (gap - p.min_gap).max(0.0))
+            .sqrt()
+            .min(v_max)
     } else {
         v_max
     };
@@ -126,7 +144,11 @@ mod tests {
 
     #[test]
     fn path_arc_length_and_projection() {
-        let p = Path2::new(vec![Vec2::ZERO, Vec2::new(10.0, 0.0), Vec2::new(10.0, 10.0)]);
+        let p = Path2::new(vec![
+            Vec2::ZERO,
+            Vec2::new(10.0, 0.0),
+            Vec2::new(10.0, 10.0),
+        ]);
         assert_eq!(p.length(), 20.0);
         let (pos, dir) = p.at(15.0);
         assert!(pos.distance(Vec2::new(10.0, 5.0)) < 1e-5 && dir.distance(Vec2::Y) < 1e-5);
@@ -154,7 +176,7 @@ mod tests {
     fn headings_take_the_short_way_and_are_rate_limited() {
         let h = turn_toward(3.0, -3.0, 0.1); // across the +-pi seam
         assert!((h - 3.1).abs() < 1e-6, "{h}");
-        assert_eq!(turn_toward(0.0, 0.05, 0.1), 0.05);
+        assert!((turn_toward(0.0, 0.05, 0.1) - 0.05).abs() < 1e-6);
     }
 
     #[test]

@@ -35,7 +35,16 @@ impl Plugin for SimulationPlugin {
             .init_resource::<SimSettings>()
             .init_resource::<SimClock>()
             .add_systems(Startup, populate)
-            .configure_sets(FixedUpdate, (SimSystems::Spawn, SimSystems::Steer, SimSystems::Move, SimSystems::Despawn).chain())
+            .configure_sets(
+                FixedUpdate,
+                (
+                    SimSystems::Spawn,
+                    SimSystems::Steer,
+                    SimSystems::Move,
+                    SimSystems::Despawn,
+                )
+                    .chain(),
+            )
             .add_systems(
                 FixedUpdate,
                 (
@@ -64,7 +73,8 @@ fn drive_cars(
     pedestrians: Query<&Motion, With<Pedestrian>>,
 ) {
     let dt = time.delta_secs();
-    let snapshot: Vec<(Entity, usize, f32)> = cars.iter().map(|(e, c, _)| (e, c.lane, c.s)).collect();
+    let snapshot: Vec<(Entity, usize, f32)> =
+        cars.iter().map(|(e, c, _)| (e, c.lane, c.s)).collect();
     let people: Vec<Vec2> = pedestrians.iter().map(|m| m.position).collect();
     const CAR_LENGTH: f32 = crate::agents::CAR_LENGTH;
     for (e, car, mut m) in &mut cars {
@@ -88,7 +98,11 @@ fn drive_cars(
 }
 
 /// Move every agent by its velocity; headings follow the velocity, rate-limited.
-fn integrate(time: Res<Time>, ground: Res<Ground>, mut q: Query<(&mut Motion, Option<&Pedestrian>, Option<&mut Car>)>) {
+fn integrate(
+    time: Res<Time>,
+    ground: Res<Ground>,
+    mut q: Query<(&mut Motion, Option<&Pedestrian>, Option<&mut Car>)>,
+) {
     let dt = time.delta_secs();
     for (mut m, ped, car) in &mut q {
         let v = m.velocity;

@@ -8,7 +8,12 @@ use super::movers::Path2;
 
 /// Fill the scene at start-up: agents part-way along their trips, so the first frame is already
 /// alive.
-pub fn populate(mut commands: Commands, ground: Res<Ground>, settings: Res<SimSettings>, mut rng: ResMut<SimRng>) {
+pub fn populate(
+    mut commands: Commands,
+    ground: Res<Ground>,
+    settings: Res<SimSettings>,
+    mut rng: ResMut<SimRng>,
+) {
     let rng = &mut rng.0;
     if !ground.trips.is_empty() {
         for _ in 0..settings.pedestrians {
@@ -24,8 +29,17 @@ pub fn populate(mut commands: Commands, ground: Res<Ground>, settings: Res<SimSe
         }
         let lane = rng.random_range(0..ground.lanes.len());
         let s = rng.random_range(0.0..0.8) * ground.lanes[lane].length();
-        if placed.iter().all(|&(l, other)| l != lane || (other - s).abs() >= CAR_SPACING) {
-            commands.spawn(car_bundle(rng, lane, &ground.lanes[lane], s, ground.lane_speed[lane]));
+        if placed
+            .iter()
+            .all(|&(l, other)| l != lane || (other - s).abs() >= CAR_SPACING)
+        {
+            commands.spawn(car_bundle(
+                rng,
+                lane,
+                &ground.lanes[lane],
+                s,
+                ground.lane_speed[lane],
+            ));
             placed.push((lane, s));
         }
     }
@@ -50,7 +64,10 @@ pub fn spawn_agents(
     clock.since_pedestrian_spawn += dt;
     clock.since_car_spawn += dt;
     let rng = &mut rng.0;
-    if !ground.trips.is_empty() && pedestrians.iter().count() < settings.pedestrians && clock.since_pedestrian_spawn >= settings.spawn_interval {
+    if !ground.trips.is_empty()
+        && pedestrians.iter().count() < settings.pedestrians
+        && clock.since_pedestrian_spawn >= settings.spawn_interval
+    {
         let (a, b) = ground.trips[rng.random_range(0..ground.trips.len())];
         // An occupied origin waits for the next step.
         if pedestrians.iter().all(|m| m.position.distance(a) >= 0.8) {
@@ -58,10 +75,19 @@ pub fn spawn_agents(
             clock.since_pedestrian_spawn = 0.0;
         }
     }
-    if !ground.lanes.is_empty() && cars.iter().count() < settings.cars && clock.since_car_spawn >= 3.0 * settings.spawn_interval {
+    if !ground.lanes.is_empty()
+        && cars.iter().count() < settings.cars
+        && clock.since_car_spawn >= 3.0 * settings.spawn_interval
+    {
         let lane = rng.random_range(0..ground.lanes.len());
         if cars.iter().all(|c| c.lane != lane || c.s >= CAR_SPACING) {
-            commands.spawn(car_bundle(rng, lane, &ground.lanes[lane], 0.0, ground.lane_speed[lane]));
+            commands.spawn(car_bundle(
+                rng,
+                lane,
+                &ground.lanes[lane],
+                0.0,
+                ground.lane_speed[lane],
+            ));
             clock.since_car_spawn = 0.0;
         }
     }
@@ -80,20 +106,42 @@ fn pedestrian_bundle(rng: &mut impl Rng, start: Vec2, goal: Vec2) -> impl Bundle
         Color::srgb(0.55, 0.3, 0.55),
         Color::srgb(0.95, 0.95, 0.95),
     ];
-    let pants = [Color::srgb(0.1, 0.1, 0.12), Color::srgb(0.2, 0.25, 0.4), Color::srgb(0.35, 0.3, 0.25), Color::srgb(0.5, 0.5, 0.52)];
+    let pants = [
+        Color::srgb(0.1, 0.1, 0.12),
+        Color::srgb(0.2, 0.25, 0.4),
+        Color::srgb(0.35, 0.3, 0.25),
+        Color::srgb(0.5, 0.5, 0.52),
+    ];
     let shirt = shirts[rng.random_range(0..shirts.len())];
     let pant = pants[rng.random_range(0..pants.len())];
     let scale = rng.random_range(0.92..1.08);
     (
-        Pedestrian { goal, speed, height: crate::agents::PEDESTRIAN_HEIGHT * scale },
-        Motion { position: start, velocity: dir * speed, heading: dir.x.atan2(dir.y) },
-        Look { tint: [shirt, pant], scale },
+        Pedestrian {
+            goal,
+            speed,
+            height: crate::agents::PEDESTRIAN_HEIGHT * scale,
+        },
+        Motion {
+            position: start,
+            velocity: dir * speed,
+            heading: dir.x.atan2(dir.y),
+        },
+        Look {
+            tint: [shirt, pant],
+            scale,
+        },
         Transform::default(),
         Visibility::default(),
     )
 }
 
-fn car_bundle(rng: &mut impl Rng, lane: usize, path: &Path2, s: f32, speed_limit: f32) -> impl Bundle {
+fn car_bundle(
+    rng: &mut impl Rng,
+    lane: usize,
+    path: &Path2,
+    s: f32,
+    speed_limit: f32,
+) -> impl Bundle {
     let (pos, dir) = path.at(s);
     let v_max = speed_limit * rng.random_range(0.8..1.0);
     let paints = [
@@ -107,8 +155,15 @@ fn car_bundle(rng: &mut impl Rng, lane: usize, path: &Path2, s: f32, speed_limit
     let paint = paints[rng.random_range(0..paints.len())];
     (
         Car { lane, s, v_max },
-        Motion { position: pos, velocity: dir * v_max, heading: dir.x.atan2(dir.y) },
-        Look { tint: [paint, paint], scale: 1.0 },
+        Motion {
+            position: pos,
+            velocity: dir * v_max,
+            heading: dir.x.atan2(dir.y),
+        },
+        Look {
+            tint: [paint, paint],
+            scale: 1.0,
+        },
         Transform::default(),
         Visibility::default(),
     )

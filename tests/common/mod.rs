@@ -41,7 +41,10 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
     let meta = SceneMeta {
         format: FORMAT_NAME.into(),
         version: FORMAT_VERSION,
-        image: ImageSize { width: w, height: h },
+        image: ImageSize {
+            width: w,
+            height: h,
+        },
         intrinsics: k,
         ground_plane: plane,
         sun: Sun {
@@ -58,7 +61,13 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
         files: SceneFiles::default(),
         provenance: Provenance::default(),
     };
-    Scene { meta, clean_plate: RgbImage::from_pixel(w, h, Rgb([grey, grey, grey])), labels, depth, shadow: GrayImage::new(w, h) }
+    Scene {
+        meta,
+        clean_plate: RgbImage::from_pixel(w, h, Rgb([grey, grey, grey])),
+        labels,
+        depth,
+        shadow: GrayImage::new(w, h),
+    }
 }
 
 /// A headless app over `scene` with no spawned agents (tests place their own).
@@ -67,7 +76,11 @@ pub fn empty_app(scene: Scene, seed: u64) -> HeadlessApp {
     let cfg = HeadlessConfig {
         scene: Arc::new(scene),
         assets: builtin_assets(),
-        settings: SimSettings { pedestrians: 0, cars: 0, ..Default::default() },
+        settings: SimSettings {
+            pedestrians: 0,
+            cars: 0,
+            ..Default::default()
+        },
         seed,
         size,
         fps: 30,
@@ -78,5 +91,9 @@ pub fn empty_app(scene: Scene, seed: u64) -> HeadlessApp {
 /// sRGB 8-bit to linear.
 pub fn linear(v: u8) -> f32 {
     let s = v as f32 / 255.0;
-    if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
+    if s <= 0.04045 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
 }
