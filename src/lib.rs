@@ -9,6 +9,9 @@
 //! - [`render`]: the photo camera, backdrop compositing, light and agent models.
 //! - [`app`]: headless frame-exact recording and the live window.
 
+// Bevy systems take many parameters and long query types by design.
+#![allow(clippy::type_complexity, clippy::too_many_arguments)]
+
 pub mod agents;
 pub mod app;
 pub mod demo;

@@ -62,6 +62,27 @@ fn same_seed_same_frames_and_time_moves_on() {
 }
 
 #[test]
+fn frame_n_shows_simulation_time_n_over_fps() {
+    let _lock = render_lock();
+    let mut app = HeadlessApp::new(config(5), 16);
+    app.render_frames(7).unwrap();
+    let world = app.app.world();
+    // 15 fps: 4 steps of 1/60 s per frame; frame 0 is t = 0, frame 6 is t = 6/15 s.
+    assert_eq!(
+        world.resource::<streetlife::simulate::SimClock>().steps,
+        6 * 4
+    );
+    let t = world
+        .resource::<bevy::time::Time<bevy::time::Virtual>>()
+        .elapsed();
+    assert!(
+        (t.as_secs_f64() - 6.0 / 15.0).abs() < 1e-6,
+        "virtual time {t:?}"
+    );
+    app.exit();
+}
+
+#[test]
 fn record_writes_every_frame_and_refuses_to_overwrite() {
     let _lock = render_lock();
     let tmp = tempfile::tempdir().unwrap();

@@ -26,7 +26,7 @@ pub fn generate() -> Vec<u8> {
     let hub = b.material("hub", [0.55, 0.55, 0.58], 0.4, 0.8);
 
     let hl = LENGTH * 0.5;
-    let mut body = vec![
+    let mut body = [
         (paint, MeshData::default()),
         (glass, MeshData::default()),
         (trim, MeshData::default()),

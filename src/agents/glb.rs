@@ -23,7 +23,7 @@ const UNSIGNED_INT: u32 = 5125;
 
 impl GlbBuilder {
     fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -112,11 +112,11 @@ impl GlbBuilder {
             doc["animations"] = json!(self.animations);
         }
         let mut json_bytes = serde_json::to_vec(&doc).expect("glTF JSON serialises");
-        while json_bytes.len() % 4 != 0 {
+        while !json_bytes.len().is_multiple_of(4) {
             json_bytes.push(b' ');
         }
         let mut bin = self.bin;
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let total = 12 + 8 + json_bytes.len() + 8 + bin.len();

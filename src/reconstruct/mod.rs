@@ -55,6 +55,9 @@ impl Default for ReconstructOptions {
     }
 }
 
+/// Origins and destinations farther than this are not used: people there are a few pixels tall.
+const MAX_OD_DISTANCE: f32 = 35.0;
+
 /// Ground farther than this is left unlabelled (its cells are tiny and its depth unreliable).
 const MAX_GROUND_DEPTH: f32 = 150.0;
 
@@ -152,7 +155,7 @@ pub fn reconstruct_image(
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
     meta.od_pool = grid
-        .border_points(12)
+        .border_points(12, MAX_OD_DISTANCE)
         .into_iter()
         .map(|p| from_sim(&frame, p))
         .collect();

@@ -134,7 +134,6 @@ pub fn attach_models(
 
 /// When a model's scene is spawned: start its clip (at the agent's own phase) and give it the
 /// agent's colours.
-#[allow(clippy::too_many_arguments)]
 fn on_model_ready(
     ready: On<WorldInstanceReady>,
     mut commands: Commands,

@@ -78,7 +78,6 @@ impl Plugin for CompositePlugin {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 fn setup(
     mut commands: Commands,
     scene: Res<SceneData>,
@@ -140,10 +139,10 @@ fn sync_backdrop_mapping(
             continue;
         };
         for handle in &backdrops {
-            if let Some(mut m) = materials.get_mut(&handle.0) {
-                if m.params.mapping.x != p.mapping().scale {
-                    m.set_mapping(p.mapping());
-                }
+            if let Some(mut m) = materials.get_mut(&handle.0)
+                && m.params.mapping.x != p.mapping().scale
+            {
+                m.set_mapping(p.mapping());
             }
         }
     }

@@ -141,9 +141,10 @@ impl BevGrid {
         self.count(flag) as f32 * self.cell * self.cell
     }
 
-    /// Origins and destinations for pedestrians: walkable cells where the walkable region meets
-    /// the edge of the view or the far limit, spread out by farthest-point sampling.
-    pub fn border_points(&self, max_points: usize) -> Vec<Vec2> {
+    /// Origins and destinations for pedestrians: walkable cells within `max_distance` of the
+    /// camera where the walkable region meets the edge of the view or that distance, spread out
+    /// by farthest-point sampling.
+    pub fn border_points(&self, max_points: usize, max_distance: f32) -> Vec<Vec2> {
         let (nx, nz) = (self.size.x as i32, self.size.y as i32);
         let flag = |i: i32, j: i32| {
             if i < 0 || j < 0 || i >= nx || j >= nz {
@@ -156,20 +157,28 @@ impl BevGrid {
         for j in 0..nz {
             for i in 0..nx {
                 let f = flag(i, j);
-                if f & WALKABLE == 0 || f & OBSTACLE != 0 {
+                let c = self.center(i as u32, j as u32);
+                if f & WALKABLE == 0 || f & OBSTACLE != 0 || c.length() > max_distance {
                     continue;
                 }
-                // A walkable cell next to an unseen one: the view's border or the far limit.
-                let at_border = [(-1, 0), (1, 0), (0, -1), (0, 1)]
-                    .iter()
-                    .any(|(di, dj)| flag(i + di, j + dj) & VISIBLE == 0);
-                // Two cells in from the border, so agents start inside the picture.
-                let inner = [(-2, 0), (2, 0), (0, -2), (0, 2)]
-                    .iter()
-                    .all(|(di, dj)| flag(i + di, j + dj) & WALKABLE != 0)
-                    || j == 0;
-                if at_border && inner {
-                    candidates.push(self.center(i as u32, j as u32));
+                let beyond = |di: i32, dj: i32| {
+                    self.center((i + di).max(0) as u32, (j + dj).max(0) as u32)
+                        .length()
+                        > max_distance
+                };
+                // Three cells in from where the view (or the distance limit) ends, with walkable
+                // cells between: agents start and end inside the picture.
+                let near_border = [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|&(di, dj)| {
+                    let open = |n: i32| {
+                        flag(i + n * di, j + n * dj) & WALKABLE != 0 && !beyond(n * di, n * dj)
+                    };
+                    open(1)
+                        && open(2)
+                        && !open(3)
+                        && (flag(i + 3 * di, j + 3 * dj) & VISIBLE == 0 || beyond(3 * di, 3 * dj))
+                });
+                if near_border {
+                    candidates.push(c);
                 }
             }
         }
@@ -235,6 +244,26 @@ mod tests {
         assert!(!g.segment_has(Vec2::new(-4.0, -9.0), Vec2::new(2.0, -1.0), WALKABLE));
         assert_eq!(g.cell_of(Vec2::new(5.5, 0.0)), None);
         assert_eq!(g.count(WALKABLE), 50);
+    }
+
+    #[test]
+    fn border_points_lie_inside_the_edges_of_the_view() {
+        let mut g = BevGrid::empty(Vec2::new(-20.0, -40.0), 1.0, UVec2::new(40, 40));
+        for j in 0..40 {
+            for i in 5..35 {
+                g.cells[j * 40 + i] = VISIBLE | WALKABLE;
+            }
+        }
+        let pts = g.border_points(8, 30.0);
+        assert!(pts.len() >= 4, "{pts:?}");
+        for p in &pts {
+            assert!(p.length() <= 30.0, "{p} beyond the limit");
+            let near_side = (p.x - (-15.0 + 2.5)).abs() < 1.0 || (p.x - (15.0 - 2.5)).abs() < 1.0;
+            let near_far = p.length() > 26.0;
+            let near_bottom = p.y > -4.0; // the grid's edge nearest the camera
+            assert!(near_side || near_far || near_bottom, "{p} is not near an edge");
+            assert!(g.has(*p, WALKABLE));
+        }
     }
 
     #[test]
