@@ -45,6 +45,12 @@ enum Command {
     /// Open a window with the scene brought to life (no INPUT: the built-in demo).
     View {
         input: Option<PathBuf>,
+        /// Close the window after this many seconds (for scripts and smoke tests).
+        #[arg(long)]
+        exit_after: Option<f32>,
+        /// With --exit-after: save a screenshot of the window (PNG) before closing.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
         #[command(flatten)]
         agents: AgentArgs,
         #[command(flatten)]
@@ -225,11 +231,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::View {
             input,
+            exit_after,
+            screenshot,
             agents,
             recon,
         } => {
             let scene = input::resolve(input.as_deref(), &recon.options())?;
-            view::view(scene, agents.assets()?, agents.settings(), agents.seed)?;
+            let auto = view::AutoExit {
+                after_seconds: exit_after,
+                screenshot,
+            };
+            view::view(
+                scene,
+                agents.assets()?,
+                agents.settings(),
+                agents.seed,
+                auto,
+            )?;
         }
         Command::Record {
             input,

@@ -14,12 +14,20 @@ use crate::scene::Scene;
 use crate::simulate::ground::ground_from_scene;
 use crate::simulate::{SimSettings, SimulationPlugin};
 
-/// Open the window and run until it is closed.
+/// For scripted runs and smoke tests: close after this many seconds, saving a screenshot.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct AutoExit {
+    pub after_seconds: Option<f32>,
+    pub screenshot: Option<std::path::PathBuf>,
+}
+
+/// Open the window and run until it is closed (or `auto` says).
 pub fn view(
     scene: Scene,
     assets: AgentAssets,
     settings: SimSettings,
     seed: u64,
+    auto: AutoExit,
 ) -> anyhow::Result<()> {
     let (w, h) = (scene.width() as f32, scene.height() as f32);
     // Fit the photo into 1600x900 at most, keeping its aspect.
@@ -51,7 +59,42 @@ pub fn view(
         .init_resource::<ViewState>()
         .add_plugins((SimulationPlugin { seed }, CompositePlugin))
         .add_systems(EguiPrimaryContextPass, ui::panel)
-        .add_systems(Update, ui::apply_toggles)
+        .add_systems(Update, (ui::apply_toggles, auto_exit))
+        .insert_resource(auto)
         .run();
     Ok(())
+}
+
+/// Take the screenshot at the deadline, exit once it is written.
+fn auto_exit(
+    mut commands: Commands,
+    auto: Res<AutoExit>,
+    time: Res<Time<Real>>,
+    mut state: Local<u32>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let Some(after) = auto.after_seconds else {
+        return;
+    };
+    if time.elapsed_secs() < after {
+        return;
+    }
+    match (*state, &auto.screenshot) {
+        (0, Some(path)) => {
+            commands
+                .spawn(bevy::render::view::screenshot::Screenshot::primary_window())
+                .observe(bevy::render::view::screenshot::save_to_disk(path.clone()));
+            *state = 1;
+        }
+        (0, None) => {
+            exit.write(AppExit::Success);
+        }
+        (n, Some(path)) => {
+            *state = n + 1;
+            if path.exists() || n > 600 {
+                exit.write(AppExit::Success);
+            }
+        }
+        _ => {}
+    }
 }

@@ -261,7 +261,10 @@ mod tests {
             let near_side = (p.x - (-15.0 + 2.5)).abs() < 1.0 || (p.x - (15.0 - 2.5)).abs() < 1.0;
             let near_far = p.length() > 26.0;
             let near_bottom = p.y > -4.0; // the grid's edge nearest the camera
-            assert!(near_side || near_far || near_bottom, "{p} is not near an edge");
+            assert!(
+                near_side || near_far || near_bottom,
+                "{p} is not near an edge"
+            );
             assert!(g.has(*p, WALKABLE));
         }
     }
