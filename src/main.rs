@@ -212,15 +212,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             opts,
         } => {
             let scene = reconstruct::reconstruct(&photo, &opts.options())?;
-            io::save(
-                &scene,
-                &out,
-                if force {
-                    Overwrite::Replace
-                } else {
-                    Overwrite::Refuse
-                },
-            )?;
+            io::save(&scene, &out, Overwrite::from_force(force))?;
             println!(
                 "wrote {} ({}x{}, camera {:.2} m above the ground)",
                 out.display(),
@@ -302,15 +294,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Demo { out, force } => {
             let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
-            io::save(
-                &scene,
-                &out,
-                if force {
-                    Overwrite::Replace
-                } else {
-                    Overwrite::Refuse
-                },
-            )?;
+            io::save(&scene, &out, Overwrite::from_force(force))?;
             println!("wrote the demo scene to {}", out.display());
         }
         Command::Assets { out } => {

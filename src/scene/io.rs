@@ -398,6 +398,13 @@ pub enum Overwrite {
     Replace,
 }
 
+impl Overwrite {
+    /// `--force` replaces, its absence refuses.
+    pub fn from_force(force: bool) -> Self {
+        if force { Self::Replace } else { Self::Refuse }
+    }
+}
+
 /// Save a scene folder atomically: written under a temporary name beside `dir`, then renamed.
 pub fn save(scene: &Scene, dir: &Path, overwrite: Overwrite) -> anyhow::Result<()> {
     use anyhow::Context;
