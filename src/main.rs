@@ -165,6 +165,12 @@ struct AgentArgs {
     /// A glTF/GLB to use as the car.
     #[arg(long)]
     car: Option<PathBuf>,
+    /// The pedestrian model's front is -Z (glTF's convention is +Z).
+    #[arg(long)]
+    pedestrian_faces_negative_z: bool,
+    /// The car model's front is -Z (glTF's convention is +Z).
+    #[arg(long)]
+    car_faces_negative_z: bool,
 }
 
 impl AgentArgs {
@@ -173,9 +179,11 @@ impl AgentArgs {
         if let Some(p) = &self.pedestrian {
             a.pedestrian =
                 AgentAsset::from_file(p, AgentKind::Pedestrian, self.pedestrian_clip.as_deref())?;
+            a.pedestrian.faces_negative_z = self.pedestrian_faces_negative_z;
         }
         if let Some(p) = &self.car {
             a.car = AgentAsset::from_file(p, AgentKind::Car, None)?;
+            a.car.faces_negative_z = self.car_faces_negative_z;
         }
         Ok(a)
     }

@@ -27,6 +27,8 @@ pub struct AgentAsset {
     pub max: Vec3,
     /// The clip to play and its length, seconds.
     pub clip: Option<(usize, String, f32)>,
+    /// Whether the model's front is -Z rather than glTF's +Z (many exporters do that).
+    pub faces_negative_z: bool,
 }
 
 impl AgentAsset {
@@ -34,13 +36,17 @@ impl AgentAsset {
         self.max.y - self.min.y
     }
 
-    /// Scale that makes this asset `target` metres tall (or long, for cars: along Z).
+    /// Scale that makes this asset `target` metres tall (pedestrians) or long (cars; a car is
+    /// also kept at most 0.43 x its length wide, so toy-proportioned models do not become giants).
     pub fn scale_to(&self, kind: AgentKind, target: f32) -> f32 {
-        let size = match kind {
-            AgentKind::Pedestrian => self.height(),
-            AgentKind::Car => (self.max.z - self.min.z).max(self.max.x - self.min.x),
-        };
-        target / size
+        let size = self.max - self.min;
+        match kind {
+            AgentKind::Pedestrian => target / size.y,
+            AgentKind::Car => {
+                let (length, width) = (size.z.max(size.x), size.z.min(size.x));
+                (target / length).min(0.43 * target / width)
+            }
+        }
     }
 
     /// Inspect GLB or glTF bytes; `dir` resolves external buffers of a .gltf file.
@@ -190,6 +196,7 @@ impl AgentAsset {
             min,
             max,
             clip,
+            faces_negative_z: false,
         })
     }
 
@@ -292,6 +299,29 @@ mod tests {
             a.max
         );
         assert!(a.min.y.abs() < 1e-3, "wheels touch y = 0: {}", a.min.y);
+    }
+
+    #[test]
+    fn toy_proportioned_cars_are_scaled_by_width_too() {
+        let toy = AgentAsset {
+            name: "toy.glb".into(),
+            files: vec![],
+            min: Vec3::ZERO,
+            max: Vec3::new(1.5, 1.3, 2.55),
+            clip: None,
+            faces_negative_z: false,
+        };
+        let s = toy.scale_to(AgentKind::Car, 4.3);
+        assert!((s * 1.5 - 0.43 * 4.3).abs() < 1e-4, "width limited: {s}");
+        let builtin = AgentAsset::from_bytes(
+            "c.glb",
+            crate::agents::car_model::generate(),
+            None,
+            AgentKind::Car,
+            None,
+        )
+        .unwrap();
+        assert!((builtin.scale_to(AgentKind::Car, 4.3) - 1.0).abs() < 0.02);
     }
 
     #[test]

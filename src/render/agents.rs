@@ -118,11 +118,17 @@ pub fn attach_models(
         let centre = 0.5 * (a.min + a.max);
         let offset = Vec3::new(-centre.x, -a.min.y, -centre.z) * s;
         let child = commands
-            .spawn((
-                WorldAssetRoot(model.scene.clone()),
-                ModelOf(agent),
-                Transform::from_translation(offset).with_scale(Vec3::splat(s)),
-            ))
+            .spawn((WorldAssetRoot(model.scene.clone()), ModelOf(agent), {
+                // Turn models whose front is -Z to face +Z, the way agents head.
+                let turn = Quat::from_rotation_y(if a.faces_negative_z {
+                    std::f32::consts::PI
+                } else {
+                    0.0
+                });
+                Transform::from_translation(turn * offset)
+                    .with_rotation(turn)
+                    .with_scale(Vec3::splat(s))
+            }))
             .observe(on_model_ready)
             .id();
         commands.entity(agent).add_child(child).insert(Animator {
