@@ -51,6 +51,9 @@ enum Command {
         /// With --exit-after: save a screenshot of the window (PNG) before closing.
         #[arg(long)]
         screenshot: Option<PathBuf>,
+        /// Open with the bird's-eye-view overlay shown.
+        #[arg(long)]
+        bev: bool,
         #[command(flatten)]
         agents: AgentArgs,
         #[command(flatten)]
@@ -233,6 +236,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             input,
             exit_after,
             screenshot,
+            bev,
             agents,
             recon,
         } => {
@@ -240,6 +244,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let auto = view::AutoExit {
                 after_seconds: exit_after,
                 screenshot,
+                bev,
             };
             view::view(
                 scene,

@@ -325,6 +325,14 @@ mod tests {
     }
 
     #[test]
+    fn a_pedestrian_without_a_clip_is_refused() {
+        let still = crate::agents::pedestrian_model::build(false);
+        let e = AgentAsset::from_bytes("still.glb", still, None, AgentKind::Pedestrian, None)
+            .unwrap_err();
+        assert!(e.to_string().contains("no animation"), "{e}");
+    }
+
+    #[test]
     fn a_car_is_not_a_pedestrian() {
         let e = AgentAsset::from_bytes(
             "c.glb",

@@ -87,6 +87,11 @@ const JOINTS: [Joint; 12] = [
 
 /// Generate the pedestrian GLB.
 pub fn generate() -> Vec<u8> {
+    build(true)
+}
+
+/// The pedestrian, with or without its walk clip (without: for tests of bad input).
+pub fn build(with_walk: bool) -> Vec<u8> {
     let mut b = GlbBuilder::default();
     let shirt = b.material("shirt", [0.25, 0.35, 0.6], 0.8, 0.0);
     let pants = b.material("pants", [0.12, 0.12, 0.15], 0.85, 0.0);
@@ -180,7 +185,9 @@ pub fn generate() -> Vec<u8> {
     let body = b.node(json!({ "name": "Body", "mesh": 0, "skin": 0 }));
     let root = b.node(json!({ "name": "Pedestrian", "children": [body, first_joint] }));
 
-    walk_animation(&mut b, first_joint);
+    if with_walk {
+        walk_animation(&mut b, first_joint);
+    }
     b.finish(&[root], "streetlife pedestrian generator")
 }
 

@@ -17,6 +17,15 @@ pub struct ViewState {
     bev_texture: Option<egui::TextureHandle>,
 }
 
+impl ViewState {
+    pub fn new(bev: bool) -> Self {
+        Self {
+            bev,
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for ViewState {
     fn default() -> Self {
         Self {
@@ -102,7 +111,7 @@ pub fn panel(
                 };
                 for lane in &ground.lanes {
                     let pts: Vec<_> = lane.points.iter().map(|&p| to_screen(p)).collect();
-                    ui.painter().add(egui::Shape::line(
+                    ui.painter().with_clip_rect(rect).add(egui::Shape::line(
                         pts,
                         egui::Stroke::new(1.5, egui::Color32::YELLOW),
                     ));
@@ -113,7 +122,7 @@ pub fn panel(
                     } else {
                         egui::Color32::from_rgb(255, 80, 60)
                     };
-                    ui.painter().circle_filled(
+                    ui.painter().with_clip_rect(rect).circle_filled(
                         to_screen(m.position),
                         if is_ped { 2.0 } else { 4.0 },
                         colour,

@@ -18,6 +18,8 @@ use crate::simulate::{SimSettings, SimulationPlugin};
 #[derive(Resource, Clone, Debug, Default)]
 pub struct AutoExit {
     pub after_seconds: Option<f32>,
+    /// Open with the bird's-eye view shown.
+    pub bev: bool,
     pub screenshot: Option<std::path::PathBuf>,
 }
 
@@ -56,7 +58,7 @@ pub fn view(
         .insert_resource(SceneData(Arc::new(scene)))
         .insert_resource(OutputTarget::PrimaryWindow)
         .insert_resource(assets)
-        .init_resource::<ViewState>()
+        .insert_resource(ViewState::new(auto.bev))
         .add_plugins((SimulationPlugin { seed }, CompositePlugin))
         .add_systems(EguiPrimaryContextPass, ui::panel)
         .add_systems(Update, (ui::apply_toggles, auto_exit))
