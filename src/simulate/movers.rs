@@ -140,7 +140,6 @@ pub fn follow_speed(v: f32, v_max: f32, gap: f32, dt: f32, p: &Following) -> f32
 #[cfg(test)]
 mod tests {
     use super::*;
-    use proptest::prelude::*;
 
     #[test]
     fn path_arc_length_and_projection() {
@@ -194,13 +193,18 @@ mod tests {
         assert!(v < 0.05);
     }
 
-    proptest! {
-        #[test]
-        fn following_speed_stays_within_bounds(v in 0.0f32..20.0, gap in 0.0f32..200.0) {
-            let p = Following::default();
-            let n = follow_speed(v, 15.0, gap, 1.0 / 60.0, &p);
-            prop_assert!(n >= 0.0 && n <= 15.0f32.max(v));
-            prop_assert!(n <= v + p.accel / 60.0 + 1e-4);
+    #[test]
+    fn following_speed_stays_within_bounds() {
+        // Every speed 0..20 m/s and gap 0..200 m on a fine grid (the rule is piecewise smooth,
+        // so a grid this fine leaves no interval unchecked where it could misbehave).
+        let p = Following::default();
+        for vi in 0..=400 {
+            for gi in 0..=2000 {
+                let (v, gap) = (vi as f32 * 0.05, gi as f32 * 0.1);
+                let n = follow_speed(v, 15.0, gap, 1.0 / 60.0, &p);
+                assert!(n >= 0.0 && n <= 15.0f32.max(v), "v {v} gap {gap} -> {n}");
+                assert!(n <= v + p.accel / 60.0 + 1e-4, "v {v} gap {gap} -> {n}");
+            }
         }
     }
 }
