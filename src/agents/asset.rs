@@ -262,14 +262,7 @@ mod tests {
 
     #[test]
     fn built_in_pedestrian_is_measured_right() {
-        let a = AgentAsset::from_bytes(
-            "p.glb",
-            crate::agents::pedestrian_model::generate(),
-            None,
-            AgentKind::Pedestrian,
-            None,
-        )
-        .unwrap();
+        let a = crate::agents::builtin_pedestrian();
         assert!(
             (a.height() - crate::agents::pedestrian_model::HEIGHT).abs() < 0.01,
             "{}",
@@ -284,14 +277,7 @@ mod tests {
 
     #[test]
     fn built_in_car_is_measured_right() {
-        let a = AgentAsset::from_bytes(
-            "c.glb",
-            crate::agents::car_model::generate(),
-            None,
-            AgentKind::Car,
-            None,
-        )
-        .unwrap();
+        let a = crate::agents::builtin_car();
         assert!(
             (a.max.z - a.min.z - 4.32).abs() < 0.05,
             "{:?} {:?}",
@@ -313,14 +299,7 @@ mod tests {
         };
         let s = toy.scale_to(AgentKind::Car, 4.3);
         assert!((s * 1.5 - 0.43 * 4.3).abs() < 1e-4, "width limited: {s}");
-        let builtin = AgentAsset::from_bytes(
-            "c.glb",
-            crate::agents::car_model::generate(),
-            None,
-            AgentKind::Car,
-            None,
-        )
-        .unwrap();
+        let builtin = crate::agents::builtin_car();
         assert!((builtin.scale_to(AgentKind::Car, 4.3) - 1.0).abs() < 0.02);
     }
 
