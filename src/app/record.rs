@@ -164,7 +164,8 @@ fn write_frame(
     f: &Frame,
     ffmpeg: Option<&mut std::process::ChildStdin>,
 ) -> anyhow::Result<()> {
-    let rgb = image::DynamicImage::ImageRgba8(f.image.clone()).to_rgb8();
+    // Drop alpha without copying the frame first.
+    let rgb: image::RgbImage = image::buffer::ConvertBuffer::convert(&f.image);
     let path = dir.join(frame_name(f.index));
     rgb.save(&path)
         .with_context(|| format!("cannot write {}", path.display()))?;

@@ -89,9 +89,10 @@ pub struct Animator {
 pub fn attach_models(
     mut commands: Commands,
     models: Res<AgentModels>,
-    added: Query<(Entity, &Look, Has<Pedestrian>), Or<(Added<Pedestrian>, Added<Car>)>>,
+    added: Query<(Entity, &Look, Option<&Pedestrian>), Or<(Added<Pedestrian>, Added<Car>)>>,
 ) {
-    for (agent, look, is_ped) in &added {
+    for (agent, look, pedestrian) in &added {
+        let is_ped = pedestrian.is_some();
         let model = if is_ped {
             &models.pedestrian
         } else {
@@ -99,7 +100,8 @@ pub fn attach_models(
         };
         let a = &model.asset;
         let (target, rate_per_speed) = if is_ped {
-            let h = crate::agents::PEDESTRIAN_HEIGHT * look.scale;
+            // The height the simulation gave this person.
+            let h = pedestrian.map_or(crate::agents::PEDESTRIAN_HEIGHT, |p| p.height);
             let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
             (h, duration / (CYCLE_DISTANCE_PER_HEIGHT * h))
         } else {
