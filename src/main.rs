@@ -15,7 +15,9 @@ use streetlife::reconstruct::{self, FocalOptions, ReconstructOptions};
 use streetlife::render::agents::AgentAssets;
 use streetlife::render::plugin::builtin_assets;
 use streetlife::scene::io::{self, Overwrite};
+use streetlife::scene::lanes::TrafficSide;
 use streetlife::simulate::SimSettings;
+use streetlife::simulate::lights::LightMode;
 
 #[derive(Parser)]
 #[command(
@@ -85,6 +87,27 @@ enum Command {
         #[command(flatten)]
         recon: ReconstructArgs,
     },
+    /// Run the simulation alone (no rendering) and write every agent's trajectory
+    /// (no INPUT: the built-in demo).
+    Simulate {
+        input: Option<PathBuf>,
+        /// Simulated time, seconds.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f32,
+        /// Steps per second.
+        #[arg(long, default_value_t = 30.0)]
+        rate: f64,
+        /// Write the trajectories here (JSON).
+        #[arg(long)]
+        trace: Option<PathBuf>,
+        /// Replace the trace file if it exists.
+        #[arg(long)]
+        force: bool,
+        #[command(flatten)]
+        sim: SimArgs,
+        #[command(flatten)]
+        recon: ReconstructArgs,
+    },
     /// Write the built-in demo street as a scene folder (with its exact ground truth).
     Demo {
         #[arg(short, long)]
@@ -149,16 +172,64 @@ impl ReconstructArgs {
 }
 
 #[derive(Args, Clone)]
-struct AgentArgs {
-    /// Number of pedestrians kept in the scene.
+struct SimArgs {
+    /// Crowd size: pedestrians kept in the scene.
     #[arg(long, default_value_t = 12)]
     pedestrians: usize,
     /// Number of cars kept in the scene (where it has lanes).
     #[arg(long, default_value_t = 3)]
     cars: usize,
+    /// New pedestrians per second while the crowd is below its size.
+    #[arg(long, default_value_t = 1.25)]
+    spawn_rate: f32,
+    /// New cars per second while traffic is below its size.
+    #[arg(long, default_value_t = 0.4)]
+    car_rate: f32,
+    /// Traffic lights: the fixed-time cycle, or held green for cars or for pedestrians.
+    #[arg(long, value_enum, default_value_t = LightMode::Auto)]
+    lights: LightMode,
+    /// Seconds into its cycle the first light starts (default: as pedestrians get green).
+    #[arg(long)]
+    light_offset: Option<f32>,
+    /// Which side of the road traffic keeps to (for lanes found in the drivable region).
+    #[arg(long, value_enum, default_value_t = TrafficSide::Right)]
+    traffic_side: TrafficSide,
     /// Random seed: the same seed gives the same animation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+impl SimArgs {
+    fn settings(&self) -> anyhow::Result<SimSettings> {
+        if !(self.spawn_rate.is_finite() && self.spawn_rate > 0.0) {
+            bail!("--spawn-rate {}: must be a positive number of pedestrians per second", self.spawn_rate);
+        }
+        if !(self.car_rate.is_finite() && self.car_rate > 0.0) {
+            bail!("--car-rate {}: must be a positive number of cars per second", self.car_rate);
+        }
+        let mut s = SimSettings {
+            pedestrians: self.pedestrians,
+            cars: self.cars,
+            spawn_rate: self.spawn_rate,
+            car_rate: self.car_rate,
+            lights: self.lights,
+            traffic_side: self.traffic_side,
+            ..Default::default()
+        };
+        if let Some(o) = self.light_offset {
+            if !o.is_finite() {
+                bail!("--light-offset: must be a number of seconds");
+            }
+            s.light_offset = o;
+        }
+        Ok(s)
+    }
+}
+
+#[derive(Args, Clone)]
+struct AgentArgs {
+    #[command(flatten)]
+    sim: SimArgs,
     /// An animated, skinned glTF/GLB to use as the pedestrian.
     #[arg(long)]
     pedestrian: Option<PathBuf>,
@@ -191,13 +262,6 @@ impl AgentArgs {
         Ok(a)
     }
 
-    fn settings(&self) -> SimSettings {
-        SimSettings {
-            pedestrians: self.pedestrians,
-            cars: self.cars,
-            ..Default::default()
-        }
-    }
 }
 
 fn parse_size(s: &str) -> anyhow::Result<UVec2> {
@@ -249,8 +313,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             view::view(
                 scene,
                 agents.assets()?,
-                agents.settings(),
-                agents.seed,
+                agents.sim.settings()?,
+                agents.sim.seed,
                 auto,
             )?;
         }
@@ -280,8 +344,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let cfg = HeadlessConfig {
                 scene: Arc::new(scene),
                 assets,
-                settings: agents.settings(),
-                seed: agents.seed,
+                settings: agents.sim.settings()?,
+                seed: agents.sim.seed,
                 size,
                 fps,
             };
@@ -305,6 +369,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 report.frames as f64 / report.seconds_wall
             );
         }
+        Command::Simulate {
+            input,
+            seconds,
+            rate,
+            trace,
+            force,
+            sim,
+            recon,
+        } => simulate(input, seconds, rate, trace, force, &sim, &recon)?,
         Command::Demo { out, force } => {
             let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
             io::save(&scene, &out, Overwrite::from_force(force))?;
@@ -329,6 +402,83 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+fn simulate(
+    input: Option<PathBuf>,
+    seconds: f32,
+    rate: f64,
+    trace_path: Option<PathBuf>,
+    force: bool,
+    sim: &SimArgs,
+    recon: &ReconstructArgs,
+) -> anyhow::Result<()> {
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 86_400.0) {
+        bail!("--seconds {seconds}: must be between 0 and 86400 (one day)");
+    }
+    if !(rate.is_finite() && (1.0..=1000.0).contains(&rate)) {
+        bail!("--rate {rate}: must be between 1 and 1000 steps per second");
+    }
+    if let Some(p) = &trace_path
+        && p.exists()
+        && !force
+    {
+        bail!("{} exists: pass --force to replace it, or choose another --trace", p.display());
+    }
+    let scene = input::resolve(input.as_deref(), &recon.options())?;
+    let settings = sim.settings()?;
+    let ground = ground_from_scene(&scene, &settings);
+    let mut runner = SimRunner::new(ground, settings, sim.seed, rate);
+    let steps = (seconds as f64 * rate).round() as u64;
+    let bar = indicatif::ProgressBar::new(steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("simulating {bar:40} {pos}/{len} steps ({eta})")
+            .expect("a valid template"),
+    );
+    let start = std::time::Instant::now();
+    let trace = runner.trace(seconds, |n| {
+        if n % 64 == 0 {
+            bar.set_position(n);
+        }
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let count = |k: AgentKind| trace.agents.iter().filter(|a| a.kind == k).count();
+    let now = runner.agents();
+    println!(
+        "simulated {:.1} s in {:.2} s ({:.0} steps/s): {} pedestrians and {} cars in all, {} still in the scene",
+        trace.seconds,
+        wall,
+        steps as f64 / wall,
+        count(AgentKind::Pedestrian),
+        count(AgentKind::Car),
+        now.len()
+    );
+    if let Some(path) = trace_path {
+        let json = serde_json::to_vec(&trace)?;
+        write_atomically(&path, &json)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// Write `bytes` to a temporary file beside `path`, then rename it over: a reader never sees
+/// half a file, and a failure leaves whatever was there.
+fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(&dir)
+        .with_context(|| format!("cannot write in {}", dir.display()))?;
+    tmp.write_all(bytes)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
 

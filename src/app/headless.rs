@@ -96,7 +96,7 @@ impl HeadlessApp {
         let (tx, rx) = crossbeam_channel::bounded(frame_buffer.max(1));
         app.insert_resource(Time::<Fixed>::from_duration(step))
             .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO))
-            .insert_resource(ground_from_scene(&cfg.scene))
+            .insert_resource(ground_from_scene(&cfg.scene, &cfg.settings))
             .insert_resource(cfg.settings.clone())
             .insert_resource(SceneData(cfg.scene.clone()))
             .insert_resource(OutputTarget::Image(target.clone(), cfg.size))

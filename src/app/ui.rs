@@ -110,7 +110,7 @@ pub fn panel(
                     rect.min + egui::vec2(q.x, q.y) * scale
                 };
                 for lane in &ground.lanes {
-                    let pts: Vec<_> = lane.points.iter().map(|&p| to_screen(p)).collect();
+                    let pts: Vec<_> = lane.path.points.iter().map(|&p| to_screen(p)).collect();
                     ui.painter().with_clip_rect(rect).add(egui::Shape::line(
                         pts,
                         egui::Stroke::new(1.5, egui::Color32::YELLOW),

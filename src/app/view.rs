@@ -34,7 +34,7 @@ pub fn view(
     let (w, h) = (scene.width() as f32, scene.height() as f32);
     // Fit the photo into 1600x900 at most, keeping its aspect.
     let s = (1600.0 / w).min(900.0 / h).min(1.0);
-    let ground = ground_from_scene(&scene);
+    let ground = ground_from_scene(&scene, &settings);
     App::new()
         .add_plugins(
             DefaultPlugins

@@ -9,6 +9,7 @@ pub mod format;
 pub mod geometry;
 pub mod io;
 pub mod labels;
+pub mod lanes;
 
 use image::{GrayImage, ImageBuffer, Luma, RgbImage};
 

@@ -4,13 +4,18 @@ use bevy::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::movers::{Following, Path2};
-use crate::scene::bev::BevGrid;
+use super::crowd::CrowdParams;
+use super::lights::{LightMode, Timing, TrafficLight, WalkSignal};
+use super::traffic::Idm;
+use crate::scene::lanes::TrafficSide;
 
-/// A person walking from an origin to a destination.
+/// A person walking to a goal.
 #[derive(Component, Clone, Debug)]
 pub struct Pedestrian {
     pub goal: Vec2,
+    /// The goal's index in [`Ground::goals`], whose potential field this person walks down;
+    /// `None` walks straight at `goal`.
+    pub field: Option<usize>,
     /// Free walking speed, m/s.
     pub speed: f32,
     /// Height this person is scaled to, metres.
@@ -21,10 +26,22 @@ pub struct Pedestrian {
 #[derive(Component, Clone, Debug)]
 pub struct Car {
     pub lane: usize,
-    /// Arc length along the lane, metres.
+    /// Arc length of the car's centre along the lane, metres.
     pub s: f32,
+    /// Speed along the lane and its desired (cruise) value, m/s.
+    pub v: f32,
     pub v_max: f32,
+    /// Acceleration chosen this step, m/s^2.
+    pub accel: f32,
 }
+
+/// A stable id for traces and debugging, in order of spawning.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct AgentId(pub u64);
+
+/// When the agent entered the scene, seconds of simulated time.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Born(pub f32);
 
 /// Ground position (x, z in the ground frame) and velocity of any agent, metres and m/s.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
@@ -41,6 +58,10 @@ impl Motion {
     }
 }
 
+/// [`Motion`] at the start of the current step, for drawing between steps.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct PreviousMotion(pub Motion);
+
 /// Per-agent variety picked at spawn (colours, size), kept for the renderer.
 #[derive(Component, Clone, Copy, Debug)]
 pub struct Look {
@@ -48,24 +69,25 @@ pub struct Look {
     pub scale: f32,
 }
 
-/// The ground the simulation runs on (from the scene), in ground-frame (x, z).
-#[derive(Resource, Clone, Debug)]
-pub struct Ground {
-    pub bev: BevGrid,
-    pub lanes: Vec<Path2>,
-    pub lane_speed: Vec<f32>,
-    /// Straight walkable origin/destination pairs.
-    pub trips: Vec<(Vec2, Vec2)>,
-}
-
 /// What the user asks of the simulation (CLI and egui).
 #[derive(Resource, Clone, Debug)]
 pub struct SimSettings {
+    /// Crowd size the spawner keeps up to.
     pub pedestrians: usize,
     pub cars: usize,
-    /// Seconds between spawns when below the target count.
-    pub spawn_interval: f32,
-    pub following: Following,
+    /// New pedestrians per second while below the crowd size.
+    pub spawn_rate: f32,
+    /// New cars per second while below the traffic size.
+    pub car_rate: f32,
+    pub crowd: CrowdParams,
+    pub idm: Idm,
+    pub timing: Timing,
+    /// Manual override of every light.
+    pub lights: LightMode,
+    /// Seconds into its cycle the first light starts.
+    pub light_offset: f32,
+    /// Which side traffic keeps to, for lanes found in the drivable region.
+    pub traffic_side: TrafficSide,
 }
 
 impl Default for SimSettings {
@@ -73,10 +95,41 @@ impl Default for SimSettings {
         Self {
             pedestrians: 12,
             cars: 3,
-            spawn_interval: 0.8,
-            following: Following::default(),
+            spawn_rate: 1.25,
+            car_rate: 0.4,
+            crowd: CrowdParams::default(),
+            idm: Idm::default(),
+            timing: Timing::default(),
+            lights: LightMode::Auto,
+            // The demo opens as people start to cross and cars wait.
+            light_offset: Timing::default().cars_green
+                + Timing::default().amber
+                + Timing::default().all_red,
+            traffic_side: TrafficSide::Right,
         }
     }
+}
+
+/// One traffic light controller per crosswalk (index = crosswalk index in [`Ground`]).
+#[derive(Resource, Clone, Debug, Default)]
+pub struct TrafficLights(pub Vec<TrafficLight>);
+
+impl TrafficLights {
+    /// Whether people may step onto crosswalk `c`.
+    pub fn walk(&self, c: u16) -> bool {
+        self.0
+            .get(c as usize)
+            .is_none_or(|l| l.pedestrians() == WalkSignal::Walk)
+    }
+}
+
+/// The crowd's fields this step: density, unit cost and a potential per goal in use.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct CrowdFields {
+    pub density: Vec<f32>,
+    pub cost: Vec<f32>,
+    /// Indexed by goal; `None` for goals nobody is walking to.
+    pub potentials: Vec<Option<Vec<f32>>>,
 }
 
 /// The simulation's only source of randomness: seeded, so a seed gives the same run.
@@ -93,6 +146,10 @@ impl SimRng {
 #[derive(Resource, Default, Debug)]
 pub struct SimClock {
     pub steps: u64,
+    /// Simulated seconds.
+    pub time: f32,
+    /// Ids handed out so far.
+    pub next_id: u64,
     pub since_pedestrian_spawn: f32,
     pub since_car_spawn: f32,
 }

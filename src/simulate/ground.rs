@@ -1,48 +1,195 @@
-//! The simulation's [`Ground`] from a scene: BEV grid, lanes and walkable trips in (x, z).
+//! The simulation's [`Ground`]: what the scene's reconstruction says about where people may walk
+//! and cars drive, in the ground frame's (x, z).
 
-use super::components::Ground;
-use super::movers::{Path2, walkable_trips};
+use bevy::prelude::*;
+
+use super::crowd::{CrowdMap, CrowdParams, point_in_polygon};
+use super::movers::Path2;
 use crate::scene::Scene;
-use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, to_sim};
+use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, WALKABLE, to_sim};
+use super::components::SimSettings;
+use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 
 /// Below this drivable area (m^2) a scene is pedestrian-only, as in the paper.
 pub const MIN_DRIVABLE_AREA: f32 = 40.0;
+/// Side of the crowd's grid cells, metres.
+pub const CROWD_CELL: f32 = 0.5;
+/// Shortest trip worth walking, metres.
+pub const MIN_TRIP: f32 = 4.0;
+/// Farthest origin or destination from the camera the crowd walks to, metres.
+pub const MAX_REACH: f32 = 60.0;
+/// Cruise speed of lanes found from the drivable region, m/s (30 km/h, a city street).
+pub const DEFAULT_SPEED_LIMIT: f32 = 8.3;
 
-pub fn ground_from_scene(scene: &Scene) -> Ground {
+/// A lane and the crosswalks on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lane {
+    pub path: Path2,
+    pub speed_limit: f32,
+    pub crossings: Vec<Crossing>,
+}
+
+/// Where a lane runs over crosswalk `light` (arc lengths).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossing {
+    pub light: usize,
+    pub start: f32,
+    pub end: f32,
+}
+
+#[derive(Resource, Clone, Debug)]
+pub struct Ground {
+    pub bev: BevGrid,
+    pub crowd: CrowdMap,
+    /// Origins and destinations of pedestrians (centres of walkable crowd cells).
+    pub goals: Vec<Vec2>,
+    /// (origin, destination) goal indices joined by walkable ground.
+    pub trips: Vec<(usize, usize)>,
+    /// Each goal's field on the empty ground, for placing people along their way at start-up.
+    pub static_potentials: Vec<Vec<f32>>,
+    pub lanes: Vec<Lane>,
+    /// Crosswalk polygons; each has a traffic light.
+    pub crosswalks: Vec<Vec<Vec2>>,
+}
+
+impl Ground {
+    /// Build from a crowd map, origin/destination points, lanes with their speed limits and
+    /// crosswalk polygons (all in (x, z)).
+    pub fn new(
+        bev: BevGrid,
+        crowd: CrowdMap,
+        od_points: &[Vec2],
+        lanes: Vec<(Vec<Vec2>, f32)>,
+        crosswalks: Vec<Vec<Vec2>>,
+        params: &CrowdParams,
+    ) -> Self {
+        let mut goals: Vec<Vec2> = Vec::new();
+        for p in od_points {
+            if let Some(q) = crowd.snap(*p, 1.5)
+                && !goals.contains(&q)
+            {
+                goals.push(q);
+            }
+        }
+        let static_potentials: Vec<Vec<f32>> = goals
+            .iter()
+            .map(|&g| crowd.static_potential(g, params))
+            .collect();
+        let mut trips = Vec::new();
+        for (o, &origin) in goals.iter().enumerate() {
+            for (g, &goal) in goals.iter().enumerate() {
+                let reachable = crowd
+                    .grid
+                    .index_of(origin)
+                    .is_some_and(|k| static_potentials[g][k].is_finite());
+                if o != g && origin.distance(goal) >= MIN_TRIP && reachable {
+                    trips.push((o, g));
+                }
+            }
+        }
+        let lanes = lanes
+            .into_iter()
+            .filter(|(pts, _)| pts.len() >= 2)
+            .map(|(pts, speed_limit)| {
+                let path = Path2::new(pts);
+                let crossings = crossings_of(&path, &crosswalks);
+                Lane {
+                    path,
+                    speed_limit,
+                    crossings,
+                }
+            })
+            .collect();
+        Self {
+            bev,
+            crowd,
+            goals,
+            trips,
+            static_potentials,
+            lanes,
+            crosswalks,
+        }
+    }
+}
+
+/// The stretches of `path` inside each crosswalk, sampled every 10 cm.
+pub fn crossings_of(path: &Path2, crosswalks: &[Vec<Vec2>]) -> Vec<Crossing> {
+    let mut out = Vec::new();
+    for (light, poly) in crosswalks.iter().enumerate() {
+        let n = (path.length() / 0.1).ceil() as usize;
+        let inside: Vec<f32> = (0..=n)
+            .map(|i| i as f32 * 0.1)
+            .filter(|&s| point_in_polygon(path.at(s).0, poly))
+            .collect();
+        if let (Some(&start), Some(&end)) = (inside.first(), inside.last()) {
+            out.push(Crossing { light, start, end });
+        }
+    }
+    out.sort_by(|a, b| a.start.total_cmp(&b.start));
+    out
+}
+
+/// The ground of a scene: the BEV grid, the crowd's map within reach of the origins and
+/// destinations, and lanes (the scene's own, else found in its drivable region). A scene with
+/// too little drivable ground is pedestrian-only and its road is walkable, as in the paper.
+pub fn ground_from_scene(scene: &Scene, settings: &SimSettings) -> Ground {
+    let params = &settings.crowd;
     let frame = scene.frame();
-    let bev = BevGrid::from_scene(scene, BevConfig::default());
+    let mut bev = BevGrid::from_scene(scene, BevConfig::default());
     let pool: Vec<_> = scene
         .meta
         .od_pool
         .iter()
         .map(|&p| to_sim(&frame, p))
         .collect();
-    let trips = walkable_trips(&pool, &bev, 4.0);
     let drivable = bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
-    let (lanes, lane_speed) = if drivable {
+    if !drivable {
+        for c in &mut bev.cells {
+            if *c & DRIVABLE != 0 {
+                *c |= WALKABLE;
+            }
+        }
+    }
+    let crosswalks: Vec<Vec<Vec2>> = if drivable {
+        scene
+            .meta
+            .crosswalks
+            .iter()
+            .map(|c| c.polygon.iter().map(|&p| to_sim(&frame, p)).collect())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let lanes: Vec<(Vec<Vec2>, f32)> = if !drivable {
+        Vec::new()
+    } else if scene.meta.lanes.is_empty() {
+        lanes_from_drivable(&bev, settings.traffic_side, &LaneParams::default())
+            .into_iter()
+            .map(|l| (l, DEFAULT_SPEED_LIMIT))
+            .collect()
+    } else {
         scene
             .meta
             .lanes
             .iter()
             .map(|l| {
                 (
-                    Path2::new(l.points.iter().map(|&p| to_sim(&frame, p)).collect()),
+                    l.points.iter().map(|&p| to_sim(&frame, p)).collect(),
                     l.speed_limit,
                 )
             })
-            .unzip()
-    } else {
-        (Vec::new(), Vec::new())
+            .collect()
     };
-    if trips.is_empty() {
-        tracing::warn!(
-            "no straight walkable trip between the scene's origins and destinations: no pedestrians"
-        );
+    // People walk within reach of their origins and destinations; beyond 60 m the BEV grid is
+    // too coarse in the photo to walk on.
+    let reach = pool.iter().map(|p| p.length()).fold(0.0, f32::max).min(MAX_REACH) + 2.0;
+    let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
+    let ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
+    if ground.trips.is_empty() {
+        tracing::warn!("no walkable way between the scene's origins and destinations: no pedestrians");
     }
-    Ground {
-        bev,
-        lanes,
-        lane_speed,
-        trips,
+    if !drivable {
+        tracing::info!("too little drivable ground: a pedestrian-only scene");
     }
+    ground
 }

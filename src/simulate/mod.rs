@@ -1,13 +1,27 @@
 //! Simulation: pedestrians and cars as entities on the scene's ground, moved on a fixed step.
 //!
-//! [`movers`] holds the pure logic; [`plugin`] the systems that run it; [`ground`] builds the
-//! [`Ground`] resource from a scene.
+//! Pure logic lives in plain modules: [`eikonal`] (fast marching), [`crowd`] (continuum
+//! crowds), [`traffic`] (car following, crosswalk rule), [`lights`] (signal controller),
+//! [`movers`] (paths, turning). [`plugin`] wires the systems of [`spawn`], [`pedestrians`] and
+//! [`cars`] into `FixedUpdate`; [`ground`] builds the [`Ground`] resource from a scene;
+//! [`runner`] steps the simulation alone (no rendering) and writes traces.
 
+pub mod cars;
 pub mod components;
+pub mod crowd;
+pub mod eikonal;
 pub mod ground;
+pub mod lights;
 pub mod movers;
+pub mod pedestrians;
 pub mod plugin;
+pub mod runner;
 pub mod spawn;
+pub mod traffic;
 
-pub use components::{Car, Ground, Look, Motion, Pedestrian, SimClock, SimRng, SimSettings};
+pub use components::{
+    AgentId, Born, Car, CrowdFields, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng,
+    SimSettings, TrafficLights,
+};
+pub use ground::Ground;
 pub use plugin::{SimSystems, SimulationPlugin};

@@ -1,11 +1,6 @@
-//! The foundation's movers, as plain functions: pedestrians walk straight between an origin and
-//! a destination, cars drive along their lane and keep their distance (stopping distance
-//! v^2 / 2b + d0, as in the paper's Algorithm 2). The crowd and traffic simulation replaces
-//! these behind the same components.
+//! Paths and turning, shared by pedestrians and cars.
 
 use glam::Vec2;
-
-use crate::scene::bev::{BevGrid, WALKABLE};
 
 /// A polyline with cumulative arc lengths.
 #[derive(Clone, Debug, PartialEq)]
@@ -64,77 +59,12 @@ impl Path2 {
     }
 }
 
-/// Origin/destination pairs a straight walk can join: both ends apart, the segment walkable.
-pub fn walkable_trips(pool: &[Vec2], grid: &BevGrid, min_length: f32) -> Vec<(Vec2, Vec2)> {
-    let mut trips = Vec::new();
-    for (i, &a) in pool.iter().enumerate() {
-        for (j, &b) in pool.iter().enumerate() {
-            if i != j && a.distance(b) >= min_length && grid.segment_has(a, b, WALKABLE) {
-                trips.push((a, b));
-            }
-        }
-    }
-    trips
-}
-
-/// One straight step toward `goal`; returns the new position and whether the goal is reached.
-pub fn walk_step(pos: Vec2, goal: Vec2, speed: f32, dt: f32) -> (Vec2, bool) {
-    let to_goal = goal - pos;
-    let dist = to_goal.length();
-    let step = speed * dt;
-    if dist <= step {
-        (goal, true)
-    } else {
-        (pos + to_goal / dist * step, false)
-    }
-}
-
-/// Turn `heading` (radians, 0 = +Z... any convention) toward `target` by at most `max_turn`,
+/// Turn `heading` (radians) toward `target` by at most `max_turn`,
 /// the short way round: headings turn smoothly and never snap.
 pub fn turn_toward(heading: f32, target: f32, max_turn: f32) -> f32 {
     let diff = (target - heading + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
         - std::f32::consts::PI;
     heading + diff.clamp(-max_turn, max_turn)
-}
-
-/// Car-following parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Following {
-    /// Comfortable deceleration b and acceleration a, m/s^2.
-    pub brake: f32,
-    pub accel: f32,
-    /// Standstill gap d0 kept to whatever is ahead, metres.
-    pub min_gap: f32,
-}
-
-impl Default for Following {
-    fn default() -> Self {
-        Self {
-            brake: 4.0,
-            accel: 2.0,
-            min_gap: 2.5,
-        }
-    }
-}
-
-/// New speed of a car at `v` with free road up to `gap` metres ahead (bumper to obstacle):
-/// decelerate when the gap is below the stopping distance v^2/2b + d0, else accelerate to v_max.
-pub fn follow_speed(v: f32, v_max: f32, gap: f32, dt: f32, p: &Following) -> f32 {
-    let stopping = v * v / (2.0 * p.brake) + p.min_gap;
-    let target = if gap < stopping {
-        // The fastest speed that still stops within the gap.
-        (2.0 * p.brake * (gap - p.min_gap).max(0.0))
-            .sqrt()
-            .min(v_max)
-    } else {
-        v_max
-    };
-    if target < v {
-        // Brake up to three times harder than comfortable when that is what it takes.
-        (v - 3.0 * p.brake * dt).max(target)
-    } else {
-        (v + p.accel * dt).min(target)
-    }
 }
 
 #[cfg(test)]
@@ -156,55 +86,9 @@ mod tests {
     }
 
     #[test]
-    fn a_walker_reaches_its_goal_at_its_speed() {
-        let (mut pos, goal) = (Vec2::ZERO, Vec2::new(3.0, 4.0));
-        let mut steps = 0;
-        loop {
-            let (p, done) = walk_step(pos, goal, 1.25, 0.1);
-            pos = p;
-            steps += 1;
-            if done {
-                break;
-            }
-        }
-        assert_eq!(steps, 40); // 5 m at 1.25 m/s in 0.1 s steps
-        assert_eq!(pos, goal);
-    }
-
-    #[test]
     fn headings_take_the_short_way_and_are_rate_limited() {
         let h = turn_toward(3.0, -3.0, 0.1); // across the +-pi seam
         assert!((h - 3.1).abs() < 1e-6, "{h}");
         assert!((turn_toward(0.0, 0.05, 0.1) - 0.05).abs() < 1e-6);
-    }
-
-    #[test]
-    fn a_car_stops_before_an_obstacle_and_never_reverses() {
-        let p = Following::default();
-        let (mut v, mut x) = (11.0f32, 0.0f32);
-        let obstacle = 60.0;
-        for _ in 0..2000 {
-            v = follow_speed(v, 11.0, obstacle - x, 0.02, &p);
-            assert!(v >= 0.0);
-            x += v * 0.02;
-        }
-        assert!(x < obstacle - 1.0, "stopped at {x}");
-        assert!(x > obstacle - p.min_gap - 1.5, "stopped too early at {x}");
-        assert!(v < 0.05);
-    }
-
-    #[test]
-    fn following_speed_stays_within_bounds() {
-        // Every speed 0..20 m/s and gap 0..200 m on a fine grid (the rule is piecewise smooth,
-        // so a grid this fine leaves no interval unchecked where it could misbehave).
-        let p = Following::default();
-        for vi in 0..=400 {
-            for gi in 0..=2000 {
-                let (v, gap) = (vi as f32 * 0.05, gi as f32 * 0.1);
-                let n = follow_speed(v, 15.0, gap, 1.0 / 60.0, &p);
-                assert!(n >= 0.0 && n <= 15.0f32.max(v), "v {v} gap {gap} -> {n}");
-                assert!(n <= v + p.accel / 60.0 + 1e-4, "v {v} gap {gap} -> {n}");
-            }
-        }
     }
 }

@@ -1,30 +1,37 @@
-//! [`SimulationPlugin`]: agents move on the reconstructed ground on a fixed step.
+//! [`SimulationPlugin`]: pedestrians and cars move on the reconstructed ground on a fixed step.
 //!
-//! Steps, each a system set in `FixedUpdate`, in this order ([`SimSystems`]):
-//! 0. `Startup`: fill the scene with agents part-way along their trips.
-//! 1. `Spawn`: keep the crowd and traffic at their targets.
-//! 2. `Steer`: choose each agent's velocity (pedestrians: straight to the goal; cars: lane
-//!    following with stopping distance to the car or person ahead).
-//! 3. `Move`: integrate positions and turn headings smoothly.
-//! 4. `Despawn`: remove agents that arrived.
+//! `Startup`: one traffic light per crosswalk, and the scene filled with agents part-way along
+//! their way. Then each step, in `FixedUpdate`, these system sets in order ([`SimSystems`]):
+//! 1. `Spawn`: remember last step's motion (for drawing between steps), advance the lights,
+//!    keep the crowd and traffic at their targets.
+//! 2. `Fields`: crowd density, unit cost, and a potential field per goal in use (fast marching).
+//! 3. `Steer`: pedestrians' velocities down their fields; cars' accelerations (IDM) from the
+//!    car, person or red crosswalk ahead.
+//! 4. `Move`: integrate; keep people apart and on walkable ground; turn headings smoothly.
+//! 5. `Despawn`: remove agents that arrived; count the step.
 //!
-//! The rate is `Time<Fixed>`'s; recording sets it so that every frame is a whole number of steps.
+//! The rate is `Time<Fixed>`'s; recording sets it so that every frame is a whole number of
+//! steps. The same seed gives the same run bit for bit.
 
 use bevy::prelude::*;
 
-use super::components::{Car, Ground, Motion, Pedestrian, SimClock, SimRng, SimSettings};
-use super::movers::{follow_speed, turn_toward, walk_step};
-use super::spawn::{despawn_arrived, populate, spawn_agents};
+use super::cars::{drive_cars, move_cars, tick_lights};
+use super::components::{
+    CrowdFields, Motion, PreviousMotion, SimClock, SimRng, SimSettings, TrafficLights,
+};
+use super::pedestrians::{move_pedestrians, steer_pedestrians, update_fields};
+use super::spawn::{despawn_arrived, init_lights, populate, spawn_agents};
 
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum SimSystems {
     Spawn,
+    Fields,
     Steer,
     Move,
     Despawn,
 }
 
-/// Needs the [`Ground`] resource (from the scene) and optionally [`SimSettings`] and a seed.
+/// Needs the [`super::Ground`] resource (from the scene) and optionally [`SimSettings`].
 pub struct SimulationPlugin {
     pub seed: u64,
 }
@@ -34,11 +41,14 @@ impl Plugin for SimulationPlugin {
         app.insert_resource(SimRng::new(self.seed))
             .init_resource::<SimSettings>()
             .init_resource::<SimClock>()
-            .add_systems(Startup, populate)
+            .init_resource::<CrowdFields>()
+            .init_resource::<TrafficLights>()
+            .add_systems(Startup, (init_lights, populate).chain())
             .configure_sets(
                 FixedUpdate,
                 (
                     SimSystems::Spawn,
+                    SimSystems::Fields,
                     SimSystems::Steer,
                     SimSystems::Move,
                     SimSystems::Despawn,
@@ -48,77 +58,25 @@ impl Plugin for SimulationPlugin {
             .add_systems(
                 FixedUpdate,
                 (
-                    spawn_agents.in_set(SimSystems::Spawn),
+                    (remember_motion, tick_lights, spawn_agents)
+                        .chain()
+                        .in_set(SimSystems::Spawn),
+                    update_fields.in_set(SimSystems::Fields),
                     (steer_pedestrians, drive_cars).in_set(SimSystems::Steer),
-                    integrate.in_set(SimSystems::Move),
+                    (move_pedestrians, move_cars).in_set(SimSystems::Move),
                     (despawn_arrived, tick_clock).in_set(SimSystems::Despawn),
                 ),
             );
     }
 }
 
-fn steer_pedestrians(mut q: Query<(&Pedestrian, &mut Motion)>) {
-    for (p, mut m) in &mut q {
-        let to_goal = p.goal - m.position;
-        m.velocity = to_goal.normalize_or_zero() * p.speed;
+fn remember_motion(mut q: Query<(&Motion, &mut PreviousMotion)>) {
+    for (m, mut prev) in &mut q {
+        prev.0 = *m;
     }
 }
 
-/// Lane following: the gap ahead is to the next car on the lane or to a person on it.
-fn drive_cars(
-    ground: Res<Ground>,
-    settings: Res<SimSettings>,
-    time: Res<Time>,
-    mut cars: Query<(Entity, &mut Car, &mut Motion), Without<Pedestrian>>,
-    pedestrians: Query<&Motion, With<Pedestrian>>,
-) {
-    let dt = time.delta_secs();
-    let snapshot: Vec<(Entity, usize, f32)> =
-        cars.iter().map(|(e, c, _)| (e, c.lane, c.s)).collect();
-    let people: Vec<Vec2> = pedestrians.iter().map(|m| m.position).collect();
-    const CAR_LENGTH: f32 = crate::agents::CAR_LENGTH;
-    for (e, car, mut m) in &mut cars {
-        let lane = &ground.lanes[car.lane];
-        let mut gap = f32::INFINITY;
-        for &(other, l, s) in &snapshot {
-            if other != e && l == car.lane && s > car.s {
-                gap = gap.min(s - car.s - CAR_LENGTH);
-            }
-        }
-        for &p in &people {
-            let (s, lateral) = lane.project(p);
-            if lateral < 1.7 && s > car.s && s - car.s < 40.0 {
-                gap = gap.min(s - car.s - 0.5 * CAR_LENGTH - 0.5);
-            }
-        }
-        let v = follow_speed(m.speed(), car.v_max, gap, dt, &settings.following);
-        let (_, dir) = lane.at(car.s);
-        m.velocity = dir * v;
-    }
-}
-
-/// Move every agent by its velocity; headings follow the velocity, rate-limited.
-fn integrate(
-    time: Res<Time>,
-    ground: Res<Ground>,
-    mut q: Query<(&mut Motion, Option<&Pedestrian>, Option<&mut Car>)>,
-) {
-    let dt = time.delta_secs();
-    for (mut m, ped, car) in &mut q {
-        let v = m.velocity;
-        if let Some(p) = ped {
-            m.position = walk_step(m.position, p.goal, v.length(), dt).0;
-        } else if let Some(mut c) = car {
-            c.s += v.length() * dt;
-            m.position = ground.lanes[c.lane].at(c.s).0;
-        }
-        if v.length_squared() > 1e-6 {
-            let target = v.x.atan2(v.y);
-            m.heading = turn_toward(m.heading, target, 4.0 * dt);
-        }
-    }
-}
-
-fn tick_clock(mut clock: ResMut<SimClock>) {
+fn tick_clock(time: Res<Time>, mut clock: ResMut<SimClock>) {
     clock.steps += 1;
+    clock.time += time.delta_secs();
 }

@@ -3,53 +3,104 @@
 use bevy::prelude::*;
 use rand::Rng;
 
-use super::components::{Car, Ground, Look, Motion, Pedestrian, SimClock, SimRng, SimSettings};
-use super::movers::Path2;
-
-/// Fill the scene at start-up: agents part-way along their trips, so the first frame is already
-/// alive.
-pub fn populate(
-    mut commands: Commands,
-    ground: Res<Ground>,
-    settings: Res<SimSettings>,
-    mut rng: ResMut<SimRng>,
-) {
-    let rng = &mut rng.0;
-    if !ground.trips.is_empty() {
-        for _ in 0..settings.pedestrians {
-            let (a, b) = ground.trips[rng.random_range(0..ground.trips.len())];
-            let start = a.lerp(b, rng.random_range(0.0..0.9));
-            commands.spawn(pedestrian_bundle(rng, start, b));
-        }
-    }
-    let mut placed: Vec<(usize, f32)> = Vec::new();
-    for _ in 0..settings.cars * 20 {
-        if placed.len() >= settings.cars || ground.lanes.is_empty() {
-            break;
-        }
-        let lane = rng.random_range(0..ground.lanes.len());
-        let s = rng.random_range(0.0..0.8) * ground.lanes[lane].length();
-        if placed
-            .iter()
-            .all(|&(l, other)| l != lane || (other - s).abs() >= CAR_SPACING)
-        {
-            commands.spawn(car_bundle(
-                rng,
-                lane,
-                &ground.lanes[lane],
-                s,
-                ground.lane_speed[lane],
-            ));
-            placed.push((lane, s));
-        }
-    }
-}
+use super::components::{
+    AgentId, Born, Car, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng, SimSettings,
+    TrafficLights,
+};
+use super::eikonal::descent_direction;
+use super::ground::Ground;
+use super::lights::TrafficLight;
 
 /// Least distance between cars spawned on the same lane, metres.
 const CAR_SPACING: f32 = 14.0;
 
-/// Spawn one agent of a kind whenever it is below its target and its spawn interval has
-/// passed, at an origin that is free.
+/// One traffic light per crosswalk, each later one 9 s further into its cycle.
+pub fn init_lights(mut commands: Commands, ground: Res<Ground>, settings: Res<SimSettings>) {
+    let lights = (0..ground.crosswalks.len())
+        .map(|i| {
+            let mut light = TrafficLight::new(settings.timing, settings.light_offset + 9.0 * i as f32);
+            light.mode = settings.lights;
+            light
+        })
+        .collect();
+    commands.insert_resource(TrafficLights(lights));
+}
+
+/// Fill the scene at start-up: people part-way along their way, cars spread along their lanes,
+/// so that the first frame is already alive.
+pub fn populate(
+    mut commands: Commands,
+    ground: Res<Ground>,
+    settings: Res<SimSettings>,
+    lights: Res<TrafficLights>,
+    mut rng: ResMut<SimRng>,
+    mut clock: ResMut<SimClock>,
+) {
+    let rng = &mut rng.0;
+    let mut placed: Vec<Vec2> = Vec::new();
+    if !ground.trips.is_empty() {
+        for _ in 0..settings.pedestrians * 10 {
+            if placed.len() >= settings.pedestrians {
+                break;
+            }
+            let trip = ground.trips[rng.random_range(0..ground.trips.len())];
+            let at = along_the_way(&ground, trip, rng.random_range(0.0..0.9));
+            // Not on a crosswalk people may not use now, and not on anyone.
+            let red = ground.crowd.crossing_at(at).is_some_and(|c| !lights.walk(c));
+            let free = placed
+                .iter()
+                .all(|p| p.distance(at) >= 1.5 * settings.crowd.min_distance);
+            if free && !red {
+                commands.spawn(pedestrian_bundle(rng, &mut clock, &ground, at, trip.1));
+                placed.push(at);
+            }
+        }
+    }
+    let mut cars: Vec<(usize, f32)> = Vec::new();
+    for _ in 0..settings.cars * 20 {
+        if cars.len() >= settings.cars || ground.lanes.is_empty() {
+            break;
+        }
+        let lane = rng.random_range(0..ground.lanes.len());
+        let s = rng.random_range(0.0..0.8) * ground.lanes[lane].path.length();
+        let on_crossing = ground.lanes[lane]
+            .crossings
+            .iter()
+            .any(|c| s + CAR_SPACING > c.start && s - CAR_SPACING < c.end);
+        if !on_crossing
+            && cars
+                .iter()
+                .all(|&(l, other)| l != lane || (other - s).abs() >= CAR_SPACING)
+        {
+            commands.spawn(car_bundle(rng, &mut clock, &ground, lane, s));
+            cars.push((lane, s));
+        }
+    }
+}
+
+/// A point on the way from `trip.0` to `trip.1`, a `fraction` of the way down the goal's field.
+fn along_the_way(ground: &Ground, trip: (usize, usize), fraction: f32) -> Vec2 {
+    let phi = &ground.static_potentials[trip.1];
+    let grid = &ground.crowd.grid;
+    let mut p = ground.goals[trip.0];
+    let value = |p: Vec2| grid.index_of(p).map_or(f32::INFINITY, |k| phi[k]);
+    let target = value(p) * (1.0 - fraction);
+    for _ in 0..1000 {
+        if value(p) <= target {
+            break;
+        }
+        let d = descent_direction(grid, phi, p);
+        let next = p + d * 0.2;
+        if d == Vec2::ZERO || !ground.crowd.is_walkable(next) {
+            break;
+        }
+        p = next;
+    }
+    p
+}
+
+/// Spawn one agent of a kind whenever it is below its target and its spawn interval has passed,
+/// at an origin that is free: no one in its cell or the cells around it.
 pub fn spawn_agents(
     mut commands: Commands,
     ground: Res<Ground>,
@@ -66,35 +117,40 @@ pub fn spawn_agents(
     let rng = &mut rng.0;
     if !ground.trips.is_empty()
         && pedestrians.iter().count() < settings.pedestrians
-        && clock.since_pedestrian_spawn >= settings.spawn_interval
+        && clock.since_pedestrian_spawn * settings.spawn_rate >= 1.0
     {
-        let (a, b) = ground.trips[rng.random_range(0..ground.trips.len())];
+        let trip = ground.trips[rng.random_range(0..ground.trips.len())];
+        let origin = ground.goals[trip.0];
+        let reach = 1.5 * ground.crowd.grid.cell;
+        let free = pedestrians.iter().all(|m| {
+            let d = (m.position - origin).abs();
+            d.x >= reach || d.y >= reach
+        });
         // An occupied origin waits for the next step.
-        if pedestrians.iter().all(|m| m.position.distance(a) >= 0.8) {
-            commands.spawn(pedestrian_bundle(rng, a, b));
+        if free {
+            commands.spawn(pedestrian_bundle(rng, &mut clock, &ground, origin, trip.1));
             clock.since_pedestrian_spawn = 0.0;
         }
     }
     if !ground.lanes.is_empty()
         && cars.iter().count() < settings.cars
-        && clock.since_car_spawn >= 3.0 * settings.spawn_interval
+        && clock.since_car_spawn * settings.car_rate >= 1.0
     {
         let lane = rng.random_range(0..ground.lanes.len());
         if cars.iter().all(|c| c.lane != lane || c.s >= CAR_SPACING) {
-            commands.spawn(car_bundle(
-                rng,
-                lane,
-                &ground.lanes[lane],
-                0.0,
-                ground.lane_speed[lane],
-            ));
+            commands.spawn(car_bundle(rng, &mut clock, &ground, lane, 0.0));
             clock.since_car_spawn = 0.0;
         }
     }
 }
 
-fn pedestrian_bundle(rng: &mut impl Rng, start: Vec2, goal: Vec2) -> impl Bundle {
-    let dir = (goal - start).normalize_or_zero();
+fn pedestrian_bundle(
+    rng: &mut impl Rng,
+    clock: &mut SimClock,
+    ground: &Ground,
+    start: Vec2,
+    goal: usize,
+) -> impl Bundle {
     let speed = rng.random_range(1.1..1.55);
     let shirts = [
         Color::srgb(0.7, 0.15, 0.12),
@@ -116,34 +172,54 @@ fn pedestrian_bundle(rng: &mut impl Rng, start: Vec2, goal: Vec2) -> impl Bundle
     let pant = pants[rng.random_range(0..pants.len())];
     let scale = rng.random_range(0.92..1.08);
     (
-        Pedestrian {
-            goal,
-            speed,
-            height: crate::agents::PEDESTRIAN_HEIGHT * scale,
-        },
-        Motion {
-            position: start,
-            velocity: dir * speed,
-            heading: dir.x.atan2(dir.y),
-        },
+        walker(ground, start, goal, speed, scale),
         Look {
             tint: [shirt, pant],
             scale,
         },
+        ids(clock),
+    )
+}
+
+/// A person at `start` walking to goal `goal` of the ground at free `speed`, scaled by `scale`
+/// from the standard height; without a look or an id (for scripted scenes and tests).
+pub fn walker(ground: &Ground, start: Vec2, goal: usize, speed: f32, scale: f32) -> impl Bundle {
+    let goal_point = ground.goals[goal];
+    let dir = (goal_point - start).normalize_or_zero();
+    let motion = Motion {
+        position: start,
+        velocity: dir * speed,
+        heading: dir.x.atan2(dir.y),
+    };
+    (
+        Pedestrian {
+            goal: goal_point,
+            field: Some(goal),
+            speed,
+            height: crate::agents::PEDESTRIAN_HEIGHT * scale,
+        },
+        motion,
+        PreviousMotion(motion),
         Transform::default(),
         Visibility::default(),
     )
 }
 
+fn ids(clock: &mut SimClock) -> (AgentId, Born) {
+    clock.next_id += 1;
+    (AgentId(clock.next_id - 1), Born(clock.time))
+}
+
 fn car_bundle(
     rng: &mut impl Rng,
+    clock: &mut SimClock,
+    ground: &Ground,
     lane: usize,
-    path: &Path2,
     s: f32,
-    speed_limit: f32,
 ) -> impl Bundle {
-    let (pos, dir) = path.at(s);
-    let v_max = speed_limit * rng.random_range(0.8..1.0);
+    let l = &ground.lanes[lane];
+    let (pos, dir) = l.path.at(s);
+    let v_max = l.speed_limit * rng.random_range(0.85..1.0);
     let paints = [
         Color::srgb(0.6, 0.06, 0.05),
         Color::srgb(0.05, 0.15, 0.4),
@@ -153,36 +229,46 @@ fn car_bundle(
         Color::srgb(0.1, 0.35, 0.2),
     ];
     let paint = paints[rng.random_range(0..paints.len())];
+    let motion = Motion {
+        position: pos,
+        velocity: dir * v_max,
+        heading: dir.x.atan2(dir.y),
+    };
     (
-        Car { lane, s, v_max },
-        Motion {
-            position: pos,
-            velocity: dir * v_max,
-            heading: dir.x.atan2(dir.y),
+        Car {
+            lane,
+            s,
+            v: v_max,
+            v_max,
+            accel: 0.0,
         },
+        motion,
+        PreviousMotion(motion),
         Look {
             tint: [paint, paint],
             scale: 1.0,
         },
+        ids(clock),
         Transform::default(),
         Visibility::default(),
     )
 }
 
-/// Remove pedestrians at their goal and cars at the end of their lane.
+/// Remove people at their goal and cars past the end of their lane.
 pub fn despawn_arrived(
     mut commands: Commands,
     ground: Res<Ground>,
+    settings: Res<SimSettings>,
     pedestrians: Query<(Entity, &Pedestrian, &Motion)>,
     cars: Query<(Entity, &Car)>,
 ) {
     for (e, p, m) in &pedestrians {
-        if m.position.distance(p.goal) < 0.05 {
+        if m.position.distance(p.goal) < settings.crowd.goal_radius {
             commands.entity(e).despawn();
         }
     }
     for (e, c) in &cars {
-        if c.s >= ground.lanes[c.lane].length() {
+        if c.s >= ground.lanes[c.lane].path.length() {
             commands.entity(e).despawn();
         }
     }

@@ -1,0 +1,218 @@
+//! Lanes from the drivable region of a BEV grid: the road's axis by principal components, its
+//! width slice by slice across that axis, split into lanes about 3.5 m wide, each a polyline
+//! with a driving direction (traffic keeps to the right by default).
+
+use glam::Vec2;
+
+use super::bev::{BevGrid, DRIVABLE};
+
+/// Which side of the road traffic keeps to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrafficSide {
+    #[default]
+    Right,
+    Left,
+}
+
+/// Lane-finding constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneParams {
+    pub lane_width: f32,
+    /// Length of the road slices whose widths are measured, metres.
+    pub slice: f32,
+    /// Only drivable cells this near the camera count, metres.
+    pub reach: f32,
+    /// Lanes shorter than this are dropped, metres.
+    pub min_length: f32,
+}
+
+impl Default for LaneParams {
+    fn default() -> Self {
+        Self {
+            lane_width: 3.5,
+            slice: 2.0,
+            reach: 60.0,
+            min_length: 10.0,
+        }
+    }
+}
+
+/// Lane centrelines in driving order, (x, z) of the ground frame.
+pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> Vec<Vec<Vec2>> {
+    let cells: Vec<Vec2> = (0..bev.size.y)
+        .flat_map(|j| (0..bev.size.x).map(move |i| (i, j)))
+        .filter(|&(i, j)| bev.cells[(j * bev.size.x + i) as usize] & DRIVABLE != 0)
+        .map(|(i, j)| bev.center(i, j))
+        .filter(|c| c.length() <= p.reach)
+        .collect();
+    if cells.len() < 16 {
+        return Vec::new();
+    }
+    let mean = cells.iter().copied().sum::<Vec2>() / cells.len() as f32;
+    let (mut sxx, mut sxy, mut syy) = (0.0f32, 0.0f32, 0.0f32);
+    for c in &cells {
+        let d = *c - mean;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    // Major axis of the 2x2 covariance.
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let mut axis = Vec2::from_angle(angle);
+    // Forward is away from the camera for roads seen lengthwise, to +x for crossing roads.
+    if axis.y.abs() >= axis.x.abs() {
+        if axis.y > 0.0 {
+            axis = -axis;
+        }
+    } else if axis.x < 0.0 {
+        axis = -axis;
+    }
+    let right = Vec2::new(-axis.y, axis.x);
+    let (u_min, u_max) = cells
+        .iter()
+        .map(|c| (*c - mean).dot(axis))
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), u| (a.min(u), b.max(u)));
+    let n_slices = ((u_max - u_min) / p.slice).ceil().max(1.0) as usize;
+    let mut across: Vec<Vec<f32>> = vec![Vec::new(); n_slices];
+    for c in &cells {
+        let d = *c - mean;
+        let s = (((d.dot(axis) - u_min) / p.slice) as usize).min(n_slices - 1);
+        across[s].push(d.dot(right));
+    }
+    // Each slice's widest run of drivable cells (gaps over two cells split runs).
+    let runs: Vec<Option<(f32, f32)>> = across
+        .iter_mut()
+        .map(|w| {
+            w.sort_by(f32::total_cmp);
+            let mut best: Option<(f32, f32)> = None;
+            let mut start = *w.first()?;
+            for pair in w.windows(2) {
+                if pair[1] - pair[0] > 2.0 * bev.cell {
+                    best = wider(best, (start, pair[0]));
+                    start = pair[1];
+                }
+            }
+            wider(best, (start, *w.last()?))
+        })
+        .collect();
+    let mut widths: Vec<f32> = runs
+        .iter()
+        .flatten()
+        .map(|r| r.1 - r.0 + bev.cell)
+        .filter(|&w| w > 2.5)
+        .collect();
+    if widths.is_empty() {
+        return Vec::new();
+    }
+    widths.sort_by(f32::total_cmp);
+    let width = widths[widths.len() / 2];
+    let n_lanes = ((width / p.lane_width).round() as usize).clamp(1, 6);
+    let mut lanes: Vec<Vec<Vec2>> = vec![Vec::new(); n_lanes];
+    for (s, run) in runs.iter().enumerate() {
+        let Some((lo, hi)) = *run else { continue };
+        let (lo, hi) = (lo - 0.5 * bev.cell, hi + 0.5 * bev.cell);
+        if hi - lo < 0.6 * width {
+            continue;
+        }
+        let u = u_min + (s as f32 + 0.5) * p.slice;
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            let w = lo + (i as f32 + 0.5) * (hi - lo) / n_lanes as f32;
+            lane.push(mean + axis * u + right * w);
+        }
+    }
+    let mut out = Vec::new();
+    for (i, lane) in lanes.into_iter().enumerate() {
+        let mut pts = smooth(&lane);
+        // Lanes on the right of the axis drive along it (right-hand traffic); a one-lane road
+        // is one-way along the axis.
+        let forward = n_lanes == 1
+            || match side {
+                TrafficSide::Right => i >= n_lanes / 2,
+                TrafficSide::Left => i < n_lanes.div_ceil(2),
+            };
+        if !forward {
+            pts.reverse();
+        }
+        let length: f32 = pts.windows(2).map(|w| w[0].distance(w[1])).sum();
+        if pts.len() >= 2 && length >= p.min_length {
+            out.push(pts);
+        }
+    }
+    out
+}
+
+fn wider(best: Option<(f32, f32)>, run: (f32, f32)) -> Option<(f32, f32)> {
+    match best {
+        Some(b) if b.1 - b.0 >= run.1 - run.0 => Some(b),
+        _ => Some(run),
+    }
+}
+
+/// A three-point moving average that keeps the ends.
+fn smooth(pts: &[Vec2]) -> Vec<Vec2> {
+    (0..pts.len())
+        .map(|i| {
+            if i == 0 || i + 1 == pts.len() {
+                pts[i]
+            } else {
+                (pts[i - 1] + pts[i] + pts[i + 1]) / 3.0
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::bev::VISIBLE;
+    use glam::UVec2;
+
+    fn road(width: f32, along_z: bool) -> BevGrid {
+        let mut g = BevGrid::empty(Vec2::new(-30.0, -50.0), 0.25, UVec2::new(240, 200));
+        for j in 0..g.size.y {
+            for i in 0..g.size.x {
+                let c = g.center(i, j);
+                let across = if along_z { c.x - 1.0 } else { c.y + 20.0 };
+                let k = (j * g.size.x + i) as usize;
+                g.cells[k] = VISIBLE | if across.abs() < 0.5 * width { DRIVABLE } else { 0 };
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn a_two_lane_road_gets_one_lane_each_way_on_the_right() {
+        let lanes = lanes_from_drivable(&road(7.0, true), TrafficSide::Right, &LaneParams::default());
+        assert_eq!(lanes.len(), 2, "{lanes:?}");
+        for lane in &lanes {
+            let dir = (*lane.last().unwrap() - lane[0]).normalize();
+            let x = lane.iter().map(|p| p.x).sum::<f32>() / lane.len() as f32;
+            // Going away from the camera (-z) keeps to +x, the right; coming back, to -x.
+            if dir.y < 0.0 {
+                assert!((x - 2.75).abs() < 0.3, "{x}");
+            } else {
+                assert!((x - -0.75).abs() < 0.3, "{x}");
+            }
+            assert!(dir.x.abs() < 0.05);
+        }
+        let left = lanes_from_drivable(&road(7.0, true), TrafficSide::Left, &LaneParams::default());
+        let away = left.iter().find(|l| l.last().unwrap().y < l[0].y).unwrap();
+        assert!(away[0].x < 1.0, "left-hand traffic keeps away on the left");
+    }
+
+    #[test]
+    fn a_wide_crossing_road_gets_three_lanes() {
+        let lanes =
+            lanes_from_drivable(&road(10.5, false), TrafficSide::Right, &LaneParams::default());
+        assert_eq!(lanes.len(), 3);
+        for lane in &lanes {
+            assert!(lane.iter().all(|p| (p.y + 20.0).abs() < 5.25));
+        }
+    }
+
+    #[test]
+    fn no_road_no_lanes() {
+        let g = BevGrid::empty(Vec2::ZERO, 0.25, UVec2::new(10, 10));
+        assert!(lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default()).is_empty());
+    }
+}

@@ -1,0 +1,406 @@
+//! The eikonal equation |grad phi| = C on a regular grid, solved by fast marching (Sethian 1996).
+//!
+//! First-order upwind scheme on the 4-neighbourhood: a cell's value comes from the quadratic
+//! `(T - a)^2 + (T - b)^2 = (C h)^2` over its smallest known neighbours along each axis `a`, `b`,
+//! which is what rounds the fronts (Dijkstra on the same grid gives diamonds). Cells are accepted
+//! in increasing order of value from a binary heap. Blocked cells have infinite cost and stay
+//! infinite, and so does every cell they cut off.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use glam::{UVec2, Vec2};
+
+/// A regular grid on the ground: cell (i, j) covers `origin + [i, i+1) x [j, j+1) * cell`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    pub origin: Vec2,
+    /// Cell side, metres.
+    pub cell: f32,
+    pub size: UVec2,
+}
+
+impl Grid {
+    pub fn len(&self) -> usize {
+        (self.size.x * self.size.y) as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn index(&self, i: u32, j: u32) -> usize {
+        (j * self.size.x + i) as usize
+    }
+
+    pub fn center(&self, i: u32, j: u32) -> Vec2 {
+        self.origin + (Vec2::new(i as f32, j as f32) + 0.5) * self.cell
+    }
+
+    pub fn center_of(&self, index: usize) -> Vec2 {
+        let n = self.size.x as usize;
+        self.center((index % n) as u32, (index / n) as u32)
+    }
+
+    /// The cell containing `p`, if inside the grid.
+    pub fn cell_of(&self, p: Vec2) -> Option<UVec2> {
+        let q = (p - self.origin) / self.cell;
+        (q.x >= 0.0 && q.y >= 0.0 && q.x < self.size.x as f32 && q.y < self.size.y as f32)
+            .then(|| UVec2::new(q.x as u32, q.y as u32))
+    }
+
+    pub fn index_of(&self, p: Vec2) -> Option<usize> {
+        self.cell_of(p).map(|c| self.index(c.x, c.y))
+    }
+
+    /// The (up to four) cells around `p` with their bilinear weights (cell centres as nodes).
+    pub fn bilinear(&self, p: Vec2) -> impl Iterator<Item = (usize, f32)> + '_ {
+        let q = (p - self.origin) / self.cell - 0.5;
+        let (i0, j0) = (q.x.floor(), q.y.floor());
+        let (fx, fy) = (q.x - i0, q.y - j0);
+        let (i0, j0) = (i0 as i64, j0 as i64);
+        [
+            (0, 0, (1.0 - fx) * (1.0 - fy)),
+            (1, 0, fx * (1.0 - fy)),
+            (0, 1, (1.0 - fx) * fy),
+            (1, 1, fx * fy),
+        ]
+        .into_iter()
+        .filter_map(move |(di, dj, w)| {
+            let (i, j) = (i0 + di, j0 + dj);
+            (i >= 0 && j >= 0 && i < self.size.x as i64 && j < self.size.y as i64)
+                .then(|| (self.index(i as u32, j as u32), w))
+        })
+    }
+}
+
+/// Where the front starts: cells with a known value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// A point: cells within two cells of it start at the exact distance times their cost,
+    /// so the front is round from the start (a single seeded cell costs accuracy everywhere).
+    Point(Vec2),
+    /// A circle of this centre and radius: cells within a cell and a half of it start at their
+    /// exact distance to it.
+    Circle(Vec2, f32),
+    /// Given cells and values.
+    Cells(Vec<(usize, f32)>),
+}
+
+/// Solve |grad T| = cost on `grid` from `source`. `cost` holds one value per cell (slowness,
+/// > 0; infinite for blocked cells). Unreached cells are infinite.
+pub fn fast_marching(grid: &Grid, cost: &[f32], source: &Source) -> Vec<f32> {
+    assert_eq!(cost.len(), grid.len(), "one cost per cell");
+    let mut t = vec![f32::INFINITY; grid.len()];
+    let mut accepted = vec![false; grid.len()];
+    let mut heap = BinaryHeap::new();
+    let mut seed = |index: usize, value: f32, t: &mut [f32]| {
+        if cost[index].is_finite() && value < t[index] {
+            t[index] = value;
+            heap.push(Reverse((Key(value), index as u32)));
+        }
+    };
+    let near = |p: Vec2, radius: f32, f: &mut dyn FnMut(usize, Vec2)| {
+        let r = (radius / grid.cell).ceil() as i64 + 1;
+        let q = ((p - grid.origin) / grid.cell).floor();
+        for j in q.y as i64 - r..=q.y as i64 + r {
+            for i in q.x as i64 - r..=q.x as i64 + r {
+                if i >= 0 && j >= 0 && i < grid.size.x as i64 && j < grid.size.y as i64 {
+                    let (i, j) = (i as u32, j as u32);
+                    f(grid.index(i, j), grid.center(i, j));
+                }
+            }
+        }
+    };
+    match source {
+        Source::Point(p) => near(*p, 2.0 * grid.cell, &mut |k, c| {
+            if c.distance(*p) <= 2.0 * grid.cell {
+                seed(k, c.distance(*p) * cost[k], &mut t);
+            }
+        }),
+        Source::Circle(centre, radius) => near(*centre, radius + 1.5 * grid.cell, &mut |k, c| {
+            let d = (c.distance(*centre) - radius).abs();
+            if d <= 1.5 * grid.cell {
+                seed(k, d * cost[k], &mut t);
+            }
+        }),
+        Source::Cells(cells) => {
+            for &(k, v) in cells {
+                seed(k, v, &mut t);
+            }
+        }
+    }
+    let (nx, ny) = (grid.size.x as usize, grid.size.y as usize);
+    let h = grid.cell;
+    while let Some(Reverse((Key(value), k))) = heap.pop() {
+        let k = k as usize;
+        if accepted[k] || value > t[k] {
+            continue; // a stale entry: the cell was improved or accepted since
+        }
+        accepted[k] = true;
+        let (i, j) = (k % nx, k / nx);
+        let neighbours = [
+            (i > 0).then(|| k - 1),
+            (i + 1 < nx).then(|| k + 1),
+            (j > 0).then(|| k - nx),
+            (j + 1 < ny).then(|| k + nx),
+        ];
+        for n in neighbours.into_iter().flatten() {
+            if accepted[n] || !cost[n].is_finite() {
+                continue;
+            }
+            let value = update(grid, &t, &accepted, n, cost[n] * h);
+            if value < t[n] {
+                t[n] = value;
+                heap.push(Reverse((Key(value), n as u32)));
+            }
+        }
+    }
+    t
+}
+
+/// The upwind update of cell `n` from its accepted neighbours, `f` = cost x cell side.
+///
+/// Along each axis the lower accepted neighbour T1 gives the one-sided difference (T - T1)/h, or
+/// the second-order (3T - 4 T1 + T2)/2h where the next cell out is accepted too and not higher
+/// (Sethian's second-order scheme: the error at a cell no longer grows with the log of its
+/// distance to the source); then sum over axes of (a_i T - b_i)^2 = (f/h)^2 is solved for the
+/// larger root. An axis whose neighbour is not below the result is dropped (causality).
+fn update(grid: &Grid, t: &[f32], accepted: &[bool], n: usize, f: f32) -> f32 {
+    let (nx, ny) = (grid.size.x as i64, grid.size.y as i64);
+    let h = grid.cell;
+    let (i, j) = ((n as i64) % nx, (n as i64) / nx);
+    let known = |i: i64, j: i64| {
+        if i < 0 || j < 0 || i >= nx || j >= ny {
+            return f32::INFINITY;
+        }
+        let m = (j * nx + i) as usize;
+        if accepted[m] { t[m] } else { f32::INFINITY }
+    };
+    // Per axis: (a, b) of the term (a T - b), and T1 for the causality check.
+    let mut terms: [(f32, f32, f32); 2] = [(0.0, 0.0, f32::INFINITY); 2];
+    for (axis, (di, dj)) in [(1i64, 0i64), (0, 1)].into_iter().enumerate() {
+        let (lo1, hi1) = (known(i - di, j - dj), known(i + di, j + dj));
+        let (t1, t2) = if lo1 <= hi1 {
+            (lo1, known(i - 2 * di, j - 2 * dj))
+        } else {
+            (hi1, known(i + 2 * di, j + 2 * dj))
+        };
+        if !t1.is_finite() {
+            continue;
+        }
+        terms[axis] = if t2.is_finite() && t2 <= t1 {
+            (1.5 / h, (2.0 * t1 - 0.5 * t2) / h, t1)
+        } else {
+            (1.0 / h, t1 / h, t1)
+        };
+    }
+    let rhs = (f / h) * (f / h);
+    let solve = |terms: &[(f32, f32, f32)]| {
+        let (mut aa, mut ab, mut bb) = (0.0, 0.0, 0.0);
+        for &(a, b, _) in terms {
+            aa += a * a;
+            ab += a * b;
+            bb += b * b;
+        }
+        let disc = ab * ab - aa * (bb - rhs);
+        (disc >= 0.0 && aa > 0.0).then(|| (ab + disc.sqrt()) / aa)
+    };
+    let both: Vec<_> = terms.iter().copied().filter(|t| t.2.is_finite()).collect();
+    if let Some(v) = solve(&both)
+        && both.iter().all(|t| t.2 <= v)
+    {
+        return v;
+    }
+    // One axis: the lower neighbour, second order where it can be.
+    let mut best = f32::INFINITY;
+    for term in &both {
+        if let Some(v) = solve(std::slice::from_ref(term)) {
+            best = best.min(v);
+        }
+    }
+    best
+}
+
+/// The direction of steepest descent of `t` at `p` (unit, or zero where `t` is flat or
+/// unreached): per-cell upwind differences toward the lower neighbour, blended bilinearly.
+pub fn descent_direction(grid: &Grid, t: &[f32], p: Vec2) -> Vec2 {
+    let (nx, ny) = (grid.size.x as usize, grid.size.y as usize);
+    let mut g = Vec2::ZERO;
+    for (k, w) in grid.bilinear(p) {
+        if !t[k].is_finite() {
+            continue;
+        }
+        let (i, j) = (k % nx, k / nx);
+        let at = |m: Option<usize>| m.map_or(f32::INFINITY, |m| t[m]);
+        let axis = |lower: f32, upper: f32| {
+            // Slope toward the lower side; zero when both neighbours are higher.
+            if lower < upper && lower < t[k] {
+                t[k] - lower
+            } else if upper < t[k] {
+                upper - t[k]
+            } else {
+                0.0
+            }
+        };
+        let gx = axis(at((i > 0).then(|| k - 1)), at((i + 1 < nx).then(|| k + 1)));
+        let gy = axis(at((j > 0).then(|| k - nx)), at((j + 1 < ny).then(|| k + nx)));
+        g += w * Vec2::new(gx, gy);
+    }
+    (-g).normalize_or_zero()
+}
+
+/// A total order on the non-negative finite values the heap holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Key(f32);
+
+impl Eq for Key {}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(n: u32, side: f32) -> Grid {
+        Grid {
+            origin: Vec2::splat(-0.5 * side),
+            cell: side / n as f32,
+            size: UVec2::splat(n),
+        }
+    }
+
+    /// Largest |T - exact| over all cells.
+    fn max_error(grid: &Grid, t: &[f32], exact: impl Fn(Vec2) -> f32) -> f32 {
+        (0..grid.len())
+            .map(|k| (t[k] - exact(grid.center_of(k))).abs())
+            .fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn distance_from_a_point_is_within_a_cell_and_converges() {
+        let p = Vec2::new(0.3, -1.1);
+        let mut errors = Vec::new();
+        for n in [50, 100, 200] {
+            let g = square(n, 20.0);
+            let t = fast_marching(&g, &vec![1.0; g.len()], &Source::Point(p));
+            let e = max_error(&g, &t, |c| c.distance(p));
+            assert!(e <= g.cell, "n {n}: error {e} over a cell {}", g.cell);
+            errors.push(e);
+        }
+        assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
+    }
+
+    #[test]
+    fn fronts_are_round_not_diamonds() {
+        // Dijkstra on the 4-grid would give |dx| + |dy| = 1.41 x the distance on the diagonal.
+        let g = square(100, 20.0);
+        let t = fast_marching(&g, &vec![1.0; g.len()], &Source::Point(Vec2::ZERO));
+        let diag = g.index_of(Vec2::new(7.0, 7.0)).unwrap();
+        let d = g.center_of(diag).length();
+        assert!((t[diag] - d).abs() < 0.05 * d, "{} vs {d}", t[diag]);
+    }
+
+    #[test]
+    fn distance_from_a_circle_is_within_a_cell_and_converges() {
+        let (c, r) = (Vec2::new(-0.7, 0.4), 4.0);
+        let mut errors = Vec::new();
+        for n in [50, 100, 200] {
+            let g = square(n, 20.0);
+            let t = fast_marching(&g, &vec![1.0; g.len()], &Source::Circle(c, r));
+            let e = max_error(&g, &t, |p| (p.distance(c) - r).abs());
+            assert!(e <= g.cell, "n {n}: error {e} over a cell {}", g.cell);
+            errors.push(e);
+        }
+        assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
+    }
+
+    #[test]
+    fn travel_time_at_constant_speed() {
+        // Slowness 1/v: T is the time to reach each cell at v = 2.5 m/s.
+        let g = square(120, 30.0);
+        let t = fast_marching(&g, &vec![1.0 / 2.5; g.len()], &Source::Point(Vec2::ZERO));
+        let e = max_error(&g, &t, |p| p.length() / 2.5);
+        assert!(e <= g.cell / 2.5, "error {e} s");
+    }
+
+    fn wall_with_gap(n: u32) -> (Grid, Vec<f32>) {
+        // A wall along x = 0 from y = -10 to 10, open for 2 m around y = 6.
+        let g = square(n, 20.0);
+        let mut cost = vec![1.0; g.len()];
+        for k in 0..g.len() {
+            let c = g.center_of(k);
+            if c.x.abs() < 0.5 && !(5.0..7.0).contains(&c.y) {
+                cost[k] = f32::INFINITY;
+            }
+        }
+        (g, cost)
+    }
+
+    #[test]
+    fn a_wall_with_a_gap_is_passed_through_the_gap() {
+        let (g, cost) = wall_with_gap(100);
+        let (source, target) = (Vec2::new(-5.0, -4.0), Vec2::new(5.0, -4.0));
+        let t = fast_marching(&g, &cost, &Source::Point(source));
+        // The shortest way round the wall touches the near corners of the gap (blocked cell
+        // centres span |x| < 0.5, so its faces are at x = +-0.4; its lower edge is y = 5).
+        let (c1, c2) = (Vec2::new(-0.4, 5.0), Vec2::new(0.4, 5.0));
+        let via_gap = source.distance(c1) + c1.distance(c2) + c2.distance(target);
+        let k = g.index_of(target).unwrap();
+        assert!(
+            (t[k] - via_gap).abs() < 0.02 * via_gap,
+            "{} vs {via_gap}",
+            t[k]
+        );
+        // Walking down the gradient from the target crosses the wall inside the gap.
+        let mut p = target;
+        let mut crossed_at = None;
+        for _ in 0..2000 {
+            let d = descent_direction(&g, &t, p);
+            let next = p + d * 0.05;
+            if p.x > 0.0 && next.x <= 0.0 {
+                crossed_at = Some(next.y);
+            }
+            p = next;
+            if p.distance(source) < 0.2 {
+                break;
+            }
+        }
+        assert!(p.distance(source) < 0.2, "stuck at {p}");
+        let y = crossed_at.expect("crossed the wall");
+        assert!((5.0..7.0).contains(&y), "crossed at y = {y}");
+    }
+
+    #[test]
+    fn blocked_and_cut_off_cells_stay_infinite() {
+        let g = square(20, 10.0);
+        let mut cost = vec![1.0; g.len()];
+        // A closed ring of blocked cells around the corner cell (0, 0)'s neighbourhood.
+        for k in [g.index(2, 0), g.index(2, 1), g.index(2, 2), g.index(1, 2), g.index(0, 2)] {
+            cost[k] = f32::INFINITY;
+        }
+        let t = fast_marching(&g, &cost, &Source::Point(Vec2::new(3.0, 3.0)));
+        assert!(t[g.index(0, 0)].is_infinite() && t[g.index(2, 1)].is_infinite());
+        assert!(t[g.index(3, 0)].is_finite());
+    }
+
+    #[test]
+    fn descent_points_at_the_source_in_the_open() {
+        let g = square(80, 20.0);
+        let t = fast_marching(&g, &vec![1.0; g.len()], &Source::Point(Vec2::ZERO));
+        for p in [Vec2::new(5.0, 0.3), Vec2::new(-3.0, 4.0), Vec2::new(6.0, -6.5)] {
+            let d = descent_direction(&g, &t, p);
+            assert!(d.dot(-p.normalize()) > 0.99, "{p}: {d}");
+        }
+    }
+}

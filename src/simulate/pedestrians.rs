@@ -1,0 +1,129 @@
+//! The crowd's systems: thin wrappers that move data between the ECS and [`super::crowd`].
+
+use bevy::prelude::*;
+
+use super::components::{CrowdFields, Motion, Pedestrian, SimSettings, TrafficLights};
+use super::crowd::{Buckets, Neighbour, potentials, separate, splat_density, step_within, steer, unit_cost};
+use super::ground::Ground;
+use super::movers::turn_toward;
+
+/// How fast people turn, radians per second.
+const TURN_RATE: f32 = 5.0;
+
+/// Density, unit cost and a potential for every goal someone walks to.
+pub fn update_fields(
+    ground: Res<Ground>,
+    settings: Res<SimSettings>,
+    pedestrians: Query<(&Pedestrian, &Motion)>,
+    mut fields: ResMut<CrowdFields>,
+) {
+    let map = &ground.crowd;
+    let positions: Vec<Vec2> = pedestrians.iter().map(|(_, m)| m.position).collect();
+    fields.density = splat_density(&map.grid, &positions, settings.crowd.kernel);
+    fields.cost = unit_cost(map, &fields.density, &settings.crowd);
+    let mut in_use: Vec<usize> = pedestrians
+        .iter()
+        .filter_map(|(p, _)| p.field)
+        .filter(|&g| g < ground.goals.len())
+        .collect();
+    in_use.sort_unstable();
+    in_use.dedup();
+    let points: Vec<Vec2> = in_use.iter().map(|&g| ground.goals[g]).collect();
+    let solved = potentials(&map.grid, &fields.cost, &points);
+    fields.potentials = vec![None; ground.goals.len()];
+    for (g, phi) in in_use.into_iter().zip(solved) {
+        fields.potentials[g] = Some(phi);
+    }
+}
+
+/// Each person's velocity: down their goal's field at the local crowd speed.
+pub fn steer_pedestrians(
+    ground: Res<Ground>,
+    settings: Res<SimSettings>,
+    fields: Res<CrowdFields>,
+    lights: Res<TrafficLights>,
+    time: Res<Time>,
+    mut pedestrians: Query<(&Pedestrian, &mut Motion)>,
+) {
+    let dt = time.delta_secs();
+    let others: Vec<Neighbour> = pedestrians
+        .iter()
+        .map(|(_, m)| Neighbour {
+            position: m.position,
+            velocity: m.velocity,
+        })
+        .collect();
+    let points: Vec<Vec2> = others.iter().map(|n| n.position).collect();
+    let buckets = Buckets::new(&points, settings.crowd.avoid_distance);
+    let walk = |c: u16| lights.walk(c);
+    for (i, (p, mut m)) in pedestrians.iter_mut().enumerate() {
+        let phi = p.field.and_then(|g| fields.potentials.get(g)?.as_ref());
+        m.velocity = match phi {
+            Some(phi) if fields.density.len() == ground.crowd.grid.len() => steer(
+                &ground.crowd,
+                &fields.density,
+                phi,
+                m.position,
+                p.goal,
+                p.speed,
+                buckets.near(m.position).filter(|&j| j != i).map(|j| others[j]),
+                &walk,
+                dt,
+                &settings.crowd,
+            ),
+            _ => (p.goal - m.position).normalize_or_zero() * p.speed,
+        };
+    }
+}
+
+/// Step everyone, keep them apart and on walkable ground, and turn them toward where they go.
+pub fn move_pedestrians(
+    ground: Res<Ground>,
+    settings: Res<SimSettings>,
+    lights: Res<TrafficLights>,
+    time: Res<Time>,
+    mut pedestrians: Query<(&Pedestrian, &mut Motion)>,
+) {
+    let dt = time.delta_secs();
+    if dt <= 0.0 {
+        return;
+    }
+    let map = &ground.crowd;
+    let walk = |c: u16| lights.walk(c);
+    // People placed by hand off the crowd's map (no field) move freely.
+    let on_map: Vec<bool> = pedestrians
+        .iter()
+        .map(|(p, m)| p.field.is_some() && map.is_walkable(m.position))
+        .collect();
+    let before: Vec<Vec2> = pedestrians.iter().map(|(_, m)| m.position).collect();
+    let mut after: Vec<Vec2> = pedestrians
+        .iter()
+        .zip(&on_map)
+        .map(|((_, m), &on)| {
+            let step = m.velocity * dt;
+            if on {
+                step_within(map, m.position, step, &walk)
+            } else {
+                m.position + step
+            }
+        })
+        .collect();
+    let mut mapped: Vec<Vec2> = after.iter().zip(&on_map).filter(|(_, on)| **on).map(|(p, _)| *p).collect();
+    separate(map, &mut mapped, settings.crowd.min_distance, &walk);
+    let mut it = mapped.into_iter();
+    for (p, on) in after.iter_mut().zip(&on_map) {
+        if *on {
+            *p = it.next().unwrap_or(*p);
+        }
+    }
+    for (i, (_, mut m)) in pedestrians.iter_mut().enumerate() {
+        let wanted = m.velocity;
+        m.position = after[i];
+        m.velocity = (after[i] - before[i]) / dt;
+        // Face where they mean to go (a push does not turn anyone round).
+        if wanted.length_squared() > 0.01 {
+            let target = wanted.x.atan2(wanted.y);
+            m.heading = turn_toward(m.heading, target, TURN_RATE * dt);
+        }
+    }
+}

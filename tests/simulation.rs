@@ -1,0 +1,383 @@
+//! The simulation on its own (no rendering): pedestrians on potential fields, cars on lanes
+//! with traffic lights, checked on hand-made grounds and on the demo street.
+
+use bevy::prelude::*;
+use streetlife::scene::bev::BevGrid;
+use streetlife::simulate::crowd::{CrowdMap, CrowdParams};
+use streetlife::simulate::eikonal::Grid;
+use streetlife::simulate::ground::{Ground, ground_from_scene};
+use streetlife::simulate::lights::{LightMode, Phase};
+use streetlife::simulate::runner::{AgentKind, SimRunner};
+use streetlife::simulate::spawn::walker;
+use streetlife::simulate::{AgentId, SimSettings};
+
+const RATE: f64 = 30.0;
+
+/// A ground of `w` x `h` metres (cell 0.25 m) walkable where `walkable` says, with these
+/// goals, lanes and crosswalks.
+fn ground(
+    w: f32,
+    h: f32,
+    walkable: impl Fn(Vec2) -> bool,
+    goals: &[Vec2],
+    lanes: Vec<(Vec<Vec2>, f32)>,
+    crosswalks: Vec<Vec<Vec2>>,
+) -> Ground {
+    let grid = Grid {
+        origin: Vec2::ZERO,
+        cell: 0.25,
+        size: UVec2::new((w / 0.25) as u32, (h / 0.25) as u32),
+    };
+    let params = CrowdParams::default();
+    let mask: Vec<bool> = (0..grid.len()).map(|k| walkable(grid.center_of(k))).collect();
+    let crossing = (0..grid.len())
+        .map(|k| {
+            let c = grid.center_of(k);
+            crosswalks
+                .iter()
+                .position(|p| streetlife::simulate::crowd::point_in_polygon(c, p))
+                .map(|i| i as u16)
+        })
+        .collect();
+    let crowd = CrowdMap::new(grid, mask, crossing, &params);
+    let bev = BevGrid::empty(Vec2::ZERO, 1.0, UVec2::ONE);
+    Ground::new(bev, crowd, goals, lanes, crosswalks, &params)
+}
+
+/// No spawning: only the people placed by hand.
+fn scripted() -> SimSettings {
+    SimSettings {
+        pedestrians: 0,
+        cars: 0,
+        ..Default::default()
+    }
+}
+
+fn place(runner: &mut SimRunner, people: &[(Vec2, usize, f32)]) {
+    for (i, &(at, goal, speed)) in people.iter().enumerate() {
+        let bundle = walker(runner.ground(), at, goal, speed, 1.0);
+        runner.world_mut().spawn((bundle, AgentId(1000 + i as u64)));
+    }
+}
+
+/// Run until nobody is left or `seconds` pass; returns each step's pedestrians
+/// (id, position) and whether everyone arrived.
+fn run_crowd(runner: &mut SimRunner, seconds: f32) -> (Vec<Vec<(u64, Vec2)>>, bool) {
+    let mut steps = Vec::new();
+    for _ in 0..(seconds * RATE as f32) as usize {
+        runner.step();
+        let now: Vec<(u64, Vec2)> = runner
+            .agents()
+            .into_iter()
+            .filter(|a| a.kind == AgentKind::Pedestrian)
+            .map(|a| (a.id, a.position))
+            .collect();
+        let empty = now.is_empty();
+        steps.push(now);
+        if empty {
+            return (steps, true);
+        }
+    }
+    (steps, false)
+}
+
+fn min_distance(steps: &[Vec<(u64, Vec2)>]) -> f32 {
+    let mut best = f32::INFINITY;
+    for now in steps {
+        for (i, a) in now.iter().enumerate() {
+            for b in &now[i + 1..] {
+                best = best.min(a.1.distance(b.1));
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn a_lone_walker_in_a_corridor_goes_straight_at_free_speed() {
+    let g = ground(
+        40.0,
+        4.0,
+        |p| p.y > 0.0 && p.y < 4.0,
+        &[Vec2::new(1.0, 2.0), Vec2::new(39.0, 2.0)],
+        vec![],
+        vec![],
+    );
+    let start = g.goals[0];
+    let goal = g.goals[1];
+    let mut r = SimRunner::new(g, scripted(), 1, RATE);
+    place(&mut r, &[(start, 1, 1.3)]);
+    let (steps, done) = run_crowd(&mut r, 60.0);
+    assert!(done, "did not arrive");
+    let path: Vec<Vec2> = steps.iter().filter_map(|s| s.first().map(|a| a.1)).collect();
+    let worst_lateral = path.iter().map(|p| (p.y - start.y).abs()).fold(0.0, f32::max);
+    assert!(worst_lateral < 0.05, "strayed {worst_lateral} m from the line");
+    // Free speed over the middle of the way (no crowd, nothing in the way).
+    let mid: Vec<&Vec2> = path.iter().filter(|p| p.x > 10.0 && p.x < 30.0).collect();
+    let speed = (mid.last().unwrap().x - mid[0].x) / ((mid.len() - 1) as f32 / RATE as f32);
+    assert!((speed - 1.3).abs() < 0.02, "walked at {speed} m/s");
+    let expected = (goal.x - start.x - CrowdParams::default().goal_radius) / 1.3;
+    let took = path.len() as f32 / RATE as f32;
+    assert!((took - expected).abs() < 0.5, "took {took} s, expected {expected}");
+}
+
+#[test]
+fn two_groups_crossing_head_on_pass_without_overlap() {
+    let g = ground(
+        30.0,
+        5.0,
+        |p| p.y > 0.0 && p.y < 5.0,
+        &[Vec2::new(1.0, 2.5), Vec2::new(29.0, 2.5)],
+        vec![],
+        vec![],
+    );
+    let mut people = Vec::new();
+    for i in 0..5 {
+        let y = 1.0 + 0.75 * i as f32;
+        // Rows that mirror each other exactly: the symmetric case is the hard one.
+        people.push((Vec2::new(4.0 + (i % 2) as f32, y), 1, 1.3));
+        people.push((Vec2::new(26.0 - (i % 2) as f32, y), 0, 1.3));
+    }
+    let mut r = SimRunner::new(g, scripted(), 1, RATE);
+    place(&mut r, &people);
+    let (steps, done) = run_crowd(&mut r, 60.0);
+    assert!(done, "not everyone arrived: {:?}", steps.last());
+    let d = min_distance(&steps);
+    let tolerance = 0.1;
+    assert!(d > CrowdParams::default().min_distance - tolerance, "came within {d} m");
+    // No deadlock: it takes little more than walking the corridor alone.
+    let took = steps.len() as f32 / RATE as f32;
+    assert!(took < 2.0 * 26.0 / 1.3, "took {took} s");
+}
+
+#[test]
+fn an_obstacle_in_the_way_is_walked_around() {
+    let block = |p: Vec2| (9.0..11.0).contains(&p.x) && (4.0..6.0).contains(&p.y);
+    let g = ground(
+        20.0,
+        10.0,
+        |p| !block(p),
+        &[Vec2::new(2.0, 5.0), Vec2::new(18.0, 5.0)],
+        vec![],
+        vec![],
+    );
+    let (start, goal) = (g.goals[0], g.goals[1]);
+    let mut r = SimRunner::new(g.clone(), scripted(), 1, RATE);
+    place(&mut r, &[(start, 1, 1.3)]);
+    let (steps, done) = run_crowd(&mut r, 60.0);
+    assert!(done, "did not arrive");
+    let path: Vec<Vec2> = steps.iter().filter_map(|s| s.first().map(|a| a.1)).collect();
+    for p in &path {
+        assert!(!block(*p) && g.crowd.is_walkable(*p), "walked through {p}");
+    }
+    let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
+    assert!(length < 1.25 * start.distance(goal), "a detour of {length} m");
+    // It went round, not through: some point beside the block.
+    assert!(path.iter().any(|p| (9.0..11.0).contains(&p.x) && (p.y - 5.0).abs() > 1.0));
+}
+
+#[test]
+fn a_crowd_goes_through_a_narrow_door_without_jamming() {
+    // Two rooms 10 x 10 m joined by a door 1.5 m wide in a wall at x = 10.
+    let door = |p: Vec2| (10.0..10.5).contains(&p.x) && !(4.25..5.75).contains(&p.y);
+    let g = ground(
+        20.0,
+        10.0,
+        |p| !door(p),
+        &[Vec2::new(17.0, 5.0), Vec2::new(3.0, 5.0)],
+        vec![],
+        vec![],
+    );
+    let mut people = Vec::new();
+    for i in 0..12 {
+        let at = Vec2::new(2.0 + (i % 4) as f32 * 1.5, 2.0 + (i / 4) as f32 * 2.5);
+        people.push((at, 0, 1.2 + 0.02 * i as f32));
+    }
+    // And two coming the other way through the same door.
+    people.push((Vec2::new(15.0, 4.0), 1, 1.3));
+    people.push((Vec2::new(16.0, 6.0), 1, 1.3));
+    let mut r = SimRunner::new(g.clone(), scripted(), 1, RATE);
+    place(&mut r, &people);
+    let (steps, done) = run_crowd(&mut r, 120.0);
+    assert!(done, "stuck: {:?}", steps.last());
+    let d = min_distance(&steps);
+    assert!(d > 0.4, "came within {d} m");
+    for now in &steps {
+        for (_, p) in now {
+            assert!(g.crowd.is_walkable(*p), "{p} is in the wall");
+        }
+    }
+}
+
+/// A road along x with one lane eastward and a crosswalk over it at x 60..64, sidewalks on
+/// both sides (y < 3 and y > 11).
+fn street() -> Ground {
+    let crosswalk = vec![
+        Vec2::new(60.0, 3.0),
+        Vec2::new(64.0, 3.0),
+        Vec2::new(64.0, 11.0),
+        Vec2::new(60.0, 11.0),
+    ];
+    let lane = vec![Vec2::new(0.0, 5.0), Vec2::new(100.0, 5.0)];
+    ground(
+        100.0,
+        14.0,
+        |p| p.y < 3.0 || p.y > 11.0 || (60.0..64.0).contains(&p.x),
+        &[
+            Vec2::new(55.0, 1.5),
+            Vec2::new(70.0, 12.5),
+            Vec2::new(70.0, 1.5),
+            Vec2::new(55.0, 12.5),
+        ],
+        vec![(lane, 12.0)],
+        vec![crosswalk],
+    )
+}
+
+#[test]
+fn cars_queue_at_a_red_crosswalk_and_all_move_off_on_green() {
+    let settings = SimSettings {
+        pedestrians: 0,
+        cars: 5,
+        car_rate: 2.0,
+        lights: LightMode::Pedestrians,
+        light_offset: 0.0,
+        ..Default::default()
+    };
+    let mut r = SimRunner::new(street(), settings, 3, RATE);
+    let half = streetlife::agents::CAR_LENGTH / 2.0;
+    let (start, end) = (60.0, 64.0);
+    let check = |r: &mut SimRunner| {
+        let mut cars: Vec<_> = r
+            .agents()
+            .into_iter()
+            .filter(|a| a.kind == AgentKind::Car)
+            .collect();
+        cars.sort_by(|a, b| a.s.unwrap().total_cmp(&b.s.unwrap()));
+        for w in cars.windows(2) {
+            let gap = w[1].s.unwrap() - w[0].s.unwrap() - 2.0 * half;
+            assert!(gap > 0.5, "cars {} and {} {gap} m apart", w[0].id, w[1].id);
+        }
+        for c in &cars {
+            let (rear, front) = (c.s.unwrap() - half, c.s.unwrap() + half);
+            let on = front > start && rear < end;
+            assert!(!(on && c.velocity.length() < 0.1), "car {} stopped on the crosswalk", c.id);
+        }
+        cars
+    };
+    // Held red for cars (walk for people) for a minute: a queue forms before the crosswalk.
+    for _ in 0..(60.0 * RATE) as usize {
+        r.step();
+        check(&mut r);
+    }
+    assert_eq!(r.lights().0[0].phase(), Phase::Walk);
+    let queue = check(&mut r);
+    assert_eq!(queue.len(), 5, "five cars waiting");
+    for c in &queue {
+        assert!(c.s.unwrap() + half < start, "car {} past the line", c.id);
+        assert!(c.velocity.length() < 0.05, "car {} still moving", c.id);
+    }
+    // Green for cars: every car that waited crosses.
+    r.settings_mut().lights = LightMode::Cars;
+    let waiting: Vec<u64> = queue.iter().map(|c| c.id).collect();
+    let mut crossed = std::collections::BTreeSet::new();
+    for _ in 0..(60.0 * RATE) as usize {
+        r.step();
+        for c in check(&mut r) {
+            if c.s.unwrap() - half > end {
+                crossed.insert(c.id);
+            }
+        }
+    }
+    for id in waiting {
+        // A car despawned at the end of the lane also crossed.
+        let gone = !r.agents().iter().any(|a| a.id == id);
+        assert!(crossed.contains(&id) || gone, "car {id} never crossed");
+    }
+}
+
+#[test]
+fn pedestrians_step_onto_the_crosswalk_only_on_their_green() {
+    let settings = SimSettings {
+        pedestrians: 20,
+        cars: 3,
+        light_offset: 0.0,
+        ..Default::default()
+    };
+    let mut r = SimRunner::new(street(), settings, 5, RATE);
+    let mut on_before: std::collections::HashMap<u64, bool> = Default::default();
+    let mut crossings = 0;
+    for _ in 0..(150.0 * RATE) as usize {
+        r.step();
+        let walk = r.lights().walk(0);
+        let agents = r.agents();
+        for a in agents.iter().filter(|a| a.kind == AgentKind::Pedestrian) {
+            let on = r.ground().crowd.crossing_at(a.position).is_some();
+            let before = on_before.insert(a.id, on);
+            if on && before == Some(false) {
+                assert!(walk, "pedestrian {} stepped on at phase {:?}", a.id, r.lights().0[0].phase());
+                crossings += 1;
+            }
+        }
+    }
+    assert!(crossings >= 10, "only {crossings} people crossed");
+}
+
+fn demo_ground(settings: &SimSettings) -> Ground {
+    let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    ground_from_scene(&scene, settings)
+}
+
+#[test]
+fn the_same_seed_gives_the_same_trajectories_bit_for_bit() {
+    let settings = SimSettings {
+        pedestrians: 25,
+        cars: 4,
+        ..Default::default()
+    };
+    let g = demo_ground(&settings);
+    let run = |seed| {
+        let mut r = SimRunner::new(g.clone(), settings.clone(), seed, RATE);
+        let trace = r.trace(20.0, |_| {});
+        serde_json::to_string(&trace).unwrap()
+    };
+    let (a, b, c) = (run(7), run(7), run(8));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn an_hour_of_steady_spawning_stays_bounded_and_nobody_is_stuck() {
+    let settings = SimSettings {
+        pedestrians: 20,
+        cars: 5,
+        ..Default::default()
+    };
+    let g = demo_ground(&settings);
+    assert!(!g.lanes.is_empty() && !g.trips.is_empty() && !g.crosswalks.is_empty());
+    let rate = 10.0; // coarser steps keep an hour of it quick
+    let mut r = SimRunner::new(g, settings, 11, rate);
+    let mut first_seen: std::collections::HashMap<u64, (f32, AgentKind)> = Default::default();
+    let mut gone = 0;
+    let mut most = 0;
+    let bound = 240.0; // seconds any agent may take to leave, waiting at lights included
+    let mut alive = std::collections::HashSet::new();
+    for _ in 0..(3600.0 * rate) as usize {
+        r.step();
+        let t = r.time();
+        let agents = r.agents();
+        let peds = agents.iter().filter(|a| a.kind == AgentKind::Pedestrian).count();
+        most = most.max(peds);
+        assert!(peds <= 20, "{peds} pedestrians");
+        let now: std::collections::HashSet<u64> = agents.iter().map(|a| a.id).collect();
+        gone += alive.difference(&now).count();
+        for a in &agents {
+            assert!(a.position.is_finite() && a.velocity.is_finite(), "agent {} NaN", a.id);
+            let (born, kind) = *first_seen.entry(a.id).or_insert((t, a.kind));
+            assert!(t - born < bound, "{kind:?} {} stuck since {born} s at {}", a.id, a.position);
+        }
+        alive = now;
+    }
+    assert!(most >= 15, "the crowd never filled: at most {most}");
+    assert!(gone > 300, "only {gone} agents completed their trips in an hour");
+}
