@@ -56,6 +56,9 @@ enum Command {
         /// Open with the bird's-eye-view overlay shown.
         #[arg(long)]
         bev: bool,
+        /// Open the overlay with this goal's potential field shown.
+        #[arg(long)]
+        field_goal: Option<usize>,
         #[command(flatten)]
         agents: AgentArgs,
         #[command(flatten)]
@@ -202,10 +205,16 @@ struct SimArgs {
 impl SimArgs {
     fn settings(&self) -> anyhow::Result<SimSettings> {
         if !(self.spawn_rate.is_finite() && self.spawn_rate > 0.0) {
-            bail!("--spawn-rate {}: must be a positive number of pedestrians per second", self.spawn_rate);
+            bail!(
+                "--spawn-rate {}: must be a positive number of pedestrians per second",
+                self.spawn_rate
+            );
         }
         if !(self.car_rate.is_finite() && self.car_rate > 0.0) {
-            bail!("--car-rate {}: must be a positive number of cars per second", self.car_rate);
+            bail!(
+                "--car-rate {}: must be a positive number of cars per second",
+                self.car_rate
+            );
         }
         let mut s = SimSettings {
             pedestrians: self.pedestrians,
@@ -261,7 +270,6 @@ impl AgentArgs {
         }
         Ok(a)
     }
-
 }
 
 fn parse_size(s: &str) -> anyhow::Result<UVec2> {
@@ -301,6 +309,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             exit_after,
             screenshot,
             bev,
+            field_goal,
             agents,
             recon,
         } => {
@@ -309,6 +318,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 after_seconds: exit_after,
                 screenshot,
                 bev,
+                field_goal,
             };
             view::view(
                 scene,
@@ -426,7 +436,10 @@ fn simulate(
         && p.exists()
         && !force
     {
-        bail!("{} exists: pass --force to replace it, or choose another --trace", p.display());
+        bail!(
+            "{} exists: pass --force to replace it, or choose another --trace",
+            p.display()
+        );
     }
     let scene = input::resolve(input.as_deref(), &recon.options())?;
     let settings = sim.settings()?;

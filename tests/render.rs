@@ -19,6 +19,7 @@ fn place_pedestrian(app: &mut HeadlessApp, at: Vec2) {
     app.app.world_mut().spawn((
         Pedestrian {
             goal: at + Vec2::new(0.0, -100.0),
+            field: None,
             speed: 0.0,
             height: 1.72,
         },

@@ -2,8 +2,7 @@
 //! with traffic lights, checked on hand-made grounds and on the demo street.
 
 use bevy::prelude::*;
-use streetlife::scene::bev::BevGrid;
-use streetlife::simulate::crowd::{CrowdMap, CrowdParams};
+use streetlife::simulate::crowd::CrowdParams;
 use streetlife::simulate::eikonal::Grid;
 use streetlife::simulate::ground::{Ground, ground_from_scene};
 use streetlife::simulate::lights::{LightMode, Phase};
@@ -28,20 +27,14 @@ fn ground(
         cell: 0.25,
         size: UVec2::new((w / 0.25) as u32, (h / 0.25) as u32),
     };
-    let params = CrowdParams::default();
-    let mask: Vec<bool> = (0..grid.len()).map(|k| walkable(grid.center_of(k))).collect();
-    let crossing = (0..grid.len())
-        .map(|k| {
-            let c = grid.center_of(k);
-            crosswalks
-                .iter()
-                .position(|p| streetlife::simulate::crowd::point_in_polygon(c, p))
-                .map(|i| i as u16)
-        })
-        .collect();
-    let crowd = CrowdMap::new(grid, mask, crossing, &params);
-    let bev = BevGrid::empty(Vec2::ZERO, 1.0, UVec2::ONE);
-    Ground::new(bev, crowd, goals, lanes, crosswalks, &params)
+    Ground::from_mask(
+        grid,
+        walkable,
+        goals,
+        lanes,
+        crosswalks,
+        &CrowdParams::default(),
+    )
 }
 
 /// No spawning: only the people placed by hand.
@@ -109,16 +102,28 @@ fn a_lone_walker_in_a_corridor_goes_straight_at_free_speed() {
     place(&mut r, &[(start, 1, 1.3)]);
     let (steps, done) = run_crowd(&mut r, 60.0);
     assert!(done, "did not arrive");
-    let path: Vec<Vec2> = steps.iter().filter_map(|s| s.first().map(|a| a.1)).collect();
-    let worst_lateral = path.iter().map(|p| (p.y - start.y).abs()).fold(0.0, f32::max);
-    assert!(worst_lateral < 0.05, "strayed {worst_lateral} m from the line");
+    let path: Vec<Vec2> = steps
+        .iter()
+        .filter_map(|s| s.first().map(|a| a.1))
+        .collect();
+    let worst_lateral = path
+        .iter()
+        .map(|p| (p.y - start.y).abs())
+        .fold(0.0, f32::max);
+    assert!(
+        worst_lateral < 0.05,
+        "strayed {worst_lateral} m from the line"
+    );
     // Free speed over the middle of the way (no crowd, nothing in the way).
     let mid: Vec<&Vec2> = path.iter().filter(|p| p.x > 10.0 && p.x < 30.0).collect();
     let speed = (mid.last().unwrap().x - mid[0].x) / ((mid.len() - 1) as f32 / RATE as f32);
     assert!((speed - 1.3).abs() < 0.02, "walked at {speed} m/s");
     let expected = (goal.x - start.x - CrowdParams::default().goal_radius) / 1.3;
     let took = path.len() as f32 / RATE as f32;
-    assert!((took - expected).abs() < 0.5, "took {took} s, expected {expected}");
+    assert!(
+        (took - expected).abs() < 0.5,
+        "took {took} s, expected {expected}"
+    );
 }
 
 #[test]
@@ -144,7 +149,10 @@ fn two_groups_crossing_head_on_pass_without_overlap() {
     assert!(done, "not everyone arrived: {:?}", steps.last());
     let d = min_distance(&steps);
     let tolerance = 0.1;
-    assert!(d > CrowdParams::default().min_distance - tolerance, "came within {d} m");
+    assert!(
+        d > CrowdParams::default().min_distance - tolerance,
+        "came within {d} m"
+    );
     // No deadlock: it takes little more than walking the corridor alone.
     let took = steps.len() as f32 / RATE as f32;
     assert!(took < 2.0 * 26.0 / 1.3, "took {took} s");
@@ -166,14 +174,23 @@ fn an_obstacle_in_the_way_is_walked_around() {
     place(&mut r, &[(start, 1, 1.3)]);
     let (steps, done) = run_crowd(&mut r, 60.0);
     assert!(done, "did not arrive");
-    let path: Vec<Vec2> = steps.iter().filter_map(|s| s.first().map(|a| a.1)).collect();
+    let path: Vec<Vec2> = steps
+        .iter()
+        .filter_map(|s| s.first().map(|a| a.1))
+        .collect();
     for p in &path {
         assert!(!block(*p) && g.crowd.is_walkable(*p), "walked through {p}");
     }
     let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
-    assert!(length < 1.25 * start.distance(goal), "a detour of {length} m");
+    assert!(
+        length < 1.25 * start.distance(goal),
+        "a detour of {length} m"
+    );
     // It went round, not through: some point beside the block.
-    assert!(path.iter().any(|p| (9.0..11.0).contains(&p.x) && (p.y - 5.0).abs() > 1.0));
+    assert!(
+        path.iter()
+            .any(|p| (9.0..11.0).contains(&p.x) && (p.y - 5.0).abs() > 1.0)
+    );
 }
 
 #[test]
@@ -261,7 +278,11 @@ fn cars_queue_at_a_red_crosswalk_and_all_move_off_on_green() {
         for c in &cars {
             let (rear, front) = (c.s.unwrap() - half, c.s.unwrap() + half);
             let on = front > start && rear < end;
-            assert!(!(on && c.velocity.length() < 0.1), "car {} stopped on the crosswalk", c.id);
+            assert!(
+                !(on && c.velocity.length() < 0.1),
+                "car {} stopped on the crosswalk",
+                c.id
+            );
         }
         cars
     };
@@ -315,7 +336,12 @@ fn pedestrians_step_onto_the_crosswalk_only_on_their_green() {
             let on = r.ground().crowd.crossing_at(a.position).is_some();
             let before = on_before.insert(a.id, on);
             if on && before == Some(false) {
-                assert!(walk, "pedestrian {} stepped on at phase {:?}", a.id, r.lights().0[0].phase());
+                assert!(
+                    walk,
+                    "pedestrian {} stepped on at phase {:?}",
+                    a.id,
+                    r.lights().0[0].phase()
+                );
                 crossings += 1;
             }
         }
@@ -366,18 +392,53 @@ fn an_hour_of_steady_spawning_stays_bounded_and_nobody_is_stuck() {
         r.step();
         let t = r.time();
         let agents = r.agents();
-        let peds = agents.iter().filter(|a| a.kind == AgentKind::Pedestrian).count();
+        let peds = agents
+            .iter()
+            .filter(|a| a.kind == AgentKind::Pedestrian)
+            .count();
         most = most.max(peds);
         assert!(peds <= 20, "{peds} pedestrians");
         let now: std::collections::HashSet<u64> = agents.iter().map(|a| a.id).collect();
         gone += alive.difference(&now).count();
         for a in &agents {
-            assert!(a.position.is_finite() && a.velocity.is_finite(), "agent {} NaN", a.id);
+            assert!(
+                a.position.is_finite() && a.velocity.is_finite(),
+                "agent {} NaN",
+                a.id
+            );
             let (born, kind) = *first_seen.entry(a.id).or_insert((t, a.kind));
-            assert!(t - born < bound, "{kind:?} {} stuck since {born} s at {}", a.id, a.position);
+            assert!(
+                t - born < bound,
+                "{kind:?} {} stuck since {born} s at {}",
+                a.id,
+                a.position
+            );
         }
         alive = now;
     }
     assert!(most >= 15, "the crowd never filled: at most {most}");
-    assert!(gone > 300, "only {gone} agents completed their trips in an hour");
+    assert!(
+        gone > 300,
+        "only {gone} agents completed their trips in an hour"
+    );
+}
+
+#[test]
+fn a_shown_field_is_solved_everywhere_even_with_nobody_walking_to_it() {
+    let settings = SimSettings {
+        pedestrians: 0,
+        cars: 0,
+        ..Default::default()
+    };
+    let mut r = SimRunner::new(street(), settings, 1, RATE);
+    r.world_mut()
+        .insert_resource(streetlife::simulate::pedestrians::ShowField(Some(2)));
+    r.step();
+    let fields = r.world().resource::<streetlife::simulate::CrowdFields>();
+    let phi = fields.potentials[2].as_ref().expect("the shown field");
+    let crowd = &r.ground().crowd;
+    let reached = (0..phi.len())
+        .filter(|&k| crowd.walkable[k] && phi[k].is_finite())
+        .count();
+    assert_eq!(reached, crowd.walkable.iter().filter(|&&w| w).count());
 }

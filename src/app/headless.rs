@@ -95,6 +95,7 @@ impl HeadlessApp {
         let target = app.world_mut().resource_mut::<Assets<Image>>().add(image);
         let (tx, rx) = crossbeam_channel::bounded(frame_buffer.max(1));
         app.insert_resource(Time::<Fixed>::from_duration(step))
+            .insert_resource(crate::render::agents::Interpolate(false))
             .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO))
             .insert_resource(ground_from_scene(&cfg.scene, &cfg.settings))
             .insert_resource(cfg.settings.clone())

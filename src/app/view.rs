@@ -20,6 +20,8 @@ pub struct AutoExit {
     pub after_seconds: Option<f32>,
     /// Open with the bird's-eye view shown.
     pub bev: bool,
+    /// With `bev`: show this goal's potential field.
+    pub field_goal: Option<usize>,
     pub screenshot: Option<std::path::PathBuf>,
 }
 
@@ -54,11 +56,12 @@ pub fn view(
         .add_plugins(EguiPlugin::default())
         .insert_resource(Time::<Fixed>::from_hz(60.0))
         .insert_resource(ground)
+        .init_resource::<crate::simulate::pedestrians::ShowField>()
         .insert_resource(settings)
         .insert_resource(SceneData(Arc::new(scene)))
         .insert_resource(OutputTarget::PrimaryWindow)
         .insert_resource(assets)
-        .insert_resource(ViewState::new(auto.bev))
+        .insert_resource(ViewState::new(auto.bev, auto.field_goal))
         .add_plugins((SimulationPlugin { seed }, CompositePlugin))
         .add_systems(EguiPrimaryContextPass, ui::panel)
         .add_systems(Update, (ui::apply_toggles, auto_exit))
@@ -83,6 +86,8 @@ fn auto_exit(
     }
     match (*state, &auto.screenshot) {
         (0, Some(path)) => {
+            // A file left from before must not read as this screenshot written.
+            let _ = std::fs::remove_file(path);
             commands
                 .spawn(bevy::render::view::screenshot::Screenshot::primary_window())
                 .observe(bevy::render::view::screenshot::save_to_disk(path.clone()));

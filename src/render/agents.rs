@@ -11,7 +11,7 @@ use bevy::prelude::*;
 use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldInstanceReady};
 
 use crate::agents::{AgentAsset, AgentKind, CYCLE_DISTANCE_PER_HEIGHT, car_model};
-use crate::simulate::{Car, Look, Motion, Pedestrian};
+use crate::simulate::{Car, Look, Motion, Pedestrian, PreviousMotion};
 
 /// A model kind ready for spawning: its asset facts, scene handle and one-clip graph.
 #[derive(Clone)]
@@ -194,14 +194,43 @@ fn on_model_ready(
     }
 }
 
-/// Agents' transforms from their simulated motion; clips at the rate of their speed.
+/// Whether agents are drawn between simulation steps (the live window) or exactly at the last
+/// step (recording, where every frame falls on a step).
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Interpolate(pub bool);
+
+/// Agents' transforms from their simulated motion, blended between the last two steps by how
+/// far the frame is into the next one; clips at the rate of their speed.
 pub fn sync_agents(
-    mut agents: Query<(&Motion, &mut Transform, Option<&Animator>)>,
+    mut agents: Query<(
+        &Motion,
+        Option<&PreviousMotion>,
+        &mut Transform,
+        Option<&Animator>,
+    )>,
     mut players: Query<&mut AnimationPlayer>,
+    fixed: Res<Time<Fixed>>,
+    interpolate: Option<Res<Interpolate>>,
 ) {
-    for (m, mut t, anim) in &mut agents {
-        t.translation = Vec3::new(m.position.x, 0.0, m.position.y);
-        t.rotation = Quat::from_rotation_y(m.heading);
+    let alpha = if interpolate.is_none_or(|i| i.0) {
+        fixed.overstep_fraction()
+    } else {
+        1.0
+    };
+    for (m, prev, mut t, anim) in &mut agents {
+        let (position, heading) = match prev {
+            Some(p) => {
+                use std::f32::consts::{PI, TAU};
+                let turn = (m.heading - p.0.heading + PI).rem_euclid(TAU) - PI;
+                (
+                    p.0.position.lerp(m.position, alpha),
+                    p.0.heading + alpha * turn,
+                )
+            }
+            None => (m.position, m.heading),
+        };
+        t.translation = Vec3::new(position.x, 0.0, position.y);
+        t.rotation = Quat::from_rotation_y(heading);
         if let Some(Animator {
             player: Some(p),
             rate_per_speed,

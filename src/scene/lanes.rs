@@ -71,7 +71,9 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
     let (u_min, u_max) = cells
         .iter()
         .map(|c| (*c - mean).dot(axis))
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), u| (a.min(u), b.max(u)));
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), u| {
+            (a.min(u), b.max(u))
+        });
     let n_slices = ((u_max - u_min) / p.slice).ceil().max(1.0) as usize;
     let mut across: Vec<Vec<f32>> = vec![Vec::new(); n_slices];
     for c in &cells {
@@ -174,7 +176,12 @@ mod tests {
                 let c = g.center(i, j);
                 let across = if along_z { c.x - 1.0 } else { c.y + 20.0 };
                 let k = (j * g.size.x + i) as usize;
-                g.cells[k] = VISIBLE | if across.abs() < 0.5 * width { DRIVABLE } else { 0 };
+                g.cells[k] = VISIBLE
+                    | if across.abs() < 0.5 * width {
+                        DRIVABLE
+                    } else {
+                        0
+                    };
             }
         }
         g
@@ -182,7 +189,8 @@ mod tests {
 
     #[test]
     fn a_two_lane_road_gets_one_lane_each_way_on_the_right() {
-        let lanes = lanes_from_drivable(&road(7.0, true), TrafficSide::Right, &LaneParams::default());
+        let lanes =
+            lanes_from_drivable(&road(7.0, true), TrafficSide::Right, &LaneParams::default());
         assert_eq!(lanes.len(), 2, "{lanes:?}");
         for lane in &lanes {
             let dir = (*lane.last().unwrap() - lane[0]).normalize();
@@ -202,8 +210,11 @@ mod tests {
 
     #[test]
     fn a_wide_crossing_road_gets_three_lanes() {
-        let lanes =
-            lanes_from_drivable(&road(10.5, false), TrafficSide::Right, &LaneParams::default());
+        let lanes = lanes_from_drivable(
+            &road(10.5, false),
+            TrafficSide::Right,
+            &LaneParams::default(),
+        );
         assert_eq!(lanes.len(), 3);
         for lane in &lanes {
             assert!(lane.iter().all(|p| (p.y + 20.0).abs() < 5.25));

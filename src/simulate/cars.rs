@@ -39,7 +39,9 @@ pub fn drive_cars(
         // The nearest car ahead on the lane (ties broken by entity, so two never both lead).
         let leader = snapshot
             .iter()
-            .filter(|&&(o, l, s, _)| o != e && l == car.lane && (s > car.s || (s == car.s && o > e)))
+            .filter(|&&(o, l, s, _)| {
+                o != e && l == car.lane && (s > car.s || (s == car.s && o > e))
+            })
             .min_by(|a, b| a.2.total_cmp(&b.2));
         let mut ahead = leader.map_or(Ahead::FREE, |&(_, _, s, v)| Ahead {
             gap: s - car.s - CAR_LENGTH,

@@ -80,6 +80,9 @@ pub struct SimSettings {
     /// New cars per second while below the traffic size.
     pub car_rate: f32,
     pub crowd: CrowdParams,
+    /// Steps between re-solves of each goal's potential field (fields take turns, so a field
+    /// is at most this many steps old; density, speed and cost are new every step).
+    pub field_refresh: u32,
     pub idm: Idm,
     pub timing: Timing,
     /// Manual override of every light.
@@ -98,6 +101,7 @@ impl Default for SimSettings {
             spawn_rate: 1.25,
             car_rate: 0.4,
             crowd: CrowdParams::default(),
+            field_refresh: 2,
             idm: Idm::default(),
             timing: Timing::default(),
             lights: LightMode::Auto,

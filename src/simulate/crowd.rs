@@ -19,7 +19,7 @@
 
 use glam::{UVec2, Vec2};
 
-use super::eikonal::{Grid, Source, descent_direction, fast_marching};
+use super::eikonal::{Grid, Source, descent_direction, fast_marching, fast_marching_until};
 use crate::scene::bev::{BevGrid, OBSTACLE, WALKABLE};
 
 /// The crowd model's constants.
@@ -260,10 +260,14 @@ fn morph(grid: &Grid, mask: &[bool], any: bool) -> Vec<bool> {
     (0..grid.len())
         .map(|k| {
             let (i, j) = ((k as i64) % nx, (k as i64) / nx);
-            let mut hits = (-1..=1).flat_map(|dj| (-1..=1).map(move |di| (i + di, j + dj))).map(
-                |(a, b)| a >= 0 && b >= 0 && a < nx && b < ny && mask[(b * nx + a) as usize],
-            );
-            if any { hits.any(|h| h) } else { hits.all(|h| h) }
+            let mut hits = (-1..=1)
+                .flat_map(|dj| (-1..=1).map(move |di| (i + di, j + dj)))
+                .map(|(a, b)| a >= 0 && b >= 0 && a < nx && b < ny && mask[(b * nx + a) as usize]);
+            if any {
+                hits.any(|h| h)
+            } else {
+                hits.all(|h| h)
+            }
         })
         .collect()
 }
@@ -335,19 +339,44 @@ pub fn unit_cost(map: &CrowdMap, rho: &[f32], p: &CrowdParams) -> Vec<f32> {
         .collect()
 }
 
-/// One potential field per goal, solved in parallel over the machine's cores.
-pub fn potentials(grid: &Grid, cost: &[f32], goals: &[Vec2]) -> Vec<Vec<f32>> {
-    let solve = |g: &Vec2| fast_marching(grid, cost, &Source::Point(*g));
+/// One potential field per goal, solved in parallel over the machine's cores. Each field is
+/// solved until the cells around its walkers (`walkers[i]`: positions heading for goal i) are
+/// final, which is all steering reads; an empty list solves the whole grid.
+pub fn potentials(
+    grid: &Grid,
+    cost: &[f32],
+    goals: &[Vec2],
+    walkers: &[Vec<Vec2>],
+) -> Vec<Vec<f32>> {
+    let needed: Vec<Vec<usize>> = (0..goals.len())
+        .map(|g| {
+            let mut cells = Vec::new();
+            for &p in walkers.get(g).map_or(&[][..], |w| &w[..]) {
+                // The 4x4 block the gradient at p reads (bilinear cells and their neighbours).
+                let q = ((p - grid.origin) / grid.cell - 0.5).floor();
+                for j in q.y as i64 - 1..=q.y as i64 + 2 {
+                    for i in q.x as i64 - 1..=q.x as i64 + 2 {
+                        if i >= 0 && j >= 0 && i < grid.size.x as i64 && j < grid.size.y as i64 {
+                            cells.push(grid.index(i as u32, j as u32));
+                        }
+                    }
+                }
+            }
+            cells
+        })
+        .collect();
+    let solve = |g: usize| fast_marching_until(grid, cost, &Source::Point(goals[g]), &needed[g]);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Threads pay off only for real work (a thread costs tens of microseconds).
     if threads < 2 || goals.len() < 2 || grid.len() * goals.len() < 40_000 {
-        return goals.iter().map(solve).collect();
+        return (0..goals.len()).map(solve).collect();
     }
     let chunk = goals.len().div_ceil(threads);
+    let indices: Vec<usize> = (0..goals.len()).collect();
     std::thread::scope(|s| {
-        let handles: Vec<_> = goals
+        let handles: Vec<_> = indices
             .chunks(chunk)
-            .map(|part| s.spawn(move || part.iter().map(solve).collect::<Vec<_>>()))
+            .map(|part| s.spawn(move || part.iter().map(|&g| solve(g)).collect::<Vec<_>>()))
             .collect();
         handles
             .into_iter()
@@ -444,7 +473,10 @@ pub struct Buckets {
 
 impl Buckets {
     pub fn new(points: &[Vec2], side: f32) -> Self {
-        let lo = points.iter().copied().fold(Vec2::splat(f32::INFINITY), Vec2::min);
+        let lo = points
+            .iter()
+            .copied()
+            .fold(Vec2::splat(f32::INFINITY), Vec2::min);
         let hi = points
             .iter()
             .copied()
@@ -596,7 +628,17 @@ mod tests {
             &CrowdParams::default(),
         );
         let p = CrowdParams::default();
-        let rho = splat_density(&map.grid, &[map.grid.center(15, 10)], 1.0);
+        // Three people close together: crowding beyond any one person's own density.
+        let c = map.grid.center(15, 10);
+        let group = [c, c + Vec2::new(0.4, 0.0), c + Vec2::new(0.0, 0.4)];
+        let rho = splat_density(&map.grid, &group, 1.0);
+        let alone = splat_density(&map.grid, &[map.grid.center(5, 15)], 1.0);
+        let a = unit_cost(&map, &alone, &p);
+        assert_eq!(
+            a[map.grid.index(5, 15)],
+            a[map.grid.index(8, 3)],
+            "one person alone"
+        );
         let c = unit_cost(&map, &rho, &p);
         let free = c[map.grid.index(8, 3)];
         assert!(c[map.grid.index(1, 3)] > free, "edge");
@@ -647,10 +689,32 @@ mod tests {
         let rho = vec![0.0; map.grid.len()];
         let phi = map.static_potential(Vec2::new(9.0, 5.0), &CrowdParams::default());
         let p = CrowdParams::default();
-        let v = steer(&map, &rho, &phi, curb, Vec2::new(9.0, 5.0), 1.3, std::iter::empty(), &red, 0.1, &p);
+        let v = steer(
+            &map,
+            &rho,
+            &phi,
+            curb,
+            Vec2::new(9.0, 5.0),
+            1.3,
+            std::iter::empty(),
+            &red,
+            0.1,
+            &p,
+        );
         assert_eq!(v, Vec2::ZERO);
         let go = |_: u16| true;
-        let v = steer(&map, &rho, &phi, curb, Vec2::new(9.0, 5.0), 1.3, std::iter::empty(), &go, 0.1, &p);
+        let v = steer(
+            &map,
+            &rho,
+            &phi,
+            curb,
+            Vec2::new(9.0, 5.0),
+            1.3,
+            std::iter::empty(),
+            &go,
+            0.1,
+            &p,
+        );
         assert!((v.length() - 1.3).abs() < 1e-4 && v.x > 0.99 * 1.3, "{v}");
     }
 
@@ -667,7 +731,18 @@ mod tests {
             velocity: Vec2::new(-1.3, 0.0),
         };
         let go = |_: u16| true;
-        let v = steer(&map, &rho, &phi, me, goal, 1.3, [other].into_iter(), &go, 0.1, &p);
+        let v = steer(
+            &map,
+            &rho,
+            &phi,
+            me,
+            goal,
+            1.3,
+            [other].into_iter(),
+            &go,
+            0.1,
+            &p,
+        );
         // Walking +x, the right-hand side is +y (x-z ground, viewed from above).
         assert!(v.y > 0.3, "{v}");
     }
@@ -691,7 +766,12 @@ mod tests {
 
     #[test]
     fn crosswalk_polygons_contain_their_inside() {
-        let sq = [Vec2::ZERO, Vec2::new(2.0, 0.0), Vec2::new(2.0, 1.0), Vec2::new(0.0, 1.0)];
+        let sq = [
+            Vec2::ZERO,
+            Vec2::new(2.0, 0.0),
+            Vec2::new(2.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
         assert!(point_in_polygon(Vec2::new(1.0, 0.5), &sq));
         assert!(!point_in_polygon(Vec2::new(2.5, 0.5), &sq));
     }

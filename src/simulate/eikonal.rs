@@ -6,9 +6,6 @@
 //! in increasing order of value from a binary heap. Blocked cells have infinite cost and stay
 //! infinite, and so does every cell they cut off.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use glam::{UVec2, Vec2};
 
 /// A regular grid on the ground: cell (i, j) covers `origin + [i, i+1) x [j, j+1) * cell`.
@@ -90,14 +87,34 @@ pub enum Source {
 /// Solve |grad T| = cost on `grid` from `source`. `cost` holds one value per cell (slowness,
 /// > 0; infinite for blocked cells). Unreached cells are infinite.
 pub fn fast_marching(grid: &Grid, cost: &[f32], source: &Source) -> Vec<f32> {
+    fast_marching_until(grid, cost, source, &[])
+}
+
+/// [`fast_marching`] that stops once every cell of `needed` (if any) is final: the front
+/// need not sweep the whole grid when only a few places ask for their value. Cells the front
+/// has not finished are left infinite.
+pub fn fast_marching_until(
+    grid: &Grid,
+    cost: &[f32],
+    source: &Source,
+    needed: &[usize],
+) -> Vec<f32> {
     assert_eq!(cost.len(), grid.len(), "one cost per cell");
+    let mut waiting = vec![false; if needed.is_empty() { 0 } else { grid.len() }];
+    let mut left = 0usize;
+    for &k in needed {
+        if k < grid.len() && cost[k].is_finite() && !waiting[k] {
+            waiting[k] = true;
+            left += 1;
+        }
+    }
     let mut t = vec![f32::INFINITY; grid.len()];
-    let mut accepted = vec![false; grid.len()];
-    let mut heap = BinaryHeap::new();
+    let mut heap = Queue::default();
+    let mut seeds: Vec<(usize, f32)> = Vec::new();
     let mut seed = |index: usize, value: f32, t: &mut [f32]| {
         if cost[index].is_finite() && value < t[index] {
             t[index] = value;
-            heap.push(Reverse((Key(value), index as u32)));
+            seeds.push((index, value));
         }
     };
     let near = |p: Vec2, radius: f32, f: &mut dyn FnMut(usize, Vec2)| {
@@ -130,96 +147,122 @@ pub fn fast_marching(grid: &Grid, cost: &[f32], source: &Source) -> Vec<f32> {
             }
         }
     }
+    // March on a copy padded with two blocked cells all round: no bounds to check. Blocked
+    // cells count as accepted at infinity, so they never change and never help.
     let (nx, ny) = (grid.size.x as usize, grid.size.y as usize);
-    let h = grid.cell;
-    while let Some(Reverse((Key(value), k))) = heap.pop() {
-        let k = k as usize;
-        if accepted[k] || value > t[k] {
-            continue; // a stale entry: the cell was improved or accepted since
+    let w = nx + 4;
+    let pad = |k: usize| (k / nx + 2) * w + k % nx + 2;
+    let mut pt = vec![f32::INFINITY; w * (ny + 4)];
+    let mut done = vec![true; w * (ny + 4)];
+    let mut f = vec![f32::INFINITY; w * (ny + 4)];
+    let mut wait = vec![false; if needed.is_empty() { 0 } else { w * (ny + 4) }];
+    for k in 0..grid.len() {
+        let pk = pad(k);
+        if cost[k].is_finite() {
+            done[pk] = false;
+            f[pk] = cost[k] * grid.cell;
         }
-        accepted[k] = true;
-        let (i, j) = (k % nx, k / nx);
-        let neighbours = [
-            (i > 0).then(|| k - 1),
-            (i + 1 < nx).then(|| k + 1),
-            (j > 0).then(|| k - nx),
-            (j + 1 < ny).then(|| k + nx),
-        ];
-        for n in neighbours.into_iter().flatten() {
-            if accepted[n] || !cost[n].is_finite() {
-                continue;
+        if !wait.is_empty() {
+            wait[pk] = waiting[k];
+        }
+    }
+    for (k, v) in seeds {
+        if v <= t[k] {
+            pt[pad(k)] = v;
+            heap.push(v, pad(k) as u32);
+        }
+    }
+    if needed.is_empty() || left > 0 {
+        while let Some((value, k)) = heap.pop() {
+            let k = k as usize;
+            if done[k] || value > pt[k] {
+                continue; // a stale entry: the cell was improved or accepted since
             }
-            let value = update(grid, &t, &accepted, n, cost[n] * h);
-            if value < t[n] {
-                t[n] = value;
-                heap.push(Reverse((Key(value), n as u32)));
+            done[k] = true;
+            if !wait.is_empty() && wait[k] {
+                left -= 1;
+                if left == 0 {
+                    break;
+                }
+            }
+            for n in [k - 1, k + 1, k - w, k + w] {
+                if done[n] {
+                    continue;
+                }
+                let value = update(&pt, &done, n, w, f[n]);
+                if value < pt[n] {
+                    pt[n] = value;
+                    heap.push(value, n as u32);
+                }
             }
         }
+    }
+    let early = !needed.is_empty();
+    for (k, v) in t.iter_mut().enumerate() {
+        let pk = pad(k);
+        *v = if early && !done[pk] {
+            f32::INFINITY
+        } else {
+            pt[pk]
+        };
     }
     t
 }
 
 /// The upwind update of cell `n` from its accepted neighbours, `f` = cost x cell side.
 ///
-/// Along each axis the lower accepted neighbour T1 gives the one-sided difference (T - T1)/h, or
-/// the second-order (3T - 4 T1 + T2)/2h where the next cell out is accepted too and not higher
-/// (Sethian's second-order scheme: the error at a cell no longer grows with the log of its
-/// distance to the source); then sum over axes of (a_i T - b_i)^2 = (f/h)^2 is solved for the
-/// larger root. An axis whose neighbour is not below the result is dropped (causality).
-fn update(grid: &Grid, t: &[f32], accepted: &[bool], n: usize, f: f32) -> f32 {
-    let (nx, ny) = (grid.size.x as i64, grid.size.y as i64);
-    let h = grid.cell;
-    let (i, j) = ((n as i64) % nx, (n as i64) / nx);
-    let known = |i: i64, j: i64| {
-        if i < 0 || j < 0 || i >= nx || j >= ny {
-            return f32::INFINITY;
-        }
-        let m = (j * nx + i) as usize;
-        if accepted[m] { t[m] } else { f32::INFINITY }
-    };
-    // Per axis: (a, b) of the term (a T - b), and T1 for the causality check.
-    let mut terms: [(f32, f32, f32); 2] = [(0.0, 0.0, f32::INFINITY); 2];
-    for (axis, (di, dj)) in [(1i64, 0i64), (0, 1)].into_iter().enumerate() {
-        let (lo1, hi1) = (known(i - di, j - dj), known(i + di, j + dj));
-        let (t1, t2) = if lo1 <= hi1 {
-            (lo1, known(i - 2 * di, j - 2 * dj))
-        } else {
-            (hi1, known(i + 2 * di, j + 2 * dj))
-        };
+/// Along each axis the lower accepted neighbour T1 gives the one-sided difference T - T1 (in
+/// units of the cell side), or the second-order (3T - 4 T1 + T2)/2 where the next cell out is
+/// accepted too and not higher (Sethian's second-order scheme: the error at a cell no longer
+/// grows with the log of its distance to the source); then sum over axes of
+/// (a_i T - b_i)^2 = f^2 is solved for the larger root. An axis whose neighbour is not below
+/// the result is dropped (causality).
+#[inline]
+fn update(t: &[f32], done: &[bool], n: usize, w: usize, f: f32) -> f32 {
+    let known = |m: usize| if done[m] { t[m] } else { f32::INFINITY };
+    // Per axis: the term (a T - b) as (a, b), and T1 for the causality check.
+    let axis = |lo1: f32, lo2: f32, hi1: f32, hi2: f32| -> Option<(f32, f32, f32)> {
+        let (t1, t2) = if lo1 <= hi1 { (lo1, lo2) } else { (hi1, hi2) };
         if !t1.is_finite() {
-            continue;
-        }
-        terms[axis] = if t2.is_finite() && t2 <= t1 {
-            (1.5 / h, (2.0 * t1 - 0.5 * t2) / h, t1)
+            None
+        } else if t2 <= t1 {
+            Some((1.5, 2.0 * t1 - 0.5 * t2, t1))
         } else {
-            (1.0 / h, t1 / h, t1)
-        };
-    }
-    let rhs = (f / h) * (f / h);
-    let solve = |terms: &[(f32, f32, f32)]| {
-        let (mut aa, mut ab, mut bb) = (0.0, 0.0, 0.0);
-        for &(a, b, _) in terms {
-            aa += a * a;
-            ab += a * b;
-            bb += b * b;
+            Some((1.0, t1, t1))
         }
-        let disc = ab * ab - aa * (bb - rhs);
-        (disc >= 0.0 && aa > 0.0).then(|| (ab + disc.sqrt()) / aa)
     };
-    let both: Vec<_> = terms.iter().copied().filter(|t| t.2.is_finite()).collect();
-    if let Some(v) = solve(&both)
-        && both.iter().all(|t| t.2 <= v)
-    {
-        return v;
-    }
-    // One axis: the lower neighbour, second order where it can be.
-    let mut best = f32::INFINITY;
-    for term in &both {
-        if let Some(v) = solve(std::slice::from_ref(term)) {
-            best = best.min(v);
+    let x = axis(known(n - 1), known(n - 2), known(n + 1), known(n + 2));
+    let y = axis(
+        known(n - w),
+        known(n - 2 * w),
+        known(n + w),
+        known(n + 2 * w),
+    );
+    let inf = f32::INFINITY;
+    let one = |(a, b, _): (f32, f32, f32)| {
+        if a == 1.0 {
+            b + f
+        } else {
+            (b + f) * (2.0 / 3.0)
         }
+    };
+    match (x, y) {
+        (Some(p), Some(q)) => {
+            let aa = p.0 * p.0 + q.0 * q.0;
+            let ab = p.0 * p.1 + q.0 * q.1;
+            let bb = p.1 * p.1 + q.1 * q.1;
+            let disc = ab * ab - aa * (bb - f * f);
+            if disc >= 0.0 {
+                let v = (ab + disc.sqrt()) / aa;
+                if p.2 <= v && q.2 <= v {
+                    return v;
+                }
+            }
+            one(p).min(one(q))
+        }
+        (Some(p), None) | (None, Some(p)) => one(p),
+        (None, None) => inf,
     }
-    best
 }
 
 /// The direction of steepest descent of `t` at `p` (unit, or zero where `t` is flat or
@@ -244,27 +287,31 @@ pub fn descent_direction(grid: &Grid, t: &[f32], p: Vec2) -> Vec2 {
             }
         };
         let gx = axis(at((i > 0).then(|| k - 1)), at((i + 1 < nx).then(|| k + 1)));
-        let gy = axis(at((j > 0).then(|| k - nx)), at((j + 1 < ny).then(|| k + nx)));
+        let gy = axis(
+            at((j > 0).then(|| k - nx)),
+            at((j + 1 < ny).then(|| k + nx)),
+        );
         g += w * Vec2::new(gx, gy);
     }
     (-g).normalize_or_zero()
 }
 
-/// A total order on the non-negative finite values the heap holds.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Key(f32);
+/// The marching queue: a binary heap of (value bits, cell) packed into one u64, so that
+/// ordering is a single integer comparison (non-negative floats order like their bits).
+#[derive(Default)]
+struct Queue(std::collections::BinaryHeap<std::cmp::Reverse<u64>>);
 
-impl Eq for Key {}
-
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
+impl Queue {
+    fn push(&mut self, key: f32, item: u32) {
+        self.0.push(std::cmp::Reverse(
+            ((key.to_bits() as u64) << 32) | item as u64,
+        ));
     }
-}
 
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
+    fn pop(&mut self) -> Option<(f32, u32)> {
+        self.0
+            .pop()
+            .map(|std::cmp::Reverse(e)| (f32::from_bits((e >> 32) as u32), e as u32))
     }
 }
 
@@ -337,13 +384,16 @@ mod tests {
     fn wall_with_gap(n: u32) -> (Grid, Vec<f32>) {
         // A wall along x = 0 from y = -10 to 10, open for 2 m around y = 6.
         let g = square(n, 20.0);
-        let mut cost = vec![1.0; g.len()];
-        for k in 0..g.len() {
-            let c = g.center_of(k);
-            if c.x.abs() < 0.5 && !(5.0..7.0).contains(&c.y) {
-                cost[k] = f32::INFINITY;
-            }
-        }
+        let cost = (0..g.len())
+            .map(|k| {
+                let c = g.center_of(k);
+                if c.x.abs() < 0.5 && !(5.0..7.0).contains(&c.y) {
+                    f32::INFINITY
+                } else {
+                    1.0
+                }
+            })
+            .collect();
         (g, cost)
     }
 
@@ -386,7 +436,13 @@ mod tests {
         let g = square(20, 10.0);
         let mut cost = vec![1.0; g.len()];
         // A closed ring of blocked cells around the corner cell (0, 0)'s neighbourhood.
-        for k in [g.index(2, 0), g.index(2, 1), g.index(2, 2), g.index(1, 2), g.index(0, 2)] {
+        for k in [
+            g.index(2, 0),
+            g.index(2, 1),
+            g.index(2, 2),
+            g.index(1, 2),
+            g.index(0, 2),
+        ] {
             cost[k] = f32::INFINITY;
         }
         let t = fast_marching(&g, &cost, &Source::Point(Vec2::new(3.0, 3.0)));
@@ -395,10 +451,29 @@ mod tests {
     }
 
     #[test]
+    fn stopping_early_gives_the_same_values_where_they_were_needed() {
+        let g = square(100, 20.0);
+        let cost = vec![1.0; g.len()];
+        let src = Source::Point(Vec2::new(-6.0, 0.0));
+        let full = fast_marching(&g, &cost, &src);
+        let needed = [g.index(40, 50), g.index(41, 50)];
+        let part = fast_marching_until(&g, &cost, &src, &needed);
+        for k in needed {
+            assert_eq!(part[k], full[k]);
+        }
+        let finished = part.iter().filter(|v| v.is_finite()).count();
+        assert!(finished < g.len() / 4, "{finished} cells finished");
+    }
+
+    #[test]
     fn descent_points_at_the_source_in_the_open() {
         let g = square(80, 20.0);
         let t = fast_marching(&g, &vec![1.0; g.len()], &Source::Point(Vec2::ZERO));
-        for p in [Vec2::new(5.0, 0.3), Vec2::new(-3.0, 4.0), Vec2::new(6.0, -6.5)] {
+        for p in [
+            Vec2::new(5.0, 0.3),
+            Vec2::new(-3.0, 4.0),
+            Vec2::new(6.0, -6.5),
+        ] {
             let d = descent_direction(&g, &t, p);
             assert!(d.dot(-p.normalize()) > 0.99, "{p}: {d}");
         }

@@ -3,11 +3,12 @@
 
 use bevy::prelude::*;
 
+use super::components::SimSettings;
 use super::crowd::{CrowdMap, CrowdParams, point_in_polygon};
+use super::eikonal::Grid;
 use super::movers::Path2;
 use crate::scene::Scene;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, WALKABLE, to_sim};
-use super::components::SimSettings;
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 
 /// Below this drivable area (m^2) a scene is pedestrian-only, as in the paper.
@@ -112,6 +113,35 @@ impl Ground {
     }
 }
 
+impl Ground {
+    /// A hand-made ground (tests, benchmarks, scripted scenes): `grid` walkable where
+    /// `walkable` says, crosswalk cells where a polygon of `crosswalks` contains them.
+    pub fn from_mask(
+        grid: Grid,
+        walkable: impl Fn(Vec2) -> bool,
+        goals: &[Vec2],
+        lanes: Vec<(Vec<Vec2>, f32)>,
+        crosswalks: Vec<Vec<Vec2>>,
+        params: &CrowdParams,
+    ) -> Self {
+        let mask: Vec<bool> = (0..grid.len())
+            .map(|k| walkable(grid.center_of(k)))
+            .collect();
+        let crossing = (0..grid.len())
+            .map(|k| {
+                let c = grid.center_of(k);
+                crosswalks
+                    .iter()
+                    .position(|p| point_in_polygon(c, p))
+                    .map(|i| i as u16)
+            })
+            .collect();
+        let crowd = CrowdMap::new(grid, mask, crossing, params);
+        let bev = BevGrid::empty(grid.origin, grid.cell, UVec2::ONE);
+        Self::new(bev, crowd, goals, lanes, crosswalks, params)
+    }
+}
+
 /// The stretches of `path` inside each crosswalk, sampled every 10 cm.
 pub fn crossings_of(path: &Path2, crosswalks: &[Vec<Vec2>]) -> Vec<Crossing> {
     let mut out = Vec::new();
@@ -182,11 +212,18 @@ pub fn ground_from_scene(scene: &Scene, settings: &SimSettings) -> Ground {
     };
     // People walk within reach of their origins and destinations; beyond 60 m the BEV grid is
     // too coarse in the photo to walk on.
-    let reach = pool.iter().map(|p| p.length()).fold(0.0, f32::max).min(MAX_REACH) + 2.0;
+    let reach = pool
+        .iter()
+        .map(|p| p.length())
+        .fold(0.0, f32::max)
+        .min(MAX_REACH)
+        + 2.0;
     let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
     let ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
     if ground.trips.is_empty() {
-        tracing::warn!("no walkable way between the scene's origins and destinations: no pedestrians");
+        tracing::warn!(
+            "no walkable way between the scene's origins and destinations: no pedestrians"
+        );
     }
     if !drivable {
         tracing::info!("too little drivable ground: a pedestrian-only scene");

@@ -2,10 +2,17 @@
 
 use bevy::prelude::*;
 
-use super::components::{CrowdFields, Motion, Pedestrian, SimSettings, TrafficLights};
-use super::crowd::{Buckets, Neighbour, potentials, separate, splat_density, step_within, steer, unit_cost};
+use super::components::{CrowdFields, Motion, Pedestrian, SimClock, SimSettings, TrafficLights};
+use super::crowd::{
+    Buckets, Neighbour, potentials, separate, splat_density, steer, step_within, unit_cost,
+};
 use super::ground::Ground;
 use super::movers::turn_toward;
+
+/// A goal whose potential field is solved over the whole ground every step, whether anyone
+/// walks to it or not (for the debug overlay, which draws it).
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct ShowField(pub Option<usize>);
 
 /// How fast people turn, radians per second.
 const TURN_RATE: f32 = 5.0;
@@ -16,7 +23,10 @@ pub fn update_fields(
     settings: Res<SimSettings>,
     pedestrians: Query<(&Pedestrian, &Motion)>,
     mut fields: ResMut<CrowdFields>,
+    clock: Res<SimClock>,
+    show: Option<Res<ShowField>>,
 ) {
+    let shown = show.and_then(|s| s.0).filter(|&g| g < ground.goals.len());
     let map = &ground.crowd;
     let positions: Vec<Vec2> = pedestrians.iter().map(|(_, m)| m.position).collect();
     fields.density = splat_density(&map.grid, &positions, settings.crowd.kernel);
@@ -25,14 +35,59 @@ pub fn update_fields(
         .iter()
         .filter_map(|(p, _)| p.field)
         .filter(|&g| g < ground.goals.len())
+        .chain(shown)
         .collect();
     in_use.sort_unstable();
     in_use.dedup();
-    let points: Vec<Vec2> = in_use.iter().map(|&g| ground.goals[g]).collect();
-    let solved = potentials(&map.grid, &fields.cost, &points);
+    let mut walkers: Vec<Vec<Vec2>> = vec![Vec::new(); in_use.len()];
+    for (p, m) in &pedestrians {
+        if let Some(i) = p.field.and_then(|g| in_use.binary_search(&g).ok()) {
+            walkers[i].push(m.position);
+        }
+    }
+    // Fields are re-solved in turn, each every `field_refresh` steps, and at once where one is
+    // missing or does not reach one of its walkers (a newcomer).
+    let refresh = settings.field_refresh.max(1) as u64;
+    let old = std::mem::take(&mut fields.potentials);
+    let due: Vec<bool> = in_use
+        .iter()
+        .zip(&walkers)
+        .map(|(&g, w)| {
+            let Some(Some(phi)) = old.get(g) else {
+                return true;
+            };
+            (clock.steps + g as u64).is_multiple_of(refresh)
+                || w.iter().any(|&p| {
+                    map.grid
+                        .bilinear(p)
+                        .any(|(k, _)| map.walkable[k] && !phi[k].is_finite())
+                })
+        })
+        .collect();
+    let points: Vec<Vec2> = (0..in_use.len())
+        .filter(|&i| due[i] || shown == Some(in_use[i]))
+        .map(|i| ground.goals[in_use[i]])
+        .collect();
+    // The shown field is solved everywhere (no walkers to stop at).
+    let near: Vec<Vec<Vec2>> = (0..in_use.len())
+        .filter(|&i| due[i] || shown == Some(in_use[i]))
+        .map(|i| {
+            if shown == Some(in_use[i]) {
+                Vec::new()
+            } else {
+                walkers[i].clone()
+            }
+        })
+        .collect();
+    let mut solved = potentials(&map.grid, &fields.cost, &points, &near).into_iter();
     fields.potentials = vec![None; ground.goals.len()];
-    for (g, phi) in in_use.into_iter().zip(solved) {
-        fields.potentials[g] = Some(phi);
+    let mut old = old;
+    for (i, &g) in in_use.iter().enumerate() {
+        fields.potentials[g] = if due[i] || shown == Some(g) {
+            solved.next()
+        } else {
+            old.get_mut(g).and_then(Option::take)
+        };
     }
 }
 
@@ -66,7 +121,10 @@ pub fn steer_pedestrians(
                 m.position,
                 p.goal,
                 p.speed,
-                buckets.near(m.position).filter(|&j| j != i).map(|j| others[j]),
+                buckets
+                    .near(m.position)
+                    .filter(|&j| j != i)
+                    .map(|j| others[j]),
                 &walk,
                 dt,
                 &settings.crowd,
@@ -108,7 +166,12 @@ pub fn move_pedestrians(
             }
         })
         .collect();
-    let mut mapped: Vec<Vec2> = after.iter().zip(&on_map).filter(|(_, on)| **on).map(|(p, _)| *p).collect();
+    let mut mapped: Vec<Vec2> = after
+        .iter()
+        .zip(&on_map)
+        .filter(|(_, on)| **on)
+        .map(|(p, _)| *p)
+        .collect();
     separate(map, &mut mapped, settings.crowd.min_distance, &walk);
     let mut it = mapped.into_iter();
     for (p, on) in after.iter_mut().zip(&on_map) {

@@ -40,7 +40,10 @@ impl SimRunner {
     }
 
     pub fn step(&mut self) {
-        self.app.world_mut().resource_mut::<Time>().advance_by(self.dt);
+        self.app
+            .world_mut()
+            .resource_mut::<Time>()
+            .advance_by(self.dt);
         self.app.world_mut().run_schedule(FixedUpdate);
     }
 
@@ -67,7 +70,11 @@ impl SimRunner {
             .iter(self.app.world())
             .map(|(id, m, is_ped, car)| AgentState {
                 id: id.0,
-                kind: if is_ped { AgentKind::Pedestrian } else { AgentKind::Car },
+                kind: if is_ped {
+                    AgentKind::Pedestrian
+                } else {
+                    AgentKind::Car
+                },
                 position: m.position,
                 velocity: m.velocity,
                 heading: m.heading,
@@ -105,7 +112,9 @@ impl SimRunner {
             let t = runner.time();
             let born: std::collections::HashMap<u64, f32> = {
                 let mut q = runner.app.world_mut().query::<(&AgentId, &Born)>();
-                q.iter(runner.app.world()).map(|(i, b)| (i.0, b.0)).collect()
+                q.iter(runner.app.world())
+                    .map(|(i, b)| (i.0, b.0))
+                    .collect()
             };
             for a in runner.agents() {
                 let k = *index.entry(a.id).or_insert_with(|| {

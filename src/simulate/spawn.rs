@@ -18,7 +18,8 @@ const CAR_SPACING: f32 = 14.0;
 pub fn init_lights(mut commands: Commands, ground: Res<Ground>, settings: Res<SimSettings>) {
     let lights = (0..ground.crosswalks.len())
         .map(|i| {
-            let mut light = TrafficLight::new(settings.timing, settings.light_offset + 9.0 * i as f32);
+            let mut light =
+                TrafficLight::new(settings.timing, settings.light_offset + 9.0 * i as f32);
             light.mode = settings.lights;
             light
         })
@@ -44,9 +45,19 @@ pub fn populate(
                 break;
             }
             let trip = ground.trips[rng.random_range(0..ground.trips.len())];
-            let at = along_the_way(&ground, trip, rng.random_range(0.0..0.9));
+            let on_way = along_the_way(&ground, trip, rng.random_range(0.0..0.9));
+            // Spread about the way, as people are (a crowd is not a single file).
+            let off = Vec2::new(rng.random_range(-1.5..1.5), rng.random_range(-1.5..1.5));
+            let at = if ground.crowd.is_walkable(on_way + off) {
+                on_way + off
+            } else {
+                on_way
+            };
             // Not on a crosswalk people may not use now, and not on anyone.
-            let red = ground.crowd.crossing_at(at).is_some_and(|c| !lights.walk(c));
+            let red = ground
+                .crowd
+                .crossing_at(at)
+                .is_some_and(|c| !lights.walk(c));
             let free = placed
                 .iter()
                 .all(|p| p.distance(at) >= 1.5 * settings.crowd.min_distance);

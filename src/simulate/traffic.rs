@@ -64,7 +64,8 @@ pub fn idm_acceleration(v: f32, v0: f32, ahead: Ahead, p: &Idm) -> f32 {
     let free = 1.0 - (v / v0.max(0.1)).powi(4);
     let interaction = if ahead.gap.is_finite() {
         let dv = v - ahead.speed;
-        let s_star = p.min_gap + (v * p.headway + v * dv / (2.0 * (p.accel * p.brake).sqrt())).max(0.0);
+        let s_star =
+            p.min_gap + (v * p.headway + v * dv / (2.0 * (p.accel * p.brake).sqrt())).max(0.0);
         (s_star / ahead.gap.max(0.05)).powi(2)
     } else {
         0.0
@@ -147,14 +148,44 @@ mod tests {
     fn cars_in_the_dilemma_zone_go_on_and_others_stop() {
         let p = Idm::default();
         // 13 m/s, 10 m before the line: stopping needs 8.5 m/s^2, more than comfortable.
-        assert!(!must_stop_at_crosswalk(CarSignal::Amber, 10.0, 13.0, true, &p));
-        assert!(must_stop_at_crosswalk(CarSignal::Amber, 60.0, 13.0, true, &p));
+        assert!(!must_stop_at_crosswalk(
+            CarSignal::Amber,
+            10.0,
+            13.0,
+            true,
+            &p
+        ));
+        assert!(must_stop_at_crosswalk(
+            CarSignal::Amber,
+            60.0,
+            13.0,
+            true,
+            &p
+        ));
         assert!(must_stop_at_crosswalk(CarSignal::Red, 3.0, 0.0, true, &p));
-        assert!(!must_stop_at_crosswalk(CarSignal::Green, 3.0, 10.0, true, &p));
+        assert!(!must_stop_at_crosswalk(
+            CarSignal::Green,
+            3.0,
+            10.0,
+            true,
+            &p
+        ));
         // On green, but the queue beyond leaves no room: wait before it.
-        assert!(must_stop_at_crosswalk(CarSignal::Green, 3.0, 1.0, false, &p));
+        assert!(must_stop_at_crosswalk(
+            CarSignal::Green,
+            3.0,
+            1.0,
+            false,
+            &p
+        ));
         // Already on it: go on whatever the light says.
-        assert!(!must_stop_at_crosswalk(CarSignal::Red, -1.0, 5.0, false, &p));
+        assert!(!must_stop_at_crosswalk(
+            CarSignal::Red,
+            -1.0,
+            5.0,
+            false,
+            &p
+        ));
     }
 
     #[test]
@@ -165,7 +196,10 @@ mod tests {
                 for si in 0..=6 {
                     let (v, gap, s) = (vi as f32 * 0.5, gi as f32 * 0.25, si as f32 * 2.0);
                     let a = idm_acceleration(v, 13.0, Ahead { gap, speed: s }, &p);
-                    assert!(a.is_finite() && a >= -p.max_brake && a <= p.accel, "{v} {gap} {s}: {a}");
+                    assert!(
+                        a.is_finite() && a >= -p.max_brake && a <= p.accel,
+                        "{v} {gap} {s}: {a}"
+                    );
                 }
             }
         }
