@@ -5,21 +5,23 @@
 //! 2. [`camera`]: the focal length (EXIF or options) and so the intrinsics.
 //! 3. [`plane`]: the ground plane from the horizon row and the camera height.
 //! 4. [`regions`]: ground below the horizon is walkable, at the plane's depth.
-//! 5. The origin/destination pool from the BEV grid's border ([`crate::scene::bev`]).
+//! 5. [`shadows`]: the photo's ground shadows and their ratio k (classical), which set the
+//!    ambient light.
+//! 6. The origin/destination pool from the BEV grid's border ([`crate::scene::bev`]).
 //!
-//! Later estimators (segmentation, depth, vanishing points, shadows, inpainting) replace steps,
-//! not the scene they produce.
+//! Later estimators (segmentation, depth, vanishing points, inpainting) replace steps, not the
+//! scene they produce.
 
 pub mod camera;
 pub mod photo;
 pub mod plane;
 pub mod regions;
+pub mod shadows;
 
 use std::path::Path;
 
 use anyhow::bail;
 use glam::Vec3;
-use image::GrayImage;
 
 use crate::scene::bev::{BevConfig, BevGrid, from_sim};
 use crate::scene::{
@@ -102,7 +104,25 @@ pub fn reconstruct_image(
         );
     }
     let (labels, depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
-    let sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
+    let mut sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
+    // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
+    // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
+    let found = shadows::photo_shadows(&img, &labels, &shadows::ShadowParams::default());
+    let shadow_estimate = match found.ratio {
+        Some(k) if (0.05..0.95).contains(&k) => {
+            let cos = sun.direction.dot(plane.up()).max(0.05);
+            sun.ambient = k * sun.intensity * cos / (1.0 - k);
+            sun.shadow_ratio = k;
+            format!(
+                "classical: darker ground of like colour, {:.0}% of the ground, k = {k:.2} measured",
+                100.0 * found.coverage
+            )
+        }
+        _ => format!(
+            "classical: darker ground of like colour, {:.0}% of the ground, k from the default light (no lit and shadowed ground side by side)",
+            100.0 * found.coverage
+        ),
+    };
     let mut meta = SceneMeta {
         format: FORMAT_NAME.into(),
         version: FORMAT_VERSION,
@@ -139,6 +159,7 @@ pub fn reconstruct_image(
                     "geometric: ground below the horizon".into(),
                 ),
                 ("sun".into(), "options --sun-azimuth/--sun-elevation".into()),
+                ("shadows".into(), shadow_estimate),
                 ("clean_plate".into(), "the photo itself (no removal)".into()),
             ]
             .into_iter()
@@ -150,7 +171,7 @@ pub fn reconstruct_image(
         clean_plate: img,
         labels,
         depth,
-        shadow: GrayImage::new(w, h),
+        shadow: found.mask,
     };
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
