@@ -181,16 +181,7 @@ impl CrowdMap {
             .zip(&blocked)
             .map(|((closed, &open), &obstacle)| (closed || open) && !obstacle)
             .collect();
-        let crossing = (0..grid.len())
-            .map(|k| {
-                let c = grid.center_of(k);
-                crosswalks
-                    .iter()
-                    .position(|poly| point_in_polygon(c, poly))
-                    .map(|i| i as u16)
-            })
-            .collect();
-        Self::new(grid, walkable, crossing, params)
+        Self::new(grid, walkable, crossings(&grid, crosswalks), params)
     }
 
     pub fn is_walkable(&self, p: Vec2) -> bool {
@@ -268,6 +259,19 @@ fn morph(grid: &Grid, mask: &[bool], any: bool) -> Vec<bool> {
             } else {
                 hits.all(|h| h)
             }
+        })
+        .collect()
+}
+
+/// The crosswalk (index into `crosswalks`, polygons in (x, z)) each cell's centre lies in.
+pub fn crossings(grid: &Grid, crosswalks: &[Vec<Vec2>]) -> Vec<Option<u16>> {
+    (0..grid.len())
+        .map(|k| {
+            let c = grid.center_of(k);
+            crosswalks
+                .iter()
+                .position(|poly| point_in_polygon(c, poly))
+                .map(|i| i as u16)
         })
         .collect()
 }

@@ -4,7 +4,7 @@
 use bevy::prelude::*;
 
 use super::components::SimSettings;
-use super::crowd::{CrowdMap, CrowdParams, point_in_polygon};
+use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
 use crate::scene::Scene;
@@ -127,16 +127,7 @@ impl Ground {
         let mask: Vec<bool> = (0..grid.len())
             .map(|k| walkable(grid.center_of(k)))
             .collect();
-        let crossing = (0..grid.len())
-            .map(|k| {
-                let c = grid.center_of(k);
-                crosswalks
-                    .iter()
-                    .position(|p| point_in_polygon(c, p))
-                    .map(|i| i as u16)
-            })
-            .collect();
-        let crowd = CrowdMap::new(grid, mask, crossing, params);
+        let crowd = CrowdMap::new(grid, mask, crossings(&grid, &crosswalks), params);
         let bev = BevGrid::empty(grid.origin, grid.cell, UVec2::ONE);
         Self::new(bev, crowd, goals, lanes, crosswalks, params)
     }
