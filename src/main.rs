@@ -41,6 +41,10 @@ enum Command {
         /// Replace the scene folder if it exists.
         #[arg(long)]
         force: bool,
+        /// Also write overlays to check by eye (horizon and vanishing lines, labels, shadows,
+        /// depth, BEV map) into SCENE_DIR/debug.
+        #[arg(long)]
+        debug: bool,
         #[command(flatten)]
         opts: ReconstructArgs,
     },
@@ -110,6 +114,16 @@ enum Command {
         sim: SimArgs,
         #[command(flatten)]
         recon: ReconstructArgs,
+    },
+    /// Score the reconstruction against ground truth on generated demo streets (horizon,
+    /// plane, camera height, regions, shadows, sun) and print a markdown table.
+    Eval {
+        /// Number of generated scenes.
+        #[arg(long, default_value_t = 24)]
+        scenes: usize,
+        /// Seed of the scene parameters.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Write the built-in demo street as a scene folder (with its exact ground truth).
     Demo {
@@ -292,10 +306,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             photo,
             out,
             force,
+            debug,
             opts,
         } => {
-            let scene = reconstruct::reconstruct(&photo, &opts.options())?;
+            let (scene, diagnostics) = reconstruct::reconstruct_diagnosed(&photo, &opts.options())?;
             io::save(&scene, &out, Overwrite::from_force(force))?;
+            if debug {
+                reconstruct::debug::write_overlays(&scene, &diagnostics, &out.join("debug"))?;
+                println!("wrote overlays to {}", out.join("debug").display());
+            }
             println!(
                 "wrote {} ({}x{}, camera {:.2} m above the ground)",
                 out.display(),
@@ -388,6 +407,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             sim,
             recon,
         } => simulate(input, seconds, rate, trace, force, &sim, &recon)?,
+        Command::Eval { scenes, seed } => {
+            use streetlife::reconstruct::eval;
+            if scenes == 0 {
+                bail!("--scenes 0: give at least one scene");
+            }
+            let params = eval::scenes(scenes, seed);
+            let bar = indicatif::ProgressBar::new(scenes as u64);
+            let mut rows = Vec::new();
+            for p in &params {
+                rows.push(eval::evaluate(p)?);
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            print!("{}", eval::report(&rows));
+        }
         Command::Demo { out, force } => {
             let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
             io::save(&scene, &out, Overwrite::from_force(force))?;

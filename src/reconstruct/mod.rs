@@ -1,22 +1,28 @@
 //! Reconstruction: a photo in, a scene out.
 //!
-//! Steps of this first, geometric version (each its own file):
+//! Steps (each its own file):
 //! 1. [`photo`]: read and check the photo, turn it upright, bring it to the working resolution.
 //! 2. [`camera`]: the focal length (EXIF or options) and so the intrinsics.
-//! 3. [`plane`]: the ground plane from the horizon row and the camera height.
-//! 4. [`regions`]: ground below the horizon is walkable, at the plane's depth.
-//! 5. [`shadows`]: the photo's ground shadows and their ratio k (classical), which set the
+//! 3. [`segments`] and [`vanishing`]: line segments, the vertical (else the street's) vanishing
+//!    point, and so world up, pitch and roll (unless `--horizon-y` is given).
+//! 4. [`plane`]: the ground plane from world up (or the horizon row) and the camera height.
+//! 5. [`regions`]: ground below the horizon is walkable, at the plane's depth.
+//! 6. [`shadows`]: the photo's ground shadows and their ratio k (classical), which set the
 //!    ambient light.
-//! 6. The origin/destination pool from the BEV grid's border ([`crate::scene::bev`]).
+//! 7. The origin/destination pool from the BEV grid's border ([`crate::scene::bev`]).
 //!
 //! Later estimators (segmentation, depth, vanishing points, inpainting) replace steps, not the
 //! scene they produce.
 
 pub mod camera;
+pub mod debug;
+pub mod eval;
 pub mod photo;
 pub mod plane;
 pub mod regions;
+pub mod segments;
 pub mod shadows;
+pub mod vanishing;
 
 use std::path::Path;
 
@@ -65,11 +71,7 @@ const MAX_GROUND_DEPTH: f32 = 150.0;
 
 /// Reconstruct a scene from a photo file.
 pub fn reconstruct(path: &Path, opts: &ReconstructOptions) -> anyhow::Result<Scene> {
-    let p = photo::load(path)?;
-    let (w0, h0) = p.original_size;
-    let focal = camera::focal_length(w0, h0, &opts.focal, p.exif.as_ref())
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    reconstruct_image(p.image, focal, opts, &path.display().to_string())
+    reconstruct_diagnosed(path, opts).map(|(scene, _)| scene)
 }
 
 /// Reconstruct from a decoded, upright photo and its focal length (in the photo's pixels).
@@ -79,6 +81,36 @@ pub fn reconstruct_image(
     opts: &ReconstructOptions,
     source: &str,
 ) -> anyhow::Result<Scene> {
+    reconstruct_image_diagnosed(image, focal, opts, source).map(|(scene, _)| scene)
+}
+
+/// What the estimators saw on the way, for `--debug` overlays.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics {
+    /// Line segments at the working resolution.
+    pub segments: Vec<segments::Segment>,
+    pub camera_up: Option<vanishing::CameraUp>,
+}
+
+/// Reconstruct a scene from a photo file, with the estimators' diagnostics.
+pub fn reconstruct_diagnosed(
+    path: &Path,
+    opts: &ReconstructOptions,
+) -> anyhow::Result<(Scene, Diagnostics)> {
+    let p = photo::load(path)?;
+    let (w0, h0) = p.original_size;
+    let focal = camera::focal_length(w0, h0, &opts.focal, p.exif.as_ref())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    reconstruct_image_diagnosed(p.image, focal, opts, &path.display().to_string())
+}
+
+/// [`reconstruct_image`] with the estimators' diagnostics.
+pub fn reconstruct_image_diagnosed(
+    image: image::RgbImage,
+    focal: camera::Focal,
+    opts: &ReconstructOptions,
+    source: &str,
+) -> anyhow::Result<(Scene, Diagnostics)> {
     let (w0, h0) = image.dimensions();
     if !(opts.camera_height.is_finite() && (0.2..=100.0).contains(&opts.camera_height)) {
         bail!(
@@ -97,7 +129,37 @@ pub fn reconstruct_image(
     let (w, h) = img.dimensions();
     let k = k0.scaled(w as f32 / w0 as f32, h as f32 / h0 as f32);
     let horizon = (horizon0 + 0.5) * s - 0.5;
-    let plane = plane::plane_from_horizon(&k, horizon, opts.camera_height);
+    // Horizon: given, else from vanishing points, else a level camera (said in the log and the
+    // provenance).
+    let segments = if opts.horizon_y.is_some() {
+        Vec::new()
+    } else {
+        segments::detect_segments(&img, &segments::SegmentParams::default())
+    };
+    let camera_up = if opts.horizon_y.is_some() {
+        None
+    } else {
+        vanishing::camera_up(&k, &segments, &vanishing::VanishingParams::default())
+    };
+    let (plane, horizon_estimate) = match (&opts.horizon_y, &camera_up) {
+        (Some(_), _) => (
+            plane::plane_from_horizon(&k, horizon, opts.camera_height),
+            "option --horizon-y".to_string(),
+        ),
+        (None, Some(up)) => (
+            plane::plane_from_up(up.up, opts.camera_height),
+            up.describe(),
+        ),
+        (None, None) => {
+            tracing::warn!(
+                "{source}: no vanishing lines found (no verticals, no lines into the distance): assuming a level camera; give --horizon-y ROW to set the horizon"
+            );
+            (
+                plane::plane_from_horizon(&k, horizon, opts.camera_height),
+                "default: level camera (no vanishing lines found)".to_string(),
+            )
+        }
+    };
     if !plane.camera_is_above() {
         bail!(
             "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
@@ -145,14 +207,7 @@ pub fn reconstruct_image(
             ),
             estimators: [
                 ("focal_length".to_string(), focal.source.clone()),
-                (
-                    "horizon".into(),
-                    if opts.horizon_y.is_some() {
-                        "option --horizon-y".into()
-                    } else {
-                        "default: level camera".into()
-                    },
-                ),
+                ("horizon".into(), horizon_estimate),
                 ("camera_height".into(), format!("{} m", opts.camera_height)),
                 (
                     "regions".into(),
@@ -181,7 +236,13 @@ pub fn reconstruct_image(
         .map(|p| from_sim(&frame, p))
         .collect();
     scene.meta = meta;
-    Ok(scene)
+    Ok((
+        scene,
+        Diagnostics {
+            segments,
+            camera_up,
+        },
+    ))
 }
 
 /// A sun from azimuth (clockwise from the view direction, seen from above) and elevation.

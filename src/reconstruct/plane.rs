@@ -1,4 +1,4 @@
-//! The ground plane from the horizon and the camera height (the geometric estimate).
+//! The ground plane from the horizon (or world up) and the camera height.
 
 use crate::scene::{GroundPlane, Intrinsics};
 
@@ -11,6 +11,17 @@ pub fn pitch_from_horizon(k: &Intrinsics, horizon_y: f32) -> f32 {
 /// The plane of a camera `height` metres above level ground with its horizon at `horizon_y`.
 pub fn plane_from_horizon(k: &Intrinsics, horizon_y: f32, height: f32) -> GroundPlane {
     GroundPlane::from_pose(height, pitch_from_horizon(k, horizon_y), 0.0)
+}
+
+/// The plane of a camera `height` metres above the ground whose world up, in camera
+/// coordinates, is `up` (unit).
+pub fn plane_from_up(up: glam::Vec3, height: f32) -> GroundPlane {
+    let n = -up.normalize() / height;
+    GroundPlane {
+        a: n.x,
+        b: n.y,
+        c: n.z,
+    }
 }
 
 #[cfg(test)]
