@@ -90,6 +90,8 @@ pub struct Diagnostics {
     /// Line segments at the working resolution.
     pub segments: Vec<segments::Segment>,
     pub camera_up: Option<vanishing::CameraUp>,
+    /// Wall time of each step, milliseconds, in order.
+    pub stages: Vec<(&'static str, f64)>,
 }
 
 /// Reconstruct a scene from a photo file, with the estimators' diagnostics.
@@ -125,7 +127,14 @@ pub fn reconstruct_image_diagnosed(
             "{source}: --horizon-y {horizon0} leaves no ground in the {w0}x{h0} photo (the horizon must be above the bottom row)"
         );
     }
+    let mut stages: Vec<(&'static str, f64)> = Vec::new();
+    let mut clock = std::time::Instant::now();
+    let mut lap = |name: &'static str| {
+        stages.push((name, clock.elapsed().as_secs_f64() * 1e3));
+        clock = std::time::Instant::now();
+    };
     let (img, s) = photo::to_working_resolution(image, opts.max_side);
+    lap("working resolution");
     let (w, h) = img.dimensions();
     let k = k0.scaled(w as f32 / w0 as f32, h as f32 / h0 as f32);
     let horizon = (horizon0 + 0.5) * s - 0.5;
@@ -136,6 +145,7 @@ pub fn reconstruct_image_diagnosed(
     } else {
         segments::detect_segments(&img, &segments::SegmentParams::default())
     };
+    lap("line segments");
     let camera_up = if opts.horizon_y.is_some() {
         None
     } else {
@@ -165,11 +175,14 @@ pub fn reconstruct_image_diagnosed(
             "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
         );
     }
+    lap("vanishing points and plane");
     let (labels, depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
     let mut sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
+    lap("regions and depth");
     let found = shadows::photo_shadows(&img, &labels, &shadows::ShadowParams::default());
+    lap("photo shadows");
     let shadow_estimate = match found.ratio {
         Some(k) if (0.05..0.95).contains(&k) => {
             let cos = sun.direction.dot(plane.up()).max(0.05);
@@ -230,17 +243,20 @@ pub fn reconstruct_image_diagnosed(
     };
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
+    lap("BEV grid");
     meta.od_pool = grid
         .border_points(12, MAX_OD_DISTANCE)
         .into_iter()
         .map(|p| from_sim(&frame, p))
         .collect();
+    lap("origins and destinations");
     scene.meta = meta;
     Ok((
         scene,
         Diagnostics {
             segments,
             camera_up,
+            stages,
         },
     ))
 }

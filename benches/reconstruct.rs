@@ -1,0 +1,46 @@
+//! Reconstruction time per stage (`cargo bench --bench reconstruct`): a 1024-px photo and a
+//! 12-megapixel one (4032x3024, the Berlin photo scaled up and saved as JPEG, so decoding
+//! counts too). The photos are read from ../shared/testdata.
+
+use std::path::Path;
+use std::time::Instant;
+
+use streetlife::reconstruct::{ReconstructOptions, reconstruct_diagnosed};
+
+fn run(label: &str, path: &Path) {
+    let mut opts = ReconstructOptions::default();
+    opts.focal.fov_deg = Some(65.0);
+    // One untimed run (page cache, allocator), then the median of three.
+    let _ = reconstruct_diagnosed(path, &opts).expect("reconstructs");
+    let mut runs: Vec<(f64, Vec<(&'static str, f64)>)> = (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            let (_, d) = reconstruct_diagnosed(path, &opts).expect("reconstructs");
+            (t.elapsed().as_secs_f64() * 1e3, d.stages)
+        })
+        .collect();
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (total, stages) = &runs[1];
+    println!("{label}: {total:.0} ms in all (median of 3)");
+    let staged: f64 = stages.iter().map(|s| s.1).sum();
+    println!("  decode, checks, EXIF: {:.0} ms", total - staged);
+    for (name, ms) in stages {
+        println!("  {name}: {ms:.0} ms");
+    }
+}
+
+fn main() {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/photos");
+    run(
+        "1024x512 (cityscapes_mmseg_demo.png)",
+        &shared.join("cityscapes_mmseg_demo.png"),
+    );
+    let big = image::open(shared.join("opensfm_berlin_02.jpg"))
+        .expect("the Berlin photo")
+        .resize_exact(4032, 3024, image::imageops::FilterType::Triangle)
+        .to_rgb8();
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let path = dir.path().join("berlin_12mp.jpg");
+    big.save(&path).expect("saved");
+    run("4032x3024 (Berlin, scaled up, JPEG)", &path);
+}
