@@ -156,9 +156,17 @@ struct ReconstructArgs {
     /// Image row of the horizon (default: the image centre, a level camera).
     #[arg(long)]
     horizon_y: Option<f32>,
-    /// Camera height above the ground, metres.
-    #[arg(long, default_value_t = 1.6)]
-    camera_height: f32,
+    /// Camera height above the ground, metres (default: from the people and cars the detector
+    /// finds, else 1.6).
+    #[arg(long)]
+    camera_height: Option<f32>,
+    /// The person/vehicle detector model (ONNX; default: ssd_mobilenet_v2_coco.onnx in a
+    /// models folder, when there is one).
+    #[arg(long, conflicts_with = "no_detector")]
+    detector: Option<PathBuf>,
+    /// Do not run a detector.
+    #[arg(long)]
+    no_detector: bool,
     /// Sun azimuth, degrees clockwise from the view direction.
     #[arg(long, default_value_t = 135.0)]
     sun_azimuth: f32,
@@ -181,6 +189,11 @@ impl ReconstructArgs {
             },
             horizon_y: self.horizon_y,
             camera_height: self.camera_height,
+            detector: match (&self.detector, self.no_detector) {
+                (_, true) => reconstruct::DetectorChoice::Off,
+                (Some(p), false) => reconstruct::DetectorChoice::Path(p.clone()),
+                (None, false) => reconstruct::DetectorChoice::Auto,
+            },
             sun_azimuth_deg: self.sun_azimuth,
             sun_elevation_deg: self.sun_elevation,
             max_side: self.max_side,

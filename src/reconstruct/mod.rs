@@ -17,6 +17,7 @@
 pub mod camera;
 pub mod debug;
 pub mod eval;
+pub mod height;
 pub mod photo;
 pub mod plane;
 pub mod regions;
@@ -36,13 +37,31 @@ use crate::scene::{
 };
 pub use camera::FocalOptions;
 
+/// The camera height when nothing tells it, metres (eye level).
+pub const DEFAULT_CAMERA_HEIGHT: f32 = 1.6;
+
+/// Which person and vehicle detector to run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum DetectorChoice {
+    /// The model in a models folder (see [`crate::infer::detector::find_model`]) if there is one
+    /// and ONNX Runtime loads; otherwise go on without.
+    #[default]
+    Auto,
+    /// This model; failing to load it is an error.
+    Path(std::path::PathBuf),
+    Off,
+}
+
 /// Everything `streetlife reconstruct` can be told.
 #[derive(Clone, Debug)]
 pub struct ReconstructOptions {
     pub focal: FocalOptions,
     /// Horizon row in the original photo's pixels; default: the principal point's row (level).
     pub horizon_y: Option<f32>,
-    pub camera_height: f32,
+    /// Camera height above the ground, metres; `None`: from detected people and cars where a
+    /// detector is available, else [`DEFAULT_CAMERA_HEIGHT`].
+    pub camera_height: Option<f32>,
+    pub detector: DetectorChoice,
     /// Sun azimuth, degrees clockwise from the view direction, and elevation above the horizon.
     pub sun_azimuth_deg: f32,
     pub sun_elevation_deg: f32,
@@ -55,7 +74,8 @@ impl Default for ReconstructOptions {
         Self {
             focal: FocalOptions::default(),
             horizon_y: None,
-            camera_height: 1.6,
+            camera_height: None,
+            detector: DetectorChoice::Auto,
             sun_azimuth_deg: 135.0,
             sun_elevation_deg: 45.0,
             max_side: 2048,
@@ -90,6 +110,8 @@ pub struct Diagnostics {
     /// Line segments at the working resolution.
     pub segments: Vec<segments::Segment>,
     pub camera_up: Option<vanishing::CameraUp>,
+    /// People and vehicles found, at the working resolution.
+    pub detections: Vec<crate::infer::detector::Detection>,
     /// Wall time of each step, milliseconds, in order.
     pub stages: Vec<(&'static str, f64)>,
 }
@@ -114,11 +136,10 @@ pub fn reconstruct_image_diagnosed(
     source: &str,
 ) -> anyhow::Result<(Scene, Diagnostics)> {
     let (w0, h0) = image.dimensions();
-    if !(opts.camera_height.is_finite() && (0.2..=100.0).contains(&opts.camera_height)) {
-        bail!(
-            "--camera-height {} must be between 0.2 and 100 metres",
-            opts.camera_height
-        );
+    if let Some(hc) = opts.camera_height
+        && !(hc.is_finite() && (0.2..=100.0).contains(&hc))
+    {
+        bail!("--camera-height {hc} must be between 0.2 and 100 metres");
     }
     let k0 = Intrinsics::centred(w0, h0, focal.f_px);
     let horizon0 = opts.horizon_y.unwrap_or(k0.cy);
@@ -151,31 +172,48 @@ pub fn reconstruct_image_diagnosed(
     } else {
         vanishing::camera_up(&k, &segments, &vanishing::VanishingParams::default())
     };
-    let (plane, horizon_estimate) = match (&opts.horizon_y, &camera_up) {
+    let (unit_plane, horizon_estimate) = match (&opts.horizon_y, &camera_up) {
         (Some(_), _) => (
-            plane::plane_from_horizon(&k, horizon, opts.camera_height),
+            plane::plane_from_horizon(&k, horizon, 1.0),
             "option --horizon-y".to_string(),
         ),
-        (None, Some(up)) => (
-            plane::plane_from_up(up.up, opts.camera_height),
-            up.describe(),
-        ),
+        (None, Some(up)) => (plane::plane_from_up(up.up, 1.0), up.describe()),
         (None, None) => {
             tracing::warn!(
                 "{source}: no vanishing lines found (no verticals, no lines into the distance): assuming a level camera; give --horizon-y ROW to set the horizon"
             );
             (
-                plane::plane_from_horizon(&k, horizon, opts.camera_height),
+                plane::plane_from_horizon(&k, horizon, 1.0),
                 "default: level camera (no vanishing lines found)".to_string(),
             )
         }
     };
+    lap("vanishing points");
+    // People and vehicles: their boxes give the camera height.
+    let (detections, detector_note) = detect(&img, opts)?;
+    lap("detector");
+    let estimate = height::camera_height(&detections, &k, &unit_plane, (w, h));
+    let (camera_height, height_estimate) = match (opts.camera_height, estimate) {
+        (Some(hc), _) => (hc, format!("option --camera-height: {hc} m")),
+        (None, Some(e)) => (
+            e.height,
+            format!(
+                "from {} people and {} cars standing on the ground (Hoiem et al.): {:.2} m",
+                e.people, e.cars, e.height
+            ),
+        ),
+        (None, None) => (
+            DEFAULT_CAMERA_HEIGHT,
+            format!("default {DEFAULT_CAMERA_HEIGHT} m ({detector_note})"),
+        ),
+    };
+    let plane = plane::with_height(&unit_plane, camera_height);
     if !plane.camera_is_above() {
         bail!(
             "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
         );
     }
-    lap("vanishing points and plane");
+    lap("plane");
     let (labels, depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
     let mut sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
@@ -221,7 +259,8 @@ pub fn reconstruct_image_diagnosed(
             estimators: [
                 ("focal_length".to_string(), focal.source.clone()),
                 ("horizon".into(), horizon_estimate),
-                ("camera_height".into(), format!("{} m", opts.camera_height)),
+                ("camera_height".into(), height_estimate),
+                ("detector".into(), detector_note.clone()),
                 (
                     "regions".into(),
                     "geometric: ground below the horizon".into(),
@@ -256,9 +295,49 @@ pub fn reconstruct_image_diagnosed(
         Diagnostics {
             segments,
             camera_up,
+            detections,
             stages,
         },
     ))
+}
+
+/// Run the detector `opts` asks for on the working image: its detections and a note for the
+/// provenance. `Auto` goes on without one (saying why); an explicit model that fails is an error.
+fn detect(
+    img: &image::RgbImage,
+    opts: &ReconstructOptions,
+) -> anyhow::Result<(Vec<crate::infer::detector::Detection>, String)> {
+    use crate::infer::detector::{Detector, find_model};
+    let path = match &opts.detector {
+        DetectorChoice::Off => return Ok((Vec::new(), "no detector: --no-detector".into())),
+        DetectorChoice::Path(p) => p.clone(),
+        DetectorChoice::Auto => match find_model() {
+            Some(p) => p,
+            None => {
+                return Ok((
+                    Vec::new(),
+                    "no detector: no model in models/ (see models/README.md)".into(),
+                ));
+            }
+        },
+    };
+    let loaded = Detector::load(&path);
+    let mut detector = match (loaded, &opts.detector) {
+        (Ok(d), _) => d,
+        (Err(e), DetectorChoice::Auto) => {
+            tracing::warn!("{e:#}: going on without a detector");
+            return Ok((Vec::new(), format!("no detector: {e}")));
+        }
+        (Err(e), _) => return Err(e),
+    };
+    let (found, secs) = detector.detect(img, 0.5)?;
+    let note = format!(
+        "{} ({} people and vehicles, {:.2} s)",
+        path.display(),
+        found.len(),
+        secs
+    );
+    Ok((found, note))
 }
 
 /// A sun from azimuth (clockwise from the view direction, seen from above) and elevation.

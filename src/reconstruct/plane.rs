@@ -24,6 +24,11 @@ pub fn plane_from_up(up: glam::Vec3, height: f32) -> GroundPlane {
     }
 }
 
+/// The same plane for a camera `height` metres above it.
+pub fn with_height(plane: &GroundPlane, height: f32) -> GroundPlane {
+    plane_from_up(plane.up(), height)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,107 @@
+//! The real detector (SSD-MobileNet-v2, ../shared/models) through ONNX Runtime, end to end on
+//! the test photos that show people and cars.
+
+use std::path::PathBuf;
+
+use streetlife::infer::detector::{Class, Detector, MODEL_FILE};
+
+fn model() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/models")
+        .join(MODEL_FILE)
+}
+
+fn photo(name: &str) -> image::RgbImage {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos")
+        .join(name);
+    image::open(&p).unwrap().to_rgb8()
+}
+
+#[test]
+fn people_and_cars_are_found_where_the_photos_show_them() {
+    let mut d =
+        Detector::load(&model()).expect("the detector (ONNX Runtime: pip install onnxruntime)");
+    let count = |found: &[streetlife::infer::detector::Detection], c: Class| {
+        found.iter().filter(|x| x.class == c).count()
+    };
+    // Cityscapes street in Muenster: several pedestrians and parked cars.
+    let img = photo("cityscapes_mmseg_demo.png");
+    let (found, secs) = d.detect(&img, 0.4).unwrap();
+    eprintln!("cityscapes: {found:?} in {secs:.3} s");
+    assert!(count(&found, Class::Person) >= 2, "{found:?}");
+    assert!(count(&found, Class::Car) >= 2, "{found:?}");
+    for f in &found {
+        assert!(f.min.x >= -1.0 && f.min.y >= -1.0 && f.max.x <= img.width() as f32 + 1.0);
+        assert!(f.max.y <= img.height() as f32 + 1.0 && f.min.x < f.max.x && f.min.y < f.max.y);
+    }
+    // KITTI: cars along the road, boxes in the lower half (on the ground).
+    let img = photo("kitti_0000000050.png");
+    let (found, _) = d.detect(&img, 0.4).unwrap();
+    eprintln!("kitti: {found:?}");
+    let cars: Vec<_> = found.iter().filter(|x| x.class == Class::Car).collect();
+    assert!(!cars.is_empty(), "{found:?}");
+    assert!(
+        cars.iter().all(|c| c.max.y > 0.45 * img.height() as f32),
+        "{cars:?}"
+    );
+    // Nothing in an empty grey picture.
+    let (found, _) = d
+        .detect(
+            &image::RgbImage::from_pixel(320, 240, image::Rgb([128, 128, 128])),
+            0.4,
+        )
+        .unwrap();
+    assert!(found.is_empty(), "{found:?}");
+}
+
+#[test]
+fn a_damaged_model_is_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("truncated.onnx");
+    let bytes = std::fs::read(model()).unwrap();
+    std::fs::write(&bad, &bytes[..bytes.len() / 3]).unwrap();
+    let err = Detector::load(&bad).err().expect("an error").to_string();
+    assert!(
+        err.contains("truncated.onnx") && err.contains("cannot be loaded"),
+        "{err}"
+    );
+    let missing = Detector::load(&tmp.path().join("none.onnx"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        missing.contains("not found") && missing.contains("--detector"),
+        "{missing}"
+    );
+}
+
+#[test]
+fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
+    use streetlife::reconstruct::{DetectorChoice, ReconstructOptions, reconstruct};
+    // Cityscapes: a car-mounted camera about 1.2 m up; f = 2262 px at 2048 px is 48.7 deg.
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/cityscapes_mmseg_demo.png");
+    let mut opts = ReconstructOptions {
+        detector: DetectorChoice::Path(model()),
+        ..Default::default()
+    };
+    opts.focal.fov_deg = Some(48.0);
+    let scene = reconstruct(&path, &opts).unwrap();
+    let notes = &scene.meta.provenance.estimators;
+    let h = scene.meta.ground_plane.camera_height();
+    assert!(notes["camera_height"].starts_with("from "), "{notes:?}");
+    assert!((0.9..1.5).contains(&h), "camera {h} m above the ground");
+    // Told the height, it keeps it; told no detector, it says so.
+    opts.camera_height = Some(1.5);
+    let told = reconstruct(&path, &opts).unwrap();
+    assert!((told.meta.ground_plane.camera_height() - 1.5).abs() < 1e-4);
+    opts.camera_height = None;
+    opts.detector = DetectorChoice::Off;
+    let none = reconstruct(&path, &opts).unwrap();
+    assert!(none.meta.provenance.estimators["camera_height"].contains("--no-detector"));
+    // A model that is not there is an error that names it.
+    opts.detector = DetectorChoice::Path("/nonexistent/detector.onnx".into());
+    let err = reconstruct(&path, &opts).err().unwrap().to_string();
+    assert!(err.contains("/nonexistent/detector.onnx"), "{err}");
+}
