@@ -167,6 +167,10 @@ struct ReconstructArgs {
     /// Do not run a detector.
     #[arg(long)]
     no_detector: bool,
+    /// Remove the detected people and vehicles from the backdrop (boxes + 10%, PatchMatch fill;
+    /// large holes still come out soft).
+    #[arg(long)]
+    remove_objects: bool,
     /// Sun azimuth, degrees clockwise from the view direction.
     #[arg(long, default_value_t = 135.0)]
     sun_azimuth: f32,
@@ -194,6 +198,7 @@ impl ReconstructArgs {
                 (Some(p), false) => reconstruct::DetectorChoice::Path(p.clone()),
                 (None, false) => reconstruct::DetectorChoice::Auto,
             },
+            remove_objects: self.remove_objects,
             sun_azimuth_deg: self.sun_azimuth,
             sun_elevation_deg: self.sun_elevation,
             max_side: self.max_side,

@@ -105,3 +105,44 @@ fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
     let err = reconstruct(&path, &opts).err().unwrap().to_string();
     assert!(err.contains("/nonexistent/detector.onnx"), "{err}");
 }
+
+#[test]
+fn removal_changes_only_the_detected_boxes() {
+    use streetlife::reconstruct::{DetectorChoice, ReconstructOptions, reconstruct_diagnosed};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/cityscapes_mmseg_demo.png");
+    let mut opts = ReconstructOptions {
+        detector: DetectorChoice::Path(model()),
+        ..Default::default()
+    };
+    opts.focal.fov_deg = Some(48.0);
+    let (kept, _) = reconstruct_diagnosed(&path, &opts).unwrap();
+    opts.remove_objects = true;
+    let (removed, diag) = reconstruct_diagnosed(&path, &opts).unwrap();
+    assert!(!diag.detections.is_empty());
+    let hole = streetlife::reconstruct::inpaint::box_mask(
+        kept.width(),
+        kept.height(),
+        &diag
+            .detections
+            .iter()
+            .map(|d| (d.min, d.max))
+            .collect::<Vec<_>>(),
+        0.1,
+    );
+    let mut changed_inside = 0;
+    for (k, (a, b)) in kept
+        .clean_plate
+        .pixels()
+        .zip(removed.clean_plate.pixels())
+        .enumerate()
+    {
+        if hole[k] {
+            changed_inside += (a != b) as usize;
+        } else {
+            assert_eq!(a, b, "pixel {k} outside every box changed");
+        }
+    }
+    assert!(changed_inside > hole.iter().filter(|&&h| h).count() / 2);
+    assert!(removed.meta.provenance.estimators["clean_plate"].contains("removed"));
+}

@@ -18,6 +18,7 @@ pub mod camera;
 pub mod debug;
 pub mod eval;
 pub mod height;
+pub mod inpaint;
 pub mod photo;
 pub mod plane;
 pub mod regions;
@@ -62,6 +63,9 @@ pub struct ReconstructOptions {
     /// detector is available, else [`DEFAULT_CAMERA_HEIGHT`].
     pub camera_height: Option<f32>,
     pub detector: DetectorChoice,
+    /// Cut detected people and vehicles out of the clean plate (PatchMatch fill; large holes
+    /// still come out soft, so it is not the default yet).
+    pub remove_objects: bool,
     /// Sun azimuth, degrees clockwise from the view direction, and elevation above the horizon.
     pub sun_azimuth_deg: f32,
     pub sun_elevation_deg: f32,
@@ -76,6 +80,7 @@ impl Default for ReconstructOptions {
             horizon_y: None,
             camera_height: None,
             detector: DetectorChoice::Auto,
+            remove_objects: false,
             sun_azimuth_deg: 135.0,
             sun_elevation_deg: 45.0,
             max_side: 2048,
@@ -208,6 +213,31 @@ pub fn reconstruct_image_diagnosed(
         ),
     };
     let plane = plane::with_height(&unit_plane, camera_height);
+    // The clean plate: people and vehicles cut out (their boxes grown by 10%, as in the paper)
+    // and filled from the photo's own textures.
+    let boxes: Vec<_> = detections.iter().map(|d| (d.min, d.max)).collect();
+    let (img, plate_estimate) = if !opts.remove_objects {
+        (
+            img,
+            "the photo itself (no removal asked: --remove-objects)".to_string(),
+        )
+    } else if boxes.is_empty() {
+        (
+            img,
+            "the photo itself (nothing detected to remove)".to_string(),
+        )
+    } else {
+        let hole = inpaint::box_mask(w, h, &boxes, 0.1);
+        let filled = inpaint::inpaint(&img, &hole, &inpaint::InpaintParams::default());
+        (
+            filled,
+            format!(
+                "{} people and vehicles removed (detector boxes + 10%), filled by PatchMatch",
+                boxes.len()
+            ),
+        )
+    };
+    lap("clean plate");
     if !plane.camera_is_above() {
         bail!(
             "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
@@ -267,7 +297,7 @@ pub fn reconstruct_image_diagnosed(
                 ),
                 ("sun".into(), "options --sun-azimuth/--sun-elevation".into()),
                 ("shadows".into(), shadow_estimate),
-                ("clean_plate".into(), "the photo itself (no removal)".into()),
+                ("clean_plate".into(), plate_estimate),
             ]
             .into_iter()
             .collect(),
