@@ -442,3 +442,51 @@ fn a_shown_field_is_solved_everywhere_even_with_nobody_walking_to_it() {
         .count();
     assert_eq!(reached, crowd.walkable.iter().filter(|&&w| w).count());
 }
+
+#[test]
+fn a_scene_with_too_little_road_is_pedestrian_only_and_its_road_walkable() {
+    use streetlife::scene::Label;
+    let mut scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    // Keep a sliver of road (well under 40 m^2 on the ground): the rest becomes unknown.
+    let (w, h) = (scene.width(), scene.height());
+    for y in 0..h {
+        for x in 0..w {
+            let l = scene.labels.get_pixel(x, y)[0];
+            let keep = y > h - 20 && x < 40;
+            if (l == Label::Drivable.id() || l == Label::Crosswalk.id()) && !keep {
+                scene
+                    .labels
+                    .put_pixel(x, y, image::Luma([Label::Unknown.id()]));
+            }
+        }
+    }
+    let settings = SimSettings {
+        pedestrians: 10,
+        cars: 5,
+        ..Default::default()
+    };
+    let g = ground_from_scene(&scene, &settings);
+    assert!(
+        g.lanes.is_empty() && g.crosswalks.is_empty(),
+        "{} lanes",
+        g.lanes.len()
+    );
+    let drivable = g
+        .bev
+        .cells
+        .iter()
+        .filter(|&&c| c & streetlife::scene::bev::DRIVABLE != 0);
+    assert!(
+        drivable
+            .clone()
+            .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
+        "the remaining road is walkable"
+    );
+    let mut r = SimRunner::new(g, settings, 3, RATE);
+    for _ in 0..(10.0 * RATE) as usize {
+        r.step();
+    }
+    let agents = r.agents();
+    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
+    assert!(agents.len() >= 5, "{} pedestrians", agents.len());
+}

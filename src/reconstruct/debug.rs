@@ -1,7 +1,8 @@
 //! `reconstruct --debug`: overlays a person can check at a glance, written beside the scene.
 //!
 //! - `horizon.png`: the photo, its line segments (grey), those meeting at the vanishing point
-//!   used (green: vertical, orange: the street's) and the horizon (red).
+//!   used (green: vertical, orange: the street's), the horizon (red) and the detector's people
+//!   (cyan) and vehicles (magenta).
 //! - `labels.png`: the label map over the photo.
 //! - `shadows.png`: the photo's ground shadows (blue).
 //! - `depth.png`: metric depth, near bright, far dark, none black.
@@ -78,6 +79,19 @@ fn horizon(scene: &Scene, diag: &Diagnostics) -> RgbImage {
         for &i in &vp.inliers {
             let s = diag.segments[i];
             line(&mut img, s.a, s.b, colour, thick);
+        }
+    }
+    // Detected people (cyan) and vehicles (magenta).
+    for d in &diag.detections {
+        let colour = if d.class.is_vehicle() {
+            [255, 60, 220]
+        } else {
+            [0, 230, 255]
+        };
+        let (a, b) = (d.min, d.max);
+        let (c, e) = (Vec2::new(b.x, a.y), Vec2::new(a.x, b.y));
+        for (p, q) in [(a, c), (c, b), (b, e), (e, a)] {
+            line(&mut img, p, q, colour, thick);
         }
     }
     let k = scene.meta.intrinsics;
