@@ -76,17 +76,23 @@ fn a_damaged_model_is_a_clear_error() {
     );
 }
 
-#[test]
-fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
-    use streetlife::reconstruct::{DetectorChoice, ReconstructOptions, reconstruct};
-    // Cityscapes: a car-mounted camera about 1.2 m up; f = 2262 px at 2048 px is 48.7 deg.
+/// The Cityscapes photo (a car-mounted camera about 1.2 m up; f = 2262 px at 2048 px, 48.7
+/// deg) and options that run the detector on it.
+fn cityscapes() -> (PathBuf, streetlife::reconstruct::ReconstructOptions) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/photos/cityscapes_mmseg_demo.png");
-    let mut opts = ReconstructOptions {
-        detector: DetectorChoice::Path(model()),
+    let mut opts = streetlife::reconstruct::ReconstructOptions {
+        detector: streetlife::reconstruct::DetectorChoice::Path(model()),
         ..Default::default()
     };
     opts.focal.fov_deg = Some(48.0);
+    (path, opts)
+}
+
+#[test]
+fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
+    use streetlife::reconstruct::{DetectorChoice, reconstruct};
+    let (path, mut opts) = cityscapes();
     let scene = reconstruct(&path, &opts).unwrap();
     let notes = &scene.meta.provenance.estimators;
     let h = scene.meta.ground_plane.camera_height();
@@ -108,14 +114,8 @@ fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
 
 #[test]
 fn removal_changes_only_the_detected_boxes() {
-    use streetlife::reconstruct::{DetectorChoice, ReconstructOptions, reconstruct_diagnosed};
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/testdata/photos/cityscapes_mmseg_demo.png");
-    let mut opts = ReconstructOptions {
-        detector: DetectorChoice::Path(model()),
-        ..Default::default()
-    };
-    opts.focal.fov_deg = Some(48.0);
+    use streetlife::reconstruct::reconstruct_diagnosed;
+    let (path, mut opts) = cityscapes();
     let (kept, _) = reconstruct_diagnosed(&path, &opts).unwrap();
     opts.remove_objects = true;
     let (removed, diag) = reconstruct_diagnosed(&path, &opts).unwrap();

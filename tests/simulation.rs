@@ -86,16 +86,22 @@ fn min_distance(steps: &[Vec<(u64, Vec2)>]) -> f32 {
     best
 }
 
+/// A corridor `length` x `width` metres along x with a goal 1 m in from each end.
+fn corridor(length: f32, width: f32) -> Ground {
+    let mid = 0.5 * width;
+    ground(
+        length,
+        width,
+        |p| p.y > 0.0 && p.y < width,
+        &[Vec2::new(1.0, mid), Vec2::new(length - 1.0, mid)],
+        vec![],
+        vec![],
+    )
+}
+
 #[test]
 fn a_lone_walker_in_a_corridor_goes_straight_at_free_speed() {
-    let g = ground(
-        40.0,
-        4.0,
-        |p| p.y > 0.0 && p.y < 4.0,
-        &[Vec2::new(1.0, 2.0), Vec2::new(39.0, 2.0)],
-        vec![],
-        vec![],
-    );
+    let g = corridor(40.0, 4.0);
     let start = g.goals[0];
     let goal = g.goals[1];
     let mut r = SimRunner::new(g, scripted(), 1, RATE);
@@ -128,14 +134,7 @@ fn a_lone_walker_in_a_corridor_goes_straight_at_free_speed() {
 
 #[test]
 fn two_groups_crossing_head_on_pass_without_overlap() {
-    let g = ground(
-        30.0,
-        5.0,
-        |p| p.y > 0.0 && p.y < 5.0,
-        &[Vec2::new(1.0, 2.5), Vec2::new(29.0, 2.5)],
-        vec![],
-        vec![],
-    );
+    let g = corridor(30.0, 5.0);
     let mut people = Vec::new();
     for i in 0..5 {
         let y = 1.0 + 0.75 * i as f32;

@@ -691,34 +691,26 @@ mod tests {
             Vec2::new(5.8, 5.0)
         );
         let rho = vec![0.0; map.grid.len()];
-        let phi = map.static_potential(Vec2::new(9.0, 5.0), &CrowdParams::default());
+        let goal = Vec2::new(9.0, 5.0);
         let p = CrowdParams::default();
-        let v = steer(
-            &map,
-            &rho,
-            &phi,
-            curb,
-            Vec2::new(9.0, 5.0),
-            1.3,
-            std::iter::empty(),
-            &red,
-            0.1,
-            &p,
-        );
-        assert_eq!(v, Vec2::ZERO);
-        let go = |_: u16| true;
-        let v = steer(
-            &map,
-            &rho,
-            &phi,
-            curb,
-            Vec2::new(9.0, 5.0),
-            1.3,
-            std::iter::empty(),
-            &go,
-            0.1,
-            &p,
-        );
+        let phi = map.static_potential(goal, &p);
+        let at_curb = |walk: &dyn Fn(u16) -> bool| {
+            let walk = |c: u16| walk(c);
+            steer(
+                &map,
+                &rho,
+                &phi,
+                curb,
+                goal,
+                1.3,
+                std::iter::empty(),
+                &walk,
+                0.1,
+                &p,
+            )
+        };
+        assert_eq!(at_curb(&red), Vec2::ZERO);
+        let v = at_curb(&|_| true);
         assert!((v.length() - 1.3).abs() < 1e-4 && v.x > 0.99 * 1.3, "{v}");
     }
 
