@@ -116,7 +116,23 @@ fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
 fn removal_changes_only_the_detected_boxes() {
     use streetlife::reconstruct::reconstruct_diagnosed;
     let (path, mut opts) = cityscapes();
-    let (kept, _) = reconstruct_diagnosed(&path, &opts).unwrap();
+    let (kept, kept_diag) = reconstruct_diagnosed(&path, &opts).unwrap();
+    // Kept in the photo, each object stands at its foot's depth as an obstacle.
+    for d in &kept_diag.detections {
+        let c = ((d.min + d.max) * 0.5).as_uvec2();
+        assert_eq!(
+            kept.labels.get_pixel(c.x, c.y)[0],
+            streetlife::scene::Label::Obstacle.id()
+        );
+        let foot = glam::Vec2::new(c.x as f32, d.max.y.min(kept.height() as f32 - 1.0));
+        let z = kept.meta.ground_plane.depth_at(&kept.meta.intrinsics, foot);
+        let at = kept.depth.get_pixel(c.x, c.y)[0];
+        // The nearest box over this pixel wins, so the depth is the foot's or nearer.
+        assert!(
+            z.is_some_and(|z| at <= z + 1e-3),
+            "{at} behind the foot at {z:?}"
+        );
+    }
     opts.remove_objects = true;
     let (removed, diag) = reconstruct_diagnosed(&path, &opts).unwrap();
     assert!(!diag.detections.is_empty());

@@ -244,7 +244,12 @@ pub fn reconstruct_image_diagnosed(
         );
     }
     lap("plane");
-    let (labels, depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
+    let (mut labels, mut depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
+    // Objects left in the photo stand where they touch the ground: each box becomes an
+    // obstacle at its foot's depth, so agents go round parked cars and pass behind them.
+    if !opts.remove_objects {
+        regions::stand_up(&mut labels, &mut depth, &k, &plane, &boxes);
+    }
     let mut sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
@@ -298,6 +303,17 @@ pub fn reconstruct_image_diagnosed(
                 ("sun".into(), "options --sun-azimuth/--sun-elevation".into()),
                 ("shadows".into(), shadow_estimate),
                 ("clean_plate".into(), plate_estimate),
+                (
+                    "depth".into(),
+                    if opts.remove_objects || boxes.is_empty() {
+                        "the ground plane below the horizon".to_string()
+                    } else {
+                        format!(
+                            "the ground plane below the horizon; {} detected objects stand at their foot's depth (obstacles)",
+                            boxes.len()
+                        )
+                    },
+                ),
             ]
             .into_iter()
             .collect(),
