@@ -132,7 +132,8 @@ pub fn panel(
         // The field is painted into the ground's texture (updated in place, a few times a
         // second: it changes smoothly).
         state.frames = state.frames.wrapping_add(1);
-        let due = state.frames % 8 == 1 || state.shown_field != state.field_goal;
+        // Repainted only while a field is shown, and once when the choice changes.
+        let due = (phi.is_some() && state.frames % 8 == 1) || state.shown_field != state.field_goal;
         if let (Some(tex), true) = (&mut state.bev_texture, due) {
             tex.set(bev_image(&ground, phi), egui::TextureOptions::NEAREST);
         }

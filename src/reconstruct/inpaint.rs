@@ -218,8 +218,8 @@ pub fn inpaint(photo: &RgbImage, hole: &[bool], p: &InpaintParams) -> RgbImage {
     for li in (0..levels.len()).rev() {
         // This level's estimate inside the hole from the coarser one.
         if li + 1 < levels.len() {
-            let coarse = levels[li + 1].clone();
-            let fine = &mut levels[li];
+            let (finer, coarser) = levels.split_at_mut(li + 1);
+            let (fine, coarse) = (&mut finer[li], &coarser[0]);
             for y in 0..fine.h {
                 for x in 0..fine.w {
                     let k = fine.idx(IVec2::new(x, y));

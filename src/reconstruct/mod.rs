@@ -193,6 +193,12 @@ pub fn reconstruct_image_diagnosed(
             )
         }
     };
+    // Checked before any costly step: the orientation alone decides it.
+    if !unit_plane.camera_is_above() {
+        bail!(
+            "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
+        );
+    }
     lap("vanishing points");
     // People and vehicles: their boxes give the camera height.
     let (detections, detector_note) = detect(&img, opts)?;
@@ -238,22 +244,16 @@ pub fn reconstruct_image_diagnosed(
         )
     };
     lap("clean plate");
-    if !plane.camera_is_above() {
-        bail!(
-            "{source}: the horizon at row {horizon0} means the camera looks almost straight down; give --horizon-y"
-        );
-    }
-    lap("plane");
     let (mut labels, mut depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
     // Objects left in the photo stand where they touch the ground: each box becomes an
     // obstacle at its foot's depth, so agents go round parked cars and pass behind them.
     if !opts.remove_objects {
         regions::stand_up(&mut labels, &mut depth, &k, &plane, &boxes);
     }
+    lap("regions and depth");
     let mut sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
-    lap("regions and depth");
     let found = shadows::photo_shadows(&img, &labels, &shadows::ShadowParams::default());
     lap("photo shadows");
     let shadow_estimate = match found.ratio {

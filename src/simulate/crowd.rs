@@ -225,14 +225,10 @@ impl CrowdMap {
         best.map(|b| b.1)
     }
 
-    /// The field of one goal on the static cost alone (no crowd), for reachability.
-    pub fn static_potential(&self, goal: Vec2, params: &CrowdParams) -> Vec<f32> {
-        let density = vec![0.0; self.grid.len()];
-        fast_marching(
-            &self.grid,
-            &unit_cost(self, &density, params),
-            &Source::Point(goal),
-        )
+    /// The fields of `goals` on the static cost alone (no crowd), for reachability.
+    pub fn static_potentials(&self, goals: &[Vec2], params: &CrowdParams) -> Vec<Vec<f32>> {
+        let cost = unit_cost(self, &vec![0.0; self.grid.len()], params);
+        potentials(&self.grid, &cost, goals, &[])
     }
 }
 
@@ -693,7 +689,7 @@ mod tests {
         let rho = vec![0.0; map.grid.len()];
         let goal = Vec2::new(9.0, 5.0);
         let p = CrowdParams::default();
-        let phi = map.static_potential(goal, &p);
+        let phi = map.static_potentials(&[goal], &p).remove(0);
         let at_curb = |walk: &dyn Fn(u16) -> bool| {
             let walk = |c: u16| walk(c);
             steer(
@@ -719,7 +715,7 @@ mod tests {
         let map = open_map(40, 0.5);
         let p = CrowdParams::default();
         let goal = Vec2::new(18.0, 10.0);
-        let phi = map.static_potential(goal, &p);
+        let phi = map.static_potentials(&[goal], &p).remove(0);
         let rho = vec![0.0; map.grid.len()];
         let me = Vec2::new(8.0, 10.0);
         let other = Neighbour {

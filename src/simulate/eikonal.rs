@@ -100,21 +100,34 @@ pub fn fast_marching_until(
     needed: &[usize],
 ) -> Vec<f32> {
     assert_eq!(cost.len(), grid.len(), "one cost per cell");
-    let mut waiting = vec![false; if needed.is_empty() { 0 } else { grid.len() }];
+    // March on arrays padded with two blocked cells all round: no bounds to check. Blocked
+    // cells count as accepted at infinity, so they never change and never help.
+    let (nx, ny) = (grid.size.x as usize, grid.size.y as usize);
+    let w = nx + 4;
+    let pad = |k: usize| (k / nx + 2) * w + k % nx + 2;
+    let mut pt = vec![f32::INFINITY; w * (ny + 4)];
+    let mut done = vec![true; w * (ny + 4)];
+    let mut f = vec![f32::INFINITY; w * (ny + 4)];
+    for (k, &c) in cost.iter().enumerate() {
+        if c.is_finite() {
+            done[pad(k)] = false;
+            f[pad(k)] = c * grid.cell;
+        }
+    }
+    let mut wait = vec![false; if needed.is_empty() { 0 } else { w * (ny + 4) }];
     let mut left = 0usize;
     for &k in needed {
-        if k < grid.len() && cost[k].is_finite() && !waiting[k] {
-            waiting[k] = true;
+        if k < grid.len() && cost[k].is_finite() && !wait[pad(k)] {
+            wait[pad(k)] = true;
             left += 1;
         }
     }
-    let mut t = vec![f32::INFINITY; grid.len()];
     let mut heap = Queue::default();
-    let mut seeds: Vec<(usize, f32)> = Vec::new();
-    let mut seed = |index: usize, value: f32, t: &mut [f32]| {
-        if cost[index].is_finite() && value < t[index] {
-            t[index] = value;
-            seeds.push((index, value));
+    let mut seed = |index: usize, value: f32| {
+        let pk = pad(index);
+        if cost[index].is_finite() && value < pt[pk] {
+            pt[pk] = value;
+            heap.push(value, pk as u32);
         }
     };
     let near = |p: Vec2, radius: f32, f: &mut dyn FnMut(usize, Vec2)| {
@@ -132,44 +145,19 @@ pub fn fast_marching_until(
     match source {
         Source::Point(p) => near(*p, 2.0 * grid.cell, &mut |k, c| {
             if c.distance(*p) <= 2.0 * grid.cell {
-                seed(k, c.distance(*p) * cost[k], &mut t);
+                seed(k, c.distance(*p) * cost[k]);
             }
         }),
         Source::Circle(centre, radius) => near(*centre, radius + 1.5 * grid.cell, &mut |k, c| {
             let d = (c.distance(*centre) - radius).abs();
             if d <= 1.5 * grid.cell {
-                seed(k, d * cost[k], &mut t);
+                seed(k, d * cost[k]);
             }
         }),
         Source::Cells(cells) => {
             for &(k, v) in cells {
-                seed(k, v, &mut t);
+                seed(k, v);
             }
-        }
-    }
-    // March on a copy padded with two blocked cells all round: no bounds to check. Blocked
-    // cells count as accepted at infinity, so they never change and never help.
-    let (nx, ny) = (grid.size.x as usize, grid.size.y as usize);
-    let w = nx + 4;
-    let pad = |k: usize| (k / nx + 2) * w + k % nx + 2;
-    let mut pt = vec![f32::INFINITY; w * (ny + 4)];
-    let mut done = vec![true; w * (ny + 4)];
-    let mut f = vec![f32::INFINITY; w * (ny + 4)];
-    let mut wait = vec![false; if needed.is_empty() { 0 } else { w * (ny + 4) }];
-    for k in 0..grid.len() {
-        let pk = pad(k);
-        if cost[k].is_finite() {
-            done[pk] = false;
-            f[pk] = cost[k] * grid.cell;
-        }
-        if !wait.is_empty() {
-            wait[pk] = waiting[k];
-        }
-    }
-    for (k, v) in seeds {
-        if v <= t[k] {
-            pt[pad(k)] = v;
-            heap.push(v, pad(k) as u32);
         }
     }
     if needed.is_empty() || left > 0 {
@@ -198,15 +186,16 @@ pub fn fast_marching_until(
         }
     }
     let early = !needed.is_empty();
-    for (k, v) in t.iter_mut().enumerate() {
-        let pk = pad(k);
-        *v = if early && !done[pk] {
-            f32::INFINITY
-        } else {
-            pt[pk]
-        };
-    }
-    t
+    (0..grid.len())
+        .map(|k| {
+            let pk = pad(k);
+            if early && !done[pk] {
+                f32::INFINITY
+            } else {
+                pt[pk]
+            }
+        })
+        .collect()
 }
 
 /// The upwind update of cell `n` from its accepted neighbours, `f` = cost x cell side.

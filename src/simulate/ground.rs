@@ -72,10 +72,7 @@ impl Ground {
                 goals.push(q);
             }
         }
-        let static_potentials: Vec<Vec<f32>> = goals
-            .iter()
-            .map(|&g| crowd.static_potential(g, params))
-            .collect();
+        let static_potentials = crowd.static_potentials(&goals, params);
         let mut trips = Vec::new();
         for (o, &origin) in goals.iter().enumerate() {
             for (g, &goal) in goals.iter().enumerate() {

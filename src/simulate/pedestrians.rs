@@ -46,9 +46,9 @@ pub fn update_fields(
         }
     }
     // Fields are re-solved in turn, each every `field_refresh` steps, and at once where one is
-    // missing or does not reach one of its walkers (a newcomer).
+    // missing or does not reach one of its walkers (a newcomer); the shown one every step.
     let refresh = settings.field_refresh.max(1) as u64;
-    let old = std::mem::take(&mut fields.potentials);
+    let mut old = std::mem::take(&mut fields.potentials);
     let due: Vec<bool> = in_use
         .iter()
         .zip(&walkers)
@@ -56,7 +56,8 @@ pub fn update_fields(
             let Some(Some(phi)) = old.get(g) else {
                 return true;
             };
-            (clock.steps + g as u64).is_multiple_of(refresh)
+            shown == Some(g)
+                || (clock.steps + g as u64).is_multiple_of(refresh)
                 || w.iter().any(|&p| {
                     map.grid
                         .bilinear(p)
@@ -64,26 +65,22 @@ pub fn update_fields(
                 })
         })
         .collect();
-    let points: Vec<Vec2> = (0..in_use.len())
-        .filter(|&i| due[i] || shown == Some(in_use[i]))
-        .map(|i| ground.goals[in_use[i]])
-        .collect();
-    // The shown field is solved everywhere (no walkers to stop at).
-    let near: Vec<Vec<Vec2>> = (0..in_use.len())
-        .filter(|&i| due[i] || shown == Some(in_use[i]))
-        .map(|i| {
-            if shown == Some(in_use[i]) {
+    let (mut points, mut near) = (Vec::new(), Vec::new());
+    for (i, &g) in in_use.iter().enumerate() {
+        if due[i] {
+            points.push(ground.goals[g]);
+            // The shown field is solved everywhere (no walkers to stop at).
+            near.push(if shown == Some(g) {
                 Vec::new()
             } else {
-                walkers[i].clone()
-            }
-        })
-        .collect();
+                std::mem::take(&mut walkers[i])
+            });
+        }
+    }
     let mut solved = potentials(&map.grid, &fields.cost, &points, &near).into_iter();
     fields.potentials = vec![None; ground.goals.len()];
-    let mut old = old;
     for (i, &g) in in_use.iter().enumerate() {
-        fields.potentials[g] = if due[i] || shown == Some(g) {
+        fields.potentials[g] = if due[i] {
             solved.next()
         } else {
             old.get_mut(g).and_then(Option::take)

@@ -62,13 +62,16 @@ impl SimRunner {
 
     /// Every agent now, in id order.
     pub fn agents(&mut self) -> Vec<AgentState> {
-        let mut q = self
-            .app
-            .world_mut()
-            .query::<(&AgentId, &Motion, Has<Pedestrian>, Option<&Car>)>();
+        let mut q = self.app.world_mut().query::<(
+            &AgentId,
+            &Motion,
+            Has<Pedestrian>,
+            Option<&Car>,
+            Option<&Born>,
+        )>();
         let mut out: Vec<AgentState> = q
             .iter(self.app.world())
-            .map(|(id, m, is_ped, car)| AgentState {
+            .map(|(id, m, is_ped, car, born)| AgentState {
                 id: id.0,
                 kind: if is_ped {
                     AgentKind::Pedestrian
@@ -80,6 +83,7 @@ impl SimRunner {
                 heading: m.heading,
                 lane: car.map(|c| c.lane),
                 s: car.map(|c| c.s),
+                born: born.map(|b| b.0),
             })
             .collect();
         out.sort_by_key(|a| a.id);
@@ -110,18 +114,12 @@ impl SimRunner {
         let mut index: std::collections::HashMap<u64, usize> = Default::default();
         let mut record = |runner: &mut SimRunner, trace: &mut Trace| {
             let t = runner.time();
-            let born: std::collections::HashMap<u64, f32> = {
-                let mut q = runner.app.world_mut().query::<(&AgentId, &Born)>();
-                q.iter(runner.app.world())
-                    .map(|(i, b)| (i.0, b.0))
-                    .collect()
-            };
             for a in runner.agents() {
                 let k = *index.entry(a.id).or_insert_with(|| {
                     trace.agents.push(TraceAgent {
                         id: a.id,
                         kind: a.kind,
-                        born: born.get(&a.id).copied().unwrap_or(t),
+                        born: a.born.unwrap_or(t),
                         samples: Vec::new(),
                     });
                     trace.agents.len() - 1
@@ -167,6 +165,8 @@ pub struct AgentState {
     pub heading: f32,
     pub lane: Option<usize>,
     pub s: Option<f32>,
+    /// When it entered the scene, simulated seconds (agents placed by hand have none).
+    pub born: Option<f32>,
 }
 
 /// Every agent's trajectory over a run (`streetlife simulate --trace`).
