@@ -4,14 +4,12 @@
 //! `detection_scores:0`, `detection_classes:0` (COCO ids).
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use glam::Vec2;
 use image::RgbImage;
-use ort::session::Session;
 use ort::value::Tensor;
 
-use super::runtime;
+use super::session::Runner;
 
 /// The model's file name in a models folder.
 pub const MODEL_FILE: &str = "ssd_mobilenet_v2_coco.onnx";
@@ -71,59 +69,31 @@ impl Detection {
 }
 
 pub struct Detector {
-    session: Session,
+    runner: Runner,
     pub path: PathBuf,
 }
 
-/// Models folders searched for [`MODEL_FILE`]: `STREETLIFE_MODELS`, `models/`, the project's
-/// `models/`, and the shared test models beside the project.
+/// The detector model in the model folders ([`super::manifest::model_dirs`]), if any.
 pub fn find_model() -> Option<PathBuf> {
-    let mut dirs: Vec<PathBuf> = Vec::new();
-    if let Some(d) = std::env::var_os("STREETLIFE_MODELS") {
-        dirs.push(PathBuf::from(d));
-    }
-    dirs.push(PathBuf::from("models"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    dirs.push(root.join("models"));
-    dirs.push(root.join("../shared/models"));
-    dirs.into_iter()
-        .map(|d| d.join(MODEL_FILE))
-        .find(|p| p.is_file())
+    super::manifest::locate(MODEL_FILE)
 }
+
+const HINT: &str =
+    "expected the SSD-MobileNet-v2 COCO export (scripts/convert_detector.sh, models/README.md)";
 
 impl Detector {
     /// Load and check a detector model.
     pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let env = runtime::environment()?;
         if !path.is_file() {
             anyhow::bail!(
-                "detector model {} not found: give --detector PATH or put {MODEL_FILE} in models/",
+                "detector model {} not found: give --detector PATH or run scripts/convert_detector.sh",
                 path.display()
             );
         }
-        let bad = |why: String| {
-            anyhow::anyhow!(
-                "detector model {}: {why} (expected the SSD-MobileNet-v2 COCO export, see models/README.md)",
-                path.display()
-            )
-        };
-        let session = Session::builder(env)
-            .and_then(|b| b.with_intra_threads(2).map_err(Into::into))
-            .and_then(|mut b| b.commit_from_file(path))
-            .map_err(|e| {
-                bad(format!(
-                    "cannot be loaded ({e}); a truncated or damaged file?"
-                ))
-            })?;
-        let inputs: Vec<&str> = session.inputs().iter().map(|o| o.name()).collect();
-        let outputs: Vec<&str> = session.outputs().iter().map(|o| o.name()).collect();
-        if inputs != [INPUT] || OUTPUTS.iter().any(|o| !outputs.contains(o)) {
-            return Err(bad(format!(
-                "inputs {inputs:?} and outputs {outputs:?} are not the detector's"
-            )));
-        }
+        let runner = Runner::load(path, "detector model", HINT)?;
+        runner.require(&[INPUT], &OUTPUTS, HINT)?;
         Ok(Self {
-            session,
+            runner,
             path: path.to_path_buf(),
         })
     }
@@ -151,9 +121,7 @@ impl Detector {
             vec![1i64, ih as i64, iw as i64, 3],
             input.into_raw().into_boxed_slice(),
         ))?;
-        let start = Instant::now();
-        let outputs = self.session.run(ort::inputs![INPUT => tensor])?;
-        let seconds = start.elapsed().as_secs_f64();
+        let outputs = self.runner.run_u8(vec![(INPUT, tensor)])?;
         let (_, n) = outputs[OUTPUTS[0]].try_extract_tensor::<f32>()?;
         let (_, boxes) = outputs[OUTPUTS[1]].try_extract_tensor::<f32>()?;
         let (_, scores) = outputs[OUTPUTS[2]].try_extract_tensor::<f32>()?;
@@ -177,6 +145,7 @@ impl Detector {
                 max: Vec2::new(b[3] * w as f32, b[2] * h as f32),
             });
         }
-        Ok((found, seconds))
+        drop(outputs);
+        Ok((found, self.runner.last_seconds))
     }
 }

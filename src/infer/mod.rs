@@ -1,8 +1,18 @@
 //! Learned estimators through ONNX Runtime (`ort`, loaded at run time).
 //!
-//! [`runtime`] finds and loads `libonnxruntime.so` once; [`detector`] runs a COCO person and
-//! vehicle detector (SSD-MobileNet-v2). Every backend degrades to the classical estimate when its
-//! runtime or model is missing, and says so in the log and the scene's provenance.
+//! - [`runtime`]: finds and loads `libonnxruntime.so` once per process.
+//! - [`session`]: the runner all backends share (threads, contract checks, tensors, timing).
+//! - [`manifest`]: `models/models.toml`, the model folders, checksums and `models fetch`.
+//! - Backends: [`detector`] (COCO people and vehicles), [`segmentation`] (SegFormer,
+//!   Cityscapes or ADE20K), [`depth`] (metric monocular depth), [`inpainting`] (LaMa).
+//!
+//! Every backend degrades to the classical estimate when its runtime or model is missing, and
+//! says so in the log and the scene's provenance.
 
+pub mod depth;
 pub mod detector;
+pub mod inpainting;
+pub mod manifest;
 pub mod runtime;
+pub mod segmentation;
+pub mod session;
