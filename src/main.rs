@@ -45,6 +45,9 @@ enum Command {
         /// depth, BEV map) into SCENE_DIR/debug.
         #[arg(long)]
         debug: bool,
+        /// Which side of the road traffic keeps to (the lanes written into the scene).
+        #[arg(long, value_enum, default_value_t = TrafficSide::Right)]
+        traffic_side: TrafficSide,
         #[command(flatten)]
         opts: ReconstructArgs,
     },
@@ -124,6 +127,9 @@ enum Command {
         /// Seed of the scene parameters.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Write each scene's truth and estimate (with debug overlays) under this folder.
+        #[arg(long)]
+        dump: Option<PathBuf>,
     },
     /// Write the built-in demo street as a scene folder (with its exact ground truth).
     Demo {
@@ -167,23 +173,48 @@ struct ReconstructArgs {
     /// Do not run a detector.
     #[arg(long)]
     no_detector: bool,
-    /// Remove the detected people and vehicles from the backdrop (boxes + 10%, PatchMatch fill;
-    /// large holes still come out soft).
+    /// A semantic segmentation model (ONNX, SegFormer-style; default: the first of
+    /// models/models.toml present in a models folder).
+    #[arg(long, conflicts_with = "no_segmentation")]
+    segmentation: Option<PathBuf>,
+    /// Do not run a segmentation model (classical regions).
+    #[arg(long)]
+    no_segmentation: bool,
+    /// A metric depth model (ONNX; default: the first of models/models.toml present).
+    #[arg(long, conflicts_with = "no_depth_model")]
+    depth_model: Option<PathBuf>,
+    /// Do not run a depth model.
+    #[arg(long)]
+    no_depth_model: bool,
+    /// A metric depth map of the photo to fit the ground to (16-bit PNG, metres x 256,
+    /// 0 = no data), e.g. from LiDAR; replaces the depth model.
+    #[arg(long)]
+    depth_map: Option<PathBuf>,
+    /// An inpainting model for --remove-objects (ONNX, LaMa; default: models/models.toml's,
+    /// when present; else PatchMatch).
+    #[arg(long, conflicts_with = "no_inpainting_model")]
+    inpainting_model: Option<PathBuf>,
+    /// Fill removed objects with PatchMatch even where a LaMa model is present.
+    #[arg(long)]
+    no_inpainting_model: bool,
+    /// Remove the detected people and vehicles from the backdrop (boxes + 10%; LaMa where its
+    /// model is present, else PatchMatch, which leaves large holes soft).
     #[arg(long)]
     remove_objects: bool,
-    /// Sun azimuth, degrees clockwise from the view direction.
-    #[arg(long, default_value_t = 135.0)]
-    sun_azimuth: f32,
-    /// Sun elevation above the horizon, degrees.
-    #[arg(long, default_value_t = 45.0)]
-    sun_elevation: f32,
+    /// Sun azimuth, degrees clockwise from the view direction (default: from the EXIF
+    /// position, time and heading, else 135).
+    #[arg(long)]
+    sun_azimuth: Option<f32>,
+    /// Sun elevation above the horizon, degrees (default: from the EXIF, else 45).
+    #[arg(long)]
+    sun_elevation: Option<f32>,
     /// Working resolution: longer side in pixels.
     #[arg(long, default_value_t = 2048)]
     max_side: u32,
 }
 
 impl ReconstructArgs {
-    fn options(&self) -> ReconstructOptions {
+    fn options(&self, side: TrafficSide) -> ReconstructOptions {
         ReconstructOptions {
             focal: FocalOptions {
                 focal_mm: self.focal_mm,
@@ -193,16 +224,26 @@ impl ReconstructArgs {
             },
             horizon_y: self.horizon_y,
             camera_height: self.camera_height,
-            detector: match (&self.detector, self.no_detector) {
-                (_, true) => reconstruct::DetectorChoice::Off,
-                (Some(p), false) => reconstruct::DetectorChoice::Path(p.clone()),
-                (None, false) => reconstruct::DetectorChoice::Auto,
-            },
+            detector: choice(&self.detector, self.no_detector),
+            segmentation: choice(&self.segmentation, self.no_segmentation),
+            depth_model: choice(&self.depth_model, self.no_depth_model),
+            depth_map: self.depth_map.clone(),
+            inpainter: choice(&self.inpainting_model, self.no_inpainting_model),
             remove_objects: self.remove_objects,
             sun_azimuth_deg: self.sun_azimuth,
             sun_elevation_deg: self.sun_elevation,
+            capture: None,
+            traffic_side: side,
             max_side: self.max_side,
         }
+    }
+}
+
+fn choice(path: &Option<PathBuf>, off: bool) -> reconstruct::ModelChoice {
+    match (path, off) {
+        (_, true) => reconstruct::ModelChoice::Off,
+        (Some(p), false) => reconstruct::ModelChoice::Path(p.clone()),
+        (None, false) => reconstruct::ModelChoice::Auto,
     }
 }
 
@@ -325,9 +366,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             force,
             debug,
+            traffic_side,
             opts,
         } => {
-            let (scene, diagnostics) = reconstruct::reconstruct_diagnosed(&photo, &opts.options())?;
+            let (scene, diagnostics) =
+                reconstruct::reconstruct_diagnosed(&photo, &opts.options(traffic_side))?;
             io::save(&scene, &out, Overwrite::from_force(force))?;
             if debug {
                 reconstruct::debug::write_overlays(&scene, &diagnostics, &out.join("debug"))?;
@@ -350,7 +393,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             agents,
             recon,
         } => {
-            let scene = input::resolve(input.as_deref(), &recon.options())?;
+            let scene = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
             let auto = view::AutoExit {
                 after_seconds: exit_after,
                 screenshot,
@@ -377,7 +420,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             recon,
         } => {
             let assets = agents.assets()?;
-            let scene = input::resolve(input.as_deref(), &recon.options())?;
+            let scene = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
             let size = match size {
                 Some(s) => parse_size(&s)?,
                 None => UVec2::new(scene.width(), scene.height()),
@@ -425,7 +468,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             sim,
             recon,
         } => simulate(input, seconds, rate, trace, force, &sim, &recon)?,
-        Command::Eval { scenes, seed } => {
+        Command::Eval { scenes, seed, dump } => {
             use streetlife::reconstruct::eval;
             if scenes == 0 {
                 bail!("--scenes 0: give at least one scene");
@@ -433,8 +476,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let params = eval::scenes(scenes, seed);
             let bar = indicatif::ProgressBar::new(scenes as u64);
             let mut rows = Vec::new();
-            for p in &params {
-                rows.push(eval::evaluate(p)?);
+            for (i, p) in params.iter().enumerate() {
+                let dir = dump.as_ref().map(|d| d.join(format!("scene{i:02}")));
+                rows.push(eval::evaluate(p, dir.as_deref())?);
                 bar.inc(1);
             }
             bar.finish_and_clear();
@@ -493,7 +537,7 @@ fn simulate(
             p.display()
         );
     }
-    let scene = input::resolve(input.as_deref(), &recon.options())?;
+    let scene = input::resolve(input.as_deref(), &recon.options(sim.traffic_side))?;
     let settings = sim.settings()?;
     let ground = ground_from_scene(&scene, &settings);
     let mut runner = SimRunner::new(ground, settings, sim.seed, rate);

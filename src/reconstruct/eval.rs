@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::camera::Focal;
 use super::shadows::iou;
-use super::{ReconstructOptions, reconstruct_image};
+use super::{ReconstructOptions, reconstruct_image_diagnosed};
 use crate::demo::{DemoParams, render};
 use crate::scene::{GroundFrame, Label, Scene};
 
@@ -69,8 +69,9 @@ fn angle_diff(a: f32, b: f32) -> f32 {
     ((a - b + 180.0).rem_euclid(360.0) - 180.0).abs()
 }
 
-/// Reconstruct one demo street and score it.
-pub fn evaluate(params: &DemoParams) -> anyhow::Result<EvalRow> {
+/// Reconstruct one demo street and score it; with `dump`, write the truth and the estimate as
+/// scene folders there (the estimate with its debug overlays).
+pub fn evaluate(params: &DemoParams, dump: Option<&std::path::Path>) -> anyhow::Result<EvalRow> {
     let truth = render(params);
     let k = truth.meta.intrinsics;
     let focal = Focal {
@@ -78,7 +79,14 @@ pub fn evaluate(params: &DemoParams) -> anyhow::Result<EvalRow> {
         source: "the demo's".into(),
     };
     let opts = ReconstructOptions::default();
-    let est = reconstruct_image(truth.clean_plate.clone(), focal, &opts, "demo")?;
+    let (est, diagnostics) =
+        reconstruct_image_diagnosed(truth.clean_plate.clone(), focal, &opts, "demo")?;
+    if let Some(dir) = dump {
+        use crate::scene::io::{Overwrite, save};
+        save(&truth, &dir.join("truth"), Overwrite::Replace)?;
+        save(&est, &dir.join("estimate"), Overwrite::Replace)?;
+        super::debug::write_overlays(&est, &diagnostics, &dir.join("estimate/debug"))?;
+    }
     let (tk, ek) = (&truth.meta, &est.meta);
     let w = truth.width() as f32;
     let horizon_px = [0.0, 0.5 * w, w - 1.0]

@@ -1,20 +1,27 @@
-//! Reconstruction: a photo in, a scene out.
+//! Reconstruction: a photo in, a scene out (Section 3.1 of the paper).
 //!
 //! Steps (each its own file):
 //! 1. [`photo`]: read and check the photo, turn it upright, bring it to the working resolution.
 //! 2. [`camera`]: the focal length (EXIF or options) and so the intrinsics.
 //! 3. [`segments`] and [`vanishing`]: line segments, the vertical (else the street's) vanishing
 //!    point, and so world up, pitch and roll (unless `--horizon-y` is given).
-//! 4. [`plane`]: the ground plane from world up (or the horizon row) and the camera height.
-//! 5. [`regions`]: ground below the horizon is walkable, at the plane's depth.
-//! 6. [`shadows`]: the photo's ground shadows and their ratio k (classical), which set the
-//!    ambient light.
-//! 7. The origin/destination pool from the BEV grid's border ([`crate::scene::bev`]).
+//! 4. Learned estimators where their models are present ([`crate::infer`]): people and
+//!    vehicles (detector), a label map (segmentation), metric depth (model or `--depth-map`).
+//! 5. [`plane`]: the ground plane fit to the metric depth of ground pixels (RANSAC, then least
+//!    squares), else from world up and the camera height ([`height`]: people and cars).
+//! 6. The clean plate: people and vehicles cut out (boxes + 10%) and filled ([`inpaint`], or
+//!    LaMa), with `--remove-objects`.
+//! 7. [`regions`]: labels from the label map, else ground below the horizon split into road and
+//!    sidewalk by colour across the street ([`road`]); zebra stripes ([`crosswalks`]); depth
+//!    for ground (the plane) and standing things (their ground contact).
+//! 8. [`shadows`] and [`sun`]: photo shadows and k; the sun from options, else EXIF position,
+//!    time and heading, else a default; overcast photos get a diffuse light.
+//! 9. Lanes from the drivable region, the origin/destination pool from the BEV grid's border.
 //!
-//! Later estimators (segmentation, depth, vanishing points, inpainting) replace steps, not the
-//! scene they produce.
+//! Every estimate's source goes into the scene's provenance.
 
 pub mod camera;
+pub mod crosswalks;
 pub mod debug;
 pub mod eval;
 pub mod height;
@@ -22,8 +29,10 @@ pub mod inpaint;
 pub mod photo;
 pub mod plane;
 pub mod regions;
+pub mod road;
 pub mod segments;
 pub mod shadows;
+pub mod sun;
 pub mod vanishing;
 
 use std::path::Path;
@@ -31,27 +40,34 @@ use std::path::Path;
 use anyhow::bail;
 use glam::Vec3;
 
-use crate::scene::bev::{BevConfig, BevGrid, from_sim};
+use anyhow::Context;
+
+use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
+use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 use crate::scene::{
-    FORMAT_NAME, FORMAT_VERSION, ImageSize, Intrinsics, LightKind, Provenance, Scene, SceneFiles,
-    SceneMeta, Sun,
+    Crosswalk, FORMAT_NAME, FORMAT_VERSION, ImageSize, Intrinsics, Label, Lane, LightKind,
+    Provenance, Scene, SceneFiles, SceneMeta, Sun,
 };
 pub use camera::FocalOptions;
 
 /// The camera height when nothing tells it, metres (eye level).
 pub const DEFAULT_CAMERA_HEIGHT: f32 = 1.6;
 
-/// Which person and vehicle detector to run.
+/// Which model a learned step runs.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub enum DetectorChoice {
-    /// The model in a models folder (see [`crate::infer::detector::find_model`]) if there is one
-    /// and ONNX Runtime loads; otherwise go on without.
+pub enum ModelChoice {
+    /// The manifest's model of that task in a models folder (see
+    /// [`crate::infer::manifest::model_dirs`]) if there is one and it loads; otherwise go on
+    /// with the classical estimate, saying so.
     #[default]
     Auto,
     /// This model; failing to load it is an error.
     Path(std::path::PathBuf),
     Off,
 }
+
+/// The detector's choice (a [`ModelChoice`]).
+pub type DetectorChoice = ModelChoice;
 
 /// Everything `streetlife reconstruct` can be told.
 #[derive(Clone, Debug)]
@@ -62,13 +78,24 @@ pub struct ReconstructOptions {
     /// Camera height above the ground, metres; `None`: from detected people and cars where a
     /// detector is available, else [`DEFAULT_CAMERA_HEIGHT`].
     pub camera_height: Option<f32>,
-    pub detector: DetectorChoice,
-    /// Cut detected people and vehicles out of the clean plate (PatchMatch fill; large holes
-    /// still come out soft, so it is not the default yet).
+    pub detector: ModelChoice,
+    pub segmentation: ModelChoice,
+    pub depth_model: ModelChoice,
+    /// A metric depth map to use instead of a depth model (16-bit PNG, metres = value / 256,
+    /// 0 = no data: KITTI's and the scene format's convention), at the photo's size.
+    pub depth_map: Option<std::path::PathBuf>,
+    pub inpainter: ModelChoice,
+    /// Cut detected people and vehicles out of the clean plate (PatchMatch fill, or LaMa where
+    /// its model is present; PatchMatch leaves large holes soft, so it is not the default).
     pub remove_objects: bool,
-    /// Sun azimuth, degrees clockwise from the view direction, and elevation above the horizon.
-    pub sun_azimuth_deg: f32,
-    pub sun_elevation_deg: f32,
+    /// Sun azimuth, degrees clockwise from the view direction, and elevation above the horizon;
+    /// `None`: from the EXIF position, time and heading, else a default.
+    pub sun_azimuth_deg: Option<f32>,
+    pub sun_elevation_deg: Option<f32>,
+    /// Where and when the photo was taken (read from its EXIF by [`reconstruct`]).
+    pub capture: Option<sun::Capture>,
+    /// Which side of the road traffic keeps to, for the lanes written into the scene.
+    pub traffic_side: crate::scene::lanes::TrafficSide,
     /// Longer side of the working resolution.
     pub max_side: u32,
 }
@@ -79,10 +106,16 @@ impl Default for ReconstructOptions {
             focal: FocalOptions::default(),
             horizon_y: None,
             camera_height: None,
-            detector: DetectorChoice::Auto,
+            detector: ModelChoice::Auto,
+            segmentation: ModelChoice::Auto,
+            depth_model: ModelChoice::Auto,
+            depth_map: None,
+            inpainter: ModelChoice::Auto,
             remove_objects: false,
-            sun_azimuth_deg: 135.0,
-            sun_elevation_deg: 45.0,
+            sun_azimuth_deg: None,
+            sun_elevation_deg: None,
+            capture: None,
+            traffic_side: crate::scene::lanes::TrafficSide::Right,
             max_side: 2048,
         }
     }
@@ -130,7 +163,11 @@ pub fn reconstruct_diagnosed(
     let (w0, h0) = p.original_size;
     let focal = camera::focal_length(w0, h0, &opts.focal, p.exif.as_ref())
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    reconstruct_image_diagnosed(p.image, focal, opts, &path.display().to_string())
+    let mut opts = opts.clone();
+    if opts.capture.is_none() {
+        opts.capture = p.exif.as_ref().and_then(sun::capture_from_exif);
+    }
+    reconstruct_image_diagnosed(p.image, focal, &opts, &path.display().to_string())
 }
 
 /// [`reconstruct_image`] with the estimators' diagnostics.
@@ -203,25 +240,69 @@ pub fn reconstruct_image_diagnosed(
     // People and vehicles: their boxes give the camera height.
     let (detections, detector_note) = detect(&img, opts)?;
     lap("detector");
+    let manifest = crate::infer::manifest::Manifest::builtin();
+    let (segmentation, segmentation_note) = segment(&img, opts, &manifest)?;
+    lap("segmentation");
+    let (model_depth, depth_note) = metric_depth(&img, opts, &manifest, (w0, h0))?;
+    lap("depth");
+    // The ground plane: fit to metric depth where there is some, else world up and a height.
+    let fit = model_depth
+        .as_ref()
+        .and_then(|d| fit_ground(d, &k, &unit_plane, segmentation.as_ref()));
     let estimate = height::camera_height(&detections, &k, &unit_plane, (w, h));
-    let (camera_height, height_estimate) = match (opts.camera_height, estimate) {
-        (Some(hc), _) => (hc, format!("option --camera-height: {hc} m")),
-        (None, Some(e)) => (
-            e.height,
+    let (plane, height_estimate, plane_estimate) = match (&fit, opts.camera_height, estimate) {
+        (Some(f), hc, _) => {
+            let plane = hc.map_or(f.plane, |hc| plane::with_height(&f.plane, hc));
+            let note = format!(
+                "fit to metric depth ({depth_note}): RANSAC + least squares, {} of {} points within 0.15 m, rms {:.3} m",
+                f.inliers, f.points, f.rms
+            );
+            let height = match hc {
+                Some(hc) => format!("option --camera-height: {hc} m"),
+                None => format!(
+                    "the plane fit to metric depth: {:.2} m",
+                    f.plane.camera_height()
+                ),
+            };
+            (plane, height, note)
+        }
+        (None, Some(hc), _) => (
+            plane::with_height(&unit_plane, hc),
+            format!("option --camera-height: {hc} m"),
+            "world up and the camera height".to_string(),
+        ),
+        (None, None, Some(e)) => (
+            plane::with_height(&unit_plane, e.height),
             format!(
                 "from {} people and {} cars standing on the ground (Hoiem et al.): {:.2} m",
                 e.people, e.cars, e.height
             ),
+            "world up and the camera height".to_string(),
         ),
-        (None, None) => (
-            DEFAULT_CAMERA_HEIGHT,
+        (None, None, None) => (
+            plane::with_height(&unit_plane, DEFAULT_CAMERA_HEIGHT),
             format!("default {DEFAULT_CAMERA_HEIGHT} m ({detector_note})"),
+            "world up and the camera height".to_string(),
         ),
     };
-    let plane = plane::with_height(&unit_plane, camera_height);
-    // The clean plate: people and vehicles cut out (their boxes grown by 10%, as in the paper)
-    // and filled from the photo's own textures.
-    let boxes: Vec<_> = detections.iter().map(|d| (d.min, d.max)).collect();
+    if !plane.camera_is_above() {
+        bail!(
+            "{source}: the ground fit to the depth map is not under the camera (a photo taken upside down or straight down?); give --horizon-y and --camera-height, or leave out the depth"
+        );
+    }
+    if plane.camera_height() > MAX_CAMERA_HEIGHT {
+        bail!(
+            "{source}: the camera is {:.0} m above the ground: a photo from high above (a roof, a drone) is not a street view streetlife can animate; if that is wrong, give --camera-height",
+            plane.camera_height()
+        );
+    }
+    lap("ground plane");
+    // The clean plate: people and vehicles cut out (boxes grown by 10%, as in the paper) and
+    // filled. Segmented people and vehicles count too.
+    let mut boxes: Vec<_> = detections.iter().map(|d| (d.min, d.max)).collect();
+    if let Some(seg) = &segmentation {
+        boxes.extend(removable_boxes(seg));
+    }
     let (img, plate_estimate) = if !opts.remove_objects {
         (
             img,
@@ -234,30 +315,77 @@ pub fn reconstruct_image_diagnosed(
         )
     } else {
         let hole = inpaint::box_mask(w, h, &boxes, 0.1);
-        let filled = inpaint::inpaint(&img, &hole, &inpaint::InpaintParams::default());
-        (
-            filled,
-            format!(
-                "{} people and vehicles removed (detector boxes + 10%), filled by PatchMatch",
-                boxes.len()
-            ),
-        )
+        fill(img, &hole, opts, &manifest, boxes.len())?
     };
     lap("clean plate");
-    let (mut labels, mut depth) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
-    // Objects left in the photo stand where they touch the ground: each box becomes an
-    // obstacle at its foot's depth, so agents go round parked cars and pass behind them.
-    if !opts.remove_objects {
-        regions::stand_up(&mut labels, &mut depth, &k, &plane, &boxes);
+    let keep_objects = !opts.remove_objects;
+    let (mut labels, mut depth, mut regions_estimate) = match &segmentation {
+        Some(seg) => {
+            let (l, d) = regions::from_semantics(seg, &k, &plane, MAX_GROUND_DEPTH, keep_objects);
+            (l, d, format!("label map ({segmentation_note})"))
+        }
+        None => {
+            let (l, d) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
+            (l, d, "classical: ground below the horizon".to_string())
+        }
+    };
+    // Road and sidewalk by colour across the street where no label map says; the road band
+    // also frames the search for zebra stripes.
+    let split = road::split_road(&img, &labels, &k, &plane);
+    if segmentation.is_none() {
+        let n = road::apply(&split, &mut labels, &k, &plane);
+        regions_estimate = match split.road {
+            Some((u0, u1)) => format!(
+                "{regions_estimate}; road by colour across the street: {:.1} m wide ({u0:.1}..{u1:.1} m), axis {:.0} deg from the view, {n} pixels",
+                u1 - u0,
+                split.frame.angle.to_degrees()
+            ),
+            None => format!(
+                "{regions_estimate}; no road band found by colour (all walkable: a pedestrian scene)"
+            ),
+        };
     }
-    lap("regions and depth");
-    let mut sun = sun_from_angles(&plane, opts.sun_azimuth_deg, opts.sun_elevation_deg);
+    let split = match (&segmentation, split.road) {
+        (Some(_), _) => road::RoadSplit {
+            road: road::drivable_band(&labels, &k, &plane, split.frame),
+            ..split
+        },
+        _ => split,
+    };
+    let zebras = crosswalks::find_crosswalks(&img, &labels, &k, &plane, &split);
+    crosswalks::apply(&zebras, &mut labels, &k, &plane, &split);
+    lap("regions");
+    // Depth of things standing on the ground.
+    let depth_estimate = if segmentation.is_some() {
+        let n = regions::stand_on_ground(&labels, &mut depth, &k, &plane, model_depth.as_ref());
+        if let Some(m) = &model_depth {
+            fill_unknown_depth(&labels, &mut depth, m);
+        }
+        format!(
+            "ground: the plane; {n} column runs of walls, poles and other standing things at their ground contact{}",
+            if model_depth.is_some() {
+                ", the rest from the depth map"
+            } else {
+                ""
+            }
+        )
+    } else if keep_objects && !boxes.is_empty() {
+        regions::stand_up(&mut labels, &mut depth, &k, &plane, &boxes);
+        format!(
+            "the ground plane below the horizon; {} detected objects stand at their foot's depth (obstacles)",
+            boxes.len()
+        )
+    } else {
+        "the ground plane below the horizon".to_string()
+    };
+    lap("depth refinement");
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
     let found = shadows::photo_shadows(&img, &labels, &shadows::ShadowParams::default());
     lap("photo shadows");
+    let (mut sun, sun_estimate) = estimate_sun(&plane, opts, &found);
     let shadow_estimate = match found.ratio {
-        Some(k) if (0.05..0.95).contains(&k) => {
+        Some(k) if (0.05..0.95).contains(&k) && sun.kind == LightKind::Directional => {
             let cos = sun.direction.dot(plane.up()).max(0.05);
             sun.ambient = k * sun.intensity * cos / (1.0 - k);
             sun.shadow_ratio = k;
@@ -267,7 +395,7 @@ pub fn reconstruct_image_diagnosed(
             )
         }
         _ => format!(
-            "classical: darker ground of like colour, {:.0}% of the ground, k from the default light (no lit and shadowed ground side by side)",
+            "classical: darker ground of like colour, {:.0}% of the ground, k from the light (no lit and shadowed ground side by side)",
             100.0 * found.coverage
         ),
     };
@@ -282,38 +410,36 @@ pub fn reconstruct_image_diagnosed(
         ground_plane: plane,
         sun,
         lanes: Vec::new(),
-        crosswalks: Vec::new(),
+        crosswalks: zebras
+            .iter()
+            .map(|z| Crosswalk {
+                polygon: crosswalks::polygon(z, &plane, &split),
+            })
+            .collect(),
         od_pool: Vec::new(),
         files: SceneFiles::default(),
         provenance: Provenance {
             source: source.into(),
-            generator: format!(
-                "streetlife {} reconstruct (geometric)",
-                env!("CARGO_PKG_VERSION")
-            ),
+            generator: format!("streetlife {} reconstruct", env!("CARGO_PKG_VERSION")),
             estimators: [
                 ("focal_length".to_string(), focal.source.clone()),
                 ("horizon".into(), horizon_estimate),
+                ("ground_plane".into(), plane_estimate),
                 ("camera_height".into(), height_estimate),
                 ("detector".into(), detector_note.clone()),
+                ("segmentation".into(), segmentation_note),
+                ("regions".into(), regions_estimate),
                 (
-                    "regions".into(),
-                    "geometric: ground below the horizon".into(),
+                    "crosswalks".into(),
+                    format!(
+                        "classical: zebra stripes on the road, {} found",
+                        zebras.len()
+                    ),
                 ),
-                ("sun".into(), "options --sun-azimuth/--sun-elevation".into()),
+                ("sun".into(), sun_estimate),
                 ("shadows".into(), shadow_estimate),
                 ("clean_plate".into(), plate_estimate),
-                (
-                    "depth".into(),
-                    if opts.remove_objects || boxes.is_empty() {
-                        "the ground plane below the horizon".to_string()
-                    } else {
-                        format!(
-                            "the ground plane below the horizon; {} detected objects stand at their foot's depth (obstacles)",
-                            boxes.len()
-                        )
-                    },
-                ),
+                ("depth".into(), depth_estimate),
             ]
             .into_iter()
             .collect(),
@@ -329,12 +455,22 @@ pub fn reconstruct_image_diagnosed(
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
     lap("BEV grid");
+    // Lanes in the drivable region (a scene with too little road is pedestrian-only).
+    if grid.area(DRIVABLE) >= crate::simulate::ground::MIN_DRIVABLE_AREA {
+        meta.lanes = lanes_from_drivable(&grid, opts.traffic_side, &LaneParams::default())
+            .into_iter()
+            .map(|l| Lane {
+                points: l.into_iter().map(|p| from_sim(&frame, p)).collect(),
+                speed_limit: crate::simulate::ground::DEFAULT_SPEED_LIMIT,
+            })
+            .collect();
+    }
     meta.od_pool = grid
         .border_points(12, MAX_OD_DISTANCE)
         .into_iter()
         .map(|p| from_sim(&frame, p))
         .collect();
-    lap("origins and destinations");
+    lap("lanes, origins and destinations");
     scene.meta = meta;
     Ok((
         scene,
@@ -346,6 +482,311 @@ pub fn reconstruct_image_diagnosed(
         },
     ))
 }
+
+/// The camera is never higher above the ground than this in a street view, metres.
+const MAX_CAMERA_HEIGHT: f32 = 30.0;
+
+/// The segmentation `opts` asks for: the label map and a note for the provenance.
+fn segment(
+    img: &image::RgbImage,
+    opts: &ReconstructOptions,
+    manifest: &crate::infer::manifest::Manifest,
+) -> anyhow::Result<(Option<crate::infer::segmentation::Segmentation>, String)> {
+    use crate::infer::manifest::Task;
+    use crate::infer::segmentation::Segmenter;
+    let (entry, path) = match &opts.segmentation {
+        ModelChoice::Off => return Ok((None, "none: --no-segmentation".into())),
+        ModelChoice::Path(p) => match manifest.for_path(Task::Segmentation, p) {
+            Some(e) => (e, p.clone()),
+            None => bail!("no segmentation entry in models/models.toml"),
+        },
+        ModelChoice::Auto => match manifest.find_task(Task::Segmentation) {
+            Some(found) => found,
+            None => {
+                return Ok((
+                    None,
+                    "none: no segmentation model in the models folders (streetlife models list)"
+                        .into(),
+                ));
+            }
+        },
+    };
+    let loaded = Segmenter::load(&path, entry).and_then(|mut s| s.segment(img));
+    match (loaded, &opts.segmentation) {
+        (Ok(seg), _) => {
+            let note = format!("{} ({}, {:.2} s)", entry.name, path.display(), seg.seconds);
+            Ok((Some(seg), note))
+        }
+        (Err(e), ModelChoice::Auto) => {
+            tracing::warn!("{e:#}: going on with the classical regions");
+            Ok((None, format!("none: {e}")))
+        }
+        (Err(e), _) => Err(e),
+    }
+}
+
+/// Metric depth from `--depth-map` or a depth model, at the working resolution.
+fn metric_depth(
+    img: &image::RgbImage,
+    opts: &ReconstructOptions,
+    manifest: &crate::infer::manifest::Manifest,
+    original: (u32, u32),
+) -> anyhow::Result<(Option<crate::scene::DepthMap>, String)> {
+    use crate::infer::depth::DepthEstimator;
+    use crate::infer::manifest::Task;
+    let (w, h) = img.dimensions();
+    if let Some(p) = &opts.depth_map {
+        let d = read_depth_map(p, original)?;
+        let d = nearest_resize(&d, w, h);
+        return Ok((Some(d), format!("--depth-map {}", p.display())));
+    }
+    let (entry, path) = match &opts.depth_model {
+        ModelChoice::Off => return Ok((None, "none: --no-depth-model".into())),
+        ModelChoice::Path(p) => match manifest.for_path(Task::Depth, p) {
+            Some(e) => (e, p.clone()),
+            None => bail!("no depth entry in models/models.toml"),
+        },
+        ModelChoice::Auto => match manifest.find_task(Task::Depth) {
+            Some(found) => found,
+            None => return Ok((None, "none: no depth model in the models folders".into())),
+        },
+    };
+    match (
+        DepthEstimator::load(&path, entry).and_then(|mut d| d.estimate(img)),
+        &opts.depth_model,
+    ) {
+        (Ok((d, secs)), _) => Ok((
+            Some(d),
+            format!("{} ({}, {secs:.2} s)", entry.name, path.display()),
+        )),
+        (Err(e), ModelChoice::Auto) => {
+            tracing::warn!("{e:#}: going on without metric depth");
+            Ok((None, format!("none: {e}")))
+        }
+        (Err(e), _) => Err(e),
+    }
+}
+
+/// Read a metric depth PNG (16-bit, metres = value / 256, 0 = none) of the photo's size.
+pub fn read_depth_map(path: &Path, size: (u32, u32)) -> anyhow::Result<crate::scene::DepthMap> {
+    let img = image::open(path).map_err(|e| {
+        anyhow::anyhow!(
+            "--depth-map {}: cannot be read ({e}): give a 16-bit PNG, metres x 256",
+            path.display()
+        )
+    })?;
+    let image::DynamicImage::ImageLuma16(d) = img else {
+        bail!(
+            "--depth-map {}: is not a 16-bit greyscale PNG (metres x 256, 0 = no data)",
+            path.display()
+        );
+    };
+    if d.dimensions() != size {
+        bail!(
+            "--depth-map {}: is {}x{}, the photo {}x{}: give the depth map of this photo",
+            path.display(),
+            d.width(),
+            d.height(),
+            size.0,
+            size.1
+        );
+    }
+    Ok(crate::scene::DepthMap::from_fn(
+        d.width(),
+        d.height(),
+        |x, y| image::Luma([d.get_pixel(x, y)[0] as f32 / 256.0]),
+    ))
+}
+
+/// Nearest-neighbour resize (keeps "no data" zeros out of the valid depths).
+fn nearest_resize(d: &crate::scene::DepthMap, w: u32, h: u32) -> crate::scene::DepthMap {
+    if d.dimensions() == (w, h) {
+        return d.clone();
+    }
+    let (sw, sh) = d.dimensions();
+    crate::scene::DepthMap::from_fn(w, h, |x, y| {
+        let sx = (((x as f32 + 0.5) * sw as f32 / w as f32) as u32).min(sw - 1);
+        let sy = (((y as f32 + 0.5) * sh as f32 / h as f32) as u32).min(sh - 1);
+        *d.get_pixel(sx, sy)
+    })
+}
+
+/// The ground plane fit to the 3D points of ground pixels: road and sidewalk where there is a
+/// label map, else everything below the prior horizon.
+fn fit_ground(
+    depth: &crate::scene::DepthMap,
+    k: &Intrinsics,
+    prior: &crate::scene::GroundPlane,
+    seg: Option<&crate::infer::segmentation::Segmentation>,
+) -> Option<plane::PlaneFit> {
+    use crate::infer::segmentation::Semantic;
+    let (w, h) = depth.dimensions();
+    let step = (((w * h) as f32 / 60_000.0).sqrt().floor() as u32).max(1);
+    let mut points = Vec::new();
+    for y in (0..h).step_by(step as usize) {
+        for x in (0..w).step_by(step as usize) {
+            let z = depth.get_pixel(x, y)[0];
+            if !(0.5..=80.0).contains(&z) {
+                continue;
+            }
+            let px = glam::Vec2::new(x as f32, y as f32);
+            let ground = match seg {
+                Some(s) => matches!(s.at(x, y), Semantic::Road | Semantic::Sidewalk),
+                None => prior.depth_at(k, px).is_some(),
+            };
+            if ground {
+                points.push(k.ray(px) * z);
+            }
+        }
+    }
+    let fit = plane::fit_plane(&points, prior.up(), 20.0, 0.15, 400)?;
+    (fit.inliers >= 200).then_some(fit)
+}
+
+/// Boxes of the segmented people and vehicles (connected parts), in pixels.
+fn removable_boxes(
+    seg: &crate::infer::segmentation::Segmentation,
+) -> Vec<(glam::Vec2, glam::Vec2)> {
+    let mask = image::GrayImage::from_fn(seg.width, seg.height, |x, y| {
+        image::Luma([if seg.at(x, y).is_removable() { 255 } else { 0 }])
+    });
+    crate::infer::inpainting::hole_boxes(&mask)
+        .into_iter()
+        .filter(|(lo, hi)| (hi.x - lo.x) * (hi.y - lo.y) >= 16)
+        .map(|(lo, hi)| (lo.as_vec2(), hi.as_vec2()))
+        .collect()
+}
+
+/// Fill the hole: LaMa where its model is present (or given), else PatchMatch.
+fn fill(
+    img: image::RgbImage,
+    hole: &[bool],
+    opts: &ReconstructOptions,
+    manifest: &crate::infer::manifest::Manifest,
+    count: usize,
+) -> anyhow::Result<(image::RgbImage, String)> {
+    use crate::infer::inpainting::LamaInpainter;
+    use crate::infer::manifest::Task;
+    let found = match &opts.inpainter {
+        ModelChoice::Off => None,
+        ModelChoice::Path(p) => Some((
+            manifest
+                .for_path(Task::Inpainting, p)
+                .context("no inpainting entry in models/models.toml")?,
+            p.clone(),
+        )),
+        ModelChoice::Auto => manifest.find_task(Task::Inpainting),
+    };
+    if let Some((entry, path)) = found {
+        match (
+            LamaInpainter::load(&path, entry).and_then(|mut m| {
+                let (w, h) = img.dimensions();
+                let mask = image::GrayImage::from_fn(w, h, |x, y| {
+                    image::Luma([if hole[(y * w + x) as usize] { 255 } else { 0 }])
+                });
+                m.inpaint(&img, &mask)
+            }),
+            &opts.inpainter,
+        ) {
+            (Ok((out, secs)), _) => {
+                return Ok((
+                    out,
+                    format!(
+                        "{count} people and vehicles removed (boxes + 10%), filled by {} ({}, {secs:.2} s)",
+                        entry.name,
+                        path.display()
+                    ),
+                ));
+            }
+            (Err(e), ModelChoice::Auto) => {
+                tracing::warn!("{e:#}: filling with PatchMatch instead");
+            }
+            (Err(e), _) => return Err(e),
+        }
+    }
+    let filled = inpaint::inpaint(&img, hole, &inpaint::InpaintParams::default());
+    Ok((
+        filled,
+        format!("{count} people and vehicles removed (boxes + 10%), filled by PatchMatch"),
+    ))
+}
+
+/// Pixels neither ground nor standing nor sky take the depth map's value (they still occlude).
+fn fill_unknown_depth(
+    labels: &image::GrayImage,
+    depth: &mut crate::scene::DepthMap,
+    model: &crate::scene::DepthMap,
+) {
+    for (x, y, l) in labels.enumerate_pixels() {
+        if l[0] == Label::Unknown.id() && depth.get_pixel(x, y)[0] <= 0.0 {
+            depth.put_pixel(x, y, *model.get_pixel(x, y));
+        }
+    }
+}
+
+/// The sun: options, else the EXIF capture through a solar position algorithm, else a default;
+/// an overcast photo (no ground shadows at all) gets a diffuse light from above.
+fn estimate_sun(
+    plane: &crate::scene::GroundPlane,
+    opts: &ReconstructOptions,
+    found: &shadows::PhotoShadows,
+) -> (Sun, String) {
+    let (az, el, mut note, confidence) = match (
+        opts.sun_azimuth_deg,
+        opts.sun_elevation_deg,
+        &opts.capture,
+    ) {
+        (Some(a), Some(e), _) => (
+            a,
+            e,
+            "options --sun-azimuth/--sun-elevation".to_string(),
+            1.0,
+        ),
+        (a, e, Some(c)) => {
+            let (sa, se) = sun::sun_in_view(c);
+            (
+                a.unwrap_or(sa),
+                e.unwrap_or(se),
+                format!(
+                    "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): azimuth {sa:.0}, elevation {se:.0} deg",
+                    c.latitude,
+                    c.longitude,
+                    c.unix_ms / 1000,
+                    c.heading_deg
+                ),
+                0.8,
+            )
+        }
+        (a, e, None) => (
+            a.unwrap_or(DEFAULT_SUN.0),
+            e.unwrap_or(DEFAULT_SUN.1),
+            "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading)"
+                .to_string(),
+            0.0,
+        ),
+    };
+    if el <= 0.0 {
+        note.push_str("; the sun is below the horizon: diffuse light");
+    }
+    let mut sun = sun_from_angles(plane, az, el.max(1.0));
+    sun.confidence = confidence;
+    let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0;
+    if overcast || el <= 0.0 {
+        // Light from the whole sky: from above, soft, and no cast shadow of its own.
+        sun.kind = LightKind::Diffuse;
+        sun.direction = plane.up();
+        sun.intensity = 0.35;
+        sun.ambient = 0.65;
+        sun.shadow_ratio = 0.65;
+        if overcast {
+            note.push_str("; no ground shadows in the photo: overcast, diffuse light from above");
+        }
+    }
+    (sun, note)
+}
+
+/// The sun when nothing tells it: azimuth and elevation, degrees.
+const DEFAULT_SUN: (f32, f32) = (135.0, 45.0);
 
 /// Run the detector `opts` asks for on the working image: its detections and a note for the
 /// provenance. `Auto` goes on without one (saying why); an explicit model that fails is an error.

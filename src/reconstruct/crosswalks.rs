@@ -1,0 +1,197 @@
+//! Crosswalks found as periodic bright stripes on the road (the classical fallback for a
+//! "crosswalk" label).
+//!
+//! The road band (see [`super::road`]) is cut into 0.5 m slices along the street; in each, the
+//! brightness across the road is binned at 0.1 m. A zebra slice is periodic (autocorrelation
+//! above 0.4 at a lag between 0.6 and 1.8 m, the stripe period) and contrasted (bright stripes
+//! at least twice the asphalt). Runs of zebra slices 1.5 to 8 m long are crosswalks: the road's
+//! width by the run's length.
+
+use glam::{Vec2, Vec3};
+use image::{GrayImage, Luma, RgbImage};
+
+use super::road::{RoadSplit, street_to_camera};
+use crate::scene::bev::to_sim;
+use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
+
+const SLICE: f32 = 0.5;
+const LATERAL_BIN: f32 = 0.1;
+const FAR: f32 = 25.0;
+
+/// A crosswalk in the street frame: (u0, u1) across and (v0, v1) along, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Zebra {
+    pub u: (f32, f32),
+    pub v: (f32, f32),
+}
+
+/// Periodicity of a profile: the best normalised autocorrelation over lags `lags`.
+pub fn periodicity(profile: &[f32], lags: std::ops::RangeInclusive<usize>) -> f32 {
+    let n = profile.len();
+    if n < 4 {
+        return 0.0;
+    }
+    let mean = profile.iter().sum::<f32>() / n as f32;
+    let d: Vec<f32> = profile.iter().map(|v| v - mean).collect();
+    let r0: f32 = d.iter().map(|v| v * v).sum();
+    if r0 < 1e-9 {
+        return 0.0;
+    }
+    lags.filter(|&l| l < n / 2 + 1)
+        .map(|l| {
+            let r: f32 = (0..n - l).map(|i| d[i] * d[i + l]).sum();
+            r / r0 * n as f32 / (n - l) as f32
+        })
+        .fold(0.0, f32::max)
+}
+
+/// Find the zebra crossings on the road of `split`.
+pub fn find_crosswalks(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    split: &RoadSplit,
+) -> Vec<Zebra> {
+    let Some((u0, u1)) = split.road else {
+        return Vec::new();
+    };
+    let frame = GroundFrame::new(plane);
+    let slices = (FAR / SLICE) as usize;
+    let across = ((u1 - u0) / LATERAL_BIN).ceil() as usize;
+    let mut sum = vec![0.0f32; slices * across];
+    let mut count = vec![0u32; slices * across];
+    let (w, h) = img.dimensions();
+    for y in 0..h {
+        for x in 0..w {
+            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(|l| l.is_drivable()) {
+                continue;
+            }
+            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
+                continue;
+            };
+            let uv = split.frame.uv(to_sim(&frame, p));
+            if uv.y < 0.0 || uv.y >= FAR || uv.x < u0 || uv.x >= u1 {
+                continue;
+            }
+            let (s, a) = (
+                (uv.y / SLICE) as usize,
+                ((uv.x - u0) / LATERAL_BIN) as usize,
+            );
+            let px = img.get_pixel(x, y);
+            sum[s * across + a] +=
+                (0.299 * px[0] as f32 + 0.587 * px[1] as f32 + 0.114 * px[2] as f32) / 255.0;
+            count[s * across + a] += 1;
+        }
+    }
+    let lags = (0.6 / LATERAL_BIN) as usize..=(1.8 / LATERAL_BIN) as usize;
+    let zebra_slice: Vec<bool> = (0..slices)
+        .map(|s| {
+            let row: Vec<f32> = (0..across)
+                .filter(|&a| count[s * across + a] > 0)
+                .map(|a| sum[s * across + a] / count[s * across + a] as f32)
+                .collect();
+            // Most of the road's width seen in this slice.
+            if row.len() < across * 2 / 3 {
+                return false;
+            }
+            let mut sorted = row.clone();
+            sorted.sort_by(f32::total_cmp);
+            let (dark, bright) = (sorted[sorted.len() / 10], sorted[sorted.len() * 9 / 10]);
+            bright > 2.0 * dark.max(0.02) && periodicity(&row, lags.clone()) > 0.4
+        })
+        .collect();
+    // Runs of zebra slices (one odd slice inside a run is forgiven).
+    let mut found = Vec::new();
+    let mut s = 0;
+    while s < slices {
+        if !zebra_slice[s] {
+            s += 1;
+            continue;
+        }
+        let start = s;
+        let mut end = s;
+        while end + 1 < slices
+            && (zebra_slice[end + 1] || (end + 2 < slices && zebra_slice[end + 2]))
+        {
+            end += 1;
+        }
+        let (v0, v1) = (start as f32 * SLICE, (end + 1) as f32 * SLICE);
+        if (1.5..=8.0).contains(&(v1 - v0)) {
+            found.push(Zebra {
+                u: (u0, u1),
+                v: (v0, v1),
+            });
+        }
+        s = end + 1;
+    }
+    found
+}
+
+/// A crosswalk's polygon on the ground, camera coordinates (the scene format's).
+pub fn polygon(z: &Zebra, plane: &GroundPlane, split: &RoadSplit) -> Vec<Vec3> {
+    let frame = GroundFrame::new(plane);
+    [
+        (z.u.0, z.v.0),
+        (z.u.1, z.v.0),
+        (z.u.1, z.v.1),
+        (z.u.0, z.v.1),
+    ]
+    .into_iter()
+    .map(|(u, v)| street_to_camera(&frame, split.frame, Vec2::new(u, v)))
+    .collect()
+}
+
+/// Label the drivable pixels on a crosswalk as crosswalk.
+pub fn apply(
+    zebras: &[Zebra],
+    labels: &mut GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    split: &RoadSplit,
+) {
+    if zebras.is_empty() {
+        return;
+    }
+    let frame = GroundFrame::new(plane);
+    let (w, h) = labels.dimensions();
+    for y in 0..h {
+        for x in 0..w {
+            if labels.get_pixel(x, y)[0] != Label::Drivable.id() {
+                continue;
+            }
+            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
+                continue;
+            };
+            let uv = split.frame.uv(to_sim(&frame, p));
+            if zebras
+                .iter()
+                .any(|z| uv.x >= z.u.0 && uv.x < z.u.1 && uv.y >= z.v.0 && uv.y < z.v.1)
+            {
+                labels.put_pixel(x, y, Luma([Label::Crosswalk.id()]));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stripes_are_periodic_and_asphalt_is_not() {
+        let stripes: Vec<f32> = (0..60)
+            .map(|i| if (i / 5) % 2 == 0 { 0.7 } else { 0.1 })
+            .collect();
+        assert!(periodicity(&stripes, 6..=18) > 0.8);
+        let asphalt: Vec<f32> = (0..60)
+            .map(|i| 0.1 + 0.01 * ((i * 7919) % 13) as f32)
+            .collect();
+        assert!(periodicity(&asphalt, 6..=18) < 0.4);
+        // One bright line is not a crosswalk.
+        let mut line = vec![0.1f32; 60];
+        line[30] = 0.7;
+        line[31] = 0.7;
+        assert!(periodicity(&line, 6..=18) < 0.4);
+    }
+}

@@ -1,0 +1,388 @@
+//! The classical road/sidewalk split: where no segmentation model says which ground is road, the
+//! ground's colour is read across the street.
+//!
+//! 1. Ground pixels (2 to 30 m ahead) are lifted onto the ground plane and binned by their
+//!    lateral position, 0.25 m bins, in a street frame turned by an angle about the vertical.
+//! 2. The angle (within 20 degrees of the view direction) is the one whose lateral bins explain
+//!    the most brightness variance: there, curbs and surfaces run along the bins.
+//! 3. Boundaries (curbs) are where the median brightness of the metre on one side differs from
+//!    the metre on the other by a third; medians so that painted lines do not count.
+//! 4. The road is the band between boundaries 5 to 25 m wide that is darkest and most even
+//!    along the street (asphalt is darker than paving; facades below the horizon are uneven);
+//!    none such and the ground stays walkable (a plaza, a pedestrian street).
+
+use glam::{Vec2, Vec3};
+use image::{GrayImage, Luma, RgbImage};
+
+use crate::scene::bev::to_sim;
+use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
+
+/// The street frame: lateral `u` and forward `v` (metres) from the ground frame's (x, z).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StreetFrame {
+    /// Turn of the street's axis from the view direction, radians (positive: toward +x).
+    pub angle: f32,
+}
+
+impl StreetFrame {
+    /// (u, v): across the street (right positive) and along it (forward positive).
+    pub fn uv(&self, xz: Vec2) -> Vec2 {
+        let (s, c) = self.angle.sin_cos();
+        // Forward is -z; the axis turned by `angle` toward +x is (s, -c).
+        let along = Vec2::new(s, -c);
+        let across = Vec2::new(c, s);
+        Vec2::new(xz.dot(across), xz.dot(along))
+    }
+
+    /// Back to the ground frame's (x, z).
+    pub fn xz(&self, uv: Vec2) -> Vec2 {
+        let (s, c) = self.angle.sin_cos();
+        Vec2::new(c, s) * uv.x + Vec2::new(s, -c) * uv.y
+    }
+}
+
+/// What the split found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoadSplit {
+    pub frame: StreetFrame,
+    /// Lateral extent of the road, metres (u0 < u1).
+    pub road: Option<(f32, f32)>,
+    /// Lateral positions of the boundaries found (curbs, edges).
+    pub boundaries: Vec<f32>,
+}
+
+const BIN: f32 = 0.25;
+const HALF_WIDTH: f32 = 20.0;
+const NEAR: f32 = 2.0;
+const FAR: f32 = 30.0;
+
+fn luminance(p: &image::Rgb<u8>) -> f32 {
+    (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) / 255.0
+}
+
+/// Ground samples: (x, z) on the ground and brightness, every `step` pixels.
+fn samples(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    step: u32,
+) -> Vec<(Vec2, f32)> {
+    let frame = GroundFrame::new(plane);
+    let (w, h) = img.dimensions();
+    let mut out = Vec::new();
+    for y in (0..h).step_by(step as usize) {
+        for x in (0..w).step_by(step as usize) {
+            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(|l| l.is_ground()) {
+                continue;
+            }
+            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
+                continue;
+            };
+            let xz = to_sim(&frame, p);
+            if -xz.y < NEAR || -xz.y > FAR || xz.x.abs() > HALF_WIDTH + 10.0 {
+                continue;
+            }
+            out.push((xz, luminance(img.get_pixel(x, y))));
+        }
+    }
+    out
+}
+
+/// Per lateral bin: mean brightness and count.
+fn profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32)> {
+    let n = (2.0 * HALF_WIDTH / BIN) as usize;
+    let mut bins = vec![(0.0f32, 0u32); n];
+    for &(xz, l) in samples {
+        let uv = frame.uv(xz);
+        let i = ((uv.x + HALF_WIDTH) / BIN).floor();
+        if i >= 0.0 && (i as usize) < n {
+            let b = &mut bins[i as usize];
+            b.0 += l;
+            b.1 += 1;
+        }
+    }
+    for b in &mut bins {
+        if b.1 > 0 {
+            b.0 /= b.1 as f32;
+        }
+    }
+    bins
+}
+
+/// Per lateral bin: median brightness, count, and interquartile range along the street.
+fn median_profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32, f32)> {
+    let n = (2.0 * HALF_WIDTH / BIN) as usize;
+    let mut values: Vec<Vec<f32>> = vec![Vec::new(); n];
+    for &(xz, l) in samples {
+        let i = ((frame.uv(xz).x + HALF_WIDTH) / BIN).floor();
+        if i >= 0.0 && (i as usize) < n {
+            values[i as usize].push(l);
+        }
+    }
+    values
+        .into_iter()
+        .map(|mut v| {
+            v.sort_by(f32::total_cmp);
+            let c = v.len();
+            if c == 0 {
+                return (0.0, 0, 0.0);
+            }
+            (v[c / 2], c as u32, v[c * 3 / 4] - v[c / 4])
+        })
+        .collect()
+}
+
+/// Brightness variance explained by the lateral bins.
+fn explained(bins: &[(f32, u32)]) -> f32 {
+    let total: u32 = bins.iter().map(|b| b.1).sum();
+    if total == 0 {
+        return 0.0;
+    }
+    let mean = bins.iter().map(|b| b.0 * b.1 as f32).sum::<f32>() / total as f32;
+    bins.iter()
+        .map(|b| b.1 as f32 * (b.0 - mean).powi(2))
+        .sum::<f32>()
+        / total as f32
+}
+
+fn median(mut v: Vec<f32>) -> Option<f32> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f32::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+/// Find the road across the street (see the module docs).
+pub fn split_road(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> RoadSplit {
+    let s = samples(img, labels, k, plane, 2);
+    let frame = (-20..=20)
+        .map(|d| StreetFrame {
+            angle: (d as f32).to_radians(),
+        })
+        .max_by(|a, b| explained(&profile(&s, *a)).total_cmp(&explained(&profile(&s, *b))))
+        .expect("a non-empty range");
+    // Medians along the street: a crosswalk or a marking covering part of a bin's length does
+    // not move it.
+    let bins = median_profile(&s, frame);
+    let min_count = 8;
+    let valid = |i: usize| bins[i].1 >= min_count;
+    // Boundaries: median of the metre left against the metre right.
+    let window = (1.0 / BIN) as usize;
+    let mut strength = vec![0.0f32; bins.len()];
+    for i in window..bins.len().saturating_sub(window) {
+        let left = median(
+            (i - window..i)
+                .filter(|&j| valid(j))
+                .map(|j| bins[j].0)
+                .collect(),
+        );
+        let right = median(
+            (i..i + window)
+                .filter(|&j| valid(j))
+                .map(|j| bins[j].0)
+                .collect(),
+        );
+        if let (Some(a), Some(b)) = (left, right) {
+            let r = (a - b).abs() / a.max(b).max(1e-3);
+            if r > 0.33 {
+                strength[i] = r;
+            }
+        }
+    }
+    // Local maxima within a metre.
+    let mut boundaries = Vec::new();
+    for i in 0..bins.len() {
+        if strength[i] > 0.0
+            && (i.saturating_sub(window)..(i + window).min(bins.len()))
+                .all(|j| strength[j] <= strength[i] && (strength[j] < strength[i] || j >= i))
+        {
+            boundaries.push(i);
+        }
+    }
+    // Bands between consecutive boundaries (and the ends of the data).
+    let first = (0..bins.len()).find(|&i| valid(i));
+    let last = (0..bins.len()).rev().find(|&i| valid(i));
+    let mut road = None;
+    if let (Some(first), Some(last)) = (first, last) {
+        let mut edges = vec![first];
+        edges.extend(
+            boundaries
+                .iter()
+                .copied()
+                .filter(|&b| b > first && b < last),
+        );
+        edges.push(last + 1);
+        let mut best: Option<(f32, usize, usize)> = None;
+        for pair in edges.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let width = (b - a) as f32 * BIN;
+            if !(5.0..=25.0).contains(&width) {
+                continue;
+            }
+            let Some(l) = median((a..b).filter(|&j| valid(j)).map(|j| bins[j].0).collect()) else {
+                continue;
+            };
+            // Asphalt is dark and even along the street; facades seen below the horizon (and
+            // projected onto the ground behind them) are uneven: windows and walls.
+            let spread =
+                median((a..b).filter(|&j| valid(j)).map(|j| bins[j].2).collect()).unwrap_or(1.0);
+            let l = l + spread;
+            // Bounded by a real boundary on at least one side (a plaza has none); a band out at
+            // the edge of the data is a facade's projection unless the camera stands on it.
+            let bounded = boundaries.contains(&a) || boundaries.contains(&b);
+            let centre = (HALF_WIDTH / BIN) as usize;
+            let at_edge = (a == first || b == last + 1) && !(a..b).contains(&centre);
+            if at_edge {
+                continue;
+            }
+            if bounded && best.is_none_or(|(bl, _, _)| l < bl) {
+                best = Some((l, a, b));
+            }
+        }
+        road = best.map(|(_, a, b)| (a as f32 * BIN - HALF_WIDTH, b as f32 * BIN - HALF_WIDTH));
+    }
+    RoadSplit {
+        frame,
+        road,
+        boundaries: boundaries
+            .iter()
+            .map(|&i| i as f32 * BIN - HALF_WIDTH)
+            .collect(),
+    }
+}
+
+/// Relabel walkable ground whose lateral position falls in the road band as drivable.
+pub fn apply(
+    split: &RoadSplit,
+    labels: &mut GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> usize {
+    let Some((u0, u1)) = split.road else {
+        return 0;
+    };
+    let frame = GroundFrame::new(plane);
+    let (w, h) = labels.dimensions();
+    let mut n = 0;
+    for y in 0..h {
+        for x in 0..w {
+            if labels.get_pixel(x, y)[0] != Label::Walkable.id() {
+                continue;
+            }
+            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
+                continue;
+            };
+            let u = split.frame.uv(to_sim(&frame, p)).x;
+            if u >= u0 && u < u1 {
+                labels.put_pixel(x, y, Luma([Label::Drivable.id()]));
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// The lateral extent (5th to 95th percentile) of the drivable pixels 2 to 30 m ahead, in the
+/// street frame: the road band of a label map.
+pub fn drivable_band(
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    street: StreetFrame,
+) -> Option<(f32, f32)> {
+    let frame = GroundFrame::new(plane);
+    let (w, h) = labels.dimensions();
+    let mut us = Vec::new();
+    for y in (0..h).step_by(2) {
+        for x in (0..w).step_by(2) {
+            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(|l| l.is_drivable()) {
+                continue;
+            }
+            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
+                continue;
+            };
+            let uv = street.uv(to_sim(&frame, p));
+            if (NEAR..FAR).contains(&uv.y) {
+                us.push(uv.x);
+            }
+        }
+    }
+    if us.len() < 50 {
+        return None;
+    }
+    us.sort_by(f32::total_cmp);
+    let (a, b) = (us[us.len() / 20], us[us.len() * 19 / 20]);
+    (b - a >= 3.0).then_some((a, b))
+}
+
+/// A camera-coordinate ground point from street-frame (u, v).
+pub fn street_to_camera(frame: &GroundFrame, street: StreetFrame, uv: Vec2) -> Vec3 {
+    crate::scene::bev::from_sim(frame, street.xz(uv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn street_frame_round_trips_and_turns_the_right_way() {
+        let f = StreetFrame {
+            angle: 10f32.to_radians(),
+        };
+        let xz = Vec2::new(1.5, -7.0);
+        assert!((f.xz(f.uv(xz)) - xz).length() < 1e-5);
+        // Straight ahead along the turned axis is v > 0, u = 0.
+        let ahead = f.xz(Vec2::new(0.0, 10.0));
+        assert!(ahead.x > 0.0 && ahead.y < 0.0);
+        assert!(f.uv(ahead).x.abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_dark_band_between_light_paving_is_the_road() {
+        // A synthetic level camera 1.6 m up over a street whose road (dark) spans u in [-6, 2].
+        let (w, h) = (480, 320);
+        let k = Intrinsics::centred(w, h, 300.0);
+        let plane = GroundPlane::from_pose(1.6, 0.15, 0.0);
+        let frame = GroundFrame::new(&plane);
+        let street = StreetFrame {
+            angle: 6f32.to_radians(),
+        };
+        let mut labels = GrayImage::new(w, h);
+        let img = RgbImage::from_fn(w, h, |x, y| {
+            let Some(p) = plane.intersect(&k, Vec2::new(x as f32, y as f32)) else {
+                return image::Rgb([150, 180, 220]);
+            };
+            labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
+            let uv = street.uv(to_sim(&frame, p));
+            // A painted line inside the road must not split it.
+            if (uv.x + 2.0).abs() < 0.08 {
+                return image::Rgb([200, 200, 200]);
+            }
+            if (-6.0..2.0).contains(&uv.x) {
+                image::Rgb([40, 40, 45])
+            } else {
+                image::Rgb([150, 145, 140])
+            }
+        });
+        let split = split_road(&img, &labels, &k, &plane);
+        assert!(
+            (split.frame.angle.to_degrees() - 6.0).abs() <= 1.5,
+            "{split:?}"
+        );
+        let (u0, u1) = split.road.expect("a road");
+        assert!(
+            (u0 + 6.0).abs() < 0.6 && (u1 - 2.0).abs() < 0.6,
+            "{split:?}"
+        );
+        // Uniform paving: no road.
+        let plaza = RgbImage::from_pixel(w, h, image::Rgb([150, 145, 140]));
+        assert_eq!(split_road(&plaza, &labels, &k, &plane).road, None);
+    }
+}

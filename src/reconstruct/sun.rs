@@ -1,0 +1,211 @@
+//! The sun from where and when the photo was taken: EXIF GPS position, capture time and compass
+//! heading (or a Mapillary description carrying them) through a solar position algorithm (the
+//! `sun` crate, a port of suncalc), turned into the view's frame.
+
+use serde::Deserialize;
+
+/// Where, when and which way the photo was taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Capture {
+    pub latitude: f64,
+    pub longitude: f64,
+    /// Unix time, milliseconds (UTC).
+    pub unix_ms: i64,
+    /// Compass heading of the view, degrees clockwise from true north.
+    pub heading_deg: f64,
+}
+
+/// The sun seen from the camera: azimuth clockwise from the view direction, elevation above the
+/// horizon, degrees.
+pub fn sun_in_view(c: &Capture) -> (f32, f32) {
+    let p = sun::pos(c.unix_ms, c.latitude, c.longitude);
+    let compass = p.azimuth.to_degrees().rem_euclid(360.0);
+    let relative = (compass - c.heading_deg).rem_euclid(360.0);
+    (relative as f32, p.altitude.to_degrees() as f32)
+}
+
+/// Days since 1970-01-01 of a civil date (proleptic Gregorian).
+pub fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m as i64 + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d as i64 - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// Unix milliseconds of a date and time, `offset_s` ahead of UTC.
+pub fn unix_ms(date: (i64, u32, u32), time: (u32, u32, f64), offset_s: i64) -> i64 {
+    let secs = days_from_civil(date.0, date.1, date.2) * 86_400
+        + time.0 as i64 * 3600
+        + time.1 as i64 * 60
+        - offset_s;
+    secs * 1000 + (time.2 * 1000.0).round() as i64
+}
+
+/// "YYYY:MM:DD" (EXIF's date form; any of `:-_` as separators).
+fn parse_date(s: &str) -> Option<(i64, u32, u32)> {
+    let mut it = s.trim().split([':', '-', '_']);
+    Some((
+        it.next()?.parse().ok()?,
+        it.next()?.parse().ok()?,
+        it.next()?.parse().ok()?,
+    ))
+}
+
+fn rationals(f: &exif::Field) -> Option<Vec<f64>> {
+    match &f.value {
+        exif::Value::Rational(v) => Some(v.iter().map(|r| r.to_f64()).collect()),
+        _ => None,
+    }
+}
+
+fn ascii(f: &exif::Field) -> Option<String> {
+    match &f.value {
+        exif::Value::Ascii(v) => v.first().map(|s| String::from_utf8_lossy(s).into_owned()),
+        _ => None,
+    }
+}
+
+/// A Mapillary upload's JSON image description (position, capture time, heading, time zone).
+#[derive(Deserialize)]
+struct Mapillary {
+    #[serde(rename = "MAPCompassHeading")]
+    heading: Option<MapillaryHeading>,
+    #[serde(rename = "MAPCaptureTime")]
+    capture_time: Option<String>,
+    #[serde(rename = "MAPLocalTimeZone")]
+    time_zone: Option<String>,
+    #[serde(rename = "MAPLatitude")]
+    latitude: Option<String>,
+    #[serde(rename = "MAPLongitude")]
+    longitude: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct MapillaryHeading {
+    #[serde(rename = "TrueHeading")]
+    true_heading: f64,
+}
+
+/// The capture from EXIF: GPS position (GPSLatitude/Longitude), time (GPSDateStamp +
+/// GPSTimeStamp in UTC, else DateTimeOriginal with OffsetTimeOriginal), heading
+/// (GPSImgDirection); missing parts from a Mapillary JSON ImageDescription. `None` unless all
+/// four are known.
+pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
+    use exif::{In, Tag};
+    let field = |t: Tag| e.get_field(t, In::PRIMARY);
+    let dms = |t: Tag, r: Tag, neg: &str| -> Option<f64> {
+        let v = rationals(field(t)?)?;
+        let deg = v.first()? + v.get(1).unwrap_or(&0.0) / 60.0 + v.get(2).unwrap_or(&0.0) / 3600.0;
+        let sign = field(r).and_then(ascii).is_some_and(|s| s.trim() == neg);
+        Some(if sign { -deg } else { deg })
+    };
+    let mapillary: Option<Mapillary> = field(Tag::ImageDescription)
+        .and_then(ascii)
+        .and_then(|s| serde_json::from_str(&s).ok());
+    let latitude = dms(Tag::GPSLatitude, Tag::GPSLatitudeRef, "S")
+        .or_else(|| mapillary.as_ref()?.latitude.as_ref()?.parse().ok())?;
+    let longitude = dms(Tag::GPSLongitude, Tag::GPSLongitudeRef, "W")
+        .or_else(|| mapillary.as_ref()?.longitude.as_ref()?.parse().ok())?;
+    let gps_time = || -> Option<i64> {
+        let date = parse_date(&ascii(field(Tag::GPSDateStamp)?)?)?;
+        let t = rationals(field(Tag::GPSTimeStamp)?)?;
+        Some(unix_ms(
+            date,
+            (*t.first()? as u32, *t.get(1)? as u32, *t.get(2)?),
+            0,
+        ))
+    };
+    let exif_time = || -> Option<i64> {
+        let s = ascii(field(Tag::DateTimeOriginal)?)?;
+        let (d, t) = s.trim().split_once(' ')?;
+        let mut hms = t.split(':').map(|x| x.parse::<f64>().ok());
+        let time = (hms.next()?? as u32, hms.next()?? as u32, hms.next()??);
+        // "+02:00"; without it the time is taken as UTC (said nowhere: a guess).
+        let offset = field(Tag::OffsetTimeOriginal)
+            .and_then(ascii)
+            .and_then(|o| {
+                let sign = if o.starts_with('-') { -1 } else { 1 };
+                let (h, m) = o.trim_start_matches(['+', '-']).split_once(':')?;
+                Some(sign * (h.parse::<i64>().ok()? * 3600 + m.parse::<i64>().ok()? * 60))
+            })
+            .unwrap_or(0);
+        Some(unix_ms(parse_date(d)?, time, offset))
+    };
+    let mapillary_time = || -> Option<i64> {
+        let m = mapillary.as_ref()?;
+        // "2014_05_26_12_56_11_489", local time; "... offset 7200 ..." seconds ahead of UTC.
+        let parts: Vec<&str> = m.capture_time.as_ref()?.split('_').collect();
+        let n = |i: usize| parts.get(i).and_then(|s| s.parse::<u32>().ok());
+        let offset = m
+            .time_zone
+            .as_ref()
+            .and_then(|z| z.split("offset ").nth(1))
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.parse::<i64>().ok())
+            .unwrap_or(0);
+        Some(unix_ms(
+            (n(0)? as i64, n(1)?, n(2)?),
+            (
+                n(3)?,
+                n(4)?,
+                n(5)? as f64 + n(6).unwrap_or(0) as f64 / 1000.0,
+            ),
+            offset,
+        ))
+    };
+    let unix_ms = gps_time().or_else(exif_time).or_else(mapillary_time)?;
+    let heading_deg = field(Tag::GPSImgDirection)
+        .and_then(rationals)
+        .and_then(|v| v.first().copied())
+        .or_else(|| Some(mapillary.as_ref()?.heading.as_ref()?.true_heading))?;
+    Some(Capture {
+        latitude,
+        longitude,
+        unix_ms,
+        heading_deg,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_days_by_hand() {
+        assert_eq!(days_from_civil(1970, 1, 1), 0);
+        assert_eq!(days_from_civil(2000, 3, 1), 11_017);
+        assert_eq!(
+            unix_ms((2014, 5, 26), (12, 56, 11.489), 7200),
+            1_401_101_771_489
+        );
+    }
+
+    #[test]
+    fn the_noon_sun_is_south_and_high_in_summer() {
+        // Berlin, 21 June 2020, 11:08 UTC (solar noon): south, 60.9 degrees up.
+        let c = Capture {
+            latitude: 52.52,
+            longitude: 13.40,
+            unix_ms: unix_ms((2020, 6, 21), (11, 8, 0.0), 0),
+            heading_deg: 180.0,
+        };
+        let (az, el) = sun_in_view(&c);
+        assert!(az.min(360.0 - az) < 3.0, "straight ahead: {az}");
+        assert!((el - 60.9).abs() < 0.5, "{el}");
+        // Facing east at 05:00 UTC (07:00 local) the summer sun is a little north of east, low:
+        // just left of ahead.
+        let morning = Capture {
+            unix_ms: unix_ms((2020, 6, 21), (5, 0, 0.0), 0),
+            heading_deg: 90.0,
+            ..c
+        };
+        let (az, el) = sun_in_view(&morning);
+        assert!(
+            (320.0..360.0).contains(&az) && (10.0..30.0).contains(&el),
+            "{az} {el}"
+        );
+    }
+}
