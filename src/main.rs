@@ -138,10 +138,28 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// The learned models (models/models.toml): which are present and valid, and fetching them.
+    Models {
+        #[command(subcommand)]
+        action: ModelsAction,
+    },
     /// Write the built-in pedestrian and car models as GLB files.
     Assets {
         #[arg(short, long, default_value = "assets")]
         out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum ModelsAction {
+    /// Every model of the manifest: where it is, whether its checksum matches and it loads.
+    List,
+    /// Download a model (by its manifest name) and check it before it takes its name.
+    Fetch {
+        name: String,
+        /// Folder to put it in (default: ~/.cache/streetlife/models, searched by every command).
+        #[arg(long)]
+        dir: Option<PathBuf>,
     },
 }
 
@@ -345,6 +363,61 @@ impl AgentArgs {
     }
 }
 
+fn models(action: ModelsAction) -> anyhow::Result<()> {
+    use streetlife::infer::manifest::{self, Manifest, Status};
+    let m = Manifest::builtin();
+    match action {
+        ModelsAction::List => {
+            println!("| name | task | file | status |\n|---|---|---|---|");
+            for e in &m.models {
+                let status = match manifest::status(e) {
+                    Status::Missing if !e.url.is_empty() => {
+                        format!("missing: streetlife models fetch {}", e.name)
+                    }
+                    Status::Missing => format!("missing: made by {}", e.source),
+                    Status::Present {
+                        path,
+                        checksum,
+                        loads,
+                    } => {
+                        let sum = match checksum {
+                            Some(true) => "checksum ok",
+                            Some(false) => "checksum differs from the pinned one",
+                            None => "checksum not pinned",
+                        };
+                        match loads {
+                            Ok(()) => format!("valid: {} ({sum})", path.display()),
+                            Err(why) => format!("INVALID: {} ({sum}): {why}", path.display()),
+                        }
+                    }
+                };
+                let task = format!("{:?}", e.task).to_lowercase();
+                let task = if e.supported {
+                    task
+                } else {
+                    format!("{task} (no backend yet)")
+                };
+                println!("| {} | {task} | {} | {status} |", e.name, e.file);
+            }
+            println!(
+                "\nsearched: {}",
+                manifest::model_dirs()
+                    .iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        ModelsAction::Fetch { name, dir } => {
+            let e = m.get(&name)?;
+            let dir = dir.unwrap_or_else(manifest::cache_dir);
+            let path = manifest::fetch(e, &dir)?;
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
 fn parse_size(s: &str) -> anyhow::Result<UVec2> {
     let (w, h) = s
         .split_once(['x', 'X'])
@@ -468,6 +541,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             sim,
             recon,
         } => simulate(input, seconds, rate, trace, force, &sim, &recon)?,
+        Command::Models { action } => models(action)?,
         Command::Eval { scenes, seed, dump } => {
             use streetlife::reconstruct::eval;
             if scenes == 0 {

@@ -133,3 +133,68 @@ fn bad_agent_models_get_clear_errors() {
     assert!(!ok && msg.contains("--size"), "{msg}");
     assert!(!d.join("rec").exists());
 }
+
+#[test]
+fn models_are_listed_and_bad_fetches_explain_themselves() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let (ok, msg) = streetlife(&["models", "list"], d);
+    assert!(ok, "{msg}");
+    for name in [
+        "ssd-mobilenet-v2-coco",
+        "segformer-b0-cityscapes",
+        "segformer-b0-ade20k",
+        "depth-anything-v2-metric-outdoor-small",
+        "lama",
+    ] {
+        assert!(msg.contains(name), "{name} missing from:\n{msg}");
+    }
+    // The shared test models hold the detector: it is found and loads.
+    assert!(
+        msg.contains("| ssd-mobilenet-v2-coco | detection | ssd_mobilenet_v2_coco.onnx | valid"),
+        "{msg}"
+    );
+    let (ok, msg) = streetlife(&["models", "fetch", "nonesuch"], d);
+    assert!(
+        !ok && msg.contains("nonesuch") && msg.contains("lama"),
+        "{msg}"
+    );
+    let (ok, msg) = streetlife(
+        &["models", "fetch", "ssd-mobilenet-v2-coco", "--dir", "m"],
+        d,
+    );
+    assert!(
+        !ok && msg.contains("made locally") && msg.contains("convert_detector.sh"),
+        "{msg}"
+    );
+    assert!(!d.join("m/ssd_mobilenet_v2_coco.onnx").exists());
+}
+
+#[test]
+fn a_depth_map_of_the_wrong_size_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/kitti_0000000050.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(100, 50)
+        .save(d.join("depth.png"))
+        .unwrap();
+    let (ok, msg) = streetlife(
+        &[
+            "reconstruct",
+            photo.to_str().unwrap(),
+            "-o",
+            "s",
+            "--focal-px",
+            "707",
+            "--depth-map",
+            "depth.png",
+        ],
+        d,
+    );
+    assert!(
+        !ok && msg.contains("100x50") && msg.contains("1242x375"),
+        "{msg}"
+    );
+    assert!(!d.join("s").exists(), "nothing written");
+}

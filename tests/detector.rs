@@ -5,10 +5,16 @@ use std::path::PathBuf;
 
 use streetlife::infer::detector::{Class, Detector, MODEL_FILE};
 
+/// The detector the models folders hold: CI converts one (scripts/convert_detector.sh) into
+/// the cache folder, searched before the shared test models.
 fn model() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/models")
-        .join(MODEL_FILE)
+    let found = streetlife::infer::detector::find_model().unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/models")
+            .join(MODEL_FILE)
+    });
+    eprintln!("detector model: {}", found.display());
+    found
 }
 
 fn photo(name: &str) -> image::RgbImage {

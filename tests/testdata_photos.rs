@@ -95,3 +95,51 @@ fn each_test_photo_reconstructs_and_records() {
         assert!(differs.count() > 20, "{}: no agent pixels", photo.display());
     }
 }
+
+/// KITTI's LiDAR depth as the metric depth map: the plane fit gives the rig's camera height
+/// (1.65 m) and a horizon close to the one the vanishing points give.
+#[test]
+fn the_ground_fit_to_kitti_lidar_depth_gives_the_rig_height() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
+    for frame in ["0000000050", "0000000100"] {
+        let opts = ReconstructOptions {
+            focal: FocalOptions {
+                focal_px: Some(707.0493),
+                ..Default::default()
+            },
+            depth_map: Some(root.join(format!("depth/kitti_{frame}_depth.png"))),
+            detector: streetlife::reconstruct::ModelChoice::Off,
+            ..Default::default()
+        };
+        let scene = reconstruct(&root.join(format!("photos/kitti_{frame}.png")), &opts).unwrap();
+        let h = scene.meta.ground_plane.camera_height();
+        let note = &scene.meta.provenance.estimators["ground_plane"];
+        assert!((h - 1.65).abs() < 0.12, "{frame}: {h:.2} m ({note})");
+        assert!(note.contains("fit to metric depth"), "{note}");
+        // The plane's pitch: KITTI's camera is nearly level (within 3 degrees).
+        let up = scene.meta.ground_plane.up();
+        assert!((-up.z).asin().to_degrees().abs() < 3.0, "{up}");
+    }
+}
+
+/// The Berlin photo's EXIF and Mapillary description give position, time and heading: the sun
+/// comes from the solar position (26 May 2014, 10:56 UTC: about 57 degrees up, south-south-east,
+/// so behind and to the right of a camera heading 60 degrees).
+#[test]
+fn the_berlin_sun_comes_from_its_exif() {
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
+    let opts = ReconstructOptions {
+        max_side: 640,
+        detector: streetlife::reconstruct::ModelChoice::Off,
+        ..Default::default()
+    };
+    let scene = reconstruct(&photo, &opts).unwrap();
+    let note = &scene.meta.provenance.estimators["sun"];
+    assert!(note.starts_with("solar position"), "{note}");
+    let frame = scene.frame();
+    let d = frame.dir_to_world(scene.meta.sun.direction).normalize();
+    let (az, el) = (d.x.atan2(-d.z).to_degrees(), d.y.asin().to_degrees());
+    assert!((el - 57.0).abs() < 3.0, "elevation {el} ({note})");
+    assert!((90.0..150.0).contains(&az), "azimuth {az} ({note})");
+}

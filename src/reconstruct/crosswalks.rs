@@ -40,7 +40,7 @@ pub fn periodicity(profile: &[f32], lags: std::ops::RangeInclusive<usize>) -> f3
     lags.filter(|&l| l < n / 2 + 1)
         .map(|l| {
             let r: f32 = (0..n - l).map(|i| d[i] * d[i + l]).sum();
-            r / r0 * n as f32 / (n - l) as f32
+            r / r0
         })
         .fold(0.0, f32::max)
 }
@@ -184,9 +184,9 @@ mod tests {
             .map(|i| if (i / 5) % 2 == 0 { 0.7 } else { 0.1 })
             .collect();
         assert!(periodicity(&stripes, 6..=18) > 0.8);
-        let asphalt: Vec<f32> = (0..60)
-            .map(|i| 0.1 + 0.01 * ((i * 7919) % 13) as f32)
-            .collect();
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let asphalt: Vec<f32> = (0..60).map(|_| rng.random_range(0.08..0.12)).collect();
         assert!(periodicity(&asphalt, 6..=18) < 0.4);
         // One bright line is not a crosswalk.
         let mut line = vec![0.1f32; 60];

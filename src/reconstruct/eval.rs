@@ -206,10 +206,41 @@ mod tests {
     #[test]
     fn the_demo_horizon_is_found_within_a_few_pixels() {
         for p in scenes(3, 5) {
-            let r = evaluate(&p).unwrap();
+            let r = evaluate(&p, None).unwrap();
             assert!(r.horizon_px < 4.0 && r.normal_deg < 0.5, "{r:?}");
             assert!(r.horizon_source.starts_with("vanishing points"), "{r:?}");
         }
+    }
+
+    #[test]
+    fn the_demo_road_crosswalk_and_lanes_are_found_without_a_model() {
+        let p = DemoParams::default();
+        let truth = render(&p);
+        let focal = Focal {
+            f_px: truth.meta.intrinsics.fx,
+            source: "the demo's".into(),
+        };
+        let opts = ReconstructOptions {
+            detector: super::super::ModelChoice::Off,
+            ..Default::default()
+        };
+        let (est, _) =
+            reconstruct_image_diagnosed(truth.clean_plate.clone(), focal, &opts, "demo").unwrap();
+        let drivable = |s: &Scene| mask(&s.labels, |l| l.is_drivable());
+        let road_iou = iou(&drivable(&truth), &drivable(&est));
+        assert!(road_iou > 0.7, "road IoU {road_iou}");
+        // The zebra crossing (13 to 17 m ahead, across the road) is found there.
+        assert_eq!(est.meta.crosswalks.len(), 1, "{:?}", est.meta.crosswalks);
+        let frame = est.frame();
+        let centre = est.meta.crosswalks[0]
+            .polygon
+            .iter()
+            .map(|&q| crate::scene::bev::to_sim(&frame, q))
+            .sum::<glam::Vec2>()
+            / 4.0;
+        assert!((-centre.y - 15.0).abs() < 1.5, "crosswalk centre {centre}");
+        // Lanes in both directions along the road.
+        assert!(est.meta.lanes.len() >= 2, "{} lanes", est.meta.lanes.len());
     }
 
     #[test]

@@ -50,7 +50,10 @@ pub fn least_squares(points: &[glam::Vec3]) -> Option<GroundPlane> {
         ata += glam::DMat3::from_cols(p * p.x, p * p.y, p * p.z);
         atb += p;
     }
-    if ata.determinant().abs() < 1e-12 {
+    // Degenerate (fewer than three points, or all on one line): a tiny determinant for
+    // the matrix's scale.
+    let scale = (ata.x_axis.x + ata.y_axis.y + ata.z_axis.z) / 3.0;
+    if points.len() < 3 || ata.determinant().abs() < 1e-9 * scale.powi(3) {
         return None;
     }
     let n = (ata.inverse() * atb).as_vec3();
