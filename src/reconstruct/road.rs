@@ -175,8 +175,7 @@ pub fn split_road(
     let valid = |i: usize| bins[i].1 >= min_count;
     // Boundaries: median of the metre left against the metre right.
     let window = (1.0 / BIN) as usize;
-    let mut strength = vec![0.0f32; bins.len()];
-    for i in window..bins.len().saturating_sub(window) {
+    let side_medians = |i: usize| {
         let left = median(
             (i - window..i)
                 .filter(|&j| valid(j))
@@ -189,10 +188,19 @@ pub fn split_road(
                 .map(|j| bins[j].0)
                 .collect(),
         );
-        if let (Some(a), Some(b)) = (left, right) {
+        (left, right)
+    };
+    let mut strength = vec![0.0f32; bins.len()];
+    for (i, st) in strength
+        .iter_mut()
+        .enumerate()
+        .take(bins.len().saturating_sub(window))
+        .skip(window)
+    {
+        if let (Some(a), Some(b)) = side_medians(i) {
             let r = (a - b).abs() / a.max(b).max(1e-3);
             if r > 0.33 {
-                strength[i] = r;
+                *st = r;
             }
         }
     }
