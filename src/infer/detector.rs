@@ -121,7 +121,7 @@ impl Detector {
             vec![1i64, ih as i64, iw as i64, 3],
             input.into_raw().into_boxed_slice(),
         ))?;
-        let outputs = self.runner.run_u8(vec![(INPUT, tensor)])?;
+        let outputs = self.runner.run(vec![(INPUT, tensor)])?;
         let (_, n) = outputs[OUTPUTS[0]].try_extract_tensor::<f32>()?;
         let (_, boxes) = outputs[OUTPUTS[1]].try_extract_tensor::<f32>()?;
         let (_, scores) = outputs[OUTPUTS[2]].try_extract_tensor::<f32>()?;

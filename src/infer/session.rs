@@ -87,24 +87,12 @@ impl Runner {
         Ok(())
     }
 
-    /// Run the model on named f32 tensors, timing it.
-    pub fn run(&mut self, inputs: Vec<(&str, Tensor<f32>)>) -> anyhow::Result<SessionOutputs<'_>> {
-        let start = Instant::now();
-        let what = self.what.clone();
-        let path = self.path.display().to_string();
-        let out = self
-            .session
-            .run(inputs)
-            .with_context(|| format!("{what} {path}: inference failed"))?;
-        self.last_seconds = start.elapsed().as_secs_f64();
-        Ok(out)
-    }
-
-    /// Run on u8 tensors (detectors that take raw pixels).
-    pub fn run_u8(
-        &mut self,
-        inputs: Vec<(&str, Tensor<u8>)>,
-    ) -> anyhow::Result<SessionOutputs<'_>> {
+    /// Run the model on named tensors (f32 for most models, u8 for detectors that take raw
+    /// pixels), timing it.
+    pub fn run<T>(&mut self, inputs: Vec<(&str, Tensor<T>)>) -> anyhow::Result<SessionOutputs<'_>>
+    where
+        T: ort::value::PrimitiveTensorElementType + std::fmt::Debug + 'static,
+    {
         let start = Instant::now();
         let what = self.what.clone();
         let path = self.path.display().to_string();
