@@ -167,4 +167,13 @@ fn removal_changes_only_the_detected_boxes() {
     }
     assert!(changed_inside > hole.iter().filter(|&&h| h).count() / 2);
     assert!(removed.meta.provenance.estimators["clean_plate"].contains("removed"));
+    // Each removed object is recorded where it stood: on the ground plane, of a plausible
+    // height (people and cars, 0.5 to 4 m).
+    assert!(kept.meta.removed.is_empty());
+    assert!(!removed.meta.removed.is_empty());
+    for r in &removed.meta.removed {
+        let above = removed.meta.ground_plane.height_of(r.foot);
+        assert!(above.abs() < 1e-3, "{r:?} is {above} m off the ground");
+        assert!((0.3..4.0).contains(&r.height), "{r:?}");
+    }
 }

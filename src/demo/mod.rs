@@ -236,6 +236,7 @@ pub fn render(p: &DemoParams) -> Scene {
         lanes,
         crosswalks,
         od_pool,
+        removed: Vec::new(),
         files: SceneFiles::default(),
         provenance: Provenance {
             source: format!("built-in demo street {p:?}"),

@@ -417,6 +417,11 @@ pub fn reconstruct_image_diagnosed(
             })
             .collect(),
         od_pool: Vec::new(),
+        removed: if opts.remove_objects {
+            removed_objects(&detections, &k, &plane)
+        } else {
+            Vec::new()
+        },
         files: SceneFiles::default(),
         provenance: Provenance {
             source: source.into(),
@@ -481,6 +486,25 @@ pub fn reconstruct_image_diagnosed(
             stages,
         },
     ))
+}
+
+/// The detected objects cut out of the plate, at their ground contacts.
+fn removed_objects(
+    detections: &[crate::infer::detector::Detection],
+    k: &Intrinsics,
+    plane: &crate::scene::GroundPlane,
+) -> Vec<crate::scene::RemovedObject> {
+    detections
+        .iter()
+        .filter_map(|d| {
+            let foot = plane.intersect(k, d.foot())?;
+            Some(crate::scene::RemovedObject {
+                class: format!("{:?}", d.class).to_lowercase(),
+                foot,
+                height: (d.max.y - d.min.y) * foot.z / k.fy,
+            })
+        })
+        .collect()
 }
 
 /// The camera is never higher above the ground than this in a street view, metres.

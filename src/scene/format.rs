@@ -57,6 +57,17 @@ pub struct Crosswalk {
     pub polygon: Vec<Vec3>,
 }
 
+/// A person or vehicle cut out of the clean plate, where it stood.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RemovedObject {
+    /// What it was ("person", "car", ...).
+    pub class: String,
+    /// Its ground contact (the middle of its box's bottom edge) on the plane, camera coordinates.
+    pub foot: Vec3,
+    /// Its height in the photo, metres at the foot's depth.
+    pub height: f32,
+}
+
 /// The names of the scene's image files, relative to the scene folder.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SceneFiles {
@@ -106,6 +117,10 @@ pub struct SceneMeta {
     /// Origins and destinations of pedestrians: points on the walkable ground, camera coordinates.
     #[serde(default)]
     pub od_pool: Vec<Vec3>,
+    /// People and vehicles removed from the clean plate and where they stood (their contacts
+    /// told the camera height).
+    #[serde(default)]
+    pub removed: Vec<RemovedObject>,
     #[serde(default)]
     pub files: SceneFiles,
     #[serde(default)]

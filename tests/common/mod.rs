@@ -58,6 +58,7 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
         lanes: vec![],
         crosswalks: vec![],
         od_pool: vec![],
+        removed: vec![],
         files: SceneFiles::default(),
         provenance: Provenance::default(),
     };
