@@ -23,8 +23,13 @@ const HINT: &str = "expected a metric depth export (pixel_values -> predicted_de
 
 impl DepthEstimator {
     pub fn load(path: &Path, entry: &ModelEntry) -> anyhow::Result<Self> {
-        let runner = Runner::load(path, "depth model", HINT)?;
-        runner.require(&[&entry.input.name], &[&entry.output.name], HINT)?;
+        let runner = Runner::open(
+            path,
+            "depth model",
+            &[&entry.input.name],
+            &[&entry.output.name],
+            HINT,
+        )?;
         Ok(Self {
             runner,
             entry: entry.clone(),

@@ -90,8 +90,7 @@ impl Detector {
                 path.display()
             );
         }
-        let runner = Runner::load(path, "detector model", HINT)?;
-        runner.require(&[INPUT], &OUTPUTS, HINT)?;
+        let runner = Runner::open(path, "detector model", &[INPUT], &OUTPUTS, HINT)?;
         Ok(Self {
             runner,
             path: path.to_path_buf(),

@@ -28,11 +28,12 @@ const FEATHER: f32 = 3.0;
 
 impl LamaInpainter {
     pub fn load(path: &Path, entry: &ModelEntry) -> anyhow::Result<Self> {
-        let runner = Runner::load(path, "inpainting model", HINT)?;
         let Some(mask_name) = entry.input.mask.clone() else {
             bail!("{}: the manifest names no mask input", entry.name);
         };
-        runner.require(
+        let runner = Runner::open(
+            path,
+            "inpainting model",
             &[&entry.input.name, &mask_name],
             &[&entry.output.name],
             HINT,
@@ -184,36 +185,27 @@ fn inside_distance(mask: &GrayImage) -> Vec<u8> {
         .pixels()
         .map(|p: &Luma<u8>| if p[0] > 127 { 255 } else { 0 })
         .collect();
+    // Two raster passes (forward, then backward), each looking at the neighbours already
+    // visited.
     for pass in 0..2 {
-        let ys: Vec<usize> = if pass == 0 {
-            (0..h).collect()
-        } else {
-            (0..h).rev().collect()
-        };
-        for &y in &ys {
-            let xs: Vec<usize> = if pass == 0 {
-                (0..w).collect()
-            } else {
-                (0..w).rev().collect()
-            };
-            for &x in &xs {
-                let i = y * w + x;
-                if d[i] == 0 {
-                    continue;
-                }
-                let mut best = d[i];
-                for (dx, dy) in [(-1i32, 0i32), (0, -1), (-1, -1), (1, -1)] {
-                    let (dx, dy) = if pass == 0 { (dx, dy) } else { (-dx, -dy) };
-                    let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                    let n = if nx < 0 || ny < 0 || nx >= w as i32 || ny >= h as i32 {
-                        0
-                    } else {
-                        d[ny as usize * w + nx as usize]
-                    };
-                    best = best.min(n.saturating_add(1));
-                }
-                d[i] = best;
+        for step in 0..w * h {
+            let i = if pass == 0 { step } else { w * h - 1 - step };
+            if d[i] == 0 {
+                continue;
             }
+            let (x, y) = (i % w, i / w);
+            let mut best = d[i];
+            for (dx, dy) in [(-1i32, 0i32), (0, -1), (-1, -1), (1, -1)] {
+                let (dx, dy) = if pass == 0 { (dx, dy) } else { (-dx, -dy) };
+                let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                let n = if nx < 0 || ny < 0 || nx >= w as i32 || ny >= h as i32 {
+                    0
+                } else {
+                    d[ny as usize * w + nx as usize]
+                };
+                best = best.min(n.saturating_add(1));
+            }
+            d[i] = best;
         }
     }
     d

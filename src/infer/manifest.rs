@@ -244,10 +244,16 @@ pub fn status(entry: &ModelEntry) -> Status {
 
 /// Load a model and check its contract's input and output names.
 pub fn check_loads(entry: &ModelEntry, path: &Path) -> anyhow::Result<()> {
-    let runner = super::session::Runner::load(path, &format!("{} model", entry.name), "")?;
     let mut inputs = vec![entry.input.name.as_str()];
     inputs.extend(entry.input.mask.as_deref());
-    runner.require(&inputs, &[entry.output.name.as_str()], "")
+    super::session::Runner::open(
+        path,
+        &format!("{} model", entry.name),
+        &inputs,
+        &[entry.output.name.as_str()],
+        "",
+    )
+    .map(|_| ())
 }
 
 /// Download a model into `dir` with curl, check it, and move it into place (only a complete,

@@ -162,8 +162,13 @@ const HINT: &str = "expected a SegFormer-style export (pixel_values -> logits), 
 impl Segmenter {
     /// Load a segmentation model described by a manifest entry.
     pub fn load(path: &Path, entry: &ModelEntry) -> anyhow::Result<Self> {
-        let runner = Runner::load(path, "segmentation model", HINT)?;
-        runner.require(&[&entry.input.name], &[&entry.output.name], HINT)?;
+        let runner = Runner::open(
+            path,
+            "segmentation model",
+            &[&entry.input.name],
+            &[&entry.output.name],
+            HINT,
+        )?;
         let Some(labels) = entry.labels else {
             bail!("{}: the manifest names no label set", entry.name);
         };

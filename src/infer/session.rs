@@ -49,6 +49,19 @@ impl Runner {
         })
     }
 
+    /// [`Runner::load`], then [`Runner::require`]: a model that keeps its task's contract.
+    pub fn open(
+        path: &Path,
+        what: &str,
+        inputs: &[&str],
+        outputs: &[&str],
+        hint: &str,
+    ) -> anyhow::Result<Self> {
+        let runner = Self::load(path, what, hint)?;
+        runner.require(inputs, outputs, hint)?;
+        Ok(runner)
+    }
+
     pub fn input_names(&self) -> Vec<&str> {
         self.session.inputs().iter().map(|o| o.name()).collect()
     }

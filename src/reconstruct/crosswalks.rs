@@ -10,8 +10,7 @@
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
 
-use super::road::{RoadSplit, street_to_camera};
-use crate::scene::bev::to_sim;
+use super::road::{RoadSplit, ground_points, luminance, street_to_camera};
 use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
 
 const SLICE: f32 = 0.5;
@@ -56,33 +55,21 @@ pub fn find_crosswalks(
     let Some((u0, u1)) = split.road else {
         return Vec::new();
     };
-    let frame = GroundFrame::new(plane);
     let slices = (FAR / SLICE) as usize;
     let across = ((u1 - u0) / LATERAL_BIN).ceil() as usize;
     let mut sum = vec![0.0f32; slices * across];
     let mut count = vec![0u32; slices * across];
-    let (w, h) = img.dimensions();
-    for y in 0..h {
-        for x in 0..w {
-            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(|l| l.is_drivable()) {
-                continue;
-            }
-            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                continue;
-            };
-            let uv = split.frame.uv(to_sim(&frame, p));
-            if uv.y < 0.0 || uv.y >= FAR || uv.x < u0 || uv.x >= u1 {
-                continue;
-            }
-            let (s, a) = (
-                (uv.y / SLICE) as usize,
-                ((uv.x - u0) / LATERAL_BIN) as usize,
-            );
-            let px = img.get_pixel(x, y);
-            sum[s * across + a] +=
-                (0.299 * px[0] as f32 + 0.587 * px[1] as f32 + 0.114 * px[2] as f32) / 255.0;
-            count[s * across + a] += 1;
+    for (x, y, xz) in ground_points(labels, k, plane, 1, Label::is_drivable) {
+        let uv = split.frame.uv(xz);
+        if uv.y < 0.0 || uv.y >= FAR || uv.x < u0 || uv.x >= u1 {
+            continue;
         }
+        let (s, a) = (
+            (uv.y / SLICE) as usize,
+            ((uv.x - u0) / LATERAL_BIN) as usize,
+        );
+        sum[s * across + a] += luminance(img.get_pixel(x, y));
+        count[s * across + a] += 1;
     }
     let lags = (0.6 / LATERAL_BIN) as usize..=(1.8 / LATERAL_BIN) as usize;
     let zebra_slice: Vec<bool> = (0..slices)
@@ -153,24 +140,18 @@ pub fn apply(
     if zebras.is_empty() {
         return;
     }
-    let frame = GroundFrame::new(plane);
-    let (w, h) = labels.dimensions();
-    for y in 0..h {
-        for x in 0..w {
-            if labels.get_pixel(x, y)[0] != Label::Drivable.id() {
-                continue;
-            }
-            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                continue;
-            };
-            let uv = split.frame.uv(to_sim(&frame, p));
-            if zebras
+    let on_zebra: Vec<(u32, u32)> = ground_points(labels, k, plane, 1, |l| l == Label::Drivable)
+        .into_iter()
+        .filter(|&(_, _, xz)| {
+            let uv = split.frame.uv(xz);
+            zebras
                 .iter()
                 .any(|z| uv.x >= z.u.0 && uv.x < z.u.1 && uv.y >= z.v.0 && uv.y < z.v.1)
-            {
-                labels.put_pixel(x, y, Luma([Label::Crosswalk.id()]));
-            }
-        }
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    for (x, y) in on_zebra {
+        labels.put_pixel(x, y, Luma([Label::Crosswalk.id()]));
     }
 }
 

@@ -345,12 +345,14 @@ pub fn reconstruct_image_diagnosed(
             ),
         };
     }
-    let split = match (&segmentation, split.road) {
-        (Some(_), _) => road::RoadSplit {
+    // With a label map the road band is where its drivable pixels are.
+    let split = if segmentation.is_some() {
+        road::RoadSplit {
             road: road::drivable_band(&labels, &k, &plane, split.frame),
             ..split
-        },
-        _ => split,
+        }
+    } else {
+        split
     };
     let zebras = crosswalks::find_crosswalks(&img, &labels, &k, &plane, &split);
     crosswalks::apply(&zebras, &mut labels, &k, &plane, &split);
@@ -383,7 +385,12 @@ pub fn reconstruct_image_diagnosed(
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
     let found = shadows::photo_shadows(&img, &labels, &shadows::ShadowParams::default());
     lap("photo shadows");
-    let (mut sun, sun_estimate) = estimate_sun(&plane, opts, &found);
+    let (mut sun, sun_estimate) = sun::estimate(
+        &plane,
+        (opts.sun_azimuth_deg, opts.sun_elevation_deg),
+        opts.capture.as_ref(),
+        &found,
+    );
     let shadow_estimate = match found.ratio {
         Some(k) if (0.05..0.95).contains(&k) && sun.kind == LightKind::Directional => {
             let cos = sun.direction.dot(plane.up()).max(0.05);
@@ -747,70 +754,6 @@ fn fill_unknown_depth(
         }
     }
 }
-
-/// The sun: options, else the EXIF capture through a solar position algorithm, else a default;
-/// an overcast photo (no ground shadows at all) gets a diffuse light from above.
-fn estimate_sun(
-    plane: &crate::scene::GroundPlane,
-    opts: &ReconstructOptions,
-    found: &shadows::PhotoShadows,
-) -> (Sun, String) {
-    let (az, el, mut note, confidence) = match (
-        opts.sun_azimuth_deg,
-        opts.sun_elevation_deg,
-        &opts.capture,
-    ) {
-        (Some(a), Some(e), _) => (
-            a,
-            e,
-            "options --sun-azimuth/--sun-elevation".to_string(),
-            1.0,
-        ),
-        (a, e, Some(c)) => {
-            let (sa, se) = sun::sun_in_view(c);
-            (
-                a.unwrap_or(sa),
-                e.unwrap_or(se),
-                format!(
-                    "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): azimuth {sa:.0}, elevation {se:.0} deg",
-                    c.latitude,
-                    c.longitude,
-                    c.unix_ms / 1000,
-                    c.heading_deg
-                ),
-                0.8,
-            )
-        }
-        (a, e, None) => (
-            a.unwrap_or(DEFAULT_SUN.0),
-            e.unwrap_or(DEFAULT_SUN.1),
-            "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading)"
-                .to_string(),
-            0.0,
-        ),
-    };
-    if el <= 0.0 {
-        note.push_str("; the sun is below the horizon: diffuse light");
-    }
-    let mut sun = sun_from_angles(plane, az, el.max(1.0));
-    sun.confidence = confidence;
-    let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0;
-    if overcast || el <= 0.0 {
-        // Light from the whole sky: from above, soft, and no cast shadow of its own.
-        sun.kind = LightKind::Diffuse;
-        sun.direction = plane.up();
-        sun.intensity = 0.35;
-        sun.ambient = 0.65;
-        sun.shadow_ratio = 0.65;
-        if overcast {
-            note.push_str("; no ground shadows in the photo: overcast, diffuse light from above");
-        }
-    }
-    (sun, note)
-}
-
-/// The sun when nothing tells it: azimuth and elevation, degrees.
-const DEFAULT_SUN: (f32, f32) = (135.0, 45.0);
 
 /// Run the detector `opts` asks for on the working image: its detections and a note for the
 /// provenance. `Auto` goes on without one (saying why); an explicit model that fails is an error.

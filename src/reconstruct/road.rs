@@ -56,8 +56,34 @@ const HALF_WIDTH: f32 = 20.0;
 const NEAR: f32 = 2.0;
 const FAR: f32 = 30.0;
 
-fn luminance(p: &image::Rgb<u8>) -> f32 {
+/// Brightness (Rec. 601 luma) in 0..1.
+pub fn luminance(p: &image::Rgb<u8>) -> f32 {
     (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) / 255.0
+}
+
+/// Every `step`-th pixel (in both directions) whose label passes `keep` and that lies on the
+/// ground plane, with its ground point (x, z) in the ground frame.
+pub fn ground_points(
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    step: u32,
+    keep: impl Fn(Label) -> bool,
+) -> Vec<(u32, u32, Vec2)> {
+    let frame = GroundFrame::new(plane);
+    let (w, h) = labels.dimensions();
+    let mut out = Vec::new();
+    for y in (0..h).step_by(step as usize) {
+        for x in (0..w).step_by(step as usize) {
+            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(&keep) {
+                continue;
+            }
+            if let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) {
+                out.push((x, y, to_sim(&frame, p)));
+            }
+        }
+    }
+    out
 }
 
 /// Ground samples: (x, z) on the ground and brightness, every `step` pixels.
@@ -68,25 +94,11 @@ fn samples(
     plane: &GroundPlane,
     step: u32,
 ) -> Vec<(Vec2, f32)> {
-    let frame = GroundFrame::new(plane);
-    let (w, h) = img.dimensions();
-    let mut out = Vec::new();
-    for y in (0..h).step_by(step as usize) {
-        for x in (0..w).step_by(step as usize) {
-            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(|l| l.is_ground()) {
-                continue;
-            }
-            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                continue;
-            };
-            let xz = to_sim(&frame, p);
-            if -xz.y < NEAR || -xz.y > FAR || xz.x.abs() > HALF_WIDTH + 10.0 {
-                continue;
-            }
-            out.push((xz, luminance(img.get_pixel(x, y))));
-        }
-    }
-    out
+    ground_points(labels, k, plane, step, Label::is_ground)
+        .into_iter()
+        .filter(|(_, _, xz)| (NEAR..=FAR).contains(&-xz.y) && xz.x.abs() <= HALF_WIDTH + 10.0)
+        .map(|(x, y, xz)| (xz, luminance(img.get_pixel(x, y))))
+        .collect()
 }
 
 /// Per lateral bin: mean brightness and count.
@@ -163,11 +175,15 @@ pub fn split_road(
 ) -> RoadSplit {
     let s = samples(img, labels, k, plane, 2);
     let frame = (-20..=20)
-        .map(|d| StreetFrame {
-            angle: (d as f32).to_radians(),
+        .map(|d| {
+            let f = StreetFrame {
+                angle: (d as f32).to_radians(),
+            };
+            (f, explained(&profile(&s, f)))
         })
-        .max_by(|a, b| explained(&profile(&s, *a)).total_cmp(&explained(&profile(&s, *b))))
-        .expect("a non-empty range");
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("a non-empty range")
+        .0;
     // Medians along the street: a crosswalk or a marking covering part of a bin's length does
     // not move it.
     let bins = median_profile(&s, frame);
@@ -276,25 +292,15 @@ pub fn apply(
     let Some((u0, u1)) = split.road else {
         return 0;
     };
-    let frame = GroundFrame::new(plane);
-    let (w, h) = labels.dimensions();
-    let mut n = 0;
-    for y in 0..h {
-        for x in 0..w {
-            if labels.get_pixel(x, y)[0] != Label::Walkable.id() {
-                continue;
-            }
-            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                continue;
-            };
-            let u = split.frame.uv(to_sim(&frame, p)).x;
-            if u >= u0 && u < u1 {
-                labels.put_pixel(x, y, Luma([Label::Drivable.id()]));
-                n += 1;
-            }
-        }
+    let on_road: Vec<(u32, u32)> = ground_points(labels, k, plane, 1, |l| l == Label::Walkable)
+        .into_iter()
+        .filter(|&(_, _, xz)| (u0..u1).contains(&split.frame.uv(xz).x))
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    for &(x, y) in &on_road {
+        labels.put_pixel(x, y, Luma([Label::Drivable.id()]));
     }
-    n
+    on_road.len()
 }
 
 /// The lateral extent (5th to 95th percentile) of the drivable pixels 2 to 30 m ahead, in the
@@ -305,23 +311,12 @@ pub fn drivable_band(
     plane: &GroundPlane,
     street: StreetFrame,
 ) -> Option<(f32, f32)> {
-    let frame = GroundFrame::new(plane);
-    let (w, h) = labels.dimensions();
-    let mut us = Vec::new();
-    for y in (0..h).step_by(2) {
-        for x in (0..w).step_by(2) {
-            if !Label::from_id(labels.get_pixel(x, y)[0]).is_some_and(|l| l.is_drivable()) {
-                continue;
-            }
-            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                continue;
-            };
-            let uv = street.uv(to_sim(&frame, p));
-            if (NEAR..FAR).contains(&uv.y) {
-                us.push(uv.x);
-            }
-        }
-    }
+    let mut us: Vec<f32> = ground_points(labels, k, plane, 2, Label::is_drivable)
+        .into_iter()
+        .map(|(_, _, xz)| street.uv(xz))
+        .filter(|uv| (NEAR..FAR).contains(&uv.y))
+        .map(|uv| uv.x)
+        .collect();
     if us.len() < 50 {
         return None;
     }

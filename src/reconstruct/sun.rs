@@ -1,8 +1,11 @@
 //! The sun from where and when the photo was taken: EXIF GPS position, capture time and compass
 //! heading (or a Mapillary description carrying them) through a solar position algorithm (the
-//! `sun` crate, a port of suncalc), turned into the view's frame.
+//! `sun` crate, a port of suncalc), turned into the view's frame; and the scene's light from
+//! that, the options or a default ([`estimate`]).
 
 use serde::Deserialize;
+
+use crate::scene::{LightKind, Sun};
 
 /// Where, when and which way the photo was taken.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -168,6 +171,67 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
         heading_deg,
     })
 }
+
+/// The photo's light: options, else the EXIF capture through a solar position algorithm, else a default;
+/// an overcast photo (no ground shadows at all) gets a diffuse light from above.
+pub fn estimate(
+    plane: &crate::scene::GroundPlane,
+    (azimuth, elevation): (Option<f32>, Option<f32>),
+    capture: Option<&Capture>,
+    found: &super::shadows::PhotoShadows,
+) -> (Sun, String) {
+    let (az, el, mut note, confidence) = match (azimuth, elevation, capture) {
+        (Some(a), Some(e), _) => (
+            a,
+            e,
+            "options --sun-azimuth/--sun-elevation".to_string(),
+            1.0,
+        ),
+        (a, e, Some(c)) => {
+            let (sa, se) = sun_in_view(c);
+            (
+                a.unwrap_or(sa),
+                e.unwrap_or(se),
+                format!(
+                    "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): azimuth {sa:.0}, elevation {se:.0} deg",
+                    c.latitude,
+                    c.longitude,
+                    c.unix_ms / 1000,
+                    c.heading_deg
+                ),
+                0.8,
+            )
+        }
+        (a, e, None) => (
+            a.unwrap_or(DEFAULT_SUN.0),
+            e.unwrap_or(DEFAULT_SUN.1),
+            "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading)"
+                .to_string(),
+            0.0,
+        ),
+    };
+    if el <= 0.0 {
+        note.push_str("; the sun is below the horizon: diffuse light");
+    }
+    let mut sun = super::sun_from_angles(plane, az, el.max(1.0));
+    sun.confidence = confidence;
+    let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0;
+    if overcast || el <= 0.0 {
+        // Light from the whole sky: from above, soft, and no cast shadow of its own.
+        sun.kind = LightKind::Diffuse;
+        sun.direction = plane.up();
+        sun.intensity = 0.35;
+        sun.ambient = 0.65;
+        sun.shadow_ratio = 0.65;
+        if overcast {
+            note.push_str("; no ground shadows in the photo: overcast, diffuse light from above");
+        }
+    }
+    (sun, note)
+}
+
+/// The sun when nothing tells it: azimuth and elevation, degrees.
+const DEFAULT_SUN: (f32, f32) = (135.0, 45.0);
 
 #[cfg(test)]
 mod tests {
