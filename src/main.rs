@@ -42,7 +42,7 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Also write overlays to check by eye (horizon and vanishing lines, labels, shadows,
-        /// depth, BEV map) into SCENE_DIR/debug.
+        /// depth, lanes and crosswalks, the shadow occluder, BEV map) into SCENE_DIR/debug.
         #[arg(long)]
         debug: bool,
         /// Which side of the road traffic keeps to (the lanes written into the scene).

@@ -179,3 +179,76 @@ fn agent_pixels_shadow_and_occlusion() {
         changed_box(&shown, &far_wall.clean_plate).expect("visible before a wall 14 m away");
     assert!((fy1 as f32 - feet.y).abs() <= 2.5 && (fy0 as f32 - head.y).abs() <= 3.0);
 }
+
+/// The mean linear brightness of the pixels that differ from the plate, and their count.
+fn changed_brightness(img: &RgbaImage, plate: &image::RgbImage) -> (f32, usize) {
+    let (mut sum, mut n) = (0.0, 0);
+    for (x, y, p) in img.enumerate_pixels() {
+        if changed(img, plate, x, y) {
+            sum += (0..3).map(|c| linear(p[c])).sum::<f32>();
+            n += 1;
+        }
+    }
+    (sum / n.max(1) as f32, n)
+}
+
+#[test]
+fn photo_shadows_fall_on_agents_through_the_occluder() {
+    let _lock = render_lock();
+    // The sun behind the camera's left shoulder, so the agent's side we see faces it.
+    let mut lit = flat_scene(320, 240, 150);
+    let k = lit.meta.intrinsics;
+    let frame = lit.frame();
+    let to_sun = Vec3::new(-0.5, 40f32.to_radians().tan(), 0.866).normalize();
+    lit.meta.sun.direction = frame.rotation.transpose() * to_sun;
+    // The photo's ground is shadowed over 6 x 8 m around the agent (a building's shadow).
+    let mut shaded = lit.clone();
+    for y in 0..240 {
+        for x in 0..320 {
+            let g = streetlife::scene::geometry::pixel_to_ground(
+                &k,
+                &lit.meta.ground_plane,
+                &frame,
+                Vec2::new(x as f32, y as f32),
+            );
+            if let Some(g) = g
+                && (g - AT).abs().cmplt(Vec2::new(3.0, 4.0)).all()
+            {
+                shaded.shadow.put_pixel(x, y, image::Luma([255]));
+                shaded.clean_plate.put_pixel(x, y, Rgb([95, 95, 95]));
+            }
+        }
+    }
+    let occ = streetlife::scene::occluder::Occluder::from_scene(&shaded, &Default::default());
+    assert!(occ.area() > 40.0, "occluder of {} m2", occ.area());
+
+    let (bright, n_lit) = changed_brightness(&render_one(lit.clone(), false), &lit.clean_plate);
+    let in_shadow = render_one(shaded.clone(), false);
+    let (dark, n_dark) = changed_brightness(&in_shadow, &shaded.clean_plate);
+    assert!(
+        n_lit > 100 && n_dark > 100,
+        "agent pixels {n_lit} / {n_dark}"
+    );
+    // Lit by the sun and the sky vs by the sky alone: the photo's k, roughly (the agent's
+    // sides face the sun at other angles than the ground).
+    assert!(
+        dark < 0.75 * bright,
+        "agent in the photo's shadow {dark}, in the sun {bright}"
+    );
+
+    // With agent shadows on, the occluder's own shadow on the ground is the photo's: nothing
+    // but the agent changes (no doubled shadow), apart from a thin seam along the border.
+    let shadows_on = render_one(shaded.clone(), true);
+    let (x0, y0, x1, y1) = changed_box(&in_shadow, &shaded.clean_plate).unwrap();
+    let stray = shadows_on
+        .enumerate_pixels()
+        .filter(|&(x, y, _)| {
+            let near_agent = x + 3 >= x0 && x <= x1 + 3 && y + 3 >= y0 && y <= y1 + 3;
+            !near_agent && changed(&shadows_on, &shaded.clean_plate, x, y)
+        })
+        .count();
+    assert!(
+        stray < 320 * 240 / 100,
+        "{stray} ground pixels darkened twice"
+    );
+}

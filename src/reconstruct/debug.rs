@@ -6,8 +6,13 @@
 //! - `labels.png`: the label map over the photo.
 //! - `shadows.png`: the photo's ground shadows (blue).
 //! - `depth.png`: metric depth, near bright, far dark, none black.
+//! - `lanes.png`: the lanes (yellow, an arrowhead every 5 m in the driving direction) and
+//!   crosswalks (white outlines) drawn on the photo.
+//! - `occluder.png`: the photo's ground shadows (blue) and the shadow occluder sheet above them
+//!   (orange outlines, at its height), with `occluder.obj`, its mesh in the ground frame.
 //! - `bev.png`: the BEV grid (walkable magenta, drivable purple, crosswalk white, obstacle
-//!   yellow), lanes (yellow) and the origins/destinations of pedestrians (cyan).
+//!   yellow), lanes (yellow), the occluder seen from above (orange) and the
+//!   origins/destinations of pedestrians (cyan).
 
 use std::path::Path;
 
@@ -20,6 +25,7 @@ use super::vanishing::UpSource;
 use crate::scene::bev::{
     BevConfig, BevGrid, CROSSWALK, DRIVABLE, OBSTACLE, VISIBLE, WALKABLE, to_sim,
 };
+use crate::scene::occluder::{Occluder, OccluderParams};
 use crate::scene::{Label, Scene};
 
 /// Write the overlays into `dir` (created if needed).
@@ -34,7 +40,13 @@ pub fn write_overlays(scene: &Scene, diag: &Diagnostics, dir: &Path) -> anyhow::
     save("labels.png", &labels(scene))?;
     save("shadows.png", &shadows(scene))?;
     save("depth.png", &depth(scene))?;
-    save("bev.png", &bev(scene))?;
+    let occluder = Occluder::from_scene(scene, &OccluderParams::default());
+    save("lanes.png", &lanes(scene))?;
+    save("occluder.png", &occluder_overlay(scene, &occluder))?;
+    let obj = dir.join("occluder.obj");
+    std::fs::write(&obj, occluder.to_obj())
+        .with_context(|| format!("cannot write {}", obj.display()))?;
+    save("bev.png", &bev(scene, &occluder))?;
     Ok(())
 }
 
@@ -146,7 +158,79 @@ fn depth(scene: &Scene) -> RgbImage {
     })
 }
 
-fn bev(scene: &Scene) -> RgbImage {
+/// A 3D polyline (camera coordinates) drawn on the photo, in 0.25 m steps so that pieces
+/// behind the camera drop out.
+fn polyline_3d(img: &mut RgbImage, scene: &Scene, points: &[glam::Vec3], colour: [u8; 3]) {
+    let k = scene.meta.intrinsics;
+    let thick = (img.width().max(img.height()) / 400).max(2) as i32;
+    for w in points.windows(2) {
+        let n = ((w[1] - w[0]).length() / 0.25).ceil().max(1.0) as usize;
+        for i in 0..n {
+            let a = w[0].lerp(w[1], i as f32 / n as f32);
+            let b = w[0].lerp(w[1], (i + 1) as f32 / n as f32);
+            if a.z > 0.3
+                && b.z > 0.3
+                && let (Some(pa), Some(pb)) = (k.project(a), k.project(b))
+            {
+                line(img, pa, pb, colour, thick);
+            }
+        }
+    }
+}
+
+fn lanes(scene: &Scene) -> RgbImage {
+    let mut img = dimmed(scene, 0.6);
+    let up = scene.meta.ground_plane.up();
+    for lane in &scene.meta.lanes {
+        polyline_3d(&mut img, scene, &lane.points, [255, 220, 0]);
+        // Arrowheads every 5 m along the lane, pointing the way it is driven.
+        let mut walked = 0.0;
+        for w in lane.points.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = a.distance(b);
+            let mut t = (5.0 - walked % 5.0) % 5.0;
+            while t < len {
+                let tip = a.lerp(b, t / len);
+                let back = (a - b).normalize() * 0.8;
+                let side = up.cross(back).normalize() * 0.5;
+                polyline_3d(
+                    &mut img,
+                    scene,
+                    &[tip + back + side, tip, tip + back - side],
+                    [255, 220, 0],
+                );
+                t += 5.0;
+            }
+            walked += len;
+        }
+    }
+    for c in &scene.meta.crosswalks {
+        let mut ring = c.polygon.clone();
+        ring.extend(c.polygon.first().copied());
+        polyline_3d(&mut img, scene, &ring, [255, 255, 255]);
+    }
+    img
+}
+
+fn occluder_overlay(scene: &Scene, occluder: &Occluder) -> RgbImage {
+    let mut img = shadows(scene);
+    let frame = scene.frame();
+    let h = occluder.height;
+    for r in &occluder.rects {
+        let corners = [
+            glam::Vec3::new(r.min.x, h, r.min.y),
+            glam::Vec3::new(r.max.x, h, r.min.y),
+            glam::Vec3::new(r.max.x, h, r.max.y),
+            glam::Vec3::new(r.min.x, h, r.max.y),
+            glam::Vec3::new(r.min.x, h, r.min.y),
+        ]
+        .map(|p| frame.to_camera(p));
+        polyline_3d(&mut img, scene, &corners, [255, 140, 0]);
+    }
+    img
+}
+
+fn bev(scene: &Scene, occluder: &Occluder) -> RgbImage {
     let g = BevGrid::from_scene(scene, BevConfig::default());
     let mut img = RgbImage::from_fn(g.size.x, g.size.y, |x, y| {
         let c = g.cells[(y * g.size.x + x) as usize];
@@ -170,6 +254,13 @@ fn bev(scene: &Scene) -> RgbImage {
         for w in lane.points.windows(2) {
             let (a, b) = (px(to_sim(&frame, w[0])), px(to_sim(&frame, w[1])));
             line(&mut img, a, b, [255, 220, 0], 2);
+        }
+    }
+    for r in &occluder.rects {
+        let (a, b) = (px(r.min), px(r.max));
+        let (c, e) = (Vec2::new(b.x, a.y), Vec2::new(a.x, b.y));
+        for (p, q) in [(a, c), (c, b), (b, e), (e, a)] {
+            line(&mut img, p, q, [255, 140, 0], 1);
         }
     }
     for &p in &scene.meta.od_pool {

@@ -1,9 +1,10 @@
 //! Rendering: the photo camera, the backdrop with the photo's depth and shadow catching, the
-//! photo's light, and the agents' models.
+//! photo's light, the shadow occluder, and the agents' models.
 
 pub mod agents;
 pub mod backdrop;
 pub mod lighting;
+pub mod occluder;
 pub mod plugin;
 pub mod projection;
 

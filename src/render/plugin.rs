@@ -4,13 +4,14 @@
 //! 1. Build: register the WGSL and the agents' glTF files in the embedded asset source.
 //! 2. `Startup`: spawn the photo camera (projection from the intrinsics, pose from the ground
 //!    plane, no tonemapping so the photo's pixels come through unchanged), the backdrop, the sun
-//!    and the ambient light; load the agent models ([`agents::load_models`]).
+//!    and the ambient light, the shadow occluder ([`occluder`], also a resource); load the agent
+//!    models ([`agents::load_models`]).
 //! 3. `Update`, in [`CompositeSystems::Attach`]: give new agents their models.
 //! 4. `PostUpdate` before transform propagation, in [`CompositeSystems::Sync`]: agents' transforms
 //!    and clip rates from their motion; the backdrop's mapping from the camera's output size.
 //!
-//! The render passes are Bevy's: shadow maps, then the main opaque pass where the backdrop
-//! writes the photo's depth and agents are depth-tested against it.
+//! The render passes are Bevy's: shadow maps (agents and the occluder), then the main opaque
+//! pass where the backdrop writes the photo's depth and agents are depth-tested against it.
 
 use std::sync::Arc;
 
@@ -25,8 +26,10 @@ use bevy::transform::TransformSystems;
 use super::agents::{self, AgentAssets};
 use super::backdrop::{self, BackdropMaterial};
 use super::lighting;
+use super::occluder;
 use super::projection::PhotoProjection;
 use crate::scene::Scene;
+use crate::scene::occluder::{Occluder, OccluderParams};
 
 /// The scene being animated.
 #[derive(Resource, Clone)]
@@ -85,6 +88,7 @@ fn setup(
     mut images: ResMut<Assets<Image>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<BackdropMaterial>>,
+    mut standard: ResMut<Assets<StandardMaterial>>,
 ) {
     let s = &scene.0;
     let frame = s.frame();
@@ -115,7 +119,13 @@ fn setup(
         meshes.add(backdrop::fullscreen_triangle()),
         material,
     ));
-    commands.spawn(lighting::sun_bundle(&s.meta.sun, &frame));
+    commands.spawn((
+        lighting::sun_bundle(&s.meta.sun, &frame),
+        occluder::sun_layers(),
+    ));
+    let sheet = Occluder::from_scene(s, &OccluderParams::default());
+    occluder::spawn(&mut commands, &sheet, &mut meshes, &mut standard);
+    commands.insert_resource(occluder::ShadowOccluder(sheet));
     commands.insert_resource(lighting::ambient(&s.meta.sun));
     if s.meta.sun.kind != crate::scene::LightKind::Directional {
         // No sharp shadows under an overcast sky.

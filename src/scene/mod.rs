@@ -2,7 +2,9 @@
 //!
 //! A scene folder holds `scene.json` ([`SceneMeta`]) beside four images named in its `files`
 //! field: the clean plate, the label map, the metric depth map and the photo-shadow mask.
-//! [`io`] loads (validating everything) and saves (atomically) such folders.
+//! [`io`] loads (validating everything) and saves (atomically) such folders. What follows from
+//! these (the [`bev`] grid, the shadow [`occluder`]) is derived when a scene is used, never stored,
+//! so a corrected scene.json or mask cannot leave it stale.
 
 pub mod bev;
 pub mod format;
@@ -10,6 +12,7 @@ pub mod geometry;
 pub mod io;
 pub mod labels;
 pub mod lanes;
+pub mod occluder;
 
 use image::{GrayImage, ImageBuffer, Luma, RgbImage};
 
