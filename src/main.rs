@@ -45,6 +45,11 @@ enum Command {
         /// depth, lanes and crosswalks, the shadow occluder, BEV map) into SCENE_DIR/debug.
         #[arg(long)]
         debug: bool,
+        /// PHOTO is a 360-degree equirectangular panorama (2:1): write a panorama folder (its
+        /// four side faces as scene folders with one shared ground and sun, the up and down
+        /// faces, the 360 clean plate).
+        #[arg(long)]
+        panorama: bool,
         /// Which side of the road traffic keeps to (the lanes written into the scene).
         #[arg(long, value_enum, default_value_t = TrafficSide::Right)]
         traffic_side: TrafficSide,
@@ -253,6 +258,7 @@ impl ReconstructArgs {
             capture: None,
             traffic_side: side,
             max_side: self.max_side,
+            ground_plane: None,
         }
     }
 }
@@ -439,8 +445,43 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             force,
             debug,
+            panorama,
             traffic_side,
             opts,
+        } if panorama => {
+            use reconstruct::panorama;
+            let pano = panorama::reconstruct_panorama(&photo, &opts.options(traffic_side))?;
+            panorama::save(&pano, &out, Overwrite::from_force(force))?;
+            if debug {
+                for (scene, face) in pano.scenes.iter().zip(panorama::FACES) {
+                    let dir = out.join(face.name).join("debug");
+                    reconstruct::debug::write_overlays(scene, &Default::default(), &dir)?;
+                }
+                println!("wrote overlays to {}/*/debug", out.display());
+            }
+            println!(
+                "wrote the panorama {} ({}x{}, faces {} px: {}; camera {:.2} m above the ground)",
+                out.display(),
+                pano.meta.width,
+                pano.meta.height,
+                pano.meta.face_size,
+                pano.meta
+                    .faces
+                    .iter()
+                    .filter_map(|f| f.scene.clone())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                pano.meta.ground_plane.camera_height()
+            );
+        }
+        Command::Reconstruct {
+            photo,
+            out,
+            force,
+            debug,
+            traffic_side,
+            opts,
+            ..
         } => {
             let (scene, diagnostics) =
                 reconstruct::reconstruct_diagnosed(&photo, &opts.options(traffic_side))?;

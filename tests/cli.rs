@@ -198,3 +198,62 @@ fn a_depth_map_of_the_wrong_size_is_refused() {
     );
     assert!(!d.join("s").exists(), "nothing written");
 }
+
+#[test]
+fn panoramas_reconstruct_into_faces_and_bad_ones_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    image::RgbImage::new(300, 200)
+        .save(d.join("wide.png"))
+        .unwrap();
+    let (ok, msg) = streetlife(&["reconstruct", "wide.png", "--panorama", "-o", "p1"], d);
+    assert!(
+        !ok && msg.contains("300x200") && msg.contains("2:1"),
+        "{msg}"
+    );
+    assert!(!d.join("p1").exists());
+
+    let pano = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/panoramas/dresden_square_1k_tonemapped.jpg");
+    let pano = pano.to_str().unwrap();
+    let (ok, msg) = streetlife(
+        &[
+            "reconstruct",
+            pano,
+            "--panorama",
+            "--no-detector",
+            "-o",
+            "p2",
+        ],
+        d,
+    );
+    assert!(ok, "{msg}");
+    for face in ["front", "right", "back", "left"] {
+        assert!(
+            d.join("p2").join(face).join("scene.json").is_file(),
+            "{face}"
+        );
+    }
+    for face in ["up", "down"] {
+        assert!(d.join(format!("p2/faces/{face}.png")).is_file(), "{face}");
+    }
+    let plate = image::open(d.join("p2/clean_plate_360.png")).unwrap();
+    assert_eq!((plate.width(), plate.height()), (1024, 512));
+    // A panorama folder can be recorded: its front face.
+    let (ok, msg) = streetlife(
+        &[
+            "record",
+            "p2",
+            "-o",
+            "rec",
+            "--seconds",
+            "0.2",
+            "--fps",
+            "10",
+            "--no-mp4",
+        ],
+        d,
+    );
+    assert!(ok && msg.contains("front"), "{msg}");
+    assert!(d.join("rec/frame_000001.png").is_file());
+}

@@ -143,3 +143,53 @@ fn the_berlin_sun_comes_from_its_exif() {
     assert!((el - 57.0).abs() < 3.0, "elevation {el} ({note})");
     assert!((90.0..150.0).contains(&az), "azimuth {az} ({note})");
 }
+
+/// The Dresden panorama: four side faces share one ground and one sun, and their label maps
+/// meet at the faces' common edges.
+#[test]
+fn the_test_panorama_reconstructs_with_shared_ground_and_sun() {
+    use streetlife::reconstruct::panorama::{FACES, reconstruct_panorama};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/panoramas/dresden_square_1k_tonemapped.jpg");
+    let opts = ReconstructOptions {
+        detector: streetlife::reconstruct::ModelChoice::Off,
+        ..Default::default()
+    };
+    let pano = reconstruct_panorama(&path, &opts).unwrap();
+    assert_eq!(pano.scenes.len(), 4);
+    assert_eq!(pano.meta.face_size, 256);
+    let up = pano.meta.ground_plane.normal();
+    let sun = pano.meta.sun.direction;
+    for (scene, face) in pano.scenes.iter().zip(FACES) {
+        let r = face.rotation();
+        let n = r * scene.meta.ground_plane.normal();
+        assert!(n.abs_diff_eq(up, 1e-5), "{}: plane {n} vs {up}", face.name);
+        let s = r * scene.meta.sun.direction;
+        assert!(s.abs_diff_eq(sun, 1e-4), "{}: sun {s} vs {sun}", face.name);
+        assert_eq!(scene.meta.sun.kind, pano.meta.sun.kind);
+        // A cobbled square: the bottom rows are ground, the top rows are not.
+        let ground = |y: u32| {
+            (0..scene.width())
+                .filter(|&x| scene.label_at(x, y).is_ground())
+                .count()
+        };
+        assert!(ground(250) > 200, "{}: bottom row", face.name);
+        assert_eq!(ground(20), 0, "{}: top row", face.name);
+    }
+    // Neighbouring faces agree along their shared edge (the right column of one is the left
+    // column of the next): the ground reaches the same row within two pixels.
+    let first_ground_row = |s: &streetlife::scene::Scene, x: u32| {
+        (0..s.height())
+            .find(|&y| s.label_at(x, y).is_ground())
+            .unwrap()
+    };
+    for i in 0..4 {
+        let (a, b) = (&pano.scenes[i], &pano.scenes[(i + 1) % 4]);
+        let (ra, rb) = (first_ground_row(a, 255), first_ground_row(b, 0));
+        assert!(
+            ra.abs_diff(rb) <= 2,
+            "faces {i} and {}: {ra} vs {rb}",
+            (i + 1) % 4
+        );
+    }
+}

@@ -18,6 +18,20 @@ pub fn resolve(
             tracing::info!("no input: rendering the built-in demo street");
             Ok(demo::render(&DemoParams::default()))
         }
+        Some(p) if p.join("panorama.json").is_file() => {
+            let face = reconstruct::panorama::default_face(p).with_context(|| {
+                format!(
+                    "{}/panorama.json cannot be read or names no face scene: re-create it with `streetlife reconstruct --panorama`",
+                    p.display()
+                )
+            })?;
+            tracing::info!(
+                "{} is a panorama: showing its {} face (give a face folder for another)",
+                p.display(),
+                face.display()
+            );
+            Ok(io::load(&face)?)
+        }
         Some(p) if p.is_dir() => Ok(io::load(p)?),
         Some(p) if p.exists() => {
             tracing::info!("reconstructing {}", p.display());

@@ -18,7 +18,9 @@
 //!    time and heading, else a default; overcast photos get a diffuse light.
 //! 9. Lanes from the drivable region, the origin/destination pool from the BEV grid's border.
 //!
-//! Every estimate's source goes into the scene's provenance.
+//! Every estimate's source goes into the scene's provenance. 360-degree panoramas go through
+//! [`panorama`]: six cube faces, the side faces reconstructed as above with one shared plane
+//! and sun.
 
 pub mod camera;
 pub mod crosswalks;
@@ -26,6 +28,7 @@ pub mod debug;
 pub mod eval;
 pub mod height;
 pub mod inpaint;
+pub mod panorama;
 pub mod photo;
 pub mod plane;
 pub mod regions;
@@ -98,6 +101,9 @@ pub struct ReconstructOptions {
     pub traffic_side: crate::scene::lanes::TrafficSide,
     /// Longer side of the working resolution.
     pub max_side: u32,
+    /// A ground plane already known (a panorama's face gets the one shared by all faces):
+    /// no vanishing points, camera height or plane fit are estimated.
+    pub ground_plane: Option<crate::scene::GroundPlane>,
 }
 
 impl Default for ReconstructOptions {
@@ -117,6 +123,7 @@ impl Default for ReconstructOptions {
             capture: None,
             traffic_side: crate::scene::lanes::TrafficSide::Right,
             max_side: 2048,
+            ground_plane: None,
         }
     }
 }
@@ -203,24 +210,29 @@ pub fn reconstruct_image_diagnosed(
     let horizon = (horizon0 + 0.5) * s - 0.5;
     // Horizon: given, else from vanishing points, else a level camera (said in the log and the
     // provenance).
-    let segments = if opts.horizon_y.is_some() {
+    let shared = opts.ground_plane.is_some();
+    let segments = if opts.horizon_y.is_some() || shared {
         Vec::new()
     } else {
         segments::detect_segments(&img, &segments::SegmentParams::default())
     };
     lap("line segments");
-    let camera_up = if opts.horizon_y.is_some() {
+    let camera_up = if opts.horizon_y.is_some() || shared {
         None
     } else {
         vanishing::camera_up(&k, &segments, &vanishing::VanishingParams::default())
     };
-    let (unit_plane, horizon_estimate) = match (&opts.horizon_y, &camera_up) {
-        (Some(_), _) => (
+    let (unit_plane, horizon_estimate) = match (opts.ground_plane, &opts.horizon_y, &camera_up) {
+        (Some(p), _, _) => (
+            plane::plane_from_up(p.up(), 1.0),
+            "shared by the panorama's faces".to_string(),
+        ),
+        (None, Some(_), _) => (
             plane::plane_from_horizon(&k, horizon, 1.0),
             "option --horizon-y".to_string(),
         ),
-        (None, Some(up)) => (plane::plane_from_up(up.up, 1.0), up.describe()),
-        (None, None) => {
+        (None, None, Some(up)) => (plane::plane_from_up(up.up, 1.0), up.describe()),
+        (None, None, None) => {
             tracing::warn!(
                 "{source}: no vanishing lines found (no verticals, no lines into the distance): assuming a level camera; give --horizon-y ROW to set the horizon"
             );
@@ -250,8 +262,18 @@ pub fn reconstruct_image_diagnosed(
         .as_ref()
         .and_then(|d| fit_ground(d, &k, &unit_plane, segmentation.as_ref()));
     let estimate = height::camera_height(&detections, &k, &unit_plane, (w, h));
-    let (plane, height_estimate, plane_estimate) = match (&fit, opts.camera_height, estimate) {
-        (Some(f), hc, _) => {
+    let (plane, height_estimate, plane_estimate) = match (
+        opts.ground_plane,
+        &fit,
+        opts.camera_height,
+        estimate,
+    ) {
+        (Some(p), _, _, _) => (
+            p,
+            format!("shared by the panorama's faces: {:.2} m", p.camera_height()),
+            "shared by the panorama's faces".to_string(),
+        ),
+        (None, Some(f), hc, _) => {
             let plane = hc.map_or(f.plane, |hc| plane::with_height(&f.plane, hc));
             let note = format!(
                 "fit to metric depth ({depth_note}): RANSAC + least squares, {} of {} points within 0.15 m, rms {:.3} m",
@@ -266,12 +288,12 @@ pub fn reconstruct_image_diagnosed(
             };
             (plane, height, note)
         }
-        (None, Some(hc), _) => (
+        (None, None, Some(hc), _) => (
             plane::with_height(&unit_plane, hc),
             format!("option --camera-height: {hc} m"),
             "world up and the camera height".to_string(),
         ),
-        (None, None, Some(e)) => (
+        (None, None, None, Some(e)) => (
             plane::with_height(&unit_plane, e.height),
             format!(
                 "from {} people and {} cars standing on the ground (Hoiem et al.): {:.2} m",
@@ -279,7 +301,7 @@ pub fn reconstruct_image_diagnosed(
             ),
             "world up and the camera height".to_string(),
         ),
-        (None, None, None) => (
+        (None, None, None, None) => (
             plane::with_height(&unit_plane, DEFAULT_CAMERA_HEIGHT),
             format!("default {DEFAULT_CAMERA_HEIGHT} m ({detector_note})"),
             "world up and the camera height".to_string(),
