@@ -1,14 +1,18 @@
 //! Reconstruction time per stage (`cargo bench --bench reconstruct`): a 1024-px photo and a
 //! 12-megapixel one (4032x3024, the Berlin photo scaled up and saved as JPEG, so decoding
-//! counts too). The photos are read from ../shared/testdata.
+//! counts too), and the latter again with the detected people and vehicles removed
+//! (PatchMatch). The photos are read from ../shared/testdata.
 
 use std::path::Path;
 use std::time::Instant;
 
 use streetlife::reconstruct::{ReconstructOptions, reconstruct_diagnosed};
 
-fn run(label: &str, path: &Path) {
-    let mut opts = ReconstructOptions::default();
+fn run(label: &str, path: &Path, remove_objects: bool) {
+    let mut opts = ReconstructOptions {
+        remove_objects,
+        ..Default::default()
+    };
     opts.focal.fov_deg = Some(65.0);
     // One untimed run (page cache, allocator), then the median of three.
     let _ = reconstruct_diagnosed(path, &opts).expect("reconstructs");
@@ -34,6 +38,7 @@ fn main() {
     run(
         "1024x512 (cityscapes_mmseg_demo.png)",
         &shared.join("cityscapes_mmseg_demo.png"),
+        false,
     );
     let big = image::open(shared.join("opensfm_berlin_02.jpg"))
         .expect("the Berlin photo")
@@ -42,5 +47,10 @@ fn main() {
     let dir = tempfile::tempdir().expect("a temporary folder");
     let path = dir.path().join("berlin_12mp.jpg");
     big.save(&path).expect("saved");
-    run("4032x3024 (Berlin, scaled up, JPEG)", &path);
+    run("4032x3024 (Berlin, scaled up, JPEG)", &path, false);
+    run(
+        "4032x3024 with --remove-objects (detector + PatchMatch)",
+        &path,
+        true,
+    );
 }

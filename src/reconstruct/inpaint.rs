@@ -157,9 +157,121 @@ fn distance(l: &Level, a: IVec2, b: IVec2, cap: f32) -> f32 {
 /// Fill `hole` (one flag per pixel, true = to fill) in `photo`. Pixels outside the hole are
 /// returned unchanged. With no source patch anywhere (a hole that covers almost everything) the
 /// hole takes its border's mean.
+///
+/// Each separate hole is filled from a window around it (the hole's box grown by its own size on
+/// every side): nearby texture is the likeliest continuation, and the work then scales with the
+/// holes, not the photo. Windows are filled on two threads, each with its own seeded generator,
+/// so the result does not depend on the scheduling.
 pub fn inpaint(photo: &RgbImage, hole: &[bool], p: &InpaintParams) -> RgbImage {
-    let (w, h) = (photo.width() as i32, photo.height() as i32);
+    let (w, h) = (photo.width(), photo.height());
     assert_eq!(hole.len(), (w * h) as usize);
+    let windows = hole_windows(w, h, hole);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let filled: Vec<(usize, RgbImage)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&(x0, y0, x1, y1)) = windows.get(i) else {
+                            return done;
+                        };
+                        let crop =
+                            image::imageops::crop_imm(photo, x0, y0, x1 - x0, y1 - y0).to_image();
+                        let mask: Vec<bool> = (y0..y1)
+                            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                            .map(|(x, y)| hole[(y * w + x) as usize])
+                            .collect();
+                        let params = InpaintParams {
+                            seed: p.seed.wrapping_add(i as u64),
+                            ..*p
+                        };
+                        done.push((i, fill_window(&crop, &mask, &params)));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|t| t.join().unwrap_or_default())
+            .collect()
+    });
+    let mut out = photo.clone();
+    for (i, img) in filled {
+        let (x0, y0, _, _) = windows[i];
+        for (x, y, px) in img.enumerate_pixels() {
+            let (gx, gy) = (x0 + x, y0 + y);
+            if hole[(gy * w + gx) as usize] {
+                out.put_pixel(gx, gy, *px);
+            }
+        }
+    }
+    out
+}
+
+/// Windows (x0, y0, x1, y1, exclusive) around the hole's connected pieces, each piece's box
+/// grown by its larger side (at least 4 patches) and clipped to the image; overlapping windows
+/// are merged, so every hole pixel lies in exactly one.
+pub fn hole_windows(w: u32, h: u32, hole: &[bool]) -> Vec<(u32, u32, u32, u32)> {
+    let (wi, hi) = (w as i64, h as i64);
+    let mut seen = vec![false; hole.len()];
+    let mut boxes: Vec<(i64, i64, i64, i64)> = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..hole.len() {
+        if !hole[start] || seen[start] {
+            continue;
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
+        seen[start] = true;
+        stack.push(start);
+        while let Some(k) = stack.pop() {
+            let (x, y) = ((k as i64) % wi, (k as i64) / wi);
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx >= 0 && ny >= 0 && nx < wi && ny < hi {
+                    let n = (ny * wi + nx) as usize;
+                    if hole[n] && !seen[n] {
+                        seen[n] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        let grow = (x1 - x0 + 1).max(y1 - y0 + 1).max(4 * PATCH as i64);
+        boxes.push((
+            (x0 - grow).max(0),
+            (y0 - grow).max(0),
+            (x1 + 1 + grow).min(wi),
+            (y1 + 1 + grow).min(hi),
+        ));
+    }
+    // Merge overlapping windows until none overlap.
+    let mut merged = true;
+    while merged {
+        merged = false;
+        'outer: for i in 0..boxes.len() {
+            for j in i + 1..boxes.len() {
+                let (a, b) = (boxes[i], boxes[j]);
+                if a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3 {
+                    boxes[i] = (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3));
+                    boxes.swap_remove(j);
+                    merged = true;
+                    break 'outer;
+                }
+            }
+        }
+    }
+    boxes
+        .into_iter()
+        .map(|(x0, y0, x1, y1)| (x0 as u32, y0 as u32, x1 as u32, y1 as u32))
+        .collect()
+}
+
+/// The completion of one window (see the module docs).
+fn fill_window(photo: &RgbImage, hole: &[bool], p: &InpaintParams) -> RgbImage {
+    let (w, h) = (photo.width() as i32, photo.height() as i32);
     if !hole.iter().any(|&x| x) {
         return photo.clone();
     }
@@ -270,17 +382,27 @@ pub fn inpaint(photo: &RgbImage, hole: &[bool], p: &InpaintParams) -> RgbImage {
             // a flat start matches flat patches best and would lose the texture's structure.
             vote(l, &targets, &nnf);
         }
+        // The coarse levels settle the structure; the finest (most pixels, by far the most
+        // work) only refines it, so it gets fewer rounds.
+        let finest = li == 0 && !coarsest;
         let rounds = if coarsest {
             3 * p.em_rounds
+        } else if finest {
+            p.em_rounds.div_ceil(2)
         } else {
             p.em_rounds
+        };
+        let pm_rounds = if finest {
+            p.patchmatch_rounds.div_ceil(2)
+        } else {
+            p.patchmatch_rounds
         };
         for _ in 0..rounds {
             let mut cost: Vec<f32> = targets
                 .iter()
                 .map(|&t| distance(l, t, nnf[l.idx(t)], f32::INFINITY))
                 .collect();
-            for round in 0..p.patchmatch_rounds {
+            for round in 0..pm_rounds {
                 let order: Box<dyn Iterator<Item = usize>> = if round % 2 == 0 {
                     Box::new(0..targets.len())
                 } else {
@@ -325,6 +447,20 @@ pub fn inpaint(photo: &RgbImage, hole: &[bool], p: &InpaintParams) -> RgbImage {
                 }
             }
             vote(l, &targets, &nnf);
+        }
+        if li == 0 {
+            // The last word at full resolution: each hole pixel copies the centre of its own
+            // best-matching patch. The mean vote blurs where the matches disagree (steps, paving
+            // joints); the copy keeps the texture's edges, and the earlier votes made the
+            // matches agree with their neighbours.
+            let copy: Vec<(usize, [f32; 3])> = targets
+                .iter()
+                .map(|&t| (l.idx(t), l.rgb[l.idx(nnf[l.idx(t)])]))
+                .filter(|&(k, _)| l.hole[k])
+                .collect();
+            for (k, c) in copy {
+                l.rgb[k] = c;
+            }
         }
         field = Some((l.w, nnf));
     }
@@ -485,6 +621,36 @@ mod tests {
         assert!(light > 0.7, "only {light} of the hole is tile-coloured");
         // And nothing of the red that was there.
         assert!(filled.pixels().all(|p| p.0 != [255, 0, 0]));
+    }
+
+    #[test]
+    fn each_hole_gets_one_window_around_it() {
+        let (w, h) = (400u32, 200u32);
+        let mut hole = vec![false; (w * h) as usize];
+        let mut cut = |x0: u32, y0: u32, x1: u32, y1: u32| {
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    hole[(y * w + x) as usize] = true;
+                }
+            }
+        };
+        cut(20, 20, 40, 50); // alone on the left
+        cut(300, 100, 310, 110); // two close together on the right: one window
+        cut(330, 100, 340, 110);
+        let windows = hole_windows(w, h, &hole);
+        assert_eq!(windows.len(), 2, "{windows:?}");
+        let left = windows.iter().find(|b| b.0 == 0).expect("the left window");
+        // Grown by the hole's larger side (30), clipped to the image.
+        assert_eq!(*left, (0, 0, 70, 80));
+        for (k, _) in hole.iter().enumerate().filter(|(_, h)| **h) {
+            let (x, y) = (k as u32 % w, k as u32 / w);
+            let n = windows
+                .iter()
+                .filter(|b| x >= b.0 && x < b.2 && y >= b.1 && y < b.3)
+                .count();
+            assert_eq!(n, 1, "pixel ({x}, {y}) in {n} windows");
+        }
+        assert!(hole_windows(w, h, &vec![false; (w * h) as usize]).is_empty());
     }
 
     #[test]
