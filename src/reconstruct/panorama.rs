@@ -522,57 +522,24 @@ fn median(xs: &mut [f32]) -> Option<f32> {
 
 /// Save a panorama folder atomically: staged beside `dir`, then renamed into place.
 pub fn save(pano: &Panorama, dir: &Path, overwrite: Overwrite) -> anyhow::Result<()> {
-    if dir.exists() && overwrite == Overwrite::Refuse {
-        bail!(
-            "{} exists already: choose another output folder or pass --force to replace it",
-            dir.display()
-        );
-    }
-    let parent = dir
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent)
-        .with_context(|| format!("cannot create {}", parent.display()))?;
-    let staging = tempfile::Builder::new()
-        .prefix(".streetlife-panorama-")
-        .tempdir_in(parent)
-        .with_context(|| format!("cannot write in {}", parent.display()))?;
-    let root = staging.path();
-    std::fs::create_dir_all(root.join("faces"))?;
-    for (face, img) in FACES.iter().zip(&pano.faces) {
-        img.save(root.join(format!("faces/{}.png", face.name)))
-            .with_context(|| format!("cannot write the {} face", face.name))?;
-    }
-    for (scene, face) in pano.scenes.iter().zip(FACES.iter().filter(|f| f.is_side())) {
-        io::save(scene, &root.join(face.name), Overwrite::Refuse)?;
-    }
-    pano.clean_plate_360
-        .save(root.join(&pano.meta.clean_plate_360))
-        .context("cannot write the 360 clean plate")?;
-    std::fs::write(
-        root.join("panorama.json"),
-        serde_json::to_string_pretty(&pano.meta)?,
-    )
-    .context("cannot write panorama.json")?;
-    let staged = staging.keep();
-    let backup = parent.join(format!(".streetlife-old-{}", std::process::id()));
-    let had_old = dir.exists();
-    if had_old {
-        std::fs::rename(dir, &backup)
-            .with_context(|| format!("cannot move the old {} aside", dir.display()))?;
-    }
-    if let Err(e) = std::fs::rename(&staged, dir) {
-        if had_old {
-            let _ = std::fs::rename(&backup, dir);
+    io::write_folder_atomically(dir, overwrite, |root| {
+        std::fs::create_dir_all(root.join("faces"))?;
+        for (face, img) in FACES.iter().zip(&pano.faces) {
+            img.save(root.join(format!("faces/{}.png", face.name)))
+                .with_context(|| format!("cannot write the {} face", face.name))?;
         }
-        let _ = std::fs::remove_dir_all(&staged);
-        return Err(e).with_context(|| format!("cannot rename the panorama to {}", dir.display()));
-    }
-    if had_old {
-        let _ = std::fs::remove_dir_all(&backup);
-    }
-    Ok(())
+        for (scene, face) in pano.scenes.iter().zip(FACES.iter().filter(|f| f.is_side())) {
+            io::save(scene, &root.join(face.name), Overwrite::Refuse)?;
+        }
+        pano.clean_plate_360
+            .save(root.join(&pano.meta.clean_plate_360))
+            .context("cannot write the 360 clean plate")?;
+        std::fs::write(
+            root.join("panorama.json"),
+            serde_json::to_string_pretty(&pano.meta)?,
+        )
+        .context("cannot write panorama.json")
+    })
 }
 
 /// The scene folder `view` and `record` use for a panorama folder: its front face.

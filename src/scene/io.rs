@@ -407,8 +407,19 @@ impl Overwrite {
 
 /// Save a scene folder atomically: written under a temporary name beside `dir`, then renamed.
 pub fn save(scene: &Scene, dir: &Path, overwrite: Overwrite) -> anyhow::Result<()> {
-    use anyhow::Context;
     validate(scene, &dir.join("scene.json"))?;
+    write_folder_atomically(dir, overwrite, |staged| write_contents(scene, staged))
+}
+
+/// Write a folder through `write` into a temporary folder beside `dir`, then rename it into
+/// place (moving an old one aside first and back if the rename fails): a reader never sees a
+/// half-written folder and a failed write leaves the old one untouched.
+pub fn write_folder_atomically(
+    dir: &Path,
+    overwrite: Overwrite,
+    write: impl FnOnce(&Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    use anyhow::Context;
     if dir.exists() && overwrite == Overwrite::Refuse {
         anyhow::bail!(
             "{} exists already: choose another output folder or pass --force to replace it",
@@ -429,7 +440,7 @@ pub fn save(scene: &Scene, dir: &Path, overwrite: Overwrite) -> anyhow::Result<(
                 parent.display()
             )
         })?;
-    write_contents(scene, staging.path())?;
+    write(staging.path())?;
     let staged = staging.keep();
     let backup = parent.join(format!(".streetlife-old-{}", std::process::id()));
     let had_old = dir.exists();
@@ -442,7 +453,8 @@ pub fn save(scene: &Scene, dir: &Path, overwrite: Overwrite) -> anyhow::Result<(
             let _ = fs::rename(&backup, dir);
         }
         let _ = fs::remove_dir_all(&staged);
-        return Err(e).with_context(|| format!("cannot rename the new scene to {}", dir.display()));
+        return Err(e)
+            .with_context(|| format!("cannot rename the new folder to {}", dir.display()));
     }
     if had_old {
         let _ = fs::remove_dir_all(&backup);
