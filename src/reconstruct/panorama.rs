@@ -264,6 +264,12 @@ pub fn reconstruct_equirect(
             w as f32 / h as f32
         );
     }
+    if let Some(d) = &opts.depth_map {
+        bail!(
+            "--depth-map {} cannot be used with --panorama: a depth map belongs to one perspective photo, not to the panorama's cube faces; leave it out",
+            d.display()
+        );
+    }
     let size = (w / 4).min(opts.max_side);
     if size < MIN_FACE {
         bail!(
@@ -659,5 +665,14 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(err.contains("too small"), "{err}");
+        let with_depth = ReconstructOptions {
+            depth_map: Some("d.png".into()),
+            ..Default::default()
+        };
+        let err = reconstruct_equirect(RgbImage::new(512, 256), &with_depth, "p.jpg")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("--depth-map d.png"), "{err}");
     }
 }
