@@ -797,14 +797,23 @@ fn detect(
             }
         },
     };
-    let loaded = Detector::load(&path);
-    let mut detector = match (loaded, &opts.detector) {
-        (Ok(d), _) => d,
-        (Err(e), DetectorChoice::Auto) => {
-            tracing::warn!("{e:#}: going on without a detector");
-            return Ok((Vec::new(), format!("no detector: {e}")));
-        }
-        (Err(e), _) => return Err(e),
+    // The session is kept for the process: creating it (graph optimisation) costs 1.4 s, the
+    // inference 0.05 s, and a panorama or a batch runs it many times.
+    static LOADED: std::sync::Mutex<Option<(std::path::PathBuf, Detector)>> =
+        std::sync::Mutex::new(None);
+    let mut cache = LOADED.lock().unwrap_or_else(|e| e.into_inner());
+    if cache.as_ref().is_none_or(|(p, _)| *p != path) {
+        *cache = match (Detector::load(&path), &opts.detector) {
+            (Ok(d), _) => Some((path.clone(), d)),
+            (Err(e), DetectorChoice::Auto) => {
+                tracing::warn!("{e:#}: going on without a detector");
+                return Ok((Vec::new(), format!("no detector: {e}")));
+            }
+            (Err(e), _) => return Err(e),
+        };
+    }
+    let Some((_, detector)) = cache.as_mut() else {
+        return Ok((Vec::new(), "no detector".into()));
     };
     let (found, secs) = detector.detect(img, 0.5)?;
     let note = format!(
