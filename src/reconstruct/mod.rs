@@ -15,7 +15,8 @@
 //!    sidewalk by colour across the street ([`road`]); zebra stripes ([`crosswalks`]); depth
 //!    for ground (the plane) and standing things (their ground contact).
 //! 8. [`shadows`] and [`sun`]: photo shadows and k; the sun from options, else EXIF position,
-//!    time and heading, else a default; overcast photos get a diffuse light.
+//!    time and heading, else the shadows vertical things cast ([`cast_shadows`]), else a
+//!    default; overcast photos get a diffuse light.
 //! 9. Lanes from the drivable region, the origin/destination pool from the BEV grid's border.
 //!
 //! Every estimate's source goes into the scene's provenance. 360-degree panoramas go through
@@ -23,6 +24,7 @@
 //! and sun.
 
 pub mod camera;
+pub mod cast_shadows;
 pub mod crosswalks;
 pub mod debug;
 pub mod eval;
@@ -407,10 +409,12 @@ pub fn reconstruct_image_diagnosed(
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
     let found = shadows::photo_shadows(&img, &labels, &shadows::ShadowParams::default());
     lap("photo shadows");
+    let cast = cast_shadows::sun_from_cast_shadows(&segments, &labels, &found.mask, &k, &plane);
     let (mut sun, sun_estimate) = sun::estimate(
         &plane,
         (opts.sun_azimuth_deg, opts.sun_elevation_deg),
         opts.capture.as_ref(),
+        cast.as_ref(),
         &found,
     );
     let shadow_estimate = match found.ratio {

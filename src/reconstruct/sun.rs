@@ -178,6 +178,7 @@ pub fn estimate(
     plane: &crate::scene::GroundPlane,
     (azimuth, elevation): (Option<f32>, Option<f32>),
     capture: Option<&Capture>,
+    cast: Option<&super::cast_shadows::CastShadowSun>,
     found: &super::shadows::PhotoShadows,
 ) -> (Sun, String) {
     let (az, el, mut note, confidence) = match (azimuth, elevation, capture) {
@@ -202,13 +203,29 @@ pub fn estimate(
                 0.8,
             )
         }
-        (a, e, None) => (
-            a.unwrap_or(DEFAULT_SUN.0),
-            e.unwrap_or(DEFAULT_SUN.1),
-            "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading)"
-                .to_string(),
-            0.0,
-        ),
+        (a, e, None) => match cast {
+            Some(c) => (
+                a.unwrap_or(c.azimuth_deg),
+                e.or(c.elevation_deg).unwrap_or(DEFAULT_SUN.1),
+                format!(
+                    "classical: the shadows of {} vertical things (poles, trunks): azimuth {:.0} deg, elevation {}",
+                    c.feet,
+                    c.azimuth_deg,
+                    c.elevation_deg.map_or(
+                        format!("{} deg (default: no shadow's end in view)", DEFAULT_SUN.1),
+                        |e| format!("{e:.0} deg from their lengths")
+                    )
+                ),
+                0.5,
+            ),
+            None => (
+                a.unwrap_or(DEFAULT_SUN.0),
+                e.unwrap_or(DEFAULT_SUN.1),
+                "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading, no clear cast shadow)"
+                    .to_string(),
+                0.0,
+            ),
+        },
     };
     if el <= 0.0 {
         note.push_str("; the sun is below the horizon: diffuse light");

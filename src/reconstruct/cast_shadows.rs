@@ -1,0 +1,365 @@
+//! The sun's direction from the shadows that vertical things (poles, lamp posts, trunks, sign
+//! posts) cast on the ground: a vertical edge's shadow leaves its foot along the ground, away
+//! from the sun; its length against the thing's height gives the elevation.
+//!
+//! Steps:
+//! 1. Vertical things: line segments that point at world up's vanishing point (within 2
+//!    degrees) and stand on the ground (ground just below their lower end, within 30 m).
+//! 2. Around each foot, rays along the ground every 2.5 degrees, sampled 0.4-3 m out: the share of
+//!    shadowed ground on each. A foot inside a large shadow (most rays dark) or in the open sun
+//!    (no ray dark) tells nothing; one narrow ray band (lit 20-30 degrees to either side) much
+//!    darker than the rest is its shadow: a facade's or canopy's wide band is not. The
+//!    thing's own pixels are left out, and so are the rays straight behind it as seen from the
+//!    camera (the thing hides that ground; a dark pole on pale paving looks like shadow).
+//! 3. The feet's shadow azimuths, weighted by how clear each peak is, vote; the strongest 20-degree
+//!    cluster wins (at least two feet). Azimuth of the sun = shadow + 180.
+//! 4. Elevation: where the shadow along the winning ray ends against the thing's height in the
+//!    photo, for the feet whose shadow ends on lit ground in view; the median of two or more.
+
+use glam::{Vec2, Vec3};
+use image::GrayImage;
+
+use super::segments::Segment;
+use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
+
+/// What the cast shadows say.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CastShadowSun {
+    /// Sun azimuth, degrees clockwise from the view direction (seen from above).
+    pub azimuth_deg: f32,
+    /// Elevation above the horizon, degrees, where shadow lengths could be measured.
+    pub elevation_deg: Option<f32>,
+    /// How many vertical things' shadows agreed.
+    pub feet: usize,
+}
+
+/// A ground direction (x, z of the ground frame) at azimuth `a` radians clockwise from forward.
+fn along(a: f32) -> Vec2 {
+    Vec2::new(a.sin(), -a.cos())
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-9)).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
+}
+
+/// Estimate the sun from the shadows of vertical segments; `None` when no shadow is clear.
+pub fn sun_from_cast_shadows(
+    segments: &[Segment],
+    labels: &GrayImage,
+    shadow: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> Option<CastShadowSun> {
+    let (w, h) = labels.dimensions();
+    let frame = GroundFrame::new(plane);
+    let up = plane.up();
+    let label = |p: Vec2| {
+        let (x, y) = (p.x.round(), p.y.round());
+        (x >= 0.0 && y >= 0.0 && x < w as f32 && y < h as f32).then(|| {
+            let (x, y) = (x as u32, y as u32);
+            (
+                Label::from_id(labels.get_pixel(x, y)[0]).unwrap_or(Label::Unknown),
+                shadow.get_pixel(x, y)[0] >= 128,
+            )
+        })
+    };
+    // Ground and shadow around a pixel (3 x 3): a far shadow running sideways is thinner than a
+    // pixel, so a single pixel misses it.
+    let near = |p: Vec2| {
+        let mut found: Option<(Label, bool)> = None;
+        for (dx, dy) in [(0.0, 0.0), (-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
+            if let Some((l, sh)) = label(p + Vec2::new(dx, dy))
+                && l.is_ground()
+            {
+                let dark = found.is_some_and(|f| f.1) || sh;
+                found = Some((l, dark));
+            }
+        }
+        found
+    };
+    let pixel = |g: Vec2| k.project(frame.to_camera(GroundFrame::on_ground(g)));
+    let bins = 144;
+    let mut votes: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, weight)
+    let mut elevations: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, elevation)
+    for s in segments {
+        let (bottom, top) = if s.a.y > s.b.y {
+            (s.a, s.b)
+        } else {
+            (s.b, s.a)
+        };
+        if bottom.distance(top) < 15.0 {
+            continue;
+        }
+        // Vertical: the image of world up at the foot points along the segment.
+        let Some(foot) = plane.intersect(k, bottom + Vec2::new(0.0, 1.0)) else {
+            continue;
+        };
+        if foot.z > 30.0 {
+            continue;
+        }
+        let Some(above) = k.project(foot + up * 0.5) else {
+            continue;
+        };
+        let (dir_up, dir_seg) = ((above - bottom).normalize(), (top - bottom).normalize());
+        if dir_up.dot(dir_seg) < 2f32.to_radians().cos() {
+            continue;
+        }
+        // Standing on the ground: ground just below the lower end.
+        if !matches!(label(bottom + Vec2::new(0.0, 4.0)), Some((l, _)) if l.is_ground()) {
+            continue;
+        }
+        let f = frame.to_world(foot);
+        let f = Vec2::new(f.x, f.z);
+        // The ground straight behind the thing (seen from the camera) is hidden by the thing
+        // itself, whose dark pixels would pass for a shadow there: those rays are left out.
+        let behind = f.x.atan2(-f.y);
+        let share: Vec<Option<f32>> = (0..bins)
+            .map(|i| {
+                let a = (i as f32 + 0.5) * std::f32::consts::TAU / bins as f32;
+                if angle_between(a, behind) < 25f32.to_radians() {
+                    return None;
+                }
+                let (mut dark, mut n) = (0, 0);
+                for step in 0..14 {
+                    let t = 0.4 + 0.2 * step as f32;
+                    let Some(px) = pixel(f + along(a) * t) else {
+                        continue;
+                    };
+                    if to_segment(px, bottom, top) < 4.0 {
+                        continue;
+                    }
+                    if let Some((_, sh)) = near(px) {
+                        n += 1;
+                        dark += sh as u32;
+                    }
+                }
+                (n >= 5).then(|| dark as f32 / n as f32)
+            })
+            .collect();
+        let known: Vec<f32> = share.iter().flatten().copied().collect();
+        if known.len() < bins / 2 {
+            continue;
+        }
+        let mut sorted = known.clone();
+        sorted.sort_by(f32::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        let Some((best, peak)) = share
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.map(|s| (i, s)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            continue;
+        };
+        // A thin thing's shadow is narrow: 20-30 degrees to either side the ground is lit. A
+        // facade's or a canopy's shadow band is wide and says nothing of the direction.
+        let lit_beside = (8..=12).all(|d| {
+            [best + d, best + bins - d]
+                .iter()
+                .all(|&j| share[j % bins].is_none_or(|s| s < 0.4))
+        });
+        if peak < 0.6 || median > 0.2 || !lit_beside {
+            continue;
+        }
+        let a = (best as f32 + 0.5) * std::f32::consts::TAU / bins as f32;
+        // And thin in metres: 0.6 m to either side of it the ground is lit, where a facade's
+        // shadow band along its base (narrow in angle seen from a foot at its edge) is dark on
+        // one side.
+        let side = Vec2::new(-along(a).y, along(a).x);
+        let thin = [1.0f32, 1.5, 2.0]
+            .iter()
+            .filter(|&&t| {
+                [-0.6f32, 0.6].iter().all(|&off| {
+                    matches!(
+                        pixel(f + along(a) * t + side * off).and_then(near),
+                        Some((_, false))
+                    )
+                })
+            })
+            .count()
+            >= 2;
+        if !thin {
+            continue;
+        }
+        tracing::debug!(
+            "cast shadow: foot at ({:.1}, {:.1}) m, shadow azimuth {:.0} deg, peak {peak:.2}, median {median:.2}",
+            f.x,
+            f.y,
+            a.to_degrees()
+        );
+        votes.push((a, peak - median));
+        // Elevation: the shadow's end along this ray against the thing's height.
+        // (A little to either side too: the ray is only as true as its 2.5-degree bin.)
+        let mut end = None;
+        'walk: for step in 0..150 {
+            let t = 0.4 + 0.1 * step as f32;
+            let mut lit_ground = 0;
+            for off in [-0.15f32, 0.0, 0.15] {
+                match pixel(f + along(a) * t + side * off).and_then(near) {
+                    Some((_, true)) => continue 'walk,
+                    Some((_, false)) => lit_ground += 1,
+                    None => {}
+                }
+            }
+            if lit_ground == 0 {
+                break; // out of view or off the ground: the end is not seen
+            }
+            end = Some(t);
+            break;
+        }
+        if let Some(len) = end {
+            // Height of the segment's top above the foot: where the foot's vertical meets it.
+            let height = height_at_row(k, foot, up, top.y);
+            if let Some(hgt) = height.filter(|&x| x > 0.3) {
+                elevations.push((a, hgt.atan2(len).to_degrees()));
+            }
+        }
+    }
+    // The strongest cluster of azimuths within +-10 degrees.
+    let cluster = |a: f32| {
+        votes
+            .iter()
+            .filter(|v| angle_between(v.0, a) < 10f32.to_radians())
+            .map(|v| v.1)
+            .sum::<f32>()
+    };
+    let (centre, _) = votes
+        .iter()
+        .map(|v| (v.0, cluster(v.0)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let members: Vec<&(f32, f32)> = votes
+        .iter()
+        .filter(|v| angle_between(v.0, centre) < 10f32.to_radians())
+        .collect();
+    if members.len() < 2 {
+        return None;
+    }
+    // Weighted circular mean of the cluster.
+    let mean = members
+        .iter()
+        .map(|v| Vec2::new(v.0.sin(), v.0.cos()) * v.1)
+        .sum::<Vec2>();
+    let shadow_az = mean.x.atan2(mean.y);
+    let mut els: Vec<f32> = elevations
+        .iter()
+        .filter(|e| angle_between(e.0, shadow_az) < 10f32.to_radians())
+        .map(|e| e.1)
+        .collect();
+    els.sort_by(f32::total_cmp);
+    let sun_az = (shadow_az.to_degrees() + 180.0 + 180.0).rem_euclid(360.0) - 180.0;
+    Some(CastShadowSun {
+        azimuth_deg: sun_az,
+        // One length alone is too easily a shadow cut short by another: two at least.
+        elevation_deg: (els.len() >= 2).then(|| els[els.len() / 2]),
+        feet: members.len(),
+    })
+}
+
+fn angle_between(a: f32, b: f32) -> f32 {
+    let d = (a - b).rem_euclid(std::f32::consts::TAU);
+    d.min(std::f32::consts::TAU - d)
+}
+
+/// Height above `foot` (camera coordinates) of the point of its vertical that projects to row
+/// `row`, by bisection (the projection's row falls monotonically with height).
+fn height_at_row(k: &Intrinsics, foot: Vec3, up: Vec3, row: f32) -> Option<f32> {
+    let y = |hgt: f32| k.project(foot + up * hgt).map(|p| p.y);
+    let (mut lo, mut hi) = (0.0f32, 30.0f32);
+    if y(hi)? > row || y(lo)? < row {
+        return None;
+    }
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if y(mid)? > row {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Luma;
+
+    /// A level camera 1.6 m up over lit ground, with poles (feet at ground-frame x, z, height)
+    /// casting shadows 0.2 m wide away from a sun at `az`, `el` degrees.
+    fn scene(
+        poles: &[(f32, f32, f32)],
+        az: f32,
+        el: f32,
+    ) -> (Vec<Segment>, GrayImage, GrayImage, Intrinsics, GroundPlane) {
+        let (w, h) = (800, 600);
+        let k = Intrinsics::from_hfov(w, h, 70.0);
+        let plane = GroundPlane::from_pose(1.6, 8f32.to_radians(), 0.0);
+        let frame = GroundFrame::new(&plane);
+        let mut labels = GrayImage::new(w, h);
+        let mut shadow = GrayImage::new(w, h);
+        let away = along((az + 180.0).to_radians());
+        for y in 0..h {
+            for x in 0..w {
+                let Some(p) = plane.intersect(&k, Vec2::new(x as f32, y as f32)) else {
+                    continue;
+                };
+                labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
+                let g = frame.to_world(p);
+                let g = Vec2::new(g.x, g.z);
+                for &(px, pz, hgt) in poles {
+                    let d = g - Vec2::new(px, pz);
+                    let t = d.dot(away);
+                    let across = (d - away * t).length();
+                    if t > 0.0 && t < hgt / el.to_radians().tan() && across < 0.1 {
+                        shadow.put_pixel(x, y, Luma([255]));
+                    }
+                }
+            }
+        }
+        let segments = poles
+            .iter()
+            .map(|&(px, pz, hgt)| {
+                let foot = frame.to_camera(Vec3::new(px, 0.0, pz));
+                let top = frame.to_camera(Vec3::new(px, hgt, pz));
+                Segment {
+                    a: k.project(foot).unwrap() - Vec2::new(0.0, 1.0),
+                    b: k.project(top).unwrap(),
+                }
+            })
+            .collect();
+        (segments, labels, shadow, k, plane)
+    }
+
+    #[test]
+    fn poles_shadows_give_the_sun() {
+        let poles = [(-3.0, -9.0, 3.5), (2.5, -12.0, 4.0), (-1.0, -16.0, 3.0)];
+        for (az, el) in [
+            (-120.0f32, 35.0f32),
+            (60.0, 50.0),
+            (150.0, 30.0),
+            (-30.0, 45.0),
+        ] {
+            let (segs, labels, shadow, k, plane) = scene(&poles, az, el);
+            let est = sun_from_cast_shadows(&segs, &labels, &shadow, &k, &plane)
+                .unwrap_or_else(|| panic!("no estimate for {az}/{el}"));
+            let err = angle_between(est.azimuth_deg.to_radians(), az.to_radians()).to_degrees();
+            assert!(err < 5.0, "azimuth {} for {az}", est.azimuth_deg);
+            assert!(est.feet >= 2, "{} feet", est.feet);
+            let e = est.elevation_deg.expect("shadow ends in view");
+            assert!((e - el).abs() < 5.0, "elevation {e} for {el}");
+        }
+    }
+
+    #[test]
+    fn no_shadows_or_one_big_shadow_tell_nothing() {
+        let poles = [(-3.0, -9.0, 3.5), (2.5, -12.0, 4.0)];
+        let (segs, labels, _, k, plane) = scene(&poles, 40.0, 40.0);
+        let none = GrayImage::new(labels.width(), labels.height());
+        assert!(sun_from_cast_shadows(&segs, &labels, &none, &k, &plane).is_none());
+        let all = GrayImage::from_pixel(labels.width(), labels.height(), Luma([255]));
+        assert!(sun_from_cast_shadows(&segs, &labels, &all, &k, &plane).is_none());
+    }
+}
