@@ -13,7 +13,8 @@
 //!    LaMa), with `--remove-objects`.
 //! 7. [`regions`]: labels from the label map, else ground below the horizon split into road and
 //!    sidewalk by colour across the street ([`road`]); zebra stripes ([`crosswalks`]); depth
-//!    for ground (the plane) and standing things (their ground contact).
+//!    for ground (the plane), standing things (their ground contact) and walls (vertical
+//!    planes fitted to their feet, [`walls`]).
 //! 8. [`shadows`] and [`sun`]: photo shadows and k; the sun from options, else EXIF position,
 //!    time and heading, else the shadows vertical things cast ([`cast_shadows`]), else a
 //!    default; overcast photos get a diffuse light.
@@ -39,6 +40,7 @@ pub mod segments;
 pub mod shadows;
 pub mod sun;
 pub mod vanishing;
+pub mod walls;
 
 use std::path::Path;
 
@@ -384,11 +386,12 @@ pub fn reconstruct_image_diagnosed(
     // Depth of things standing on the ground.
     let depth_estimate = if segmentation.is_some() {
         let n = regions::stand_on_ground(&labels, &mut depth, &k, &plane, model_depth.as_ref());
+        let wall_pixels = walls::walls_as_planes(&labels, &mut depth, &k, &plane);
         if let Some(m) = &model_depth {
             fill_unknown_depth(&labels, &mut depth, m);
         }
         format!(
-            "ground: the plane; {n} column runs of walls, poles and other standing things at their ground contact{}",
+            "ground: the plane; {n} column runs of walls, poles and other standing things at their ground contact; {wall_pixels} wall pixels on fitted vertical planes{}",
             if model_depth.is_some() {
                 ", the rest from the depth map"
             } else {
