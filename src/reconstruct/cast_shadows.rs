@@ -4,7 +4,8 @@
 //!
 //! Steps:
 //! 1. Vertical things: line segments that point at world up's vanishing point (within 2
-//!    degrees) and stand on the ground (ground just below their lower end, within 30 m).
+//!    degrees) and stand on the ground (ground just below their lower end, within 30 m), and
+//!    stand alone (a facade's door and window edges stand in rows along its base).
 //! 2. Around each foot, rays along the ground every 2.5 degrees, sampled 0.4-3 m out: the share of
 //!    shadowed ground on each. A foot inside a large shadow (most rays dark) or in the open sun
 //!    (no ray dark) tells nothing; one narrow ray band (lit 20-30 degrees to either side) much
@@ -84,6 +85,8 @@ pub fn sun_from_cast_shadows(
     let bins = 144;
     let mut votes: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, weight)
     let mut elevations: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, elevation)
+    // Candidate things: (lower end, upper end, foot in camera coordinates, foot on the ground).
+    let mut things: Vec<(Vec2, Vec2, Vec3, Vec2)> = Vec::new();
     for s in segments {
         let (bottom, top) = if s.a.y > s.b.y {
             (s.a, s.b)
@@ -112,7 +115,22 @@ pub fn sun_from_cast_shadows(
             continue;
         }
         let f = frame.to_world(foot);
-        let f = Vec2::new(f.x, f.z);
+        things.push((bottom, top, foot, Vec2::new(f.x, f.z)));
+    }
+    // Poles and trunks stand alone; the edges of doors, windows and corners of a facade stand
+    // in rows along its base, at the edge of the shadow band the building casts: a thing with
+    // two or more others 0.4-2 m away is part of a facade. (A pole's two edges are closer.)
+    let isolated: Vec<bool> = things
+        .iter()
+        .map(|a| {
+            things
+                .iter()
+                .filter(|b| (0.4..2.0).contains(&a.3.distance(b.3)))
+                .count()
+                < 2
+        })
+        .collect();
+    for (&(bottom, top, foot, f), _) in things.iter().zip(&isolated).filter(|(_, i)| **i) {
         // The ground straight behind the thing (seen from the camera) is hidden by the thing
         // itself, whose dark pixels would pass for a shadow there: those rays are left out.
         let behind = f.x.atan2(-f.y);
