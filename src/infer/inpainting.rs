@@ -143,11 +143,17 @@ impl LamaInpainter {
 /// Bounding boxes (min inclusive, max exclusive) of the mask's connected parts (8-connected).
 pub fn hole_boxes(mask: &GrayImage) -> Vec<(UVec2, UVec2)> {
     let (w, h) = mask.dimensions();
+    connected_boxes(w, h, |k| mask.as_raw()[k] > 127)
+}
+
+/// Bounding boxes (min inclusive, max exclusive) of the 8-connected parts of the pixels of a
+/// `w` x `h` image (row-major index) for which `is_hole` holds.
+pub fn connected_boxes(w: u32, h: u32, is_hole: impl Fn(usize) -> bool) -> Vec<(UVec2, UVec2)> {
     let mut seen = vec![false; (w * h) as usize];
     let mut boxes = Vec::new();
     let mut stack = Vec::new();
     for start in 0..(w * h) {
-        if seen[start as usize] || mask.as_raw()[start as usize] <= 127 {
+        if seen[start as usize] || !is_hole(start as usize) {
             continue;
         }
         let (mut lo, mut hi) = (UVec2::splat(u32::MAX), UVec2::ZERO);
@@ -164,7 +170,7 @@ pub fn hole_boxes(mask: &GrayImage) -> Vec<(UVec2, UVec2)> {
                         continue;
                     }
                     let j = (y as u32 * w + x as u32) as usize;
-                    if !seen[j] && mask.as_raw()[j] > 127 {
+                    if !seen[j] && is_hole(j) {
                         seen[j] = true;
                         stack.push(j as u32);
                     }

@@ -215,38 +215,20 @@ pub fn inpaint(photo: &RgbImage, hole: &[bool], p: &InpaintParams) -> RgbImage {
 /// are merged, so every hole pixel lies in exactly one.
 pub fn hole_windows(w: u32, h: u32, hole: &[bool]) -> Vec<(u32, u32, u32, u32)> {
     let (wi, hi) = (w as i64, h as i64);
-    let mut seen = vec![false; hole.len()];
-    let mut boxes: Vec<(i64, i64, i64, i64)> = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..hole.len() {
-        if !hole[start] || seen[start] {
-            continue;
-        }
-        let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
-        seen[start] = true;
-        stack.push(start);
-        while let Some(k) = stack.pop() {
-            let (x, y) = ((k as i64) % wi, (k as i64) / wi);
-            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
-            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx >= 0 && ny >= 0 && nx < wi && ny < hi {
-                    let n = (ny * wi + nx) as usize;
-                    if hole[n] && !seen[n] {
-                        seen[n] = true;
-                        stack.push(n);
-                    }
-                }
-            }
-        }
-        let grow = (x1 - x0 + 1).max(y1 - y0 + 1).max(4 * PATCH as i64);
-        boxes.push((
-            (x0 - grow).max(0),
-            (y0 - grow).max(0),
-            (x1 + 1 + grow).min(wi),
-            (y1 + 1 + grow).min(hi),
-        ));
-    }
+    let mut boxes: Vec<(i64, i64, i64, i64)> =
+        crate::infer::inpainting::connected_boxes(w, h, |k| hole[k])
+            .into_iter()
+            .map(|(lo, end)| {
+                let (x0, y0, x1, y1) = (lo.x as i64, lo.y as i64, end.x as i64, end.y as i64);
+                let grow = (x1 - x0).max(y1 - y0).max(4 * PATCH as i64);
+                (
+                    (x0 - grow).max(0),
+                    (y0 - grow).max(0),
+                    (x1 + grow).min(wi),
+                    (y1 + grow).min(hi),
+                )
+            })
+            .collect();
     // Merge overlapping windows until none overlap.
     let mut merged = true;
     while merged {

@@ -47,8 +47,6 @@ use std::path::Path;
 use anyhow::bail;
 use glam::Vec3;
 
-use anyhow::Context;
-
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 use crate::scene::{
@@ -75,6 +73,27 @@ pub enum ModelChoice {
 
 /// The detector's choice (a [`ModelChoice`]).
 pub type DetectorChoice = ModelChoice;
+
+impl ModelChoice {
+    /// The manifest entry and model file this choice names for `task`: `None` when off, or
+    /// (Auto) when no model of that task is in the models folders; a path the manifest has no
+    /// entry of that task for is an error (`what`: the task's name in it).
+    fn resolve<'m>(
+        &self,
+        manifest: &'m crate::infer::manifest::Manifest,
+        task: crate::infer::manifest::Task,
+        what: &str,
+    ) -> anyhow::Result<Option<(&'m crate::infer::manifest::ModelEntry, std::path::PathBuf)>> {
+        match self {
+            ModelChoice::Off => Ok(None),
+            ModelChoice::Path(p) => match manifest.for_path(task, p) {
+                Some(e) => Ok(Some((e, p.clone()))),
+                None => bail!("no {what} entry in models/models.toml"),
+            },
+            ModelChoice::Auto => Ok(manifest.find_task(task)),
+        }
+    }
+}
 
 /// Everything `streetlife reconstruct` can be told.
 #[derive(Clone, Debug)]
@@ -554,22 +573,15 @@ fn segment(
 ) -> anyhow::Result<(Option<crate::infer::segmentation::Segmentation>, String)> {
     use crate::infer::manifest::Task;
     use crate::infer::segmentation::Segmenter;
-    let (entry, path) = match &opts.segmentation {
-        ModelChoice::Off => return Ok((None, "none: --no-segmentation".into())),
-        ModelChoice::Path(p) => match manifest.for_path(Task::Segmentation, p) {
-            Some(e) => (e, p.clone()),
-            None => bail!("no segmentation entry in models/models.toml"),
-        },
-        ModelChoice::Auto => match manifest.find_task(Task::Segmentation) {
-            Some(found) => found,
-            None => {
-                return Ok((
-                    None,
-                    "none: no segmentation model in the models folders (streetlife models list)"
-                        .into(),
-                ));
-            }
-        },
+    let Some((entry, path)) =
+        opts.segmentation
+            .resolve(manifest, Task::Segmentation, "segmentation")?
+    else {
+        let note = match opts.segmentation {
+            ModelChoice::Off => "none: --no-segmentation",
+            _ => "none: no segmentation model in the models folders (streetlife models list)",
+        };
+        return Ok((None, note.into()));
     };
     let loaded = Segmenter::load(&path, entry).and_then(|mut s| s.segment(img));
     match (loaded, &opts.segmentation) {
@@ -600,16 +612,12 @@ fn metric_depth(
         let d = nearest_resize(&d, w, h);
         return Ok((Some(d), format!("--depth-map {}", p.display())));
     }
-    let (entry, path) = match &opts.depth_model {
-        ModelChoice::Off => return Ok((None, "none: --no-depth-model".into())),
-        ModelChoice::Path(p) => match manifest.for_path(Task::Depth, p) {
-            Some(e) => (e, p.clone()),
-            None => bail!("no depth entry in models/models.toml"),
-        },
-        ModelChoice::Auto => match manifest.find_task(Task::Depth) {
-            Some(found) => found,
-            None => return Ok((None, "none: no depth model in the models folders".into())),
-        },
+    let Some((entry, path)) = opts.depth_model.resolve(manifest, Task::Depth, "depth")? else {
+        let note = match opts.depth_model {
+            ModelChoice::Off => "none: --no-depth-model",
+            _ => "none: no depth model in the models folders",
+        };
+        return Ok((None, note.into()));
     };
     match (
         DepthEstimator::load(&path, entry).and_then(|mut d| d.estimate(img)),
@@ -727,16 +735,9 @@ fn fill(
 ) -> anyhow::Result<(image::RgbImage, String)> {
     use crate::infer::inpainting::LamaInpainter;
     use crate::infer::manifest::Task;
-    let found = match &opts.inpainter {
-        ModelChoice::Off => None,
-        ModelChoice::Path(p) => Some((
-            manifest
-                .for_path(Task::Inpainting, p)
-                .context("no inpainting entry in models/models.toml")?,
-            p.clone(),
-        )),
-        ModelChoice::Auto => manifest.find_task(Task::Inpainting),
-    };
+    let found = opts
+        .inpainter
+        .resolve(manifest, Task::Inpainting, "inpainting")?;
     if let Some((entry, path)) = found {
         match (
             LamaInpainter::load(&path, entry).and_then(|mut m| {

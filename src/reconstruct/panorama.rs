@@ -128,13 +128,18 @@ pub fn face_intrinsics(size: u32) -> Intrinsics {
     Intrinsics::centred(size, size, 0.5 * size as f32)
 }
 
-/// Bilinear sample of an equirectangular image, wrapping around in longitude.
-fn sample_equirect(img: &RgbImage, p: Vec2) -> Rgb<u8> {
+/// Bilinear sample at pixel coordinates `p`; columns wrap around (an equirectangular image's
+/// longitude) when `wrap`, else clamp like rows do.
+fn bilinear(img: &RgbImage, p: Vec2, wrap: bool) -> Rgb<u8> {
     let (w, h) = (img.width() as i64, img.height() as i64);
     let (x0, y0) = (p.x.floor(), p.y.floor());
     let (fx, fy) = (p.x - x0, p.y - y0);
     let at = |x: i64, y: i64| {
-        let x = x.rem_euclid(w) as u32;
+        let x = if wrap {
+            x.rem_euclid(w)
+        } else {
+            x.clamp(0, w - 1)
+        } as u32;
         let y = y.clamp(0, h - 1) as u32;
         img.get_pixel(x, y).0.map(|c| c as f32)
     };
@@ -159,7 +164,7 @@ pub fn cube_face(pano: &RgbImage, face: &Face, size: u32) -> RgbImage {
     let (w, h) = pano.dimensions();
     RgbImage::from_fn(size, size, |x, y| {
         let d = r * k.ray(Vec2::new(x as f32, y as f32));
-        sample_equirect(pano, direction_pixel(d, w, h))
+        bilinear(pano, direction_pixel(d, w, h), true)
     })
 }
 
@@ -181,22 +186,8 @@ pub fn to_equirect(faces: &[RgbImage; 6], w: u32) -> RgbImage {
             .project(local)
             .unwrap_or(Vec2::splat(0.5 * size as f32))
             .clamp(Vec2::ZERO, Vec2::splat(size as f32 - 1.0));
-        sample_clamped(&faces[i], px)
+        bilinear(&faces[i], px, false)
     })
-}
-
-fn sample_clamped(img: &RgbImage, p: Vec2) -> Rgb<u8> {
-    let (w, h) = (img.width(), img.height());
-    let (x0, y0) = (p.x.floor() as u32, p.y.floor() as u32);
-    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
-    let (fx, fy) = (p.x - x0 as f32, p.y - y0 as f32);
-    let at = |x: u32, y: u32| img.get_pixel(x, y).0.map(|c| c as f32);
-    let (a, b, c, d) = (at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1));
-    Rgb([0, 1, 2].map(|i| {
-        let top = a[i] + (b[i] - a[i]) * fx;
-        let bottom = c[i] + (d[i] - c[i]) * fx;
-        (top + (bottom - top) * fy).round().clamp(0.0, 255.0) as u8
-    }))
 }
 
 /// One face as recorded in panorama.json.
