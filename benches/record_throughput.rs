@@ -26,7 +26,7 @@ fn peak_rss_mib() -> f64 {
 fn run(scene: &Arc<streetlife::scene::Scene>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = HeadlessConfig {
-        scene: scene.clone(),
+        rig: Arc::new(streetlife::scene::Rig::single(scene.clone())),
         assets: builtin_assets(),
         settings: SimSettings {
             pedestrians: 20,

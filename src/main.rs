@@ -85,7 +85,8 @@ enum Command {
         /// Frames per second.
         #[arg(long, default_value_t = 30)]
         fps: u32,
-        /// Output size WxH (default: the photo's size; the photo is scaled to cover it).
+        /// Output size WxH (default: the photo's size; the photo is scaled to cover it). A
+        /// panorama folder records 360-degree equirectangular frames: WxH must be 2:1.
         #[arg(long)]
         size: Option<String>,
         /// Output folder (default: out/record-<time>).
@@ -438,6 +439,27 @@ fn parse_size(s: &str) -> anyhow::Result<UVec2> {
     Ok(UVec2::new(w, h))
 }
 
+/// The recording's frame size: `--size`, else the photo's size; a panorama's frames are
+/// equirectangular, 2:1 (default: four faces across).
+fn record_size(rig: &streetlife::scene::Rig, size: Option<&str>) -> anyhow::Result<UVec2> {
+    let primary = rig.primary();
+    let size = match size {
+        Some(s) => parse_size(s)?,
+        None if rig.is_panorama() => UVec2::new(4 * primary.width(), 2 * primary.width()),
+        None => UVec2::new(primary.width(), primary.height()),
+    };
+    if rig.is_panorama() && size.x != 2 * size.y {
+        bail!(
+            "--size {}x{}: a panorama records equirectangular frames, twice as wide as high (e.g. {}x{}); or record one face's perspective view by giving its folder",
+            size.x,
+            size.y,
+            size.x,
+            size.x / 2
+        );
+    }
+    Ok(size)
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Reconstruct {
@@ -507,7 +529,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             agents,
             recon,
         } => {
-            let scene = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
+            let rig = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
             let auto = view::AutoExit {
                 after_seconds: exit_after,
                 screenshot,
@@ -515,7 +537,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 field_goal,
             };
             view::view(
-                scene,
+                rig,
                 agents.assets()?,
                 agents.sim.settings()?,
                 agents.sim.seed,
@@ -534,11 +556,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             recon,
         } => {
             let assets = agents.assets()?;
-            let scene = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
-            let size = match size {
-                Some(s) => parse_size(&s)?,
-                None => UVec2::new(scene.width(), scene.height()),
-            };
+            let rig = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
+            let size = record_size(&rig, size.as_deref())?;
             let out = out.unwrap_or_else(|| {
                 let t = std::time::SystemTime::now()
                     .duration_since(std::time::UNIX_EPOCH)
@@ -546,7 +565,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 PathBuf::from(format!("out/record-{t}"))
             });
             let cfg = HeadlessConfig {
-                scene: Arc::new(scene),
+                rig: Arc::new(rig),
                 assets,
                 settings: agents.sim.settings()?,
                 seed: agents.sim.seed,
@@ -635,7 +654,7 @@ fn simulate(
     sim: &SimArgs,
     recon: &ReconstructArgs,
 ) -> anyhow::Result<()> {
-    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::ground::ground_from_rig;
     use streetlife::simulate::runner::{AgentKind, SimRunner};
     if !(seconds.is_finite() && seconds > 0.0 && seconds <= 86_400.0) {
         bail!("--seconds {seconds}: must be between 0 and 86400 (one day)");
@@ -652,9 +671,9 @@ fn simulate(
             p.display()
         );
     }
-    let scene = input::resolve(input.as_deref(), &recon.options(sim.traffic_side))?;
+    let rig = input::resolve(input.as_deref(), &recon.options(sim.traffic_side))?;
     let settings = sim.settings()?;
-    let ground = ground_from_scene(&scene, &settings);
+    let ground = ground_from_rig(&rig, &settings);
     let mut runner = SimRunner::new(ground, settings, sim.seed, rate);
     let steps = (seconds as f64 * rate).round() as u64;
     let bar = indicatif::ProgressBar::new(steps);

@@ -239,21 +239,51 @@ fn panoramas_reconstruct_into_faces_and_bad_ones_are_refused() {
     }
     let plate = image::open(d.join("p2/clean_plate_360.png")).unwrap();
     assert_eq!((plate.width(), plate.height()), (1024, 512));
-    // A panorama folder can be recorded: its front face.
-    let (ok, msg) = streetlife(
-        &[
+    // A panorama folder records 360-degree frames (four faces across by default, 2:1);
+    // a size that is not 2:1 is refused before anything is written.
+    let record = |size: Option<&str>, out: &str| {
+        let mut args = vec![
             "record",
             "p2",
             "-o",
-            "rec",
+            out,
             "--seconds",
             "0.2",
+            "--fps",
+            "10",
+            "--no-mp4",
+        ];
+        if let Some(s) = size {
+            args.extend(["--size", s]);
+        }
+        streetlife(&args, d)
+    };
+    let (ok, msg) = record(Some("640x480"), "bad");
+    assert!(
+        !ok && msg.contains("640x480") && msg.contains("640x320"),
+        "{msg}"
+    );
+    assert!(!d.join("bad").exists());
+    let (ok, msg) = record(None, "rec");
+    assert!(ok && msg.contains("six faces"), "{msg}");
+    let frame = image::open(d.join("rec/frame_000001.png")).unwrap();
+    assert_eq!((frame.width(), frame.height()), (1024, 512));
+    // A face folder records that face's perspective view.
+    let (ok, msg) = streetlife(
+        &[
+            "record",
+            "p2/right",
+            "-o",
+            "rec_right",
+            "--seconds",
+            "0.1",
             "--fps",
             "10",
             "--no-mp4",
         ],
         d,
     );
-    assert!(ok && msg.contains("front"), "{msg}");
-    assert!(d.join("rec/frame_000001.png").is_file());
+    assert!(ok, "{msg}");
+    let frame = image::open(d.join("rec_right/frame_000000.png")).unwrap();
+    assert_eq!((frame.width(), frame.height()), (256, 256));
 }

@@ -19,7 +19,7 @@ fn config(seed: u64) -> HeadlessConfig {
         ..Default::default()
     });
     HeadlessConfig {
-        scene: Arc::new(scene),
+        rig: Arc::new(scene.into()),
         assets: builtin_assets(),
         settings: SimSettings {
             pedestrians: 8,

@@ -66,7 +66,7 @@ fn each_test_photo_reconstructs_and_records() {
             UVec2::new(scene.width() / 2 * 2, scene.height() / 2 * 2).min(UVec2::new(640, 480));
         let plate = scene.clean_plate.clone();
         let cfg = HeadlessConfig {
-            scene: Arc::new(scene),
+            rig: Arc::new(scene.into()),
             assets: builtin_assets(),
             settings: SimSettings {
                 pedestrians: 6,

@@ -3,6 +3,10 @@
 //! Time is driven, never read from the clock: the fixed step is `1 / (fps * substeps)` and each
 //! frame's update runs exactly `substeps` simulation steps (`TimeUpdateStrategy::FixedTimesteps`),
 //! so frame N shows simulation time N / fps exactly, on any machine.
+//!
+//! Every view of the rig renders into its own image each frame; a photo's frame is its one
+//! image, a panorama's the six faces stitched into an equirectangular image
+//! ([`EquirectMap`]) once all six have come back from the GPU.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -19,21 +23,42 @@ use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use crossbeam_channel::{Receiver, Sender};
 
+use crate::reconstruct::panorama_rig::EquirectMap;
 use crate::render::agents::{AgentAssets, AgentModels, Animator};
-use crate::render::{CompositePlugin, OutputTarget, SceneData};
-use crate::scene::Scene;
-use crate::simulate::ground::ground_from_scene;
+use crate::render::{CompositePlugin, OutputTarget, SceneRig, ViewIndex};
+use crate::scene::{Rig, RigOutput};
+use crate::simulate::ground::ground_from_rig;
 use crate::simulate::{SimSettings, SimulationPlugin};
 
 /// Everything a headless run needs.
 #[derive(Clone)]
 pub struct HeadlessConfig {
-    pub scene: Arc<Scene>,
+    pub rig: Arc<Rig>,
     pub assets: AgentAssets,
     pub settings: SimSettings,
     pub seed: u64,
+    /// Output frame size; for a panorama its width sets the equirectangular frame (width x
+    /// width / 2) and the faces render a quarter of it across.
     pub size: UVec2,
     pub fps: u32,
+}
+
+impl HeadlessConfig {
+    /// The frames' size.
+    pub fn frame_size(&self) -> UVec2 {
+        match self.rig.output {
+            RigOutput::Perspective => self.size,
+            RigOutput::Equirect => UVec2::new(self.size.x, self.size.x / 2),
+        }
+    }
+
+    /// Each view's render size.
+    fn view_size(&self) -> UVec2 {
+        match self.rig.output {
+            RigOutput::Perspective => self.size,
+            RigOutput::Equirect => UVec2::splat(self.size.x.div_ceil(4)),
+        }
+    }
 }
 
 /// Simulation steps per second at least (the step count per frame is rounded up from this).
@@ -48,13 +73,19 @@ pub struct Frame {
 #[derive(Component)]
 struct FrameIndex(u64);
 
+/// Where finished frames go, and the views' images of frames not yet complete.
 #[derive(Resource)]
-struct FrameSink(Sender<Frame>);
+struct FrameSink {
+    tx: Sender<Frame>,
+    views: usize,
+    pending: std::collections::HashMap<u64, Vec<Option<image::RgbaImage>>>,
+    stitch: Option<EquirectMap>,
+}
 
 /// A headless streetlife app that renders frames on request.
 pub struct HeadlessApp {
     pub app: App,
-    target: Handle<Image>,
+    targets: Vec<Handle<Image>>,
     frames: Receiver<Frame>,
     substeps: u32,
     next_frame: u64,
@@ -80,36 +111,54 @@ impl HeadlessApp {
                 .disable::<WinitPlugin>()
                 .disable::<LogPlugin>(),
         );
-        let mut image = Image::new_uninit(
-            Extent3d {
-                width: cfg.size.x,
-                height: cfg.size.y,
-                depth_or_array_layers: 1,
-            },
-            TextureDimension::D2,
-            TextureFormat::Rgba8UnormSrgb,
-            RenderAssetUsages::RENDER_WORLD,
-        );
-        image.texture_descriptor.usage |=
-            TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC;
-        let target = app.world_mut().resource_mut::<Assets<Image>>().add(image);
+        let view_size = cfg.view_size();
+        let views = match cfg.rig.output {
+            RigOutput::Perspective => 1,
+            RigOutput::Equirect => cfg.rig.views.len(),
+        };
+        let targets: Vec<Handle<Image>> = (0..views)
+            .map(|_| {
+                let mut image = Image::new_uninit(
+                    Extent3d {
+                        width: view_size.x,
+                        height: view_size.y,
+                        depth_or_array_layers: 1,
+                    },
+                    TextureDimension::D2,
+                    TextureFormat::Rgba8UnormSrgb,
+                    RenderAssetUsages::RENDER_WORLD,
+                );
+                image.texture_descriptor.usage |=
+                    TextureUsages::RENDER_ATTACHMENT | TextureUsages::COPY_SRC;
+                app.world_mut().resource_mut::<Assets<Image>>().add(image)
+            })
+            .collect();
+        let stitch = (cfg.rig.output == RigOutput::Equirect)
+            .then(|| EquirectMap::new(view_size.x, cfg.frame_size().x));
         let (tx, rx) = crossbeam_channel::bounded(frame_buffer.max(1));
         app.insert_resource(Time::<Fixed>::from_duration(step))
             .insert_resource(crate::render::agents::Interpolate(false))
             .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO))
-            .insert_resource(ground_from_scene(&cfg.scene, &cfg.settings))
+            .insert_resource(ground_from_rig(&cfg.rig, &cfg.settings))
             .insert_resource(cfg.settings.clone())
-            .insert_resource(SceneData(cfg.scene.clone()))
-            .insert_resource(OutputTarget::Image(target.clone(), cfg.size))
+            .insert_resource(SceneRig(cfg.rig.clone()))
+            .insert_resource(OutputTarget::Images(
+                targets.iter().map(|t| (t.clone(), view_size)).collect(),
+            ))
             .insert_resource(cfg.assets.clone())
-            .insert_resource(FrameSink(tx))
+            .insert_resource(FrameSink {
+                tx,
+                views,
+                pending: Default::default(),
+                stitch,
+            })
             .add_plugins((SimulationPlugin { seed: cfg.seed }, CompositePlugin))
             .add_observer(forward_frame);
         app.finish();
         app.cleanup();
         Self {
             app,
-            target,
+            targets,
             frames: rx,
             substeps,
             next_frame: 0,
@@ -175,10 +224,13 @@ impl HeadlessApp {
             TimeUpdateStrategy::FixedTimesteps(self.substeps)
         };
         self.app.insert_resource(strategy);
-        self.app.world_mut().spawn((
-            Screenshot::image(self.target.clone()),
-            FrameIndex(self.next_frame),
-        ));
+        for (i, target) in self.targets.iter().enumerate() {
+            self.app.world_mut().spawn((
+                Screenshot::image(target.clone()),
+                FrameIndex(self.next_frame),
+                ViewIndex(i),
+            ));
+        }
         self.app.update();
         self.next_frame += 1;
         Ok(())
@@ -232,23 +284,38 @@ impl HeadlessApp {
 
 fn forward_frame(
     captured: On<ScreenshotCaptured>,
-    index: Query<&FrameIndex>,
-    sink: Res<FrameSink>,
+    index: Query<(&FrameIndex, &ViewIndex)>,
+    mut sink: ResMut<FrameSink>,
     mut commands: Commands,
 ) {
-    let Ok(&FrameIndex(i)) = index.get(captured.entity) else {
+    let Ok((&FrameIndex(i), &ViewIndex(view))) = index.get(captured.entity) else {
         return;
     };
-    let img = captured.image.clone();
-    match img.try_into_dynamic() {
-        Ok(d) => {
-            // A closed receiver means the consumer gave up; nothing to do then.
-            let _ = sink.0.send(Frame {
-                index: i,
-                image: d.to_rgba8(),
-            });
-        }
-        Err(e) => tracing::error!("frame {i}: cannot read the captured image: {e}"),
-    }
     commands.entity(captured.entity).despawn();
+    let image = match captured.image.clone().try_into_dynamic() {
+        Ok(d) => d.to_rgba8(),
+        Err(e) => {
+            tracing::error!("frame {i}: cannot read the captured image: {e}");
+            return;
+        }
+    };
+    let views = sink.views;
+    let parts = sink.pending.entry(i).or_insert_with(|| vec![None; views]);
+    parts[view] = Some(image);
+    if parts.iter().any(Option::is_none) {
+        return;
+    }
+    let parts: Vec<image::RgbaImage> = sink
+        .pending
+        .remove(&i)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .collect();
+    let image = match &sink.stitch {
+        Some(map) => map.stitch(&parts),
+        None => parts.into_iter().next().expect("one view"),
+    };
+    // A closed receiver means the consumer gave up; nothing to do then.
+    let _ = sink.tx.send(Frame { index: i, image });
 }

@@ -1,42 +1,41 @@
-//! What the user points `view` and `record` at: a scene folder, a photo, or nothing (the demo).
+//! What the user points `view`, `record` and `simulate` at: a scene folder, a panorama folder,
+//! a photo, or nothing (the demo).
 
 use std::path::Path;
+use std::sync::Arc;
 
 use anyhow::Context;
 
 use crate::demo::{self, DemoParams};
 use crate::reconstruct::{self, ReconstructOptions};
-use crate::scene::{Scene, io};
+use crate::scene::{Rig, io};
 
-/// Load a scene folder, reconstruct a photo, or render the built-in demo when `input` is None.
-pub fn resolve(
-    input: Option<&Path>,
-    reconstruct_opts: &ReconstructOptions,
-) -> anyhow::Result<Scene> {
+/// Load a scene folder or a panorama folder (all six faces, one world), reconstruct a photo,
+/// or render the built-in demo when `input` is None.
+pub fn resolve(input: Option<&Path>, reconstruct_opts: &ReconstructOptions) -> anyhow::Result<Rig> {
+    let single = |s| Ok(Rig::single(Arc::new(s)));
     match input {
         None => {
             tracing::info!("no input: rendering the built-in demo street");
-            Ok(demo::render(&DemoParams::default()))
+            single(demo::render(&DemoParams::default()))
         }
         Some(p) if p.join("panorama.json").is_file() => {
-            let face = reconstruct::panorama::default_face(p).with_context(|| {
-                format!(
-                    "{}/panorama.json cannot be read or names no face scene: re-create it with `streetlife reconstruct --panorama`",
-                    p.display()
-                )
-            })?;
+            let rig = reconstruct::panorama_rig::load(p)
+                .with_context(|| format!("cannot load the panorama {}", p.display()))?;
             tracing::info!(
-                "{} is a panorama: showing its {} face (give a face folder for another)",
+                "{} is a panorama: one world seen by its six faces (give a face folder, e.g. {}, for one perspective view)",
                 p.display(),
-                face.display()
+                p.join("front").display()
             );
-            Ok(io::load(&face)?)
+            Ok(rig)
         }
-        Some(p) if p.is_dir() => Ok(io::load(p)?),
+        Some(p) if p.is_dir() => single(io::load(p)?),
         Some(p) if p.exists() => {
             tracing::info!("reconstructing {}", p.display());
-            reconstruct::reconstruct(p, reconstruct_opts)
-                .with_context(|| format!("cannot reconstruct {}", p.display()))
+            single(
+                reconstruct::reconstruct(p, reconstruct_opts)
+                    .with_context(|| format!("cannot reconstruct {}", p.display()))?,
+            )
         }
         Some(p) => anyhow::bail!("{}: no such scene folder or photo", p.display()),
     }

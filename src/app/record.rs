@@ -45,7 +45,7 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
     }
     let n_frames = (opts.seconds * cfg.fps as f32).round().max(1.0) as u64;
     let staging = prepare_output(&opts.out, opts.force)?;
-    let (w, h) = (cfg.size.x, cfg.size.y);
+    let (w, h) = (cfg.frame_size().x, cfg.frame_size().y);
     let fps = cfg.fps;
     let mut ffmpeg = if opts.mp4 {
         start_ffmpeg(staging.path(), w, h, fps)

@@ -9,9 +9,9 @@ use bevy_egui::{EguiPlugin, EguiPrimaryContextPass};
 
 use super::ui::{self, ViewState};
 use crate::render::agents::AgentAssets;
-use crate::render::{CompositePlugin, OutputTarget, SceneData};
-use crate::scene::Scene;
-use crate::simulate::ground::ground_from_scene;
+use crate::render::{CompositePlugin, OutputTarget, SceneRig};
+use crate::scene::Rig;
+use crate::simulate::ground::ground_from_rig;
 use crate::simulate::{SimSettings, SimulationPlugin};
 
 /// For scripted runs and smoke tests: close after this many seconds, saving a screenshot.
@@ -25,18 +25,19 @@ pub struct AutoExit {
     pub screenshot: Option<std::path::PathBuf>,
 }
 
-/// Open the window and run until it is closed (or `auto` says).
+/// Open the window and run until it is closed (or `auto` says). It shows the rig's first view
+/// (a panorama's front face) of the whole rig's world.
 pub fn view(
-    scene: Scene,
+    rig: Rig,
     assets: AgentAssets,
     settings: SimSettings,
     seed: u64,
     auto: AutoExit,
 ) -> anyhow::Result<()> {
-    let (w, h) = (scene.width() as f32, scene.height() as f32);
+    let (w, h) = (rig.primary().width() as f32, rig.primary().height() as f32);
     // Fit the photo into 1600x900 at most, keeping its aspect.
     let s = (1600.0 / w).min(900.0 / h).min(1.0);
-    let ground = ground_from_scene(&scene, &settings);
+    let ground = ground_from_rig(&rig, &settings);
     App::new()
         .add_plugins(
             DefaultPlugins
@@ -58,7 +59,7 @@ pub fn view(
         .insert_resource(ground)
         .init_resource::<crate::simulate::pedestrians::ShowField>()
         .insert_resource(settings)
-        .insert_resource(SceneData(Arc::new(scene)))
+        .insert_resource(SceneRig(Arc::new(rig)))
         .insert_resource(OutputTarget::PrimaryWindow)
         .insert_resource(assets)
         .insert_resource(ViewState::new(auto.bev, auto.field_goal))

@@ -149,36 +149,16 @@ pub fn hole_boxes(mask: &GrayImage) -> Vec<(UVec2, UVec2)> {
 /// Bounding boxes (min inclusive, max exclusive) of the 8-connected parts of the pixels of a
 /// `w` x `h` image (row-major index) for which `is_hole` holds.
 pub fn connected_boxes(w: u32, h: u32, is_hole: impl Fn(usize) -> bool) -> Vec<(UVec2, UVec2)> {
-    let mut seen = vec![false; (w * h) as usize];
     let mut boxes = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..(w * h) {
-        if seen[start as usize] || !is_hole(start as usize) {
-            continue;
-        }
+    crate::scene::parts::for_each_part(w, h, is_hole, |part| {
         let (mut lo, mut hi) = (UVec2::splat(u32::MAX), UVec2::ZERO);
-        seen[start as usize] = true;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
+        for &i in part {
             let p = UVec2::new(i % w, i / w);
             lo = lo.min(p);
             hi = hi.max(p + 1);
-            for dy in -1i32..=1 {
-                for dx in -1i32..=1 {
-                    let (x, y) = (p.x as i32 + dx, p.y as i32 + dy);
-                    if x < 0 || y < 0 || x >= w as i32 || y >= h as i32 {
-                        continue;
-                    }
-                    let j = (y as u32 * w + x as u32) as usize;
-                    if !seen[j] && is_hole(j) {
-                        seen[j] = true;
-                        stack.push(j as u32);
-                    }
-                }
-            }
         }
         boxes.push((lo, hi));
-    }
+    });
     boxes
 }
 

@@ -32,6 +32,7 @@ pub mod eval;
 pub mod height;
 pub mod inpaint;
 pub mod panorama;
+pub mod panorama_rig;
 pub mod photo;
 pub mod plane;
 pub mod regions;

@@ -170,24 +170,7 @@ pub fn cube_face(pano: &RgbImage, face: &Face, size: u32) -> RgbImage {
 
 /// Stitch six faces (in [`FACES`] order) back into a `w` x `w/2` equirectangular image.
 pub fn to_equirect(faces: &[RgbImage; 6], w: u32) -> RgbImage {
-    let h = w / 2;
-    let size = faces[0].width();
-    let k = face_intrinsics(size);
-    RgbImage::from_fn(w, h, |x, y| {
-        let d = pixel_direction(Vec2::new(x as f32, y as f32), w, h);
-        // The face the direction meets first: the largest component along a face's axis.
-        let (i, face) = FACES
-            .iter()
-            .enumerate()
-            .max_by(|a, b| d.dot(a.1.forward).total_cmp(&d.dot(b.1.forward)))
-            .unwrap_or((0, &FACES[0]));
-        let local = face.rotation().transpose() * d;
-        let px = k
-            .project(local)
-            .unwrap_or(Vec2::splat(0.5 * size as f32))
-            .clamp(Vec2::ZERO, Vec2::splat(size as f32 - 1.0));
-        bilinear(&faces[i], px, false)
-    })
+    super::panorama_rig::EquirectMap::new(faces[0].width(), w).stitch(faces)
 }
 
 /// One face as recorded in panorama.json.

@@ -8,4 +8,7 @@ pub mod occluder;
 pub mod plugin;
 pub mod projection;
 
-pub use plugin::{CompositePlugin, CompositeSystems, OutputTarget, PhotoCamera, SceneData};
+pub use plugin::{
+    CompositePlugin, CompositeSystems, OutputTarget, PhotoCamera, SceneRig, ViewIndex,
+    backdrop_layer,
+};

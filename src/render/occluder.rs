@@ -16,9 +16,10 @@ use crate::scene::occluder::Occluder;
 /// The render layer of the occluder: seen by the sun's shadow map, not by the photo camera.
 pub const OCCLUDER_LAYER: usize = 1;
 
-/// The scene's shadow occluder (ground frame), as a resource for systems and tools.
+/// Each view's shadow occluder (in the view's ground frame; empty for views without ground),
+/// as a resource for systems and tools.
 #[derive(Resource, Clone, Debug)]
-pub struct ShadowOccluder(pub Occluder);
+pub struct ShadowOccluder(pub Vec<Occluder>);
 
 /// Layers the sun sees: everything drawn (0) and the occluder.
 pub fn sun_layers() -> RenderLayers {
@@ -41,10 +42,11 @@ pub fn occluder_mesh(occluder: &Occluder) -> Mesh {
     .with_inserted_indices(Indices::U32(indices))
 }
 
-/// Spawn the occluder (nothing when it is empty).
+/// Spawn an occluder turned by `turn` into the world (nothing when it is empty).
 pub fn spawn(
     commands: &mut Commands,
     occluder: &Occluder,
+    turn: Quat,
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
 ) {
@@ -60,7 +62,7 @@ pub fn spawn(
             cull_mode: None,
             ..default()
         })),
-        Transform::IDENTITY,
+        Transform::from_rotation(turn),
         RenderLayers::layer(OCCLUDER_LAYER),
     ));
 }

@@ -2,13 +2,15 @@
 //!
 //! Steps:
 //! 1. Build: register the WGSL and the agents' glTF files in the embedded asset source.
-//! 2. `Startup`: spawn the photo camera (projection from the intrinsics, pose from the ground
-//!    plane, no tonemapping so the photo's pixels come through unchanged), the backdrop, the sun
-//!    and the ambient light, the shadow occluder ([`occluder`], also a resource); load the agent
-//!    models ([`agents::load_models`]).
+//! 2. `Startup`: for each view of the [`SceneRig`] (one for a photo, six for a panorama), a photo
+//!    camera (projection from the view's intrinsics, pose from its ground plane turned into the
+//!    rig's world, no tonemapping so the photo's pixels come through unchanged) and its backdrop
+//!    on a render layer of its own ([`backdrop_layer`]); the sun and the ambient light; each
+//!    view's shadow occluder ([`occluder`], also a resource); load the agent models
+//!    ([`agents::load_models`]).
 //! 3. `Update`, in [`CompositeSystems::Attach`]: give new agents their models.
 //! 4. `PostUpdate` before transform propagation, in [`CompositeSystems::Sync`]: agents' transforms
-//!    and clip rates from their motion; the backdrop's mapping from the camera's output size.
+//!    and clip rates from their motion; each backdrop's mapping from its camera's output size.
 //!
 //! The render passes are Bevy's: shadow maps (agents and the occluder), then the main opaque
 //! pass where the backdrop writes the photo's depth and agents are depth-tested against it.
@@ -16,6 +18,7 @@
 use std::sync::Arc;
 
 use bevy::asset::io::embedded::EmbeddedAssetRegistry;
+use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{Exposure, RenderTarget};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::pbr::MaterialPlugin;
@@ -28,23 +31,35 @@ use super::backdrop::{self, BackdropMaterial};
 use super::lighting;
 use super::occluder;
 use super::projection::PhotoProjection;
-use crate::scene::Scene;
+use crate::scene::Rig;
 use crate::scene::occluder::{Occluder, OccluderParams};
 
-/// The scene being animated.
+/// The scene being animated: its rig of one photo or a panorama's six faces.
 #[derive(Resource, Clone)]
-pub struct SceneData(pub Arc<Scene>);
+pub struct SceneRig(pub Arc<Rig>);
 
-/// Where the photo camera renders.
+/// Where the cameras render.
 #[derive(Resource, Clone)]
 pub enum OutputTarget {
+    /// The window shows the rig's first view.
     PrimaryWindow,
-    Image(Handle<Image>, UVec2),
+    /// One image (and its size) per view of the rig.
+    Images(Vec<(Handle<Image>, UVec2)>),
 }
 
-/// Marker of the photo camera.
+/// Marker of the photo cameras (one per view of the rig).
 #[derive(Component)]
 pub struct PhotoCamera;
+
+/// Which view of the rig a camera or backdrop belongs to.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ViewIndex(pub usize);
+
+/// The render layer of view `i`'s backdrop: only that view's camera draws it. Layer 0 holds
+/// the agents (every camera and the sun see them), layer 1 the shadow occluder (only the sun).
+pub fn backdrop_layer(i: usize) -> usize {
+    2 + i
+}
 
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum CompositeSystems {
@@ -52,7 +67,7 @@ pub enum CompositeSystems {
     Sync,
 }
 
-/// Needs [`SceneData`], [`OutputTarget`] and [`AgentAssets`] resources.
+/// Needs [`SceneRig`], [`OutputTarget`] and [`AgentAssets`] resources.
 pub struct CompositePlugin;
 
 impl Plugin for CompositePlugin {
@@ -83,72 +98,98 @@ impl Plugin for CompositePlugin {
 
 fn setup(
     mut commands: Commands,
-    scene: Res<SceneData>,
+    rig: Res<SceneRig>,
     target: Res<OutputTarget>,
     mut images: ResMut<Assets<Image>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<BackdropMaterial>>,
     mut standard: ResMut<Assets<StandardMaterial>>,
 ) {
-    let s = &scene.0;
-    let frame = s.frame();
-    let photo_size = UVec2::new(s.width(), s.height());
-    let mut projection = PhotoProjection::new(s.meta.intrinsics, photo_size);
-    let mut camera = commands.spawn((
-        PhotoCamera,
-        Camera3d::default(),
-        Transform::from_translation(frame.camera_position())
-            .with_rotation(frame.bevy_camera_rotation()),
-        Tonemapping::None,
-        DebandDither::Disabled,
-        Msaa::Off,
-        Exposure {
-            ev100: lighting::EV100,
-        },
-    ));
-    if let OutputTarget::Image(handle, size) = &*target {
-        projection.output_size = size.as_vec2();
-        camera.insert(RenderTarget::Image(handle.clone().into()));
-    }
-    let mapping = projection.mapping();
-    camera.insert(Projection::custom(projection));
+    let rig = &rig.0;
+    let targets: Vec<Option<(Handle<Image>, UVec2)>> = match &*target {
+        OutputTarget::PrimaryWindow => vec![None],
+        OutputTarget::Images(t) => t.iter().cloned().map(Some).collect(),
+    };
+    let backdrop_mesh = meshes.add(backdrop::fullscreen_triangle());
+    let primary = rig.primary();
+    let directional = primary.meta.sun.kind == crate::scene::LightKind::Directional;
+    for (i, (view, target)) in rig.views.iter().zip(targets).enumerate() {
+        let s = &view.scene;
+        let layers = RenderLayers::from_layers(&[0, backdrop_layer(i)]);
+        let photo_size = UVec2::new(s.width(), s.height());
+        let mut projection = PhotoProjection::new(s.meta.intrinsics, photo_size);
+        let mut camera = commands.spawn((
+            PhotoCamera,
+            ViewIndex(i),
+            Camera3d::default(),
+            Camera {
+                order: i as isize,
+                ..default()
+            },
+            Transform::from_translation(Vec3::Y * rig.camera_height())
+                .with_rotation(view.bevy_camera_rotation()),
+            Tonemapping::None,
+            DebandDither::Disabled,
+            Msaa::Off,
+            Exposure {
+                ev100: lighting::EV100,
+            },
+            layers.clone(),
+        ));
+        if let Some((handle, size)) = target {
+            projection.output_size = size.as_vec2();
+            camera.insert(RenderTarget::Image(handle.into()));
+        }
+        let mapping = projection.mapping();
+        camera.insert(Projection::custom(projection));
 
-    let imgs = backdrop::scene_images(s, &mut images);
-    let material = materials.add(backdrop::backdrop_material(s, imgs, mapping));
-    commands.spawn(backdrop::backdrop_bundle(
-        meshes.add(backdrop::fullscreen_triangle()),
-        material,
-    ));
+        let imgs = backdrop::scene_images(s, &mut images);
+        let mut material = backdrop::backdrop_material(s, imgs, mapping);
+        // No sharp shadows under an overcast sky.
+        material.set_flag(backdrop::FLAG_SHADOWS, directional);
+        commands.spawn((
+            backdrop::backdrop_bundle(backdrop_mesh.clone(), materials.add(material)),
+            ViewIndex(i),
+            RenderLayers::layer(backdrop_layer(i)),
+        ));
+    }
     commands.spawn((
-        lighting::sun_bundle(&s.meta.sun, &frame),
+        lighting::sun_bundle(&primary.meta.sun, &primary.frame()),
         occluder::sun_layers(),
     ));
-    let sheet = Occluder::from_scene(s, &OccluderParams::default());
-    occluder::spawn(&mut commands, &sheet, &mut meshes, &mut standard);
-    commands.insert_resource(occluder::ShadowOccluder(sheet));
-    commands.insert_resource(lighting::ambient(&s.meta.sun));
-    if s.meta.sun.kind != crate::scene::LightKind::Directional {
-        // No sharp shadows under an overcast sky.
-        for (_, m) in materials.iter_mut() {
-            m.set_flag(backdrop::FLAG_SHADOWS, false);
-        }
+    let sheets: Vec<Occluder> = rig
+        .views
+        .iter()
+        .map(|v| {
+            if v.has_ground {
+                Occluder::from_scene(&v.scene, &OccluderParams::default())
+            } else {
+                Occluder::default()
+            }
+        })
+        .collect();
+    for (view, sheet) in rig.views.iter().zip(&sheets) {
+        let turn = Quat::from_mat3(&view.world_from_view).normalize();
+        occluder::spawn(&mut commands, sheet, turn, &mut meshes, &mut standard);
     }
+    commands.insert_resource(occluder::ShadowOccluder(sheets));
+    commands.insert_resource(lighting::ambient(&primary.meta.sun));
 }
 
-/// Keep the backdrop's photo-to-output mapping equal to the camera's (windows resize).
+/// Keep each backdrop's photo-to-output mapping equal to its camera's (windows resize).
 fn sync_backdrop_mapping(
-    cameras: Query<&Projection, (With<PhotoCamera>, Changed<Projection>)>,
-    backdrops: Query<&MeshMaterial3d<BackdropMaterial>>,
+    cameras: Query<(&Projection, &ViewIndex), (With<PhotoCamera>, Changed<Projection>)>,
+    backdrops: Query<(&MeshMaterial3d<BackdropMaterial>, &ViewIndex)>,
     mut materials: ResMut<Assets<BackdropMaterial>>,
 ) {
-    for projection in &cameras {
+    for (projection, view) in &cameras {
         let Projection::Custom(custom) = projection else {
             continue;
         };
         let Some(p) = custom.get::<PhotoProjection>() else {
             continue;
         };
-        for handle in &backdrops {
+        for (handle, _) in backdrops.iter().filter(|(_, v)| *v == view) {
             if let Some(mut m) = materials.get_mut(&handle.0)
                 && m.params.mapping.x != p.mapping().scale
             {

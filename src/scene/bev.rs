@@ -7,6 +7,7 @@
 use glam::{UVec2, Vec2, Vec3};
 
 use super::geometry::{GroundFrame, world_to_pixel};
+use super::rig::Rig;
 use super::{Label, Scene};
 
 /// Cell flags.
@@ -63,46 +64,66 @@ impl BevGrid {
     /// Project the scene's label map onto the ground.
     pub fn from_scene(scene: &Scene, config: BevConfig) -> Self {
         let frame = scene.frame();
-        let k = scene.meta.intrinsics;
         let origin = Vec2::new(-config.half_width, -config.far);
         let nx = (2.0 * config.half_width / config.cell).ceil() as u32;
         let nz = ((config.far - config.near) / config.cell).ceil() as u32;
         let mut grid = Self::empty(origin, config.cell, UVec2::new(nx, nz));
-        let (w, h) = (scene.width() as f32, scene.height() as f32);
         for j in 0..nz {
             for i in 0..nx {
-                let c = grid.center(i, j);
-                let world = GroundFrame::on_ground(c);
-                let Some(px) = world_to_pixel(&k, &frame, world) else {
-                    continue;
-                };
-                if px.x < -0.5 || px.y < -0.5 || px.x >= w - 0.5 || px.y >= h - 0.5 {
-                    continue;
+                let world = GroundFrame::on_ground(grid.center(i, j));
+                if let Some(flags) = seen_flags(scene, &frame, world) {
+                    grid.cells[(j * nx + i) as usize] = flags;
                 }
-                let (u, v) = (px.x.round() as u32, px.y.round() as u32);
-                let mut flags = VISIBLE;
-                let label = scene.label_at(u, v);
-                let photo_depth = scene.depth.get_pixel(u, v)[0];
-                let cell_depth = frame.to_camera(world).z;
-                // Ground is seen where the photo's depth reaches the cell (or is unknown).
-                let seen =
-                    photo_depth <= 0.0 || photo_depth >= cell_depth - (0.5 + 0.03 * cell_depth);
-                if label.is_walkable() && seen {
-                    flags |= WALKABLE;
-                }
-                if label.is_drivable() && seen {
-                    flags |= DRIVABLE;
-                }
-                if label == Label::Crosswalk && seen {
-                    flags |= CROSSWALK;
-                }
-                if label == Label::Obstacle
-                    && (photo_depth - cell_depth).abs() < 0.5 + 0.03 * cell_depth
-                {
-                    flags |= OBSTACLE;
-                }
-                grid.cells[(j * nx + i) as usize] = flags;
             }
+        }
+        grid
+    }
+
+    /// Project every view of a rig onto one square grid `half_width` metres each way around the
+    /// camera. A single photo gets [`Self::from_scene`]'s grid. Ground that no view with ground
+    /// sees within the camera's own footprint (under a panorama's camera, in its nadir face)
+    /// continues the ground around it: each such cell takes the flags of the cell just outside
+    /// the footprint on the same ray from the camera's foot.
+    pub fn from_rig(rig: &Rig, config: BevConfig) -> Self {
+        if rig.views.len() == 1 {
+            return Self::from_scene(rig.primary(), config);
+        }
+        let half = config.half_width;
+        let n = (2.0 * half / config.cell).ceil() as u32;
+        let mut grid = Self::empty(Vec2::splat(-half), config.cell, UVec2::splat(n));
+        let frames: Vec<GroundFrame> = rig.views.iter().map(|v| v.scene.frame()).collect();
+        for j in 0..n {
+            for i in 0..n {
+                let world = GroundFrame::on_ground(grid.center(i, j));
+                let flags = rig
+                    .views
+                    .iter()
+                    .zip(&frames)
+                    .filter(|(v, _)| v.has_ground)
+                    .find_map(|(v, f)| seen_flags(&v.scene, f, v.from_world(world)));
+                if let Some(flags) = flags {
+                    grid.cells[(j * n + i) as usize] = flags;
+                }
+            }
+        }
+        // The footprint: the ground below 45 degrees under the camera, where no side face looks.
+        let footprint = rig.camera_height() * 1.05;
+        let continued: Vec<(usize, u8)> = (0..n)
+            .flat_map(|j| (0..n).map(move |i| (i, j)))
+            .filter_map(|(i, j)| {
+                let k = (j * n + i) as usize;
+                let c = grid.center(i, j);
+                let r = c.abs().max_element();
+                if grid.cells[k] != 0 || r > footprint {
+                    return None;
+                }
+                let dir = if r > 1e-3 { c / r } else { Vec2::NEG_Y };
+                let outside = grid.flags_at(dir * (footprint + grid.cell));
+                Some((k, VISIBLE | (outside & (WALKABLE | DRIVABLE | CROSSWALK))))
+            })
+            .collect();
+        for (k, flags) in continued {
+            grid.cells[k] = flags;
         }
         grid
     }
@@ -184,6 +205,36 @@ impl BevGrid {
         }
         farthest_point_sample(&candidates, max_points)
     }
+}
+
+/// The flags of the ground point `world` (the view's ground frame) as `scene`'s photo sees it;
+/// `None` outside the photo.
+fn seen_flags(scene: &Scene, frame: &GroundFrame, world: Vec3) -> Option<u8> {
+    let (w, h) = (scene.width() as f32, scene.height() as f32);
+    let px = world_to_pixel(&scene.meta.intrinsics, frame, world)?;
+    if px.x < -0.5 || px.y < -0.5 || px.x >= w - 0.5 || px.y >= h - 0.5 {
+        return None;
+    }
+    let (u, v) = (px.x.round() as u32, px.y.round() as u32);
+    let mut flags = VISIBLE;
+    let label = scene.label_at(u, v);
+    let photo_depth = scene.depth.get_pixel(u, v)[0];
+    let cell_depth = frame.to_camera(world).z;
+    // Ground is seen where the photo's depth reaches the cell (or is unknown).
+    let seen = photo_depth <= 0.0 || photo_depth >= cell_depth - (0.5 + 0.03 * cell_depth);
+    if label.is_walkable() && seen {
+        flags |= WALKABLE;
+    }
+    if label.is_drivable() && seen {
+        flags |= DRIVABLE;
+    }
+    if label == Label::Crosswalk && seen {
+        flags |= CROSSWALK;
+    }
+    if label == Label::Obstacle && (photo_depth - cell_depth).abs() < 0.5 + 0.03 * cell_depth {
+        flags |= OBSTACLE;
+    }
+    Some(flags)
 }
 
 /// Pick up to `n` points, each the farthest from those already picked (deterministic).

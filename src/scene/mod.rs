@@ -13,6 +13,8 @@ pub mod io;
 pub mod labels;
 pub mod lanes;
 pub mod occluder;
+pub mod parts;
+pub mod rig;
 
 use image::{GrayImage, ImageBuffer, Luma, RgbImage};
 
@@ -23,6 +25,7 @@ pub use format::{
 pub use geometry::{GroundFrame, GroundPlane, Intrinsics};
 pub use io::SceneError;
 pub use labels::Label;
+pub use rig::{Rig, RigOutput, RigView};
 
 /// Metric depth along the optical axis, metres; 0 where there is none (sky, unknown).
 pub type DepthMap = ImageBuffer<Luma<f32>, Vec<f32>>;

@@ -32,6 +32,8 @@ pub struct OccluderParams {
     pub far: f32,
     /// Below this sun elevation, degrees, shadows are too long to place: no occluder.
     pub min_elevation_deg: f32,
+    /// Pieces of the sheet smaller than this, square metres, are the photo mask's specks: dropped.
+    pub min_piece: f32,
 }
 
 impl Default for OccluderParams {
@@ -42,6 +44,7 @@ impl Default for OccluderParams {
             half_width: 40.0,
             far: 90.0,
             min_elevation_deg: 5.0,
+            min_piece: 0.5,
         }
     }
 }
@@ -100,10 +103,27 @@ impl Occluder {
             let z = frame.to_camera(ground).z;
             photo <= 0.0 || (photo - z).abs() < 0.5 + 0.05 * z
         };
-        let cells: Vec<bool> = (0..nz)
+        let mut cells: Vec<bool> = (0..nz)
             .flat_map(|j| (0..nx).map(move |i| (i, j)))
             .map(|(i, j)| shadowed(i, j))
             .collect();
+        // Specks of the photo's mask would cast blobs wider than themselves (the shadow map's
+        // filtering spreads a cell), darkening ground that is lit in the photo.
+        let min_cells = (params.min_piece / (params.cell * params.cell)).ceil() as usize;
+        let mut specks = Vec::new();
+        super::parts::for_each_part(
+            nx as u32,
+            nz as u32,
+            |k| cells[k],
+            |part| {
+                if part.len() < min_cells {
+                    specks.extend_from_slice(part);
+                }
+            },
+        );
+        for k in specks {
+            cells[k as usize] = false;
+        }
         let rects = greedy_rects(&cells, nx, nz)
             .into_iter()
             .map(|(i0, j0, i1, j1)| OccluderRect {

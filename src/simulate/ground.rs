@@ -1,15 +1,17 @@
 //! The simulation's [`Ground`]: what the scene's reconstruction says about where people may walk
 //! and cars drive, in the ground frame's (x, z).
 
+use std::sync::Arc;
+
 use bevy::prelude::*;
 
 use super::components::SimSettings;
 use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
-use crate::scene::Scene;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, WALKABLE, to_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
+use crate::scene::{Rig, RigView, Scene};
 
 /// Below this drivable area (m^2) a scene is pedestrian-only, as in the paper.
 pub const MIN_DRIVABLE_AREA: f32 = 40.0;
@@ -19,6 +21,8 @@ pub const CROWD_CELL: f32 = 0.5;
 pub const MIN_TRIP: f32 = 4.0;
 /// Farthest origin or destination from the camera the crowd walks to, metres.
 pub const MAX_REACH: f32 = 60.0;
+/// A panorama's BEV grid reaches this far each way from the camera, metres.
+pub const PANORAMA_HALF_WIDTH: f32 = 60.0;
 /// Cruise speed of lanes found from the drivable region, m/s (30 km/h, a city street).
 pub const DEFAULT_SPEED_LIMIT: f32 = 8.3;
 
@@ -151,14 +155,29 @@ pub fn crossings_of(path: &Path2, crosswalks: &[Vec<Vec2>]) -> Vec<Crossing> {
 /// destinations, and lanes (the scene's own, else found in its drivable region). A scene with
 /// too little drivable ground is pedestrian-only and its road is walkable, as in the paper.
 pub fn ground_from_scene(scene: &Scene, settings: &SimSettings) -> Ground {
+    ground_from_rig(&Rig::single(Arc::new(scene.clone())), settings)
+}
+
+/// The ground of a rig: [`ground_from_scene`] over every view at once. A panorama's BEV grid is
+/// a square around the camera, its origins, destinations and crosswalks those of all its faces,
+/// and its lanes are found in the whole drivable region, so that the road runs on through the
+/// faces' seams (the faces' own lanes end at them).
+pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let params = &settings.crowd;
-    let frame = scene.frame();
-    let mut bev = BevGrid::from_scene(scene, BevConfig::default());
-    let pool: Vec<_> = scene
-        .meta
-        .od_pool
+    let config = if rig.is_panorama() {
+        BevConfig {
+            half_width: PANORAMA_HALF_WIDTH,
+            ..BevConfig::default()
+        }
+    } else {
+        BevConfig::default()
+    };
+    let mut bev = BevGrid::from_rig(rig, config);
+    let in_world = |v: &RigView, p: Vec3| v.xz_to_world(to_sim(&v.scene.frame(), p));
+    let pool: Vec<_> = rig
+        .views
         .iter()
-        .map(|&p| to_sim(&frame, p))
+        .flat_map(|v| v.scene.meta.od_pool.iter().map(|&p| in_world(v, p)))
         .collect();
     let drivable = bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
     if !drivable {
@@ -169,18 +188,23 @@ pub fn ground_from_scene(scene: &Scene, settings: &SimSettings) -> Ground {
         }
     }
     let crosswalks: Vec<Vec<Vec2>> = if drivable {
-        scene
-            .meta
-            .crosswalks
+        rig.views
             .iter()
-            .map(|c| c.polygon.iter().map(|&p| to_sim(&frame, p)).collect())
+            .flat_map(|v| {
+                v.scene
+                    .meta
+                    .crosswalks
+                    .iter()
+                    .map(|c| c.polygon.iter().map(|&p| in_world(v, p)).collect())
+            })
             .collect()
     } else {
         Vec::new()
     };
+    let scene = rig.primary();
     let lanes: Vec<(Vec<Vec2>, f32)> = if !drivable {
         Vec::new()
-    } else if scene.meta.lanes.is_empty() {
+    } else if rig.is_panorama() || scene.meta.lanes.is_empty() {
         lanes_from_drivable(&bev, settings.traffic_side, &LaneParams::default())
             .into_iter()
             .map(|l| (l, DEFAULT_SPEED_LIMIT))
@@ -192,7 +216,10 @@ pub fn ground_from_scene(scene: &Scene, settings: &SimSettings) -> Ground {
             .iter()
             .map(|l| {
                 (
-                    l.points.iter().map(|&p| to_sim(&frame, p)).collect(),
+                    l.points
+                        .iter()
+                        .map(|&p| in_world(&rig.views[0], p))
+                        .collect(),
                     l.speed_limit,
                 )
             })

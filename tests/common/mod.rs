@@ -75,7 +75,7 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
 pub fn empty_app(scene: Scene, seed: u64) -> HeadlessApp {
     let size = UVec2::new(scene.width(), scene.height());
     let cfg = HeadlessConfig {
-        scene: Arc::new(scene),
+        rig: Arc::new(scene.into()),
         assets: builtin_assets(),
         settings: SimSettings {
             pedestrians: 0,
@@ -97,4 +97,54 @@ pub fn linear(v: u8) -> f32 {
     } else {
         ((s + 0.055) / 1.055).powf(2.4)
     }
+}
+
+/// A level panorama 1.6 m above grey ground, walkable wherever a side face sees it, lit from
+/// the front-left behind the camera.
+pub fn flat_panorama(face: u32, grey: u8) -> streetlife::scene::Rig {
+    use streetlife::reconstruct::panorama::FACES;
+    use streetlife::reconstruct::panorama_rig::{polar_scene, rig};
+    let plane = GroundPlane::from_pose(1.6, 0.0, 0.0);
+    let sun = Sun {
+        // Panorama frame (the front face's camera): up is -Y, forward +Z.
+        direction: Vec3::new(-0.4, -0.8, -0.45).normalize(),
+        intensity: 1.0,
+        ambient: 0.5,
+        kind: LightKind::Directional,
+        shadow_ratio: 0.4,
+        confidence: 1.0,
+    };
+    let scenes = FACES
+        .iter()
+        .map(|f| {
+            let img = RgbImage::from_pixel(face, face, Rgb([grey, grey, grey]));
+            let mut s = polar_scene(img, f, &plane, &sun);
+            if f.is_side() {
+                for (x, y, d) in s.depth.enumerate_pixels() {
+                    if d[0] > 0.0 {
+                        s.labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
+                    }
+                }
+            }
+            s
+        })
+        .collect();
+    rig(scenes).expect("six faces")
+}
+
+/// A headless app over a rig with no spawned agents, frames `size` (2:1 for a panorama).
+pub fn empty_rig_app(rig: streetlife::scene::Rig, size: UVec2, seed: u64) -> HeadlessApp {
+    let cfg = HeadlessConfig {
+        rig: Arc::new(rig),
+        assets: builtin_assets(),
+        settings: SimSettings {
+            pedestrians: 0,
+            cars: 0,
+            ..Default::default()
+        },
+        seed,
+        size,
+        fps: 30,
+    };
+    HeadlessApp::new(cfg, 16)
 }
