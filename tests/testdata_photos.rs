@@ -193,3 +193,41 @@ fn the_test_panorama_reconstructs_with_shared_ground_and_sun() {
         );
     }
 }
+
+/// The Dresden panorama as its Radiance HDR original: read, exposed like a photo, and its sky
+/// says what the tonemapped JPEG cannot: the square is under an overcast (diffuse light).
+#[test]
+fn the_hdr_panorama_reads_and_its_sky_says_overcast() {
+    use streetlife::reconstruct::panorama::reconstruct_panorama;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/panoramas/dresden_square_1k.hdr");
+    let opts = ReconstructOptions {
+        detector: streetlife::reconstruct::ModelChoice::Off,
+        ..Default::default()
+    };
+    let pano = reconstruct_panorama(&path, &opts).unwrap();
+    assert_eq!(pano.meta.sun.kind, streetlife::scene::LightKind::Diffuse);
+    let note = &pano.meta.estimators["sun"];
+    assert!(note.contains("HDR sky"), "{note}");
+    assert!(pano.meta.sun.confidence >= 0.9);
+    // Exposed like a photo: the cobbles mid-grey, the sky brighter, not all clipped.
+    let plate = &pano.clean_plate_360;
+    let mean = |y0: u32, y1: u32| {
+        let px: Vec<f32> = (y0..y1)
+            .flat_map(|y| (0..plate.width()).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                plate
+                    .get_pixel(x, y)
+                    .0
+                    .iter()
+                    .map(|&c| c as f32)
+                    .sum::<f32>()
+                    / 3.0
+            })
+            .collect();
+        px.iter().sum::<f32>() / px.len() as f32
+    };
+    let (sky, ground) = (mean(20, 80), mean(400, 480));
+    assert!((40.0..160.0).contains(&ground), "ground {ground}");
+    assert!(sky > ground && sky < 250.0, "sky {sky}, ground {ground}");
+}

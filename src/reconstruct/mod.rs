@@ -29,6 +29,7 @@ pub mod cast_shadows;
 pub mod crosswalks;
 pub mod debug;
 pub mod eval;
+pub mod hdr;
 pub mod height;
 pub mod inpaint;
 pub mod panorama;

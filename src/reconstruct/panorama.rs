@@ -222,12 +222,18 @@ pub fn reconstruct_panorama(path: &Path, opts: &ReconstructOptions) -> anyhow::R
     if opts.capture.is_none() {
         opts.capture = p.exif.as_ref().and_then(super::sun::capture_from_exif);
     }
-    reconstruct_equirect(p.image, &opts, &path.display().to_string())
+    reconstruct_equirect(
+        p.image,
+        p.radiance.as_ref(),
+        &opts,
+        &path.display().to_string(),
+    )
 }
 
-/// Reconstruct a decoded equirectangular panorama.
+/// Reconstruct a decoded equirectangular panorama; with its HDR radiance, the sky gives the sun.
 pub fn reconstruct_equirect(
     pano: RgbImage,
+    radiance: Option<&super::hdr::HdrImage>,
     opts: &ReconstructOptions,
     source: &str,
 ) -> anyhow::Result<Panorama> {
@@ -323,7 +329,13 @@ pub fn reconstruct_equirect(
             .with_context(|| format!("the panorama's {} face", FACES[i].name))?;
         scenes.push(scene);
     }
-    let (sun, sun_note) = shared_sun(&scenes, &sides, &shared);
+    let sky = radiance
+        .filter(|_| opts.sun_azimuth_deg.is_none() && opts.sun_elevation_deg.is_none())
+        .and_then(|r| super::hdr::sun_from_sky(r, up));
+    let (sun, sun_note) = match sky {
+        Some(sky) => super::sun::from_sky(&shared, &sky),
+        None => shared_sun(&scenes, &sides, &shared),
+    };
     for (scene, &i) in scenes.iter_mut().zip(&sides) {
         let rt = FACES[i].rotation().transpose();
         scene.meta.sun = Sun {
@@ -628,13 +640,13 @@ mod tests {
     #[test]
     fn not_two_to_one_is_refused_with_the_fix() {
         let img = RgbImage::new(1000, 600);
-        let err = reconstruct_equirect(img, &ReconstructOptions::default(), "x.jpg")
+        let err = reconstruct_equirect(img, None, &ReconstructOptions::default(), "x.jpg")
             .err()
             .unwrap()
             .to_string();
         assert!(err.contains("1000x600") && err.contains("2:1") && err.contains("--panorama"));
         let tiny = RgbImage::new(128, 64);
-        let err = reconstruct_equirect(tiny, &ReconstructOptions::default(), "t.jpg")
+        let err = reconstruct_equirect(tiny, None, &ReconstructOptions::default(), "t.jpg")
             .err()
             .unwrap()
             .to_string();
@@ -643,7 +655,7 @@ mod tests {
             depth_map: Some("d.png".into()),
             ..Default::default()
         };
-        let err = reconstruct_equirect(RgbImage::new(512, 256), &with_depth, "p.jpg")
+        let err = reconstruct_equirect(RgbImage::new(512, 256), None, &with_depth, "p.jpg")
             .err()
             .unwrap()
             .to_string();

@@ -14,6 +14,8 @@ pub struct Photo {
     pub exif: Option<exif::Exif>,
     /// Size before any resize to the working resolution.
     pub original_size: (u32, u32),
+    /// The linear radiance of an HDR input (its `image` is an 8-bit exposure of it).
+    pub radiance: Option<super::hdr::HdrImage>,
 }
 
 /// Open a photo, check it, turn it upright from its EXIF orientation.
@@ -23,6 +25,15 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
             "{}: no such file: give the path of a JPEG or PNG photo",
             path.display()
         );
+    }
+    if super::hdr::is_hdr(path) {
+        let hdr = super::hdr::load(path)?;
+        return Ok(Photo {
+            image: super::hdr::expose(&hdr),
+            exif: None,
+            original_size: (hdr.width, hdr.height),
+            radiance: Some(hdr),
+        });
     }
     let reader = ImageReader::open(path)
         .with_context(|| format!("{}: cannot be opened", path.display()))?
@@ -36,7 +47,7 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
     }
     let (w, h) = reader.into_dimensions().map_err(|e| {
         anyhow::anyhow!(
-            "{}: is not an image streetlife can read ({e}): give a JPEG or PNG photo",
+            "{}: is not an image streetlife can read ({e}): give a JPEG, PNG or Radiance HDR photo",
             path.display()
         )
     })?;
@@ -61,6 +72,7 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
         original_size: (img.width(), img.height()),
         image: img.to_rgb8(),
         exif,
+        radiance: None,
     })
 }
 
