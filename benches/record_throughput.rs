@@ -1,6 +1,7 @@
 //! Record throughput (frames/s) at 640x480 and 1920x1080 with 20 pedestrians and 5 cars, and
-//! peak memory over a 600-frame recording. `cargo bench --bench record_throughput`; figures go
-//! into BENCHMARKS.md.
+//! peak memory over a 600-frame recording; 360-degree recordings of the Dresden panorama
+//! (six faces rendered and stitched per frame) at 1024x512 and 2048x1024, and the stitch alone.
+//! `cargo bench --bench record_throughput`; figures go into BENCHMARKS.md.
 //!
 //! Set `STREETLIFE_BENCH_QUICK=1` for a short smoke run.
 
@@ -11,7 +12,10 @@ use bevy::math::UVec2;
 use streetlife::app::headless::HeadlessConfig;
 use streetlife::app::record::{RecordOptions, record};
 use streetlife::demo::{self, DemoParams};
+use streetlife::reconstruct::panorama_rig::{self, EquirectMap};
+use streetlife::reconstruct::{ModelChoice, ReconstructOptions, panorama};
 use streetlife::render::plugin::builtin_assets;
+use streetlife::scene::Rig;
 use streetlife::simulate::SimSettings;
 
 fn peak_rss_mib() -> f64 {
@@ -23,10 +27,10 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-fn run(scene: &Arc<streetlife::scene::Scene>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
+fn run(rig: &Arc<Rig>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = HeadlessConfig {
-        rig: Arc::new(streetlife::scene::Rig::single(scene.clone())),
+        rig: rig.clone(),
         assets: builtin_assets(),
         settings: SimSettings {
             pedestrians: 20,
@@ -52,7 +56,7 @@ fn run(scene: &Arc<streetlife::scene::Scene>, size: UVec2, frames: u32, fps: u32
 fn main() {
     // `cargo bench` passes --bench; nothing else to parse.
     let quick = std::env::var_os("STREETLIFE_BENCH_QUICK").is_some();
-    let scene = Arc::new(demo::render(&DemoParams::default()));
+    let scene = Arc::new(Rig::single(Arc::new(demo::render(&DemoParams::default()))));
     let (n_small, n_large, n_long) = if quick { (20, 5, 40) } else { (120, 30, 600) };
     // Memory first, while nothing larger has run: a short and a long recording at 640x480 have
     // the same peak if memory does not grow with the video's length.
@@ -74,6 +78,43 @@ fn main() {
         println!(
             "record {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s",
             size.x, size.y
+        );
+    }
+
+    // 360 degrees: the Dresden panorama (faces 256 px), one world, six renders per frame.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/panoramas/dresden_square_1k.hdr");
+    let opts = ReconstructOptions {
+        detector: ModelChoice::Off,
+        ..Default::default()
+    };
+    let pano = panorama::reconstruct_panorama(&path, &opts).expect("the test panorama");
+    let rig = Arc::new(panorama_rig::from_panorama(pano).unwrap());
+    for (size, n) in [
+        (UVec2::new(1024, 512), n_small),
+        (UVec2::new(2048, 1024), n_large),
+    ] {
+        let (t1, _) = run(&rig, size, 1, 30);
+        let (t, frames) = run(&rig, size, n, 30);
+        let fps = (frames - 1) as f64 / (t - t1).max(1e-6);
+        println!(
+            "record 360 {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s",
+            size.x, size.y
+        );
+    }
+    for w in [1024u32, 2048] {
+        let face = w.div_ceil(4);
+        let faces = vec![image::RgbaImage::new(face, face); 6];
+        let map = EquirectMap::new(face, w);
+        let reps = if quick { 3 } else { 20 };
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(map.stitch(&faces));
+        }
+        println!(
+            "stitch 6 x {face}^2 -> {w}x{}: {:.1} ms",
+            w / 2,
+            t.elapsed().as_secs_f64() * 1e3 / reps as f64
         );
     }
 }

@@ -19,8 +19,8 @@ use glam::{Vec2, Vec3};
 use image::{GrayImage, RgbImage};
 
 use super::panorama::{
-    FACES, Face, PANORAMA_FORMAT, PANORAMA_VERSION, PanoramaMeta, direction_pixel, face_intrinsics,
-    pixel_direction, rotate_plane,
+    FACES, Face, PANORAMA_FORMAT, PANORAMA_VERSION, Panorama, PanoramaMeta, direction_pixel,
+    face_intrinsics, pixel_direction, rotate_plane,
 };
 use crate::scene::rig::world_from_view;
 use crate::scene::{
@@ -100,6 +100,24 @@ pub fn polar_scene(image: RgbImage, face: &Face, plane: &GroundPlane, sun: &Sun)
     }
 }
 
+/// A panorama just reconstructed, as a rig (its side faces' scenes, its up and down faces'
+/// images).
+pub fn from_panorama(pano: Panorama) -> anyhow::Result<Rig> {
+    let mut sides = pano.scenes.into_iter();
+    let mut scenes = Vec::new();
+    for (face, image) in FACES.iter().zip(pano.faces) {
+        let scene = if face.is_side() {
+            sides
+                .next()
+                .context("the panorama has fewer side-face scenes than side faces")?
+        } else {
+            polar_scene(image, face, &pano.meta.ground_plane, &pano.meta.sun)
+        };
+        scenes.push(scene);
+    }
+    rig(scenes)
+}
+
 /// Load a panorama folder (written by `reconstruct --panorama`) as a rig.
 pub fn load(dir: &Path) -> anyhow::Result<Rig> {
     let json = dir.join("panorama.json");
@@ -168,7 +186,19 @@ pub struct EquirectMap {
     pub width: u32,
     pub height: u32,
     pub face_size: u32,
-    samples: Vec<(u8, Vec2)>,
+    taps: Vec<Tap>,
+}
+
+/// One output pixel's bilinear lookup: the top-left source pixel (face, index), whether the
+/// right and lower neighbours exist, and the weights of the right and lower ones (1/256ths).
+#[derive(Clone, Copy, Debug)]
+struct Tap {
+    face: u8,
+    pixel: u32,
+    right: bool,
+    down: bool,
+    fx: u16,
+    fy: u16,
 }
 
 impl EquirectMap {
@@ -176,7 +206,7 @@ impl EquirectMap {
         let height = width / 2;
         let k = face_intrinsics(face_size);
         let max = Vec2::splat(face_size as f32 - 1.0);
-        let samples = (0..height)
+        let samples: Vec<(u8, Vec2)> = (0..height)
             .flat_map(|y| (0..width).map(move |x| (x, y)))
             .map(|(x, y)| {
                 let d = pixel_direction(Vec2::new(x as f32, y as f32), width, height);
@@ -193,38 +223,73 @@ impl EquirectMap {
                 (i as u8, px)
             })
             .collect();
+        let taps = samples
+            .iter()
+            .map(|&(face, p)| {
+                let (x0, y0) = (p.x.floor() as u32, p.y.floor() as u32);
+                Tap {
+                    face,
+                    pixel: y0 * face_size + x0,
+                    right: x0 + 1 < face_size,
+                    down: y0 + 1 < face_size,
+                    fx: ((p.x - x0 as f32) * 256.0).round() as u16,
+                    fy: ((p.y - y0 as f32) * 256.0).round() as u16,
+                }
+            })
+            .collect();
         Self {
             width,
             height,
             face_size,
-            samples,
+            taps,
         }
     }
 
-    /// Stitch six faces (in [`FACES`] order, each `face_size` square) into one image.
+    /// Stitch six faces (in [`FACES`] order, each `face_size` square) into one image, its rows
+    /// shared between two threads.
     pub fn stitch<P>(
         &self,
         faces: &[image::ImageBuffer<P, Vec<u8>>],
     ) -> image::ImageBuffer<P, Vec<u8>>
     where
-        P: image::Pixel<Subpixel = u8>,
+        P: image::Pixel<Subpixel = u8> + Sync,
     {
-        let channels = P::CHANNEL_COUNT as usize;
+        let ch = P::CHANNEL_COUNT as usize;
+        let row = self.face_size as usize * ch;
         let mut out = image::ImageBuffer::<P, Vec<u8>>::new(self.width, self.height);
-        let fs = self.face_size as usize;
-        for (dst, &(face, p)) in out.chunks_exact_mut(channels).zip(&self.samples) {
-            let src: &[u8] = &faces[face as usize];
-            let (x0, y0) = (p.x.floor() as usize, p.y.floor() as usize);
-            let (x1, y1) = ((x0 + 1).min(fs - 1), (y0 + 1).min(fs - 1));
-            let (fx, fy) = (p.x - x0 as f32, p.y - y0 as f32);
-            let at = |x: usize, y: usize, c: usize| src[(y * fs + x) * channels + c] as f32;
-            for (c, d) in dst.iter_mut().enumerate() {
-                let top = at(x0, y0, c) + (at(x1, y0, c) - at(x0, y0, c)) * fx;
-                let bottom = at(x0, y1, c) + (at(x1, y1, c) - at(x0, y1, c)) * fx;
-                *d = (top + (bottom - top) * fy).round().clamp(0.0, 255.0) as u8;
+        let fill = |dst: &mut [u8], taps: &[Tap]| {
+            for (d, t) in dst.chunks_exact_mut(ch).zip(taps) {
+                let src: &[u8] = &faces[t.face as usize];
+                let a = t.pixel as usize * ch;
+                let b = a + if t.right { ch } else { 0 };
+                let c = a + if t.down { row } else { 0 };
+                let e = c + (b - a);
+                let (fx, fy) = (t.fx as u32, t.fy as u32);
+                for (i, v) in d.iter_mut().enumerate() {
+                    let top = src[a + i] as u32 * (256 - fx) + src[b + i] as u32 * fx;
+                    let bottom = src[c + i] as u32 * (256 - fx) + src[e + i] as u32 * fx;
+                    *v = ((top * (256 - fy) + bottom * fy + 32768) >> 16) as u8;
+                }
             }
-        }
+        };
+        let half = (self.height as usize).div_ceil(2) * self.width as usize;
+        let (top, bottom) = out.split_at_mut(half * ch);
+        let (taps_top, taps_bottom) = self.taps.split_at(half.min(self.taps.len()));
+        std::thread::scope(|s| {
+            s.spawn(|| fill(top, taps_top));
+            fill(bottom, taps_bottom);
+        });
         out
+    }
+
+    /// The face and face pixel that output pixel (x, y) is sampled from.
+    pub fn source(&self, x: u32, y: u32) -> (usize, Vec2) {
+        let t = self.taps[(y * self.width + x) as usize];
+        let at = Vec2::new(
+            (t.pixel % self.face_size) as f32 + t.fx as f32 / 256.0,
+            (t.pixel / self.face_size) as f32 + t.fy as f32 / 256.0,
+        );
+        (t.face as usize, at)
     }
 
     /// The output pixel of a direction in the panorama's frame.
@@ -325,9 +390,8 @@ mod tests {
             // The stitched pixel of p's direction samples that face there.
             let dir = front.to_camera(p);
             let out = map.pixel_of(dir).round();
-            let k = (out.y as u32 * map.width + out.x as u32) as usize;
-            let (f, at) = map.samples[k];
-            assert_eq!(f as usize, face, "{p}");
+            let (f, at) = map.source(out.x as u32, out.y as u32);
+            assert_eq!(f, face, "{p}");
             assert!(
                 at.distance(px) < 3.0,
                 "{p}: face {face} at {px}, stitched from {at}"
