@@ -225,6 +225,10 @@ struct ReconstructArgs {
     /// model is present, else PatchMatch, which leaves large holes soft).
     #[arg(long)]
     remove_objects: bool,
+    /// Keep all the ground below the horizon as ground (no free-space boundary): for open
+    /// plazas whose far paving differs from the near, where the boundary ends the ground early.
+    #[arg(long)]
+    no_free_space: bool,
     /// Sun azimuth, degrees clockwise from the view direction (default: from the EXIF
     /// position, time and heading, else 135).
     #[arg(long)]
@@ -254,6 +258,7 @@ impl ReconstructArgs {
             depth_map: self.depth_map.clone(),
             inpainter: choice(&self.inpainting_model, self.no_inpainting_model),
             remove_objects: self.remove_objects,
+            free_space: !self.no_free_space,
             sun_azimuth_deg: self.sun_azimuth,
             sun_elevation_deg: self.sun_elevation,
             capture: None,

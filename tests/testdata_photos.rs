@@ -151,8 +151,11 @@ fn the_test_panorama_reconstructs_with_shared_ground_and_sun() {
     use streetlife::reconstruct::panorama::{FACES, reconstruct_panorama};
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/panoramas/dresden_square_1k_tonemapped.jpg");
+    // An open square whose far paving differs from the near: the ground runs to the horizon
+    // (`--no-free-space`), so the faces' ground must meet along their shared edges.
     let opts = ReconstructOptions {
         detector: streetlife::reconstruct::ModelChoice::Off,
+        free_space: false,
         ..Default::default()
     };
     let pano = reconstruct_panorama(&path, &opts).unwrap();

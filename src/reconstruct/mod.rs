@@ -29,6 +29,7 @@ pub mod cast_shadows;
 pub mod crosswalks;
 pub mod debug;
 pub mod eval;
+pub mod free_space;
 pub mod hdr;
 pub mod height;
 pub mod inpaint;
@@ -116,6 +117,9 @@ pub struct ReconstructOptions {
     /// Cut detected people and vehicles out of the clean plate (PatchMatch fill, or LaMa where
     /// its model is present; PatchMatch leaves large holes soft, so it is not the default).
     pub remove_objects: bool,
+    /// Without a label map, end each column's ground at its free-space boundary (facades seen
+    /// below the horizon are not ground); off: all the ground below the horizon is ground.
+    pub free_space: bool,
     /// Sun azimuth, degrees clockwise from the view direction, and elevation above the horizon;
     /// `None`: from the EXIF position, time and heading, else a default.
     pub sun_azimuth_deg: Option<f32>,
@@ -143,6 +147,7 @@ impl Default for ReconstructOptions {
             depth_map: None,
             inpainter: ModelChoice::Auto,
             remove_objects: false,
+            free_space: true,
             sun_azimuth_deg: None,
             sun_elevation_deg: None,
             capture: None,
@@ -372,8 +377,32 @@ pub fn reconstruct_image_diagnosed(
             (l, d, format!("label map ({segmentation_note})"))
         }
         None => {
-            let (l, d) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
-            (l, d, "classical: ground below the horizon".to_string())
+            let (mut l, d) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
+            // Facades and other upright things seen below the horizon are not ground: each
+            // column's ground ends at its free-space boundary.
+            let lines;
+            let lines = if segments.is_empty() && opts.free_space {
+                lines = segments::detect_segments(&img, &segments::SegmentParams::default());
+                &lines
+            } else {
+                &segments
+            };
+            let params = free_space::FreeSpaceParams::default();
+            let walls = if opts.free_space {
+                free_space::free_space(&img, &k, &plane, lines, &boxes, &params).map_or(0, |fs| {
+                    free_space::apply(&fs, &mut l, &k, &plane, params.wall_height)
+                })
+            } else {
+                0
+            };
+            let note = if opts.free_space {
+                format!(
+                    "classical: ground below the horizon up to each column's free-space boundary (colour and vertical lines; {walls} pixels of upright things)"
+                )
+            } else {
+                "classical: ground below the horizon (--no-free-space)".to_string()
+            };
+            (l, d, note)
         }
     };
     // Road and sidewalk by colour across the street where no label map says; the road band
@@ -419,14 +448,21 @@ pub fn reconstruct_image_diagnosed(
                 ""
             }
         )
-    } else if keep_objects && !boxes.is_empty() {
-        regions::stand_up(&mut labels, &mut depth, &k, &plane, &boxes);
-        format!(
-            "the ground plane below the horizon; {} detected objects stand at their foot's depth (obstacles)",
-            boxes.len()
-        )
     } else {
-        "the ground plane below the horizon".to_string()
+        let n = regions::stand_on_ground(&labels, &mut depth, &k, &plane, None);
+        let wall_pixels = walls::walls_as_planes(&labels, &mut depth, &k, &plane);
+        let objects = if keep_objects && !boxes.is_empty() {
+            regions::stand_up(&mut labels, &mut depth, &k, &plane, &boxes);
+            format!(
+                "; {} detected objects stand at their foot's depth (obstacles)",
+                boxes.len()
+            )
+        } else {
+            String::new()
+        };
+        format!(
+            "ground: the plane; {n} column runs of upright things at their free-space boundary; {wall_pixels} wall pixels on fitted vertical planes{objects}"
+        )
     };
     lap("depth refinement");
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by

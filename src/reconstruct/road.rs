@@ -52,6 +52,8 @@ pub struct RoadSplit {
 }
 
 const BIN: f32 = 0.25;
+/// How much darker (0..1 brightness) a band with a lane line in it counts.
+const PAINT_BONUS: f32 = 0.15;
 const HALF_WIDTH: f32 = 20.0;
 const NEAR: f32 = 2.0;
 const FAR: f32 = 30.0;
@@ -122,8 +124,9 @@ fn profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32)> {
     bins
 }
 
-/// Per lateral bin: median brightness, count, and interquartile range along the street.
-fn median_profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32, f32)> {
+/// Per lateral bin: median brightness, count, interquartile range along the street, and
+/// whether bright paint runs along it (its 90th percentile far above its median: a lane line).
+fn median_profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32, f32, bool)> {
     let n = (2.0 * HALF_WIDTH / BIN) as usize;
     let mut values: Vec<Vec<f32>> = vec![Vec::new(); n];
     for &(xz, l) in samples {
@@ -138,9 +141,15 @@ fn median_profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32,
             v.sort_by(f32::total_cmp);
             let c = v.len();
             if c == 0 {
-                return (0.0, 0, 0.0);
+                return (0.0, 0, 0.0, false);
             }
-            (v[c / 2], c as u32, v[c * 3 / 4] - v[c / 4])
+            let (m, p90) = (v[c / 2], v[c * 9 / 10]);
+            (
+                v[c / 2],
+                c as u32,
+                v[c * 3 / 4] - v[c / 4],
+                p90 > 1.5 * m && p90 > m + 0.15,
+            )
         })
         .collect()
 }
@@ -244,8 +253,12 @@ pub fn split_road(
         );
         edges.push(last + 1);
         let mut best: Option<(f32, usize, usize)> = None;
-        for pair in edges.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
+        // Bands between boundaries, and runs of up to three of them (a lane line, or a
+        // building's shadow along one lane, splits a road).
+        let spans = (0..edges.len())
+            .flat_map(|i| (i + 1..(i + 4).min(edges.len())).map(move |j| (i, j)))
+            .map(|(i, j)| (edges[i], edges[j]));
+        for (a, b) in spans {
             let width = (b - a) as f32 * BIN;
             if !(5.0..=25.0).contains(&width) {
                 continue;
@@ -257,15 +270,14 @@ pub fn split_road(
             // projected onto the ground behind them) are uneven: windows and walls.
             let spread =
                 median((a..b).filter(|&j| valid(j)).map(|j| bins[j].2).collect()).unwrap_or(1.0);
-            let l = l + spread;
-            // Bounded by a real boundary on at least one side (a plaza has none); a band out at
-            // the edge of the data is a facade's projection unless the camera stands on it.
+            // Lane lines are painted on roads: a band with one inside it (not at its edges,
+            // where curbs are bright) counts as darker.
+            let margin = (0.5 / BIN) as usize;
+            let painted = (a + margin..b.saturating_sub(margin)).any(|j| valid(j) && bins[j].3);
+            let l = l + spread - if painted { PAINT_BONUS } else { 0.0 };
+            // Bounded by a real boundary on at least one side (a plaza has none). Facades seen
+            // below the horizon are no longer ground here (the free-space boundary).
             let bounded = boundaries.contains(&a) || boundaries.contains(&b);
-            let centre = (HALF_WIDTH / BIN) as usize;
-            let at_edge = (a == first || b == last + 1) && !(a..b).contains(&centre);
-            if at_edge {
-                continue;
-            }
             if bounded && best.is_none_or(|(bl, _, _)| l < bl) {
                 best = Some((l, a, b));
             }
