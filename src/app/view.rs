@@ -35,8 +35,9 @@ pub fn view(
     auto: AutoExit,
 ) -> anyhow::Result<()> {
     let (w, h) = (rig.primary().width() as f32, rig.primary().height() as f32);
-    // Fit the photo into 1600x900 at most, keeping its aspect.
-    let s = (1600.0 / w).min(900.0 / h).min(1.0);
+    // Fit the photo into 1600x900 at most, keeping its aspect; small photos (a panorama's
+    // 256-px faces) are shown 720 px high so the panel leaves room to see them.
+    let s = (1600.0 / w).min(900.0 / h).min((720.0 / h).max(1.0));
     let ground = ground_from_rig(&rig, &settings);
     App::new()
         .add_plugins(
