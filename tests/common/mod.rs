@@ -74,19 +74,7 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
 /// A headless app over `scene` with no spawned agents (tests place their own).
 pub fn empty_app(scene: Scene, seed: u64) -> HeadlessApp {
     let size = UVec2::new(scene.width(), scene.height());
-    let cfg = HeadlessConfig {
-        rig: Arc::new(scene.into()),
-        assets: builtin_assets(),
-        settings: SimSettings {
-            pedestrians: 0,
-            cars: 0,
-            ..Default::default()
-        },
-        seed,
-        size,
-        fps: 30,
-    };
-    HeadlessApp::new(cfg, 16)
+    empty_rig_app(scene.into(), size, seed)
 }
 
 /// sRGB 8-bit to linear.
