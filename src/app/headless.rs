@@ -80,7 +80,14 @@ struct FrameSink {
     views: usize,
     pending: std::collections::HashMap<u64, Vec<Option<image::RgbaImage>>>,
     stitch: Option<EquirectMap>,
+    /// The last start-up probe (see [`HeadlessApp::warm_up`]).
+    probe: Option<image::RgbaImage>,
 }
+
+/// The frame index of start-up probes: never a recorded frame.
+const PROBE: u64 = u64::MAX;
+/// Start-up probes before giving up on a settled picture.
+const MAX_PROBES: usize = 30;
 
 /// A headless streetlife app that renders frames on request.
 pub struct HeadlessApp {
@@ -151,6 +158,7 @@ impl HeadlessApp {
                 views,
                 pending: Default::default(),
                 stitch,
+                probe: None,
             })
             .add_plugins((SimulationPlugin { seed: cfg.seed }, CompositePlugin))
             .add_observer(forward_frame);
@@ -166,8 +174,12 @@ impl HeadlessApp {
         }
     }
 
-    /// Update with time standing still until the models are loaded and on their agents.
+    /// Update with time standing still until the models are loaded and on their agents, and
+    /// the picture has settled: two probe renders in a row come back identical (pipelines and
+    /// GPU assets a first sight of something needs can take an update or two to be ready, and
+    /// how many varies with the machine's load, so frame 0 would not be the same every run).
     pub fn warm_up(&mut self) -> anyhow::Result<()> {
+        let mut ready = false;
         for i in 0..600 {
             self.app.update();
             if let Some(exit) = self.app.should_exit() {
@@ -176,14 +188,56 @@ impl HeadlessApp {
                 );
             }
             if i > 2 && self.models_ready()? {
-                // Two more updates so spawned scenes are extracted and drawn once.
-                self.app.update();
-                self.app.update();
-                self.warm = true;
-                return Ok(());
+                ready = true;
+                break;
             }
         }
-        anyhow::bail!("the agent models did not load within 600 updates: check the glTF files")
+        if !ready {
+            anyhow::bail!("the agent models did not load within 600 updates: check the glTF files");
+        }
+        let mut last: Option<image::RgbaImage> = None;
+        let settled = (1..=MAX_PROBES).find_map(|n| match self.probe() {
+            Ok(probe) if last.as_ref() == Some(&probe) => Some(Ok(n)),
+            Ok(probe) => {
+                last = Some(probe);
+                None
+            }
+            Err(e) => Some(Err(e)),
+        });
+        match settled.transpose()? {
+            Some(n) => tracing::debug!("the picture settled after {n} probe renders"),
+            None => tracing::warn!(
+                "the picture still changed after {MAX_PROBES} probe renders with time standing still"
+            ),
+        }
+        self.warm = true;
+        Ok(())
+    }
+
+    /// Render and read back one frame with time standing still, outside the recording.
+    fn probe(&mut self) -> anyhow::Result<image::RgbaImage> {
+        self.app
+            .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::ZERO));
+        for (i, target) in self.targets.iter().enumerate() {
+            self.app.world_mut().spawn((
+                Screenshot::image(target.clone()),
+                FrameIndex(PROBE),
+                ViewIndex(i),
+            ));
+        }
+        for _ in 0..20 {
+            self.app.update();
+            if let Some(img) = self
+                .app
+                .world_mut()
+                .resource_mut::<FrameSink>()
+                .probe
+                .take()
+            {
+                return Ok(img);
+            }
+        }
+        anyhow::bail!("the renderer returned no picture within 20 updates")
     }
 
     fn models_ready(&mut self) -> anyhow::Result<bool> {
@@ -316,6 +370,10 @@ fn forward_frame(
         Some(map) => map.stitch(&parts),
         None => parts.into_iter().next().expect("one view"),
     };
+    if i == PROBE {
+        sink.probe = Some(image);
+        return;
+    }
     // A closed receiver means the consumer gave up; nothing to do then.
     let _ = sink.tx.send(Frame { index: i, image });
 }
