@@ -342,21 +342,17 @@ pub fn apply(
             let q = g + plane.up() * wall_height;
             k.project(q).map(|t| t.y.max(0.0) as u32)
         });
-        let walkable = |l: u8| l == Label::Walkable.id();
-        let mut y = foot.min(h);
-        while y > 0 {
-            y -= 1;
+        // Walking up from the foot: the ground's pixels up to the horizon, then the unknown
+        // ones up to the top; anything else (a detected object) is stepped over below the top.
+        for y in (0..foot.min(h)).rev() {
             let l = labels.get_pixel(x, y)[0];
-            let above_ground = walkable(l);
-            let below_top = top.is_some_and(|t| y >= t) && l == Label::Unknown.id();
-            if !(above_ground || below_top) {
-                if top.is_none_or(|t| y < t) {
-                    break;
-                }
-                continue;
+            let below_top = top.is_some_and(|t| y >= t);
+            if l == Label::Walkable.id() || (below_top && l == Label::Unknown.id()) {
+                labels.put_pixel(x, y, wall);
+                n += 1;
+            } else if !below_top {
+                break;
             }
-            labels.put_pixel(x, y, wall);
-            n += 1;
         }
     }
     n

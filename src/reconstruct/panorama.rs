@@ -534,14 +534,6 @@ pub fn save(pano: &Panorama, dir: &Path, overwrite: Overwrite) -> anyhow::Result
     })
 }
 
-/// The scene folder `view` and `record` use for a panorama folder: its front face.
-pub fn default_face(dir: &Path) -> Option<std::path::PathBuf> {
-    let meta: PanoramaMeta =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("panorama.json")).ok()?).ok()?;
-    let face = meta.faces.iter().find_map(|f| f.scene.clone())?;
-    Some(dir.join(face))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
