@@ -53,6 +53,20 @@ fn run(rig: &Arc<Rig>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
     (t.elapsed().as_secs_f64(), report.frames)
 }
 
+/// Frames per second of recordings of each size; start-up (app, pipeline compilation, model
+/// loading) is measured by a 1-frame run and subtracted.
+fn throughput(rig: &Arc<Rig>, label: &str, runs: [(UVec2, u32); 2]) {
+    for (size, n) in runs {
+        let (t1, _) = run(rig, size, 1, 30);
+        let (t, frames) = run(rig, size, n, 30);
+        let fps = (frames - 1) as f64 / (t - t1).max(1e-6);
+        println!(
+            "{label} {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s",
+            size.x, size.y
+        );
+    }
+}
+
 fn main() {
     // `cargo bench` passes --bench; nothing else to parse.
     let quick = std::env::var_os("STREETLIFE_BENCH_QUICK").is_some();
@@ -67,20 +81,14 @@ fn main() {
         "record 640x480: peak RSS {peak_short:.0} MiB after {short} frames, {:.0} MiB after {frames} more ({t:.1} s)",
         peak_rss_mib()
     );
-    // Start-up (app, pipeline compilation, model loading) is measured by a 1-frame run and subtracted.
-    for (size, n) in [
-        (UVec2::new(640, 480), n_small),
-        (UVec2::new(1920, 1080), n_large),
-    ] {
-        let (t1, _) = run(&scene, size, 1, 30);
-        let (t, frames) = run(&scene, size, n, 30);
-        let fps = (frames - 1) as f64 / (t - t1).max(1e-6);
-        println!(
-            "record {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s",
-            size.x, size.y
-        );
-    }
-
+    throughput(
+        &scene,
+        "record",
+        [
+            (UVec2::new(640, 480), n_small),
+            (UVec2::new(1920, 1080), n_large),
+        ],
+    );
     // 360 degrees: the Dresden panorama (faces 256 px), one world, six renders per frame.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/panoramas/dresden_square_1k.hdr");
@@ -90,18 +98,14 @@ fn main() {
     };
     let pano = panorama::reconstruct_panorama(&path, &opts).expect("the test panorama");
     let rig = Arc::new(panorama_rig::from_panorama(pano).unwrap());
-    for (size, n) in [
-        (UVec2::new(1024, 512), n_small),
-        (UVec2::new(2048, 1024), n_large),
-    ] {
-        let (t1, _) = run(&rig, size, 1, 30);
-        let (t, frames) = run(&rig, size, n, 30);
-        let fps = (frames - 1) as f64 / (t - t1).max(1e-6);
-        println!(
-            "record 360 {}x{}: {frames} frames in {t:.1} s (start-up {t1:.1} s): {fps:.2} frames/s",
-            size.x, size.y
-        );
-    }
+    throughput(
+        &rig,
+        "record 360",
+        [
+            (UVec2::new(1024, 512), n_small),
+            (UVec2::new(2048, 1024), n_large),
+        ],
+    );
     for w in [1024u32, 2048] {
         let face = w.div_ceil(4);
         let faces = vec![image::RgbaImage::new(face, face); 6];

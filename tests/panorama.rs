@@ -5,35 +5,11 @@
 mod common;
 
 use bevy::prelude::*;
-use common::{empty_rig_app, flat_panorama, render_lock};
+use common::{empty_rig_app, flat_panorama, place_pedestrian, render_lock};
 use image::RgbaImage;
 use streetlife::reconstruct::panorama::direction_pixel;
 use streetlife::render::backdrop::{BackdropMaterial, FLAG_SHADOWS};
 use streetlife::scene::GroundFrame;
-use streetlife::simulate::{Look, Motion, Pedestrian};
-
-fn place_pedestrian(app: &mut streetlife::app::headless::HeadlessApp, at: Vec2) {
-    app.app.world_mut().spawn((
-        Pedestrian {
-            goal: at,
-            field: None,
-            speed: 0.0,
-            height: 1.72,
-        },
-        Motion {
-            position: at,
-            velocity: Vec2::ZERO,
-            // Facing the camera, so that every agent shows the same outline.
-            heading: (-at.x).atan2(-at.y),
-        },
-        Look {
-            tint: [Color::srgb(0.8, 0.1, 0.1), Color::srgb(0.1, 0.1, 0.7)],
-            scale: 1.0,
-        },
-        Transform::default(),
-        Visibility::default(),
-    ));
-}
 
 fn changed(img: &RgbaImage, grey: u8, x: u32, y: u32) -> bool {
     let p = img.get_pixel(x, y);
@@ -57,7 +33,8 @@ fn agents_appear_all_around_where_their_directions_say() {
     ];
     let mut app = empty_rig_app(rig, UVec2::new(w, h), 1);
     for &s in &spots {
-        place_pedestrian(&mut app, s);
+        // Facing the camera, so that every agent shows the same outline.
+        place_pedestrian(&mut app, s, (-s.x).atan2(-s.y));
     }
     app.warm_up().unwrap();
     for (_, m) in app

@@ -5,37 +5,14 @@
 mod common;
 
 use bevy::prelude::*;
-use common::{empty_app, flat_scene, linear, render_lock};
+use common::{empty_app, flat_scene, linear, place_pedestrian, render_lock};
 use image::{Rgb, RgbaImage};
 use streetlife::app::headless::HeadlessApp;
 use streetlife::render::backdrop::{BackdropMaterial, FLAG_SHADOWS};
 use streetlife::scene::geometry::world_to_pixel;
 use streetlife::scene::{GroundFrame, Scene};
-use streetlife::simulate::{Look, Motion, Pedestrian};
 
 const AT: Vec2 = Vec2::new(0.0, -8.0);
-
-fn place_pedestrian(app: &mut HeadlessApp, at: Vec2) {
-    app.app.world_mut().spawn((
-        Pedestrian {
-            goal: at + Vec2::new(0.0, -100.0),
-            field: None,
-            speed: 0.0,
-            height: 1.72,
-        },
-        Motion {
-            position: at,
-            velocity: Vec2::ZERO,
-            heading: 0.0,
-        },
-        Look {
-            tint: [Color::srgb(0.8, 0.1, 0.1), Color::srgb(0.1, 0.1, 0.7)],
-            scale: 1.0,
-        },
-        Transform::default(),
-        Visibility::default(),
-    ));
-}
 
 fn set_agent_shadows(app: &mut HeadlessApp, on: bool) {
     let mut mats = app
@@ -50,7 +27,7 @@ fn set_agent_shadows(app: &mut HeadlessApp, on: bool) {
 /// Render frame 0 of `scene` with one pedestrian at `AT`.
 fn render_one(scene: Scene, shadows: bool) -> RgbaImage {
     let mut app = empty_app(scene, 1);
-    place_pedestrian(&mut app, AT);
+    place_pedestrian(&mut app, AT, 0.0);
     app.warm_up().unwrap();
     set_agent_shadows(&mut app, shadows);
     let frames = app.render_frames(1).unwrap();

@@ -10,6 +10,8 @@ use anyhow::{Context, bail};
 use glam::{Vec2, Vec3};
 use image::{Rgb, RgbImage};
 
+use crate::demo::to_srgb8;
+
 /// Linear radiance, row-major.
 #[derive(Clone, Debug)]
 pub struct HdrImage {
@@ -71,18 +73,9 @@ pub fn expose(img: &HdrImage) -> RgbImage {
         .sum::<f32>()
         / n;
     let scale = KEY / log_mean.exp();
-    let encode = |v: f32| {
-        let v = v.clamp(0.0, 1.0);
-        let s = if v <= 0.003_130_8 {
-            12.92 * v
-        } else {
-            1.055 * v.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    };
     RgbImage::from_fn(img.width, img.height, |x, y| {
         let c = img.data[(y * img.width + x) as usize] * scale;
-        Rgb([encode(c.x), encode(c.y), encode(c.z)])
+        Rgb([to_srgb8(c.x), to_srgb8(c.y), to_srgb8(c.z)])
     })
 }
 

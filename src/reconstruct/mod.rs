@@ -380,22 +380,19 @@ pub fn reconstruct_image_diagnosed(
             let (mut l, d) = regions::ground_below_horizon(w, h, &k, &plane, MAX_GROUND_DEPTH);
             // Facades and other upright things seen below the horizon are not ground: each
             // column's ground ends at its free-space boundary.
-            let lines;
-            let lines = if segments.is_empty() && opts.free_space {
-                lines = segments::detect_segments(&img, &segments::SegmentParams::default());
-                &lines
-            } else {
-                &segments
-            };
-            let params = free_space::FreeSpaceParams::default();
-            let walls = if opts.free_space {
-                free_space::free_space(&img, &k, &plane, lines, &boxes, &params).map_or(0, |fs| {
-                    free_space::apply(&fs, &mut l, &k, &plane, params.wall_height)
-                })
-            } else {
-                0
-            };
             let note = if opts.free_space {
+                let detected;
+                let lines = if segments.is_empty() {
+                    detected = segments::detect_segments(&img, &segments::SegmentParams::default());
+                    &detected
+                } else {
+                    &segments
+                };
+                let params = free_space::FreeSpaceParams::default();
+                let walls = free_space::free_space(&img, &k, &plane, lines, &boxes, &params)
+                    .map_or(0, |fs| {
+                        free_space::apply(&fs, &mut l, &k, &plane, params.wall_height)
+                    });
                 format!(
                     "classical: ground below the horizon up to each column's free-space boundary (colour and vertical lines; {walls} pixels of upright things)"
                 )

@@ -128,18 +128,14 @@ pub fn face_intrinsics(size: u32) -> Intrinsics {
     Intrinsics::centred(size, size, 0.5 * size as f32)
 }
 
-/// Bilinear sample at pixel coordinates `p`; columns wrap around (an equirectangular image's
-/// longitude) when `wrap`, else clamp like rows do.
-fn bilinear(img: &RgbImage, p: Vec2, wrap: bool) -> Rgb<u8> {
+/// Bilinear sample of an equirectangular image at pixel coordinates `p`: columns wrap around
+/// (longitude), rows clamp.
+fn bilinear(img: &RgbImage, p: Vec2) -> Rgb<u8> {
     let (w, h) = (img.width() as i64, img.height() as i64);
     let (x0, y0) = (p.x.floor(), p.y.floor());
     let (fx, fy) = (p.x - x0, p.y - y0);
     let at = |x: i64, y: i64| {
-        let x = if wrap {
-            x.rem_euclid(w)
-        } else {
-            x.clamp(0, w - 1)
-        } as u32;
+        let x = x.rem_euclid(w) as u32;
         let y = y.clamp(0, h - 1) as u32;
         img.get_pixel(x, y).0.map(|c| c as f32)
     };
@@ -164,7 +160,7 @@ pub fn cube_face(pano: &RgbImage, face: &Face, size: u32) -> RgbImage {
     let (w, h) = pano.dimensions();
     RgbImage::from_fn(size, size, |x, y| {
         let d = r * k.ray(Vec2::new(x as f32, y as f32));
-        bilinear(pano, direction_pixel(d, w, h), true)
+        bilinear(pano, direction_pixel(d, w, h))
     })
 }
 

@@ -115,7 +115,6 @@ fn setup(
     let directional = primary.meta.sun.kind == crate::scene::LightKind::Directional;
     for (i, (view, target)) in rig.views.iter().zip(targets).enumerate() {
         let s = &view.scene;
-        let layers = RenderLayers::from_layers(&[0, backdrop_layer(i)]);
         let photo_size = UVec2::new(s.width(), s.height());
         let mut projection = PhotoProjection::new(s.meta.intrinsics, photo_size);
         let mut camera = commands.spawn((
@@ -134,7 +133,7 @@ fn setup(
             Exposure {
                 ev100: lighting::EV100,
             },
-            layers.clone(),
+            RenderLayers::from_layers(&[0, backdrop_layer(i)]),
         ));
         if let Some((handle, size)) = target {
             projection.output_size = size.as_vec2();

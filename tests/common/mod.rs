@@ -77,6 +77,31 @@ pub fn empty_app(scene: Scene, seed: u64) -> HeadlessApp {
     empty_rig_app(scene.into(), size, seed)
 }
 
+/// A standing pedestrian at `at` facing `heading` (radians about up; 0 faces the camera of a
+/// photo), placed by hand (no simulation moves it: its speed is 0).
+pub fn place_pedestrian(app: &mut HeadlessApp, at: Vec2, heading: f32) {
+    use streetlife::simulate::{Look, Motion, Pedestrian};
+    app.app.world_mut().spawn((
+        Pedestrian {
+            goal: at + Vec2::new(0.0, -100.0),
+            field: None,
+            speed: 0.0,
+            height: 1.72,
+        },
+        Motion {
+            position: at,
+            velocity: Vec2::ZERO,
+            heading,
+        },
+        Look {
+            tint: [Color::srgb(0.8, 0.1, 0.1), Color::srgb(0.1, 0.1, 0.7)],
+            scale: 1.0,
+        },
+        Transform::default(),
+        Visibility::default(),
+    ));
+}
+
 /// sRGB 8-bit to linear.
 pub fn linear(v: u8) -> f32 {
     let s = v as f32 / 255.0;
