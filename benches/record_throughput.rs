@@ -12,7 +12,7 @@ use bevy::math::UVec2;
 use streetlife::app::headless::HeadlessConfig;
 use streetlife::app::record::{RecordOptions, record};
 use streetlife::demo::{self, DemoParams};
-use streetlife::reconstruct::panorama_rig::{self, EquirectMap};
+use streetlife::reconstruct::panorama::rig::{self as panorama_rig, EquirectMap};
 use streetlife::reconstruct::{ModelChoice, ReconstructOptions, panorama};
 use streetlife::render::plugin::builtin_assets;
 use streetlife::scene::Rig;

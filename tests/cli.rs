@@ -50,8 +50,11 @@ fn bad_photos_get_clear_errors() {
     image::RgbImage::new(64, 48)
         .save(d.join("plain.png"))
         .unwrap();
-    let (ok, msg) = streetlife(&["reconstruct", "plain.png", "-o", "s4"], d);
-    assert!(!ok && msg.contains("--fov-deg"), "no focal length: {msg}");
+    // No focal length anywhere and no lines to find one: a default field of view, said.
+    let (ok, msg) = streetlife(&["reconstruct", "plain.png", "-o", "s0"], d);
+    assert!(ok && msg.contains("--fov-deg"), "no focal length: {msg}");
+    let meta = std::fs::read_to_string(d.join("s0/scene.json")).unwrap();
+    assert!(meta.contains("default: 60 deg field of view"), "{meta}");
     let (ok, msg) = streetlife(
         &["reconstruct", "plain.png", "-o", "s4", "--focal-px", "2"],
         d,
@@ -286,4 +289,97 @@ fn panoramas_reconstruct_into_faces_and_bad_ones_are_refused() {
     assert!(ok, "{msg}");
     let frame = image::open(d.join("rec_right/frame_000000.png")).unwrap();
     assert_eq!((frame.width(), frame.height()), (256, 256));
+}
+
+/// A GLB's JSON and binary chunks (the format's two chunks, as `streetlife assets` writes them).
+fn glb_chunks(glb: &[u8]) -> (serde_json::Value, Vec<u8>) {
+    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let json = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let at = 20 + json_len;
+    let bin_len = u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
+    (json, glb[at + 8..at + 8 + bin_len].to_vec())
+}
+
+#[test]
+fn cut_photos_strips_and_cyclic_models_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    // A JPEG cut to a third of its bytes: its decoder would fill the rest with grey.
+    let photo = image::RgbImage::from_fn(640, 480, |x, y| {
+        image::Rgb([(x % 251) as u8, (y % 241) as u8, ((x * y) % 239) as u8])
+    });
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 90)
+        .encode_image(&photo)
+        .unwrap();
+    std::fs::write(d.join("whole.jpg"), &jpeg).unwrap();
+    std::fs::write(d.join("cut.jpg"), &jpeg[..jpeg.len() / 3]).unwrap();
+    let (ok, msg) = streetlife(
+        &["reconstruct", "cut.jpg", "-o", "s1", "--fov-deg", "60"],
+        d,
+    );
+    assert!(
+        !ok && msg.contains("cut.jpg") && msg.contains("truncated"),
+        "{msg}"
+    );
+    // A strip no camera makes, and one too thin at the working size.
+    image::RgbImage::new(12_000, 40)
+        .save(d.join("strip.png"))
+        .unwrap();
+    let (ok, msg) = streetlife(
+        &["reconstruct", "strip.png", "-o", "s2", "--fov-deg", "60"],
+        d,
+    );
+    assert!(
+        !ok && msg.contains("strip.png") && msg.contains("--panorama"),
+        "{msg}"
+    );
+    let (ok, msg) = streetlife(
+        &[
+            "reconstruct",
+            "whole.jpg",
+            "-o",
+            "s3",
+            "--fov-deg",
+            "60",
+            "--max-side",
+            "80",
+        ],
+        d,
+    );
+    assert!(!ok && msg.contains("--max-side"), "{msg}");
+    for s in ["s1", "s2", "s3"] {
+        assert!(!d.join(s).exists(), "{s} must not be written");
+    }
+
+    // A car whose nodes form a cycle (it used to overflow the stack), and one whose indices
+    // point past its vertices.
+    let (ok, msg) = streetlife(&["assets", "-o", "models"], d);
+    assert!(ok, "{msg}");
+    let car = std::fs::read(d.join("models/car.glb")).unwrap();
+    let (mut json, bin) = glb_chunks(&car);
+    let root = json["scenes"][0]["nodes"][0].as_u64().unwrap() as usize;
+    let child = json["nodes"][root]["children"][0].as_u64().unwrap() as usize;
+    json["nodes"][child]["children"] = serde_json::json!([root]);
+    json["buffers"][0] = serde_json::json!({"byteLength": bin.len(), "uri": "car.bin"});
+    std::fs::write(d.join("cycle.gltf"), serde_json::to_vec(&json).unwrap()).unwrap();
+    std::fs::write(d.join("car.bin"), &bin).unwrap();
+    let (ok, msg) = streetlife(
+        &[
+            "record",
+            "--car",
+            "cycle.gltf",
+            "-o",
+            "rec",
+            "--seconds",
+            "0.1",
+        ],
+        d,
+    );
+    assert!(
+        !ok && msg.contains("cycle.gltf") && msg.contains("cycle"),
+        "{msg}"
+    );
+    assert!(!msg.contains("overflow"), "{msg}");
+    assert!(!d.join("rec").exists());
 }

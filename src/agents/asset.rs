@@ -69,9 +69,9 @@ impl AgentAsset {
                         .with_context(|| format!("{name}: its GLB has no binary chunk"))?,
                 ),
                 gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                    bail!(
-                        "{name}: embedded data: URIs are not supported; convert it to .glb (e.g. with gltf-transform copy)"
-                    )
+                    buffers.push(super::validate::decode_data_uri(uri).with_context(|| {
+                        format!("{name}: buffer {} is embedded as", buffer.index())
+                    })?)
                 }
                 gltf::buffer::Source::Uri(uri) => {
                     let dir = dir.with_context(|| {
@@ -98,6 +98,9 @@ impl AgentAsset {
                 files.push((PathBuf::from(uri), data));
             }
         }
+        super::validate::check(&gltf, &buffers).with_context(|| {
+            format!("{name}: is a broken glTF: fix or re-export it (a glTF validator names the same problem)")
+        })?;
         let scene = gltf
             .default_scene()
             .or_else(|| gltf.scenes().next())
@@ -129,16 +132,14 @@ impl AgentAsset {
         let clip = choose_clip(&clips, clip_hint).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
 
         // Rest-pose bounds: world transforms of the node tree; skinned vertices through their joints.
+        // The hierarchy is a checked forest, walked without recursion (however deep it is).
         let mut world = vec![Mat4::IDENTITY; gltf.nodes().len()];
-        fn walk(n: gltf::Node, parent: Mat4, world: &mut [Mat4]) {
+        let mut stack: Vec<(gltf::Node, Mat4)> =
+            scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+        while let Some((n, parent)) = stack.pop() {
             let m = parent * Mat4::from_cols_array_2d(&n.transform().matrix());
             world[n.index()] = m;
-            for c in n.children() {
-                walk(c, m, world);
-            }
-        }
-        for n in scene.nodes() {
-            walk(n, Mat4::IDENTITY, &mut world);
+            stack.extend(n.children().map(|c| (c, m)));
         }
         let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         let mut visit_nodes: Vec<gltf::Node> = scene.nodes().collect();

@@ -5,6 +5,7 @@ pub mod asset;
 pub mod car_model;
 pub mod glb;
 pub mod pedestrian_model;
+pub mod validate;
 
 pub use asset::{AgentAsset, AgentKind};
 

@@ -23,7 +23,7 @@ use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use crossbeam_channel::{Receiver, Sender};
 
-use crate::reconstruct::panorama_rig::EquirectMap;
+use crate::reconstruct::panorama::rig::EquirectMap;
 use crate::render::agents::{AgentAssets, AgentModels, Animator};
 use crate::render::{CompositePlugin, OutputTarget, SceneRig, ViewIndex};
 use crate::scene::{Rig, RigOutput};

@@ -20,7 +20,7 @@ pub fn resolve(input: Option<&Path>, reconstruct_opts: &ReconstructOptions) -> a
             single(demo::render(&DemoParams::default()))
         }
         Some(p) if p.join("panorama.json").is_file() => {
-            let rig = reconstruct::panorama_rig::load(p)
+            let rig = reconstruct::panorama::rig::load(p)
                 .with_context(|| format!("cannot load the panorama {}", p.display()))?;
             tracing::info!(
                 "{} is a panorama: one world seen by its six faces (give a face folder, e.g. {}, for one perspective view)",

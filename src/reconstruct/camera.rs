@@ -1,5 +1,6 @@
-//! The camera's focal length: from EXIF (35 mm equivalent, or focal length and sensor width) or
-//! from options.
+//! The camera's focal length: from options, else EXIF (35 mm equivalent, or focal length and
+//! sensor width); where neither says, the photo's vanishing points ([`super::focal_vp`]) or a
+//! default field of view decide ([`from_photo`]).
 
 use anyhow::bail;
 
@@ -24,13 +25,18 @@ pub struct Focal {
     pub source: String,
 }
 
-/// Focal length in pixels for an upright image of `w` x `h`, options first, then EXIF.
+/// The horizontal field of view assumed when neither options, EXIF nor vanishing points tell
+/// it, degrees (a phone's main camera is 65-70, a car's 50-90).
+pub const DEFAULT_HFOV_DEG: f32 = 60.0;
+
+/// Focal length in pixels for an upright image of `w` x `h`, options first, then EXIF; `None`
+/// when neither says (see [`from_photo`]).
 pub fn focal_length(
     w: u32,
     h: u32,
     opts: &FocalOptions,
     exif: Option<&exif::Exif>,
-) -> anyhow::Result<Focal> {
+) -> anyhow::Result<Option<Focal>> {
     let diag = ((w as f32).powi(2) + (h as f32).powi(2)).sqrt();
     let focal = if let Some(f) = opts.focal_px {
         Focal {
@@ -61,10 +67,7 @@ pub fn focal_length(
     } else if let Some(f) = exif.and_then(|e| exif_focal(e, w, h, opts.sensor_mm)) {
         f
     } else {
-        bail!(
-            "the photo's EXIF has no focal length: give one with --fov-deg DEG (horizontal field of view), \
-             --focal-mm MM (35 mm equivalent, or with --sensor-mm MM), or --focal-px PX"
-        );
+        return Ok(None);
     };
     let hfov = Intrinsics::centred(w, h, focal.f_px).hfov_deg(w);
     if !focal.f_px.is_finite() || !(5.0..=170.0).contains(&hfov) {
@@ -75,7 +78,44 @@ pub fn focal_length(
             focal.source
         );
     }
-    Ok(focal)
+    Ok(Some(focal))
+}
+
+/// The focal length of a `w` x `h` photo that neither options nor EXIF gave: from two
+/// orthogonal vanishing points of its `segments` (found at the same size), else
+/// [`DEFAULT_HFOV_DEG`] with a warning.
+pub fn from_photo(w: u32, h: u32, segments: &[super::segments::Segment]) -> Focal {
+    let found = super::focal_vp::focal_from_vanishing_points(
+        w,
+        h,
+        segments,
+        &super::vanishing::VanishingParams::default(),
+    );
+    match found {
+        Some(f) => Focal {
+            f_px: f.f_px,
+            source: format!(
+                "two orthogonal vanishing points at ({:.0}, {:.0}) and ({:.0}, {:.0}) px ({:.0} px of lines): {:.0} deg field of view",
+                f.points[0].x,
+                f.points[0].y,
+                f.points[1].x,
+                f.points[1].y,
+                f.support,
+                Intrinsics::centred(w, h, f.f_px).hfov_deg(w)
+            ),
+        },
+        None => {
+            tracing::warn!(
+                "no focal length in the EXIF and no two orthogonal vanishing points: assuming a {DEFAULT_HFOV_DEG} degree field of view; give --fov-deg DEG (or --focal-mm MM) if it is wrong"
+            );
+            Focal {
+                f_px: Intrinsics::from_hfov(w, h, DEFAULT_HFOV_DEG).fx,
+                source: format!(
+                    "default: {DEFAULT_HFOV_DEG} deg field of view (no EXIF focal length, no two orthogonal vanishing points; --fov-deg sets it)"
+                ),
+            }
+        }
+    }
 }
 
 fn exif_focal(e: &exif::Exif, w: u32, h: u32, sensor_mm: Option<f32>) -> Option<Focal> {
@@ -119,6 +159,7 @@ mod tests {
             },
             None,
         )
+        .unwrap()
         .unwrap();
         assert!((f.f_px - 3300.5).abs() < 2.0, "{}", f.f_px);
     }
@@ -134,6 +175,7 @@ mod tests {
             },
             None,
         )
+        .unwrap()
         .unwrap();
         assert!((f.f_px - 500.0).abs() < 0.01);
         let f = focal_length(
@@ -146,16 +188,20 @@ mod tests {
             },
             None,
         )
+        .unwrap()
         .unwrap();
         assert!((f.f_px - 2000.0).abs() < 0.01);
     }
 
     #[test]
     fn missing_and_absurd_focal_lengths_say_which_option_to_use() {
-        let e = focal_length(1000, 500, &FocalOptions::default(), None)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("--fov-deg"), "{e}");
+        assert_eq!(
+            focal_length(1000, 500, &FocalOptions::default(), None).unwrap(),
+            None
+        );
+        let guess = from_photo(1000, 500, &[]);
+        assert!(guess.source.contains("--fov-deg"), "{}", guess.source);
+        assert!((Intrinsics::centred(1000, 500, guess.f_px).hfov_deg(1000) - 60.0).abs() < 0.01);
         let e = focal_length(
             1000,
             500,

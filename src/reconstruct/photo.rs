@@ -4,7 +4,7 @@ use std::io::BufReader;
 use std::path::Path;
 
 use anyhow::{Context, bail};
-use image::{DynamicImage, ImageReader, RgbImage};
+use image::{DynamicImage, ImageFormat, ImageReader, RgbImage};
 
 use crate::scene::io::MAX_SIDE;
 
@@ -28,6 +28,7 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
     }
     if super::hdr::is_hdr(path) {
         let hdr = super::hdr::load(path)?;
+        check_size(path, hdr.width, hdr.height)?;
         return Ok(Photo {
             image: super::hdr::expose(&hdr),
             exif: None,
@@ -35,16 +36,17 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
             radiance: Some(hdr),
         });
     }
-    let reader = ImageReader::open(path)
-        .with_context(|| format!("{}: cannot be opened", path.display()))?
+    let bytes =
+        std::fs::read(path).with_context(|| format!("{}: cannot be read", path.display()))?;
+    let reader = ImageReader::new(std::io::Cursor::new(&bytes))
         .with_guessed_format()
         .with_context(|| format!("{}: cannot be read", path.display()))?;
-    if reader.format().is_none() {
+    let Some(format) = reader.format() else {
         bail!(
             "{}: is not an image (no known image format): give a JPEG or PNG photo",
             path.display()
         );
-    }
+    };
     let (w, h) = reader.into_dimensions().map_err(|e| {
         anyhow::anyhow!(
             "{}: is not an image streetlife can read ({e}): give a JPEG, PNG or Radiance HDR photo",
@@ -52,8 +54,16 @@ pub fn load(path: &Path) -> anyhow::Result<Photo> {
         )
     })?;
     check_size(path, w, h)?;
-    let img = ImageReader::open(path)?
-        .with_guessed_format()?
+    // The JPEG decoder fills a cut-off file's missing rows with grey and says nothing.
+    if format == ImageFormat::Jpeg
+        && let Err(e) = jpeg_is_complete(&bytes)
+    {
+        bail!(
+            "{}: is a truncated or corrupt JPEG ({e}): copy or export the photo again",
+            path.display()
+        );
+    }
+    let img = ImageReader::with_format(std::io::Cursor::new(&bytes), format)
         .decode()
         .with_context(|| {
             format!(
@@ -97,6 +107,95 @@ pub fn check_size(path: &Path, w: u32, h: u32) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The widest and tallest a perspective photo may be (a 4:1 strip is already a panorama's
+/// crop; wider is no camera's frame): `--panorama` takes 2:1 360-degree images.
+pub const MAX_ASPECT: f32 = 4.0;
+
+/// The shorter side a photo must keep at the working resolution, pixels (below it the ground
+/// is a few rows and nothing can be estimated).
+pub const MIN_WORKING_SIDE: u32 = 64;
+
+/// The rules a perspective photo follows beyond [`check_size`]: an aspect ratio a camera
+/// makes, and enough pixels at the working resolution (`max_side`).
+pub fn check_perspective(path: &Path, w: u32, h: u32, max_side: u32) -> anyhow::Result<()> {
+    let aspect = w.max(h) as f32 / w.min(h).max(1) as f32;
+    if aspect > MAX_ASPECT {
+        bail!(
+            "{}: is {w}x{h}, {aspect:.1}:1, wider than any camera's frame (at most {MAX_ASPECT}:1): crop it to the street, or give a 2:1 equirectangular 360 image with --panorama",
+            path.display()
+        );
+    }
+    let s = (max_side as f32 / w.max(h) as f32).min(1.0);
+    let short = (w.min(h) as f32 * s).round() as u32;
+    if short < MIN_WORKING_SIDE {
+        bail!(
+            "{}: is {w}x{h}, {short} px on its shorter side at the working size (--max-side {max_side}): at least {MIN_WORKING_SIDE} px are needed; give a larger photo or a larger --max-side",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Whether a JPEG's entropy-coded data runs to its end-of-image marker: walks the marker
+/// segments (each with its length) and, after each start of scan, the scan data up to the
+/// next marker (0xFF 0x00 is a stuffed byte, 0xFF 0xD0-D7 a restart). A file cut anywhere
+/// before its EOI is an error.
+pub fn jpeg_is_complete(bytes: &[u8]) -> Result<(), String> {
+    if bytes.len() < 4 || bytes[0] != 0xFF || bytes[1] != 0xD8 {
+        return Err("no start-of-image marker".into());
+    }
+    let mut i = 2;
+    loop {
+        // Fill bytes (0xFF runs) may precede a marker.
+        while i < bytes.len() && bytes[i] == 0xFF && bytes.get(i + 1) == Some(&0xFF) {
+            i += 1;
+        }
+        if i + 1 >= bytes.len() {
+            return Err(format!(
+                "it ends after {} bytes, before its end-of-image marker",
+                bytes.len()
+            ));
+        }
+        if bytes[i] != 0xFF {
+            return Err(format!("no marker at byte {i}"));
+        }
+        let marker = bytes[i + 1];
+        i += 2;
+        match marker {
+            0xD9 => return Ok(()),
+            0x01 | 0xD0..=0xD7 => continue,
+            _ => {}
+        }
+        let Some(len) = bytes
+            .get(i..i + 2)
+            .map(|b| u16::from_be_bytes([b[0], b[1]]) as usize)
+        else {
+            return Err(format!("it ends inside a marker segment at byte {i}"));
+        };
+        if len < 2 || i + len > bytes.len() {
+            return Err(format!("it ends inside a marker segment at byte {i}"));
+        }
+        i += len;
+        if marker == 0xDA {
+            // Scan data: up to the next marker that is not a stuffed byte or a restart.
+            loop {
+                match bytes.get(i..i + 2) {
+                    None => {
+                        return Err(format!(
+                            "it ends after {} bytes, inside its image data",
+                            bytes.len()
+                        ));
+                    }
+                    Some([0xFF, m]) if *m != 0x00 && !(0xD0..=0xD7).contains(m) && *m != 0xFF => {
+                        break;
+                    }
+                    _ => i += 1,
+                }
+            }
+        }
+    }
 }
 
 fn read_exif(path: &Path) -> Option<exif::Exif> {
@@ -163,6 +262,47 @@ mod tests {
                 .contains("12000")
         );
         assert!(check_size(p, 640, 480).is_ok());
+    }
+
+    fn jpeg_bytes(w: u32, h: u32) -> Vec<u8> {
+        let img = RgbImage::from_fn(w, h, |x, y| image::Rgb([(x * 7) as u8, (y * 5) as u8, 90]));
+        let mut out = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 90)
+            .encode_image(&img)
+            .unwrap();
+        out
+    }
+
+    #[test]
+    fn a_whole_jpeg_is_complete_and_a_cut_one_is_not() {
+        let bytes = jpeg_bytes(64, 48);
+        assert_eq!(jpeg_is_complete(&bytes), Ok(()));
+        for keep in [bytes.len() / 3, bytes.len() / 2, bytes.len() - 2, 300, 3] {
+            let e = jpeg_is_complete(&bytes[..keep]).unwrap_err();
+            assert!(e.contains("ends") || e.contains("marker"), "{keep}: {e}");
+        }
+        // Trailing bytes after the end-of-image marker (some cameras write them) are fine.
+        let mut padded = bytes.clone();
+        padded.extend_from_slice(&[0, 0, 0]);
+        assert_eq!(jpeg_is_complete(&padded), Ok(()));
+    }
+
+    #[test]
+    fn strips_and_slivers_are_not_photos() {
+        let p = Path::new("strip.png");
+        let e = check_perspective(p, 12_000, 40, 2048)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("strip.png") && e.contains("--panorama"), "{e}");
+        let e = check_perspective(p, 1600, 480, 200)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--max-side"), "{e}");
+        assert!(
+            check_perspective(p, 1242, 375, 2048).is_ok(),
+            "KITTI's 3.3:1"
+        );
+        assert!(check_perspective(p, 3264, 2448, 2048).is_ok());
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! `sun` crate, a port of suncalc), turned into the view's frame; and the scene's light from
 //! that, the options or a default ([`estimate`]).
 
+use glam::Vec3;
 use serde::Deserialize;
 
 use crate::scene::{LightKind, Sun};
@@ -230,7 +231,7 @@ pub fn estimate(
     if el <= 0.0 {
         note.push_str("; the sun is below the horizon: diffuse light");
     }
-    let mut sun = super::sun_from_angles(plane, az, el.max(1.0));
+    let mut sun = from_angles(plane, az, el.max(1.0));
     sun.confidence = confidence;
     let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0;
     if overcast || el <= 0.0 {
@@ -257,76 +258,30 @@ pub fn diffuse(plane: &crate::scene::GroundPlane) -> Sun {
     }
 }
 
-/// The sun of a panorama's HDR sky (see [`super::hdr::sun_from_sky`]), `plane` and the sky's
-/// direction in the same frame: directional when the sun's disc gives enough of the level
-/// ground's light, its strength from the sky's share; diffuse otherwise.
-pub fn from_sky(plane: &crate::scene::GroundPlane, sky: &super::hdr::SkySun) -> (Sun, String) {
-    let sin_el = sky.direction.dot(plane.up());
-    if sky.share < super::hdr::MIN_SUN_SHARE || sin_el < 2f32.to_radians().sin() {
-        let sun = Sun {
-            confidence: 0.9,
-            ..diffuse(plane)
-        };
-        let note = format!(
-            "HDR sky: the brightest spot gives {:.0}% of the level ground's light: overcast, diffuse light from above",
-            100.0 * sky.share
-        );
-        return (sun, note);
-    }
-    let k = sky.shadow_ratio.clamp(0.05, 0.95);
-    let intensity = 1.0;
-    let sun = Sun {
-        direction: sky.direction,
-        intensity,
-        // The model's k = A / (A + I sin(el)).
-        ambient: k * intensity * sin_el / (1.0 - k),
-        kind: LightKind::Directional,
-        shadow_ratio: k,
-        confidence: 0.9,
-    };
-    let note = format!(
-        "HDR sky: the sun {:.0} deg up, {:.0}% of the level ground's light (k = {k:.2})",
-        sin_el.asin().to_degrees(),
-        100.0 * sky.share
-    );
-    (sun, note)
-}
-
 /// The sun when nothing tells it: azimuth and elevation, degrees.
 const DEFAULT_SUN: (f32, f32) = (135.0, 45.0);
+
+/// A sun from azimuth (clockwise from the view direction, seen from above) and elevation.
+pub fn from_angles(plane: &crate::scene::GroundPlane, azimuth_deg: f32, elevation_deg: f32) -> Sun {
+    let frame = crate::scene::GroundFrame::new(plane);
+    let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+    // Ground frame: forward is -Z, right is +X, up is +Y.
+    let world = Vec3::new(az.sin() * el.cos(), el.sin(), -az.cos() * el.cos());
+    let direction = frame.rotation.transpose() * world;
+    let (intensity, ambient) = (1.0, 0.45);
+    Sun {
+        direction,
+        intensity,
+        ambient,
+        kind: LightKind::Directional,
+        shadow_ratio: ambient / (ambient + intensity * el.sin().max(0.05)),
+        confidence: 0.0,
+    }
+}
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn an_hdr_sky_sets_the_kind_direction_and_shadow_ratio() {
-        let plane = crate::scene::GroundPlane::from_pose(1.6, 0.0, 0.0);
-        let to_sun = glam::Vec3::new(0.3, -0.6, 0.74).normalize();
-        let clear = super::super::hdr::SkySun {
-            direction: to_sun,
-            share: 0.7,
-            shadow_ratio: 0.3,
-        };
-        let (sun, note) = from_sky(&plane, &clear);
-        assert_eq!(sun.kind, LightKind::Directional, "{note}");
-        assert_eq!(sun.direction, to_sun);
-        // The scene's light model gives back the sky's k.
-        let sin_el = to_sun.dot(plane.up());
-        let k = sun.ambient / (sun.ambient + sun.intensity * sin_el);
-        assert!((k - 0.3).abs() < 1e-5 && (sun.shadow_ratio - 0.3).abs() < 1e-6);
-        let overcast = super::super::hdr::SkySun {
-            share: 0.05,
-            ..clear
-        };
-        assert_eq!(from_sky(&plane, &overcast).0.kind, LightKind::Diffuse);
-        // A sun on the horizon casts no shadow to speak of.
-        let low = super::super::hdr::SkySun {
-            direction: glam::Vec3::new(0.0, -0.01, 1.0).normalize(),
-            ..clear
-        };
-        assert_eq!(from_sky(&plane, &low).0.kind, LightKind::Diffuse);
-    }
 
     #[test]
     fn civil_days_by_hand() {

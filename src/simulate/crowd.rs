@@ -19,7 +19,9 @@
 
 use glam::{UVec2, Vec2};
 
-use super::eikonal::{Grid, Source, descent_direction, fast_marching, fast_marching_until};
+use super::eikonal::{
+    Grid, Source, descent_direction, fast_marching_until, travel_time_from_level_set,
+};
 use crate::scene::bev::{BevGrid, OBSTACLE, WALKABLE};
 
 /// The crowd model's constants.
@@ -91,21 +93,18 @@ impl CrowdMap {
     ) -> Self {
         assert_eq!(walkable.len(), grid.len());
         assert_eq!(crossing.len(), grid.len());
-        // Distance of every cell to the nearest blocked cell (the grid's outside counts).
-        let blocked: Vec<(usize, f32)> = (0..grid.len())
-            .filter(|&k| !walkable[k])
-            .map(|k| (k, 0.0))
+        // Distance of every cell centre to the nearest blocked cell's face (the zero level
+        // between walkable and blocked cells) and to the grid's outside.
+        let phi: Vec<f32> = walkable
+            .iter()
+            .map(|&w| if w { 1.0 } else { -1.0 })
             .collect();
-        let distance = if blocked.is_empty() {
-            vec![f32::INFINITY; grid.len()]
-        } else {
-            fast_marching(&grid, &vec![1.0; grid.len()], &Source::Cells(blocked))
-        };
+        let distance = travel_time_from_level_set(&grid, &phi, &vec![1.0; grid.len()]);
         let (nx, ny) = (grid.size.x, grid.size.y);
         let edge = (0..grid.len())
             .map(|k| {
                 let (i, j) = (k as u32 % nx, k as u32 / nx);
-                let to_border = (i.min(nx - 1 - i).min(j).min(ny - 1 - j) + 1) as f32 * grid.cell;
+                let to_border = (i.min(nx - 1 - i).min(j).min(ny - 1 - j) as f32 + 0.5) * grid.cell;
                 let d = distance[k].min(to_border);
                 ((params.edge_distance - d) / params.edge_distance)
                     .max(0.0)

@@ -84,6 +84,54 @@ pub enum Source {
     Cells(Vec<(usize, f32)>),
 }
 
+/// The seeds of a front that starts on the zero level of `phi` (one value per cell, its sign
+/// telling the two sides apart), as scikit-fmm starts its `distance` and `travel_time`: each
+/// cell next to a sign change gets its distance to the crossing, linearly interpolated along
+/// each axis where the sign changes (the nearer of its two neighbours), combined over the axes
+/// as 1/d^2 = sum 1/d_i^2, times its cost. Cells where `phi` is exactly 0 start at 0.
+pub fn level_set_seeds(grid: &Grid, phi: &[f32], cost: &[f32]) -> Vec<(usize, f32)> {
+    assert_eq!(phi.len(), grid.len(), "one phi per cell");
+    let (nx, ny) = (grid.size.x as usize, grid.size.y as usize);
+    let mut seeds = Vec::new();
+    for k in 0..grid.len() {
+        let (i, j) = (k % nx, k / nx);
+        if phi[k] == 0.0 {
+            seeds.push((k, 0.0));
+            continue;
+        }
+        let crossing =
+            |m: usize| (phi[k] * phi[m] < 0.0).then(|| grid.cell * phi[k] / (phi[k] - phi[m]));
+        let nearer = |a: Option<f32>, b: Option<f32>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        let dx = nearer(
+            (i > 0).then(|| crossing(k - 1)).flatten(),
+            (i + 1 < nx).then(|| crossing(k + 1)).flatten(),
+        );
+        let dy = nearer(
+            (j > 0).then(|| crossing(k - nx)).flatten(),
+            (j + 1 < ny).then(|| crossing(k + nx)).flatten(),
+        );
+        let inv: f32 = [dx, dy].into_iter().flatten().map(|d| 1.0 / (d * d)).sum();
+        if inv > 0.0 {
+            seeds.push((k, cost[k] / inv.sqrt()));
+        }
+    }
+    seeds
+}
+
+/// Travel time from the zero level of `phi` at slowness `cost`, on both sides (unsigned;
+/// `phi`'s sign says the side): scikit-fmm's `travel_time(phi, 1 / cost)`, and with unit cost
+/// its `distance(phi)`. Infinite where the level set is absent or the cell cut off.
+pub fn travel_time_from_level_set(grid: &Grid, phi: &[f32], cost: &[f32]) -> Vec<f32> {
+    let seeds = level_set_seeds(grid, phi, cost);
+    if seeds.is_empty() {
+        return vec![f32::INFINITY; grid.len()];
+    }
+    fast_marching(grid, cost, &Source::Cells(seeds))
+}
+
 /// Solve |grad T| = cost on `grid` from `source`. `cost` holds one value per cell (slowness,
 /// > 0; infinite for blocked cells). Unreached cells are infinite.
 pub fn fast_marching(grid: &Grid, cost: &[f32], source: &Source) -> Vec<f32> {
@@ -202,8 +250,10 @@ pub fn fast_marching_until(
 ///
 /// Along each axis the lower accepted neighbour T1 gives the one-sided difference T - T1 (in
 /// units of the cell side), or the second-order (3T - 4 T1 + T2)/2 where the next cell out is
-/// accepted too and not higher (Sethian's second-order scheme: the error at a cell no longer
-/// grows with the log of its distance to the source); then sum over axes of
+/// accepted too and strictly lower, i.e. upwind (Sethian's second-order scheme: the error at a
+/// cell no longer grows with the log of its distance to the source). Two cells of equal value,
+/// as the two seeds either side of a source's edge are, do not make a second-order stencil:
+/// it would extrapolate a flat front (scikit-fmm's rule). Then sum over axes of
 /// (a_i T - b_i)^2 = f^2 is solved for the larger root. An axis whose neighbour is not below
 /// the result is dropped (causality).
 #[inline]
@@ -214,7 +264,7 @@ fn update(t: &[f32], done: &[bool], n: usize, w: usize, f: f32) -> f32 {
         let (t1, t2) = if lo1 <= hi1 { (lo1, lo2) } else { (hi1, hi2) };
         if !t1.is_finite() {
             None
-        } else if t2 <= t1 {
+        } else if t2 < t1 {
             Some((1.5, 2.0 * t1 - 0.5 * t2, t1))
         } else {
             Some((1.0, t1, t1))
@@ -452,6 +502,83 @@ mod tests {
         }
         let finished = part.iter().filter(|v| v.is_finite()).count();
         assert!(finished < g.len() / 4, "{finished} cells finished");
+    }
+
+    fn grid(nx: u32, ny: u32) -> Grid {
+        Grid {
+            origin: Vec2::ZERO,
+            cell: 1.0,
+            size: UVec2::new(nx, ny),
+        }
+    }
+
+    fn close(got: &[f32], want: &[f32]) {
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-5, "{got:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn matches_scikit_fmm_distance_and_travel_time_in_one_dimension() {
+        // skfmm.distance([-1, -1, -1, 1, 1, 1]) = [-2.5, -1.5, -0.5, 0.5, 1.5, 2.5] (unsigned
+        // here), and travel_time at speed 2 is half of it.
+        let g = grid(6, 1);
+        let phi = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];
+        let d = travel_time_from_level_set(&g, &phi, &[1.0; 6]);
+        close(&d, &[2.5, 1.5, 0.5, 0.5, 1.5, 2.5]);
+        let t = travel_time_from_level_set(&g, &phi, &[0.5; 6]);
+        close(&t, &[1.25, 0.75, 0.25, 0.25, 0.75, 1.25]);
+    }
+
+    #[test]
+    fn matches_scikit_fmm_on_a_three_by_three_grid() {
+        // skfmm's doctest: ones((3, 3)) with the centre -1: edges 0.5, corners 1.20710678;
+        // travel_time at speed 3: edges 0.16666667, corners 0.40236893.
+        let g = grid(3, 3);
+        let mut phi = [1.0f32; 9];
+        phi[4] = -1.0;
+        let d = travel_time_from_level_set(&g, &phi, &[1.0; 9]);
+        for k in [1, 3, 5, 7] {
+            assert!((d[k] - 0.5).abs() < 1e-6, "edge {k}: {}", d[k]);
+        }
+        for k in [0, 2, 6, 8] {
+            assert!((d[k] - 1.207_106_8).abs() < 1e-5, "corner {k}: {}", d[k]);
+        }
+        let t = travel_time_from_level_set(&g, &phi, &[1.0 / 3.0; 9]);
+        for k in [1, 3, 5, 7] {
+            assert!((t[k] - 0.166_666_67).abs() < 1e-6, "edge {k}: {}", t[k]);
+        }
+        for k in [0, 2, 6, 8] {
+            assert!((t[k] - 0.402_368_93).abs() < 1e-5, "corner {k}: {}", t[k]);
+        }
+    }
+
+    #[test]
+    fn two_equal_seeds_do_not_make_a_second_order_stencil() {
+        // Seeds 0.5 either side of an edge: the next cell is 1.5 away, not 1.17 (the
+        // second-order term across two equal values extrapolates a flat front).
+        let g = grid(5, 1);
+        let t = fast_marching(&g, &[1.0; 5], &Source::Cells(vec![(1, 0.5), (2, 0.5)]));
+        close(&t[2..], &[0.5, 1.5, 2.5]);
+    }
+
+    #[test]
+    fn distance_from_a_wall_is_to_its_face() {
+        // A blocked half-plane x < 10: a free cell centre at x = 10.5 + i is that far from
+        // the wall's face at x = 10 (the old marching gave 0.67 for the first cell).
+        let g = grid(30, 8);
+        let phi: Vec<f32> = (0..g.len())
+            .map(|k| if k % 30 < 10 { -1.0 } else { 1.0 })
+            .collect();
+        let d = travel_time_from_level_set(&g, &phi, &vec![1.0; g.len()]);
+        for i in 10..30 {
+            let want = i as f32 + 0.5 - 10.0;
+            assert!(
+                (d[g.index(i, 4)] - want).abs() < 1e-4,
+                "{i}: {}",
+                d[g.index(i, 4)]
+            );
+        }
     }
 
     #[test]

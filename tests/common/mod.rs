@@ -116,7 +116,7 @@ pub fn linear(v: u8) -> f32 {
 /// the front-left behind the camera.
 pub fn flat_panorama(face: u32, grey: u8) -> streetlife::scene::Rig {
     use streetlife::reconstruct::panorama::FACES;
-    use streetlife::reconstruct::panorama_rig::{polar_scene, rig};
+    use streetlife::reconstruct::panorama::rig::{polar_scene, rig};
     let plane = GroundPlane::from_pose(1.6, 0.0, 0.0);
     let sun = Sun {
         // Panorama frame (the front face's camera): up is -Y, forward +Z.

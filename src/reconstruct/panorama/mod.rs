@@ -8,7 +8,7 @@
 //! 3. The shared ground: world up from each side face's vanishing points, turned into the
 //!    panorama's frame and averaged (else a level camera); the camera height from the people
 //!    and cars the detector finds on every side face (the median), else the option or default.
-//! 4. Each side face reconstructed with that plane ([`super::ReconstructOptions::ground_plane`]);
+//! 4. Each side face reconstructed with that plane ([`ReconstructOptions::ground_plane`]);
 //!    then one sun for all: the median of the faces' estimates turned into the panorama's frame,
 //!    diffuse if most faces see no ground shadow.
 //! 5. Written as a panorama folder: `panorama.json` (faces, their axes, the shared plane and
@@ -18,6 +18,9 @@
 //! The panorama's frame is the front face's camera frame (OpenCV: X right, Y down, Z forward);
 //! the front face looks at the panorama's centre column.
 
+pub mod rig;
+pub mod sky;
+
 use std::path::Path;
 
 use anyhow::{Context, bail};
@@ -25,7 +28,10 @@ use glam::{Mat3, Vec2, Vec3};
 use image::{Rgb, RgbImage};
 use serde::{Deserialize, Serialize};
 
-use super::{ReconstructOptions, camera, height, plane, segments, vanishing};
+use crate::reconstruct::{
+    self as reconstruct, ReconstructOptions, camera, hdr, height, photo, plane, segments, sun,
+    vanishing,
+};
 use crate::scene::io::{self, Overwrite};
 use crate::scene::{GroundPlane, Intrinsics, LightKind, Scene, Sun};
 
@@ -166,7 +172,7 @@ pub fn cube_face(pano: &RgbImage, face: &Face, size: u32) -> RgbImage {
 
 /// Stitch six faces (in [`FACES`] order) back into a `w` x `w/2` equirectangular image.
 pub fn to_equirect(faces: &[RgbImage; 6], w: u32) -> RgbImage {
-    super::panorama_rig::EquirectMap::new(faces[0].width(), w).stitch(faces)
+    rig::EquirectMap::new(faces[0].width(), w).stitch(faces)
 }
 
 /// One face as recorded in panorama.json.
@@ -213,10 +219,10 @@ pub struct Panorama {
 
 /// Reconstruct an equirectangular panorama file.
 pub fn reconstruct_panorama(path: &Path, opts: &ReconstructOptions) -> anyhow::Result<Panorama> {
-    let p = super::photo::load(path)?;
+    let p = photo::load(path)?;
     let mut opts = opts.clone();
     if opts.capture.is_none() {
-        opts.capture = p.exif.as_ref().and_then(super::sun::capture_from_exif);
+        opts.capture = p.exif.as_ref().and_then(sun::capture_from_exif);
     }
     reconstruct_equirect(
         p.image,
@@ -229,7 +235,7 @@ pub fn reconstruct_panorama(path: &Path, opts: &ReconstructOptions) -> anyhow::R
 /// Reconstruct a decoded equirectangular panorama; with its HDR radiance, the sky gives the sun.
 pub fn reconstruct_equirect(
     pano: RgbImage,
-    radiance: Option<&super::hdr::HdrImage>,
+    radiance: Option<&hdr::HdrImage>,
     opts: &ReconstructOptions,
     source: &str,
 ) -> anyhow::Result<Panorama> {
@@ -271,7 +277,7 @@ pub fn reconstruct_equirect(
     let mut detector_note = String::new();
     if opts.camera_height.is_none() {
         for &i in &sides {
-            let (dets, note) = super::detect(&faces[i], opts)?;
+            let (dets, note) = reconstruct::detect(&faces[i], opts)?;
             detector_note = note;
             let unit = plane::plane_from_up(FACES[i].rotation().transpose() * up, 1.0);
             if let Some(e) = height::camera_height(&dets, &k, &unit, (size, size)) {
@@ -289,10 +295,10 @@ pub fn reconstruct_equirect(
             ),
         ),
         (None, None) => (
-            super::DEFAULT_CAMERA_HEIGHT,
+            reconstruct::DEFAULT_CAMERA_HEIGHT,
             format!(
                 "default {} m ({detector_note})",
-                super::DEFAULT_CAMERA_HEIGHT
+                reconstruct::DEFAULT_CAMERA_HEIGHT
             ),
         ),
     };
@@ -321,15 +327,15 @@ pub fn reconstruct_equirect(
             source: "a 90-degree cube face of the panorama".into(),
         };
         let name = format!("{source} ({} face)", FACES[i].name);
-        let scene = super::reconstruct_image(faces[i].clone(), focal, &face_opts, &name)
+        let scene = reconstruct::reconstruct_image(faces[i].clone(), focal, &face_opts, &name)
             .with_context(|| format!("the panorama's {} face", FACES[i].name))?;
         scenes.push(scene);
     }
     let sky = radiance
         .filter(|_| opts.sun_azimuth_deg.is_none() && opts.sun_elevation_deg.is_none())
-        .and_then(|r| super::hdr::sun_from_sky(r, up));
+        .and_then(|r| sky::sun_from_sky(r, up));
     let (sun, sun_note) = match sky {
-        Some(sky) => super::sun::from_sky(&shared, &sky),
+        Some(sky) => sky::from_sky(&shared, &sky),
         None => shared_sun(&scenes, &sides, &shared),
     };
     for (scene, &i) in scenes.iter_mut().zip(&sides) {
@@ -447,7 +453,10 @@ fn shared_sun(scenes: &[Scene], sides: &[usize], plane: &GroundPlane) -> (Sun, S
             .find(|s| s.kind == LightKind::Diffuse)
             .or(scenes.first().map(|s| s.meta.sun))
         else {
-            return (super::sun_from_angles(plane, 135.0, 45.0), "default".into());
+            return (
+                reconstruct::sun_from_angles(plane, 135.0, 45.0),
+                "default".into(),
+            );
         };
         return (
             Sun {

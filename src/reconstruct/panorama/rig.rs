@@ -18,7 +18,7 @@ use anyhow::{Context, bail};
 use glam::{Vec2, Vec3};
 use image::{GrayImage, RgbImage};
 
-use super::panorama::{
+use super::{
     FACES, Face, PANORAMA_FORMAT, PANORAMA_VERSION, Panorama, PanoramaMeta, direction_pixel,
     face_intrinsics, pixel_direction, rotate_plane,
 };

@@ -1,0 +1,141 @@
+//! Whether a photo is the right way up: in a street photo the sky lies above the ground. A
+//! photo handed over upside down (a phone held the wrong way, a flipped scan) would otherwise
+//! reconstruct with its "ground" in the sky and a camera a few decimetres up.
+//!
+//! The label map says where the sky and the ground (road, sidewalk) are; their mean rows give
+//! the order. The reconstruction turns a photo whose sky is below its ground by 180 degrees
+//! and keeps the turn only if the turned photo's own label map has its sky above its ground.
+
+use crate::infer::segmentation::{Segmentation, Semantic};
+
+/// Least share of the photo a class must cover to count.
+const MIN_SHARE: f32 = 0.02;
+/// How far apart (in image heights) the two mean rows must be for an order to be claimed.
+const MIN_GAP: f32 = 0.1;
+
+/// Where the sky and the ground lie in a label map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SkyGroundOrder {
+    /// Mean row of the sky's pixels over the image height (0 top, 1 bottom), and its share.
+    pub sky: Option<(f32, f32)>,
+    /// Likewise for road and sidewalk.
+    pub ground: Option<(f32, f32)>,
+}
+
+impl SkyGroundOrder {
+    /// Sky and ground both seen, and the sky clearly below.
+    pub fn is_upside_down(&self) -> bool {
+        matches!((self.sky, self.ground), (Some((s, _)), Some((g, _))) if s > g + MIN_GAP)
+    }
+
+    /// Sky and ground both seen, and the sky clearly above.
+    pub fn is_upright(&self) -> bool {
+        matches!((self.sky, self.ground), (Some((s, _)), Some((g, _))) if s + MIN_GAP < g)
+    }
+
+    pub fn describe(&self) -> String {
+        let part = |name: &str, v: Option<(f32, f32)>| match v {
+            Some((row, share)) => format!(
+                "{name} {:.0}% of the photo, mean row at {:.0}% of its height",
+                100.0 * share,
+                100.0 * row
+            ),
+            None => format!("no {name} to speak of"),
+        };
+        format!(
+            "label map: {}; {}",
+            part("sky", self.sky),
+            part("ground", self.ground)
+        )
+    }
+}
+
+/// The sky's and the ground's mean rows in `seg`.
+pub fn sky_ground_order(seg: &Segmentation) -> SkyGroundOrder {
+    let (mut sky, mut ground) = ((0.0f64, 0usize), (0.0f64, 0usize));
+    for y in 0..seg.height {
+        let row = (y as f64 + 0.5) / seg.height as f64;
+        for x in 0..seg.width {
+            match seg.at(x, y) {
+                Semantic::Sky => {
+                    sky.0 += row;
+                    sky.1 += 1;
+                }
+                Semantic::Road | Semantic::Sidewalk => {
+                    ground.0 += row;
+                    ground.1 += 1;
+                }
+                _ => {}
+            }
+        }
+    }
+    let n = (seg.width as usize * seg.height as usize).max(1) as f32;
+    let summary = |(sum, count): (f64, usize)| {
+        let share = count as f32 / n;
+        (share >= MIN_SHARE).then(|| ((sum / count as f64) as f32, share))
+    };
+    SkyGroundOrder {
+        sky: summary(sky),
+        ground: summary(ground),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map(w: u32, h: u32, class: impl Fn(u32, u32) -> Semantic) -> Segmentation {
+        Segmentation {
+            width: w,
+            height: h,
+            classes: (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .map(|(x, y)| class(x, y))
+                .collect(),
+            seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn sky_above_road_is_upright_and_below_is_not() {
+        let street = |_x: u32, y: u32| match y {
+            0..30 => Semantic::Sky,
+            30..60 => Semantic::Building,
+            _ => Semantic::Road,
+        };
+        let upright = sky_ground_order(&map(80, 100, street));
+        assert!(
+            upright.is_upright() && !upright.is_upside_down(),
+            "{upright:?}"
+        );
+        let flipped = sky_ground_order(&map(80, 100, |x, y| street(x, 99 - y)));
+        assert!(
+            flipped.is_upside_down() && !flipped.is_upright(),
+            "{flipped:?}"
+        );
+        assert!(flipped.describe().contains("sky"));
+    }
+
+    #[test]
+    fn without_sky_or_ground_nothing_is_claimed() {
+        let walls = sky_ground_order(&map(50, 50, |_, y| {
+            if y < 45 {
+                Semantic::Building
+            } else {
+                Semantic::Road
+            }
+        }));
+        assert!(!walls.is_upright() && !walls.is_upside_down(), "{walls:?}");
+        // A speck of sky (under 2%) at the bottom says nothing.
+        let speck = sky_ground_order(&map(50, 50, |x, y| {
+            if y == 49 && x < 20 {
+                Semantic::Sky
+            } else if y < 25 {
+                Semantic::Sidewalk
+            } else {
+                Semantic::Building
+            }
+        }));
+        assert!(!speck.is_upside_down(), "{speck:?}");
+    }
+}
