@@ -383,3 +383,43 @@ fn cut_photos_strips_and_cyclic_models_are_refused() {
     assert!(!msg.contains("overflow"), "{msg}");
     assert!(!d.join("rec").exists());
 }
+
+#[test]
+fn a_gltf_with_embedded_buffers_walks() {
+    use base64::Engine;
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let (ok, msg) = streetlife(&["assets", "-o", "models"], d);
+    assert!(ok, "{msg}");
+    // The built-in pedestrian as a .gltf whose one buffer is a data: URI (as many exporters
+    // write them; it was refused with "convert it to .glb").
+    let (mut json, bin) = glb_chunks(&std::fs::read(d.join("models/pedestrian.glb")).unwrap());
+    json["buffers"][0] = serde_json::json!({
+        "byteLength": bin.len(),
+        "uri": format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bin)
+        ),
+    });
+    std::fs::write(d.join("walker.gltf"), serde_json::to_vec(&json).unwrap()).unwrap();
+    let (ok, msg) = streetlife(
+        &[
+            "record",
+            "--pedestrian",
+            "walker.gltf",
+            "--pedestrians",
+            "6",
+            "-o",
+            "rec",
+            "--seconds",
+            "0.2",
+            "--size",
+            "320x240",
+            "--no-mp4",
+        ],
+        d,
+    );
+    assert!(ok, "{msg}");
+    let frames = std::fs::read_dir(d.join("rec")).unwrap().count();
+    assert!(frames >= 6, "{frames} files recorded");
+}

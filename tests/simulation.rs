@@ -261,7 +261,7 @@ fn cars_queue_at_a_red_crosswalk_and_all_move_off_on_green() {
         ..Default::default()
     };
     let mut r = SimRunner::new(street(), settings, 3, RATE);
-    let half = streetlife::agents::CAR_LENGTH / 2.0;
+    let half = streetlife::simulate::CAR_LENGTH / 2.0;
     let (start, end) = (60.0, 64.0);
     let check = |r: &mut SimRunner| {
         let mut cars: Vec<_> = r

@@ -5,7 +5,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use bevy::math::UVec2;
+use bevy::math::{UVec2, Vec2};
 use common::render_lock;
 use streetlife::app::headless::{HeadlessApp, HeadlessConfig};
 use streetlife::reconstruct::{FocalOptions, ReconstructOptions, reconstruct};
@@ -28,6 +28,104 @@ fn photos() -> Vec<PathBuf> {
     v
 }
 
+/// Simulated on each photo's reconstructed ground for 5 s: the people asked for are there
+/// from the start, always on walkable ground or a crosswalk; where the photo's road is found,
+/// cars drive on it, in their lanes.
+#[test]
+fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
+    use streetlife::scene::bev::{CROSSWALK, DRIVABLE, OBSTACLE, VISIBLE, WALKABLE};
+    use streetlife::simulate::ground::{MIN_DRIVABLE_AREA, ground_from_scene};
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    // The photos whose road the label map must find (Berlin's is a plaza).
+    let with_road = ["cityscapes", "kitti", "havana"];
+    for photo in photos() {
+        let name = photo.file_name().unwrap().to_string_lossy().to_string();
+        let scene = reconstruct(&photo, &ReconstructOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        let settings = SimSettings {
+            pedestrians: 8,
+            cars: 3,
+            ..Default::default()
+        };
+        let ground = ground_from_scene(&scene, &settings);
+        let walkable_m2 = ground.bev.area(WALKABLE);
+        let road = ground.bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
+        if with_road.iter().any(|r| name.contains(r)) {
+            assert!(
+                road,
+                "{name}: no road found ({:.0} m2)",
+                ground.bev.area(DRIVABLE)
+            );
+            assert!(!ground.lanes.is_empty(), "{name}: a road without lanes");
+        }
+        let bev = ground.bev.clone();
+        let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
+        eprintln!(
+            "DBG {name}: goals {:?} trips {}",
+            ground.goals,
+            ground.trips.len()
+        );
+        let mut runner = SimRunner::new(ground, settings, 7, 30.0);
+        let (mut most_people, mut most_cars) = (0, 0);
+        for step in 0..150 {
+            runner.step();
+            let agents = runner.agents();
+            let people: Vec<_> = agents
+                .iter()
+                .filter(|a| a.kind == AgentKind::Pedestrian)
+                .collect();
+            let cars: Vec<_> = agents.iter().filter(|a| a.kind == AgentKind::Car).collect();
+            most_people = most_people.max(people.len());
+            if step % 15 == 0 {
+                eprintln!(
+                    "DBG step {step} people {} cars {}",
+                    people.len(),
+                    cars.len()
+                );
+            }
+            most_cars = most_cars.max(cars.len());
+            // Within a BEV cell (0.25 m) of walkable ground: the crowd's 0.5 m cells count
+            // as walkable where three of their four quarters are.
+            let near = |p: Vec2, flags: u8| {
+                (-1..=1).any(|i| {
+                    (-1..=1).any(|j| {
+                        bev.flags_at(p + Vec2::new(i as f32, j as f32) * bev.cell) & flags != 0
+                    })
+                })
+            };
+            for p in &people {
+                let f = bev.flags_at(p.position);
+                assert!(
+                    near(p.position, WALKABLE | CROSSWALK),
+                    "{name}: step {step}: a pedestrian at {} on ground flagged {f:#b}",
+                    p.position
+                );
+            }
+            for c in &cars {
+                let lane = &lanes[c.lane.unwrap()];
+                let on_lane = lane.at(c.s.unwrap()).0.distance(c.position) < 0.5;
+                // On the road, or out of sight (behind a parked car, beyond the view).
+                let f = bev.flags_at(c.position);
+                let hidden = f & VISIBLE == 0 || f & OBSTACLE != 0;
+                assert!(
+                    on_lane && (hidden || near(c.position, DRIVABLE | CROSSWALK)),
+                    "{name}: step {step}: a car at {} off its lane or the road ({f:#b})",
+                    c.position
+                );
+            }
+        }
+        if walkable_m2 >= 10.0 {
+            assert_eq!(
+                most_people, 8,
+                "{name}: {walkable_m2:.0} m2 of walkable ground"
+            );
+        }
+        if road {
+            assert!(most_cars >= 1, "{name}: a road with no traffic");
+        }
+    }
+}
+
 #[test]
 fn each_test_photo_reconstructs_and_records() {
     let _lock = render_lock();
@@ -37,26 +135,14 @@ fn each_test_photo_reconstructs_and_records() {
         "expected the shared test photos, found {list:?}"
     );
     for photo in list {
-        let mut opts = ReconstructOptions {
+        // Photos without an EXIF focal length get one from their vanishing points or a
+        // default field of view: none is refused.
+        let opts = ReconstructOptions {
             max_side: 640,
             ..Default::default()
         };
-        let scene = match reconstruct(&photo, &opts) {
-            Ok(s) => s,
-            Err(e) => {
-                // Photos without EXIF focal length need one given; the error must say so.
-                assert!(
-                    format!("{e:#}").contains("--fov-deg"),
-                    "{}: {e:#}",
-                    photo.display()
-                );
-                opts.focal = FocalOptions {
-                    fov_deg: Some(60.0),
-                    ..Default::default()
-                };
-                reconstruct(&photo, &opts).unwrap()
-            }
-        };
+        let scene =
+            reconstruct(&photo, &opts).unwrap_or_else(|e| panic!("{}: {e:#}", photo.display()));
         assert!(
             !scene.meta.od_pool.is_empty(),
             "{}: no origins/destinations",

@@ -9,10 +9,6 @@ pub mod validate;
 
 pub use asset::{AgentAsset, AgentKind};
 
-/// Typical heights and lengths agents are scaled to, metres.
-pub const PEDESTRIAN_HEIGHT: f32 = 1.72;
-pub const CAR_LENGTH: f32 = 4.3;
-
 /// Distance a walker covers in one walk cycle (two steps), as a fraction of its height.
 pub const CYCLE_DISTANCE_PER_HEIGHT: f32 = 0.83;
 

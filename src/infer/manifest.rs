@@ -31,6 +31,9 @@ pub enum LabelSet {
     Cityscapes,
     /// ADE20K's 150 classes (SceneParse150 order).
     Ade20k,
+    /// CamVid's 11 classes (SegNet's order: sky, building, pole, road, pavement, tree, sign,
+    /// fence, car, pedestrian, bicyclist).
+    Camvid,
     Coco,
 }
 

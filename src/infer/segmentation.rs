@@ -1,5 +1,5 @@
-//! Semantic segmentation (SegFormer exports, Cityscapes or ADE20K): the label map the paper's
-//! regions, obstacles, walls and removal masks come from.
+//! Semantic segmentation (the project's CamVid model, or SegFormer exports for Cityscapes or
+//! ADE20K): the label map the paper's regions, obstacles, walls and removal masks come from.
 //!
 //! Pre-processing: the photo is scaled so that its height is the model's input height (a model
 //! with a dynamic input gets the manifest's size, rounded to its multiple); a wider photo is cut
@@ -101,10 +101,31 @@ impl Semantic {
         }
     }
 
+    /// A CamVid class (SegNet's 11, 0-based; 11 is "unlabelled" and others are `Other`).
+    /// Pavement is the sidewalk; a bicyclist is a rider (and is cut out like one).
+    pub fn from_camvid(id: u32) -> Self {
+        use Semantic::*;
+        match id {
+            0 => Sky,
+            1 => Building,
+            2 => Pole,
+            3 => Road,
+            4 => Sidewalk,
+            5 => Vegetation,
+            6 => TrafficSign,
+            7 => Fence,
+            8 => Car,
+            9 => Person,
+            10 => Rider,
+            _ => Other,
+        }
+    }
+
     pub fn from_class(set: LabelSet, id: u32) -> Self {
         match set {
             LabelSet::Cityscapes => Self::from_cityscapes(id),
             LabelSet::Ade20k => Self::from_ade20k(id),
+            LabelSet::Camvid => Self::from_camvid(id),
             LabelSet::Coco => Semantic::Other,
         }
     }
@@ -157,7 +178,7 @@ pub struct Segmenter {
     labels: LabelSet,
 }
 
-const HINT: &str = "expected a SegFormer-style export (pixel_values -> logits), see models/models.toml; --no-segmentation goes on without";
+const HINT: &str = "expected a segmentation export (pixel_values -> logits at 1/4 of the input), see models/models.toml; --no-segmentation goes on without";
 
 impl Segmenter {
     /// Load a segmentation model described by a manifest entry.
@@ -335,6 +356,11 @@ mod tests {
         assert_eq!(Semantic::from_ade20k(20), Semantic::Car);
         assert_eq!(Semantic::from_ade20k(12), Semantic::Person);
         assert_eq!(Semantic::from_ade20k(7), Semantic::Other, "bed");
+        assert_eq!(Semantic::from_camvid(3), Semantic::Road);
+        assert_eq!(Semantic::from_camvid(4), Semantic::Sidewalk);
+        assert_eq!(Semantic::from_camvid(9), Semantic::Person);
+        assert_eq!(Semantic::from_camvid(11), Semantic::Other, "unlabelled");
+        assert!(Semantic::from_camvid(10).is_removable());
         assert!(Semantic::Rider.is_removable() && !Semantic::Pole.is_removable());
         assert_eq!(Semantic::Pole.scene_label(), crate::scene::Label::Obstacle);
     }

@@ -4,7 +4,8 @@
 //! Per scene: horizon error (pixels, largest over the image's width), plane normal error
 //! (degrees), camera height error (metres), walkable and drivable IoU, photo-shadow IoU, sun
 //! azimuth and elevation errors (degrees), shadow ratio error. The focal length is given (the
-//! demo's), as EXIF would give it for a photo.
+//! demo's), as EXIF would give it for a photo; what the vanishing points would have said of it
+//! ([`super::focal_vp`], for photos without EXIF) is scored beside.
 
 use glam::Vec3;
 use image::GrayImage;
@@ -30,6 +31,8 @@ pub struct EvalRow {
     pub sun_elevation_deg: f32,
     pub shadow_ratio: f32,
     pub horizon_source: String,
+    /// |f from vanishing points - f| / f, percent; `None` where they claim nothing.
+    pub focal_error_pct: Option<f32>,
 }
 
 /// `n` demo streets with camera and sun drawn from plausible ranges (deterministic for a seed).
@@ -133,6 +136,13 @@ pub fn evaluate(params: &DemoParams, dump: Option<&std::path::Path>) -> anyhow::
             .get("horizon")
             .cloned()
             .unwrap_or_default(),
+        focal_error_pct: super::focal_vp::focal_from_vanishing_points(
+            truth.width(),
+            truth.height(),
+            &diagnostics.segments,
+            &super::vanishing::VanishingParams::default(),
+        )
+        .map(|f| 100.0 * (f.f_px - k.fx).abs() / k.fx),
     })
 }
 
@@ -148,12 +158,12 @@ fn median(mut v: Vec<f32>) -> f32 {
 /// A markdown report: one row per scene, then mean and median.
 pub fn report(rows: &[EvalRow]) -> String {
     let mut s = String::from(
-        "| # | fov | eye h | pitch | roll | sun az/el | horizon px | normal deg | height m | walk IoU | drive IoU | shadow IoU | sun az err | sun el err | k err |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| # | fov | eye h | pitch | roll | sun az/el | horizon px | normal deg | height m | walk IoU | drive IoU | shadow IoU | sun az err | sun el err | k err | focal err % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (i, r) in rows.iter().enumerate() {
         let p = &r.params;
         s += &format!(
-            "| {i} | {:.0} | {:.2} | {:.1} | {:.1} | {:.0}/{:.0} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} |\n",
+            "| {i} | {:.0} | {:.2} | {:.1} | {:.1} | {:.0}/{:.0} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} | {} |\n",
             p.hfov_deg,
             p.eye_height,
             p.pitch_deg,
@@ -168,7 +178,9 @@ pub fn report(rows: &[EvalRow]) -> String {
             r.shadow_iou,
             r.sun_azimuth_deg,
             r.sun_elevation_deg,
-            r.shadow_ratio
+            r.shadow_ratio,
+            r.focal_error_pct
+                .map_or("none".to_string(), |e| format!("{e:.1}"))
         );
     }
     type Metric = fn(&EvalRow) -> f32;
@@ -194,7 +206,13 @@ pub fn report(rows: &[EvalRow]) -> String {
         for m in metrics {
             s += &format!(" {:.2} |", agg(rows.iter().map(m).collect()));
         }
-        s += "\n";
+        let focal: Vec<f32> = rows.iter().filter_map(|r| r.focal_error_pct).collect();
+        s += &format!(
+            " {:.1} ({} of {}) |\n",
+            agg(focal.clone()),
+            focal.len(),
+            rows.len()
+        );
     }
     s
 }
@@ -222,6 +240,7 @@ mod tests {
         };
         let opts = ReconstructOptions {
             detector: super::super::ModelChoice::Off,
+            segmentation: super::super::ModelChoice::Off,
             ..Default::default()
         };
         let (est, _) =

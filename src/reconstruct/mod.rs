@@ -790,8 +790,7 @@ fn assemble(
             })
             .collect();
     }
-    meta.od_pool = grid
-        .border_points(12, MAX_OD_DISTANCE)
+    meta.od_pool = crate::scene::od_pool::od_pool(&grid, 12, MAX_OD_DISTANCE)
         .into_iter()
         .map(|p| from_sim(&frame, p))
         .collect();

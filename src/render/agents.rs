@@ -101,11 +101,11 @@ pub fn attach_models(
         let a = &model.asset;
         let (target, rate_per_speed) = if is_ped {
             // The height the simulation gave this person.
-            let h = pedestrian.map_or(crate::agents::PEDESTRIAN_HEIGHT, |p| p.height);
+            let h = pedestrian.map_or(crate::simulate::PEDESTRIAN_HEIGHT, |p| p.height);
             let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
             (h, duration / (CYCLE_DISTANCE_PER_HEIGHT * h))
         } else {
-            let len = crate::agents::CAR_LENGTH * look.scale;
+            let len = crate::simulate::CAR_LENGTH * look.scale;
             let s = a.scale_to(AgentKind::Car, len);
             // Built-in wheels are known; other cars are assumed to have ~0.33 m wheels.
             let radius = if a.name == "car.glb" {

@@ -161,50 +161,6 @@ impl BevGrid {
     pub fn area(&self, flag: u8) -> f32 {
         self.count(flag) as f32 * self.cell * self.cell
     }
-
-    /// Origins and destinations for pedestrians: walkable cells within `max_distance` of the
-    /// camera where the walkable region meets the edge of the view or that distance, spread out
-    /// by farthest-point sampling.
-    pub fn border_points(&self, max_points: usize, max_distance: f32) -> Vec<Vec2> {
-        let (nx, nz) = (self.size.x as i32, self.size.y as i32);
-        let flag = |i: i32, j: i32| {
-            if i < 0 || j < 0 || i >= nx || j >= nz {
-                0
-            } else {
-                self.cells[(j * nx + i) as usize]
-            }
-        };
-        let mut candidates = Vec::new();
-        for j in 0..nz {
-            for i in 0..nx {
-                let f = flag(i, j);
-                let c = self.center(i as u32, j as u32);
-                if f & WALKABLE == 0 || f & OBSTACLE != 0 || c.length() > max_distance {
-                    continue;
-                }
-                let beyond = |di: i32, dj: i32| {
-                    self.center((i + di).max(0) as u32, (j + dj).max(0) as u32)
-                        .length()
-                        > max_distance
-                };
-                // Three cells in from where the view (or the distance limit) ends, with walkable
-                // cells between: agents start and end inside the picture.
-                let near_border = [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|&(di, dj)| {
-                    let open = |n: i32| {
-                        flag(i + n * di, j + n * dj) & WALKABLE != 0 && !beyond(n * di, n * dj)
-                    };
-                    open(1)
-                        && open(2)
-                        && !open(3)
-                        && (flag(i + 3 * di, j + 3 * dj) & VISIBLE == 0 || beyond(3 * di, 3 * dj))
-                });
-                if near_border {
-                    candidates.push(c);
-                }
-            }
-        }
-        farthest_point_sample(&candidates, max_points)
-    }
 }
 
 /// The flags of the ground point `world` (the view's ground frame) as `scene`'s photo sees it;
@@ -239,15 +195,31 @@ fn seen_flags(scene: &Scene, frame: &GroundFrame, world: Vec3) -> Option<u8> {
 
 /// Pick up to `n` points, each the farthest from those already picked (deterministic).
 pub fn farthest_point_sample(points: &[Vec2], n: usize) -> Vec<Vec2> {
+    farthest_point_sample_from(points, &[], n)
+}
+
+/// Pick up to `n` more of `points`, each the farthest from `seeds` and those already picked
+/// (the first point first when there are no seeds); none within a metre of another.
+pub fn farthest_point_sample_from(points: &[Vec2], seeds: &[Vec2], n: usize) -> Vec<Vec2> {
     let mut picked: Vec<Vec2> = Vec::new();
     if points.is_empty() || n == 0 {
         return picked;
     }
-    picked.push(points[0]);
     let mut dist: Vec<f32> = points
         .iter()
-        .map(|p| p.distance_squared(points[0]))
+        .map(|p| {
+            seeds
+                .iter()
+                .map(|s| p.distance_squared(*s))
+                .fold(f32::INFINITY, f32::min)
+        })
         .collect();
+    if seeds.is_empty() {
+        picked.push(points[0]);
+        for (d, q) in dist.iter_mut().zip(points) {
+            *d = q.distance_squared(points[0]);
+        }
+    }
     while picked.len() < n {
         let (best, &d) = dist
             .iter()
@@ -298,29 +270,6 @@ mod tests {
     }
 
     #[test]
-    fn border_points_lie_inside_the_edges_of_the_view() {
-        let mut g = BevGrid::empty(Vec2::new(-20.0, -40.0), 1.0, UVec2::new(40, 40));
-        for j in 0..40 {
-            for i in 5..35 {
-                g.cells[j * 40 + i] = VISIBLE | WALKABLE;
-            }
-        }
-        let pts = g.border_points(8, 30.0);
-        assert!(pts.len() >= 4, "{pts:?}");
-        for p in &pts {
-            assert!(p.length() <= 30.0, "{p} beyond the limit");
-            let near_side = (p.x - (-15.0 + 2.5)).abs() < 1.0 || (p.x - (15.0 - 2.5)).abs() < 1.0;
-            let near_far = p.length() > 26.0;
-            let near_bottom = p.y > -4.0; // the grid's edge nearest the camera
-            assert!(
-                near_side || near_far || near_bottom,
-                "{p} is not near an edge"
-            );
-            assert!(g.has(*p, WALKABLE));
-        }
-    }
-
-    #[test]
     fn farthest_point_sampling_spreads_points() {
         let pts: Vec<Vec2> = (0..100).map(|i| Vec2::new(i as f32, 0.0)).collect();
         let s = farthest_point_sample(&pts, 3);
@@ -332,5 +281,8 @@ mod tests {
                 Vec2::new(50.0, 0.0)
             ]
         );
+        // From a seed at the left end, the right end comes first.
+        let more = farthest_point_sample_from(&pts, &[Vec2::ZERO], 2);
+        assert_eq!(more, vec![Vec2::new(99.0, 0.0), Vec2::new(50.0, 0.0)]);
     }
 }

@@ -4,7 +4,7 @@
 
 use glam::Vec2;
 
-use super::bev::{BevGrid, DRIVABLE};
+use super::bev::{BevGrid, DRIVABLE, OBSTACLE, VISIBLE};
 
 /// Which side of the road traffic keeps to.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -75,21 +75,46 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
             (a.min(u), b.max(u))
         });
     let n_slices = ((u_max - u_min) / p.slice).ceil().max(1.0) as usize;
+    let slice_of = |c: Vec2| {
+        let u = (c - mean).dot(axis);
+        (u >= u_min - p.slice && u <= u_max + p.slice)
+            .then(|| (((u - u_min).max(0.0) / p.slice) as usize).min(n_slices - 1))
+    };
     let mut across: Vec<Vec<f32>> = vec![Vec::new(); n_slices];
     for c in &cells {
-        let d = *c - mean;
-        let s = (((d.dot(axis) - u_min) / p.slice) as usize).min(n_slices - 1);
-        across[s].push(d.dot(right));
+        if let Some(s) = slice_of(*c) {
+            across[s].push((*c - mean).dot(right));
+        }
     }
-    // Each slice's widest run of drivable cells (gaps over two cells split runs).
+    // What splits a slice's road: ground seen and not drivable (a sidewalk, a median, a
+    // building). Ground hidden behind a parked car, or the car itself, does not: the road goes
+    // on under it.
+    let mut walls: Vec<Vec<f32>> = vec![Vec::new(); n_slices];
+    for j in 0..bev.size.y {
+        for i in 0..bev.size.x {
+            let f = bev.cells[(j * bev.size.x + i) as usize];
+            let c = bev.center(i, j);
+            if f & VISIBLE != 0
+                && f & (DRIVABLE | OBSTACLE) == 0
+                && c.length() <= p.reach
+                && let Some(s) = slice_of(c)
+            {
+                walls[s].push((c - mean).dot(right));
+            }
+        }
+    }
+    // Each slice's widest run of drivable cells (gaps over two cells with seen, undrivable
+    // ground in them split runs).
     let runs: Vec<Option<(f32, f32)>> = across
         .iter_mut()
-        .map(|w| {
+        .zip(&walls)
+        .map(|(w, blocks)| {
             w.sort_by(f32::total_cmp);
             let mut best: Option<(f32, f32)> = None;
             let mut start = *w.first()?;
             for pair in w.windows(2) {
-                if pair[1] - pair[0] > 2.0 * bev.cell {
+                let blocked = || blocks.iter().any(|&b| b > pair[0] && b < pair[1]);
+                if pair[1] - pair[0] > 2.0 * bev.cell && blocked() {
                     best = wider(best, (start, pair[0]));
                     start = pair[1];
                 }
@@ -109,13 +134,46 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
     widths.sort_by(f32::total_cmp);
     let width = widths[widths.len() / 2];
     let n_lanes = ((width / p.lane_width).round() as usize).clamp(1, 6);
-    let mut lanes: Vec<Vec<Vec2>> = vec![Vec::new(); n_lanes];
-    for (s, run) in runs.iter().enumerate() {
-        let Some((lo, hi)) = *run else { continue };
-        let (lo, hi) = (lo - 0.5 * bev.cell, hi + 0.5 * bev.cell);
-        if hi - lo < 0.6 * width {
-            continue;
+    // One road: the slices that continue each other (each run overlapping the last kept one,
+    // at most two slices missing), from the full-width slice nearest the camera outwards. Patches of drivable label elsewhere (a far parking lot, a
+    // mislabelled pavement) start no lanes of their own.
+    let full = |s: usize| {
+        runs[s]
+            .map(|(lo, hi)| (lo - 0.5 * bev.cell, hi + 0.5 * bev.cell))
+            .filter(|r| r.1 - r.0 >= 0.6 * width)
+    };
+    let centre_of = |s: usize| mean + axis * (u_min + (s as f32 + 0.5) * p.slice);
+    let Some(seed) = (0..n_slices)
+        .filter(|&s| full(s).is_some())
+        .min_by(|&a, &b| centre_of(a).length().total_cmp(&centre_of(b).length()))
+    else {
+        return Vec::new();
+    };
+    let mut kept = vec![false; n_slices];
+    kept[seed] = true;
+    for step in [1isize, -1] {
+        let (mut last, mut missing) = (seed, 0);
+        let mut s = seed as isize + step;
+        while s >= 0 && (s as usize) < n_slices && missing <= 2 {
+            let here = s as usize;
+            // Overlapping by a third of the narrower run (an oblique road's runs drift).
+            let overlap = |r: (f32, f32), l: (f32, f32)| {
+                r.1.min(l.1) - r.0.max(l.0) >= (r.1 - r.0).min(l.1 - l.0) / 3.0
+            };
+            match (full(here), full(last)) {
+                (Some(r), Some(l)) if overlap(r, l) => {
+                    kept[here] = true;
+                    last = here;
+                    missing = 0;
+                }
+                _ => missing += 1,
+            }
+            s += step;
         }
+    }
+    let mut lanes: Vec<Vec<Vec2>> = vec![Vec::new(); n_lanes];
+    for s in (0..n_slices).filter(|&s| kept[s]) {
+        let Some((lo, hi)) = full(s) else { continue };
         let u = u_min + (s as f32 + 0.5) * p.slice;
         for (i, lane) in lanes.iter_mut().enumerate() {
             let w = lo + (i as f32 + 0.5) * (hi - lo) / n_lanes as f32;
@@ -132,6 +190,34 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
                 TrafficSide::Right => i >= n_lanes / 2,
                 TrafficSide::Left => i < n_lanes.div_ceil(2),
             };
+        // The longest stretch whose points lie on the road (within a cell of a drivable one)
+        // or out of sight (behind a parked car, beyond the view's edge).
+        let on_road = |q: Vec2| {
+            let f = bev.flags_at(q);
+            f & VISIBLE == 0
+                || f & OBSTACLE != 0
+                || (-1..=1).any(|i| {
+                    (-1..=1).any(|j| {
+                        bev.flags_at(q + Vec2::new(i as f32, j as f32) * bev.cell) & DRIVABLE != 0
+                    })
+                })
+        };
+        // Checked every cell along each segment: a lane must not cut across a sidewalk.
+        let segment_on_road = |a: Vec2, b: Vec2| {
+            let n = (a.distance(b) / bev.cell).ceil().max(1.0) as usize;
+            (0..=n).all(|t| on_road(a.lerp(b, t as f32 / n as f32)))
+        };
+        let (mut best, mut start) = ((0, 0), 0);
+        for k in 0..pts.len() {
+            let ends_here = k + 1 == pts.len() || !segment_on_road(pts[k], pts[k + 1]);
+            if ends_here {
+                if k + 1 - start > best.1 - best.0 {
+                    best = (start, k + 1);
+                }
+                start = k + 1;
+            }
+        }
+        let mut pts = pts[best.0..best.1].to_vec();
         if !forward {
             pts.reverse();
         }
@@ -166,7 +252,6 @@ fn smooth(pts: &[Vec2]) -> Vec<Vec2> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::bev::VISIBLE;
     use glam::UVec2;
 
     fn road(width: f32, along_z: bool) -> BevGrid {

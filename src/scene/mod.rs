@@ -13,6 +13,7 @@ pub mod io;
 pub mod labels;
 pub mod lanes;
 pub mod occluder;
+pub mod od_pool;
 pub mod parts;
 pub mod rig;
 

@@ -2,11 +2,11 @@
 
 use bevy::prelude::*;
 
+use super::CAR_LENGTH;
 use super::components::{Car, Motion, Pedestrian, SimSettings, TrafficLights};
 use super::ground::Ground;
 use super::movers::turn_toward;
 use super::traffic::{Ahead, advance, idm_acceleration, must_stop_at_crosswalk};
-use crate::agents::CAR_LENGTH;
 
 /// People this near a lane's centreline are in the way of its cars, metres.
 const IN_LANE: f32 = 1.7;

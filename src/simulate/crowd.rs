@@ -22,7 +22,7 @@ use glam::{UVec2, Vec2};
 use super::eikonal::{
     Grid, Source, descent_direction, fast_marching_until, travel_time_from_level_set,
 };
-use crate::scene::bev::{BevGrid, OBSTACLE, WALKABLE};
+use crate::scene::bev::{BevGrid, DRIVABLE, OBSTACLE, WALKABLE};
 
 /// The crowd model's constants.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -173,12 +173,19 @@ impl CrowdMap {
             })
             .collect();
         // Close one-cell gaps: the ground hidden behind a pole or a sign (its label, not the
-        // ground's, is what the photo shows there) is ground all the same.
+        // ground's, is what the photo shows there) is ground all the same. Road is not: a
+        // closed gap with road in it would let people across the road off the crosswalks.
+        let on_road = |k: usize| {
+            quarters(k)
+                .iter()
+                .any(|&f| f & DRIVABLE != 0 && f & WALKABLE == 0)
+        };
         let walkable: Vec<bool> = erode(&grid, &dilate(&grid, &walkable))
             .into_iter()
             .zip(&walkable)
             .zip(&blocked)
-            .map(|((closed, &open), &obstacle)| (closed || open) && !obstacle)
+            .enumerate()
+            .map(|(k, ((closed, &open), &obstacle))| (open || closed && !on_road(k)) && !obstacle)
             .collect();
         Self::new(grid, walkable, crossings(&grid, crosswalks), params)
     }

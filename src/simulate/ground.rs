@@ -77,14 +77,24 @@ impl Ground {
             }
         }
         let static_potentials = crowd.static_potentials(&goals, params);
+        let reachable = |o: usize, g: usize| {
+            o != g
+                && crowd
+                    .grid
+                    .index_of(goals[o])
+                    .is_some_and(|k| static_potentials[g][k].is_finite())
+        };
+        // A trip is at least MIN_TRIP long, or half the extent of its piece of ground (the
+        // farthest goal reachable from its origin) where that piece is smaller.
         let mut trips = Vec::new();
         for (o, &origin) in goals.iter().enumerate() {
+            let extent = (0..goals.len())
+                .filter(|&g| reachable(o, g))
+                .map(|g| origin.distance(goals[g]))
+                .fold(0.0, f32::max);
+            let min_trip = MIN_TRIP.min(0.5 * extent);
             for (g, &goal) in goals.iter().enumerate() {
-                let reachable = crowd
-                    .grid
-                    .index_of(origin)
-                    .is_some_and(|k| static_potentials[g][k].is_finite());
-                if o != g && origin.distance(goal) >= MIN_TRIP && reachable {
+                if reachable(o, g) && origin.distance(goal) >= min_trip {
                     trips.push((o, g));
                 }
             }

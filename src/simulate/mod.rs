@@ -24,4 +24,9 @@ pub use components::{
     SimSettings, TrafficLights,
 };
 pub use ground::Ground;
+
+/// A typical pedestrian's height, metres (agents are scaled to it, +-8%).
+pub const PEDESTRIAN_HEIGHT: f32 = 1.72;
+/// A typical car's length, metres: the gap rules of [`traffic`] keep cars this long apart.
+pub const CAR_LENGTH: f32 = 4.3;
 pub use plugin::{SimSystems, SimulationPlugin};

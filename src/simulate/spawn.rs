@@ -40,19 +40,24 @@ pub fn populate(
     let rng = &mut rng.0;
     let mut placed: Vec<Vec2> = Vec::new();
     if !ground.trips.is_empty() {
-        for _ in 0..settings.pedestrians * 10 {
+        let attempts = settings.pedestrians * 30;
+        for attempt in 0..attempts {
             if placed.len() >= settings.pedestrians {
                 break;
             }
+            // Room for one and a half people around each at first; a crowded scene (many
+            // people on little ground, or trips that share their ways) takes them closer.
+            let spacing = if attempt < attempts / 3 { 1.5 } else { 1.0 };
             let trip = ground.trips[rng.random_range(0..ground.trips.len())];
-            let on_way = along_the_way(&ground, trip, rng.random_range(0.0..0.9));
-            // Spread about the way, as people are (a crowd is not a single file).
+            let on_way = along_the_way(&ground, trip, rng.random_range(0.0..0.75));
+            // Spread about the way, as people are (a crowd is not a single file); nearer the
+            // way where the ground beside it is narrow.
             let off = Vec2::new(rng.random_range(-1.5..1.5), rng.random_range(-1.5..1.5));
-            let at = if ground.crowd.is_walkable(on_way + off) {
-                on_way + off
-            } else {
-                on_way
-            };
+            let at = [1.0, 0.5, 0.2, 0.0]
+                .into_iter()
+                .map(|f| on_way + off * f)
+                .find(|&p| ground.crowd.is_walkable(p))
+                .unwrap_or(on_way);
             // Not on a crosswalk people may not use now, and not on anyone.
             let red = ground
                 .crowd
@@ -60,7 +65,7 @@ pub fn populate(
                 .is_some_and(|c| !lights.walk(c));
             let free = placed
                 .iter()
-                .all(|p| p.distance(at) >= 1.5 * settings.crowd.min_distance);
+                .all(|p| p.distance(at) >= spacing * settings.crowd.min_distance);
             if free && !red {
                 commands.spawn(pedestrian_bundle(rng, &mut clock, &ground, at, trip.1));
                 placed.push(at);
@@ -207,7 +212,7 @@ pub fn walker(ground: &Ground, start: Vec2, goal: usize, speed: f32, scale: f32)
             goal: goal_point,
             field: Some(goal),
             speed,
-            height: crate::agents::PEDESTRIAN_HEIGHT * scale,
+            height: crate::simulate::PEDESTRIAN_HEIGHT * scale,
         },
         motion,
         PreviousMotion(motion),
