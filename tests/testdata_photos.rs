@@ -60,11 +60,6 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
         }
         let bev = ground.bev.clone();
         let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
-        eprintln!(
-            "DBG {name}: goals {:?} trips {}",
-            ground.goals,
-            ground.trips.len()
-        );
         let mut runner = SimRunner::new(ground, settings, 7, 30.0);
         let (mut most_people, mut most_cars) = (0, 0);
         for step in 0..150 {
@@ -76,13 +71,6 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
                 .collect();
             let cars: Vec<_> = agents.iter().filter(|a| a.kind == AgentKind::Car).collect();
             most_people = most_people.max(people.len());
-            if step % 15 == 0 {
-                eprintln!(
-                    "DBG step {step} people {} cars {}",
-                    people.len(),
-                    cars.len()
-                );
-            }
             most_cars = most_cars.max(cars.len());
             // Within a BEV cell (0.25 m) of walkable ground: the crowd's 0.5 m cells count
             // as walkable where three of their four quarters are.
