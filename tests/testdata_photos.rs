@@ -308,3 +308,92 @@ fn the_hdr_panorama_reads_and_its_sky_says_overcast() {
     assert!((40.0..160.0).contains(&ground), "ground {ground}");
     assert!(sky > ground && sky < 250.0, "sky {sky}, ground {ground}");
 }
+
+/// A street photo handed over upside down is turned upright (its label map reads as a street
+/// only turned over) and says so; it reconstructs as the upright photo does.
+#[test]
+fn an_upside_down_photo_is_turned_upright() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/photos");
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["cityscapes_mmseg_demo.png", "kitti_0000000050.png"] {
+        let photo = image::open(root.join(name)).unwrap().to_rgb8();
+        let flipped = tmp.path().join(format!("flipped_{name}"));
+        image::imageops::rotate180(&photo).save(&flipped).unwrap();
+        let opts = ReconstructOptions::default();
+        let upright = reconstruct(&root.join(name), &opts).unwrap();
+        let turned = reconstruct(&flipped, &opts).unwrap();
+        let said = &turned.meta.provenance.estimators["orientation"];
+        assert!(said.starts_with("turned by 180"), "{name}: {said}");
+        let kept = &upright.meta.provenance.estimators["orientation"];
+        assert!(!kept.starts_with("turned"), "{name}: {kept}");
+        let (a, b) = (
+            upright.meta.ground_plane.camera_height(),
+            turned.meta.ground_plane.camera_height(),
+        );
+        assert!(
+            (a - b).abs() < 0.05 * a,
+            "{name}: camera {a} m upright, {b} m turned"
+        );
+        assert_eq!(
+            upright.clean_plate.as_raw(),
+            turned.clean_plate.as_raw(),
+            "{name}"
+        );
+    }
+}
+
+/// A segmentation model that is truncated or of another task is a clear error naming the
+/// file when given; found in a models folder, it is passed over for the classical regions,
+/// which the provenance says.
+#[test]
+fn a_broken_segmentation_model_names_itself_and_the_fallback() {
+    use streetlife::reconstruct::ModelChoice;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let photo = root.join("../shared/testdata/photos/kitti_0000000050.png");
+    let tmp = tempfile::tempdir().unwrap();
+    let good = std::fs::read(root.join("models/camvid_mnv2_fpn.onnx")).unwrap();
+    let cut = tmp.path().join("camvid_mnv2_fpn.onnx");
+    std::fs::write(&cut, &good[..good.len() / 3]).unwrap();
+    let depth = root.join("tests/models/tiny_depth_metric.onnx");
+    for bad in [&cut, &depth] {
+        let opts = ReconstructOptions {
+            segmentation: ModelChoice::Path(bad.clone()),
+            ..Default::default()
+        };
+        let e = format!("{:#}", reconstruct(&photo, &opts).unwrap_err());
+        let file = bad.file_name().unwrap().to_string_lossy().to_string();
+        assert!(e.contains(&file) && e.contains("segmentation"), "{e}");
+    }
+    // Found (the truncated copy first in the search path, in a process of its own): the
+    // classical regions, and the provenance says why.
+    let out = tmp.path().join("scene");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_streetlife"))
+        .args([
+            "reconstruct",
+            photo.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .env("STREETLIFE_MODELS", tmp.path())
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{log}");
+    assert!(
+        log.contains("camvid_mnv2_fpn.onnx") && log.contains("classical"),
+        "{log}"
+    );
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("scene.json")).unwrap()).unwrap();
+    let regions = meta["provenance"]["estimators"]["regions"]
+        .as_str()
+        .unwrap();
+    let seg = meta["provenance"]["estimators"]["segmentation"]
+        .as_str()
+        .unwrap();
+    assert!(regions.starts_with("classical"), "{regions}");
+    assert!(
+        seg.contains("camvid_mnv2_fpn.onnx") && seg.starts_with("none"),
+        "{seg}"
+    );
+}

@@ -248,43 +248,47 @@ fn label_map(
         return Ok((photo, labels));
     };
     let order = upright::sky_ground_order(&seg);
-    if opts.horizon_y.is_some() || !order.is_upside_down() {
-        let upright_note = order.describe();
+    if opts.horizon_y.is_some() || order.score >= upright::CLEAR_SCORE {
         let labels = LabelMap {
             segmentation: Some(seg),
             note,
-            upright_note,
+            upright_note: order.describe(),
         };
         return Ok((photo, labels));
     }
-    // Sky below ground: the photo is upside down if, turned, its label map says so too.
+    // Not clearly a street this way up: is it one the other way up?
     let turned = image::imageops::rotate180(&photo.image);
     let (again, again_note) = learned::segment(&turned, opts, &manifest)?;
-    match again {
-        Some(seg_turned) if upright::sky_ground_order(&seg_turned).is_upright() => {
+    let turned_order = again.as_ref().map(upright::sky_ground_order);
+    match (again, turned_order) {
+        (Some(seg_turned), Some(t)) if t.score > order.score + upright::TURN_MARGIN => {
             tracing::warn!(
-                "{}: the photo is upside down (its sky is below its ground): turned by 180 degrees",
+                "{}: the photo is upside down (its label map reads as a street only turned over): turned by 180 degrees",
                 photo.source
             );
             photo.image = turned;
             photo.turned = true;
             let labels = LabelMap {
                 upright_note: format!(
-                    "turned by 180 degrees: upside down as given ({}); upright once turned ({})",
+                    "turned by 180 degrees: as given, {}; turned, {}",
                     order.describe(),
-                    upright::sky_ground_order(&seg_turned).describe()
+                    t.describe()
                 ),
                 segmentation: Some(seg_turned),
                 note: again_note,
             };
             Ok((photo, labels))
         }
-        _ => Ok((
+        (_, t) => Ok((
             photo,
             LabelMap {
                 upright_note: format!(
-                    "kept as given (turned, it is no more upright): {}",
-                    order.describe()
+                    "kept as given: {}{}",
+                    order.describe(),
+                    t.map_or(String::new(), |t| format!(
+                        " (turned over: score {:.2})",
+                        t.score
+                    ))
                 ),
                 segmentation: Some(seg),
                 note,

@@ -2,9 +2,11 @@
 //! photo handed over upside down (a phone held the wrong way, a flipped scan) would otherwise
 //! reconstruct with its "ground" in the sky and a camera a few decimetres up.
 //!
-//! The label map says where the sky and the ground (road, sidewalk) are; their mean rows give
-//! the order. The reconstruction turns a photo whose sky is below its ground by 180 degrees
-//! and keeps the turn only if the turned photo's own label map has its sky above its ground.
+//! The label map says where the sky and the ground (road, sidewalk) are. A network trained on
+//! upright photos does not say "sky" at the bottom of an upside-down one: it reads it as a
+//! poor street (little ground, sky or walls where the ground is). So the photo is segmented
+//! both ways up where its map is not clearly a street, and turned when the turned photo's map
+//! is clearly more of one ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
 
 use crate::infer::segmentation::{Segmentation, Semantic};
 
@@ -13,6 +15,12 @@ const MIN_SHARE: f32 = 0.02;
 /// How far apart (in image heights) the two mean rows must be for an order to be claimed.
 const MIN_GAP: f32 = 0.1;
 
+/// Below this [`SkyGroundOrder::score`] a label map is not clearly a street the right way up:
+/// the photo turned over is tried too.
+pub const CLEAR_SCORE: f32 = 0.3;
+/// How much better the turned photo's score must be for the turn to be kept.
+pub const TURN_MARGIN: f32 = 0.1;
+
 /// Where the sky and the ground lie in a label map.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SkyGroundOrder {
@@ -20,6 +28,10 @@ pub struct SkyGroundOrder {
     pub sky: Option<(f32, f32)>,
     /// Likewise for road and sidewalk.
     pub ground: Option<(f32, f32)>,
+    /// How upright the map reads: the photo's share of ground in its lower half less that in
+    /// its upper half, plus the share of sky in its upper half less that in its lower half
+    /// (about 0.5 for a street photo, negative upside down).
+    pub score: f32,
 }
 
 impl SkyGroundOrder {
@@ -43,9 +55,10 @@ impl SkyGroundOrder {
             None => format!("no {name} to speak of"),
         };
         format!(
-            "label map: {}; {}",
+            "label map: {}; {}; upright score {:.2}",
             part("sky", self.sky),
-            part("ground", self.ground)
+            part("ground", self.ground),
+            self.score
         )
     }
 }
@@ -53,17 +66,21 @@ impl SkyGroundOrder {
 /// The sky's and the ground's mean rows in `seg`.
 pub fn sky_ground_order(seg: &Segmentation) -> SkyGroundOrder {
     let (mut sky, mut ground) = ((0.0f64, 0usize), (0.0f64, 0usize));
+    let mut score = 0i64;
     for y in 0..seg.height {
         let row = (y as f64 + 0.5) / seg.height as f64;
+        let lower = if 2 * y + 1 > seg.height { 1 } else { -1 };
         for x in 0..seg.width {
             match seg.at(x, y) {
                 Semantic::Sky => {
                     sky.0 += row;
                     sky.1 += 1;
+                    score -= lower;
                 }
                 Semantic::Road | Semantic::Sidewalk => {
                     ground.0 += row;
                     ground.1 += 1;
+                    score += lower;
                 }
                 _ => {}
             }
@@ -77,6 +94,7 @@ pub fn sky_ground_order(seg: &Segmentation) -> SkyGroundOrder {
     SkyGroundOrder {
         sky: summary(sky),
         ground: summary(ground),
+        score: score as f32 / n,
     }
 }
 

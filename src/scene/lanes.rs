@@ -182,7 +182,7 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
     }
     let mut out = Vec::new();
     for (i, lane) in lanes.into_iter().enumerate() {
-        let mut pts = smooth(&lane);
+        let pts = smooth(&lane);
         // Lanes on the right of the axis drive along it (right-hand traffic); a one-lane road
         // is one-way along the axis.
         let forward = n_lanes == 1
