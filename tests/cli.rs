@@ -343,7 +343,7 @@ fn cut_photos_strips_and_cyclic_models_are_refused() {
             "--fov-deg",
             "60",
             "--max-side",
-            "80",
+            "40",
         ],
         d,
     );

@@ -122,6 +122,9 @@ fn reconstruction_takes_the_camera_height_from_the_cars_in_the_photo() {
 fn removal_changes_only_the_detected_boxes() {
     use streetlife::reconstruct::reconstruct_diagnosed;
     let (path, mut opts) = cityscapes();
+    // The classical regions: detected objects kept in the photo become obstacles (with a
+    // label map, its own classes say what each pixel is).
+    opts.segmentation = streetlife::reconstruct::ModelChoice::Off;
     let (kept, kept_diag) = reconstruct_diagnosed(&path, &opts).unwrap();
     // Kept in the photo, each object stands at its foot's depth as an obstacle.
     for d in &kept_diag.detections {

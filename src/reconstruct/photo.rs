@@ -115,7 +115,7 @@ pub const MAX_ASPECT: f32 = 4.0;
 
 /// The shorter side a photo must keep at the working resolution, pixels (below it the ground
 /// is a few rows and nothing can be estimated).
-pub const MIN_WORKING_SIDE: u32 = 64;
+pub const MIN_WORKING_SIDE: u32 = 32;
 
 /// The rules a perspective photo follows beyond [`check_size`]: an aspect ratio a camera
 /// makes, and enough pixels at the working resolution (`max_side`).
@@ -294,7 +294,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("strip.png") && e.contains("--panorama"), "{e}");
-        let e = check_perspective(p, 1600, 480, 200)
+        let e = check_perspective(p, 1600, 480, 100)
             .unwrap_err()
             .to_string();
         assert!(e.contains("--max-side"), "{e}");
