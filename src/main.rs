@@ -136,6 +136,9 @@ enum Command {
         /// Write each scene's truth and estimate (with debug overlays) under this folder.
         #[arg(long)]
         dump: Option<PathBuf>,
+        /// Score the classical regions (no label map), as for a photo without a model.
+        #[arg(long)]
+        no_segmentation: bool,
     },
     /// Write the built-in demo street as a scene folder (with its exact ground truth).
     Demo {
@@ -607,7 +610,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             recon,
         } => simulate(input, seconds, rate, trace, force, &sim, &recon)?,
         Command::Models { action } => models(action)?,
-        Command::Eval { scenes, seed, dump } => {
+        Command::Eval {
+            scenes,
+            seed,
+            dump,
+            no_segmentation,
+        } => {
             use streetlife::reconstruct::eval;
             if scenes == 0 {
                 bail!("--scenes 0: give at least one scene");
@@ -617,7 +625,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut rows = Vec::new();
             for (i, p) in params.iter().enumerate() {
                 let dir = dump.as_ref().map(|d| d.join(format!("scene{i:02}")));
-                rows.push(eval::evaluate(p, dir.as_deref())?);
+                let opts = reconstruct::ReconstructOptions {
+                    segmentation: if no_segmentation {
+                        reconstruct::ModelChoice::Off
+                    } else {
+                        reconstruct::ModelChoice::Auto
+                    },
+                    ..Default::default()
+                };
+                rows.push(eval::evaluate(p, &opts, dir.as_deref())?);
                 bar.inc(1);
             }
             bar.finish_and_clear();

@@ -72,18 +72,21 @@ fn angle_diff(a: f32, b: f32) -> f32 {
     ((a - b + 180.0).rem_euclid(360.0) - 180.0).abs()
 }
 
-/// Reconstruct one demo street and score it; with `dump`, write the truth and the estimate as
-/// scene folders there (the estimate with its debug overlays).
-pub fn evaluate(params: &DemoParams, dump: Option<&std::path::Path>) -> anyhow::Result<EvalRow> {
+/// Reconstruct one demo street with `opts` and score it; with `dump`, write the truth and the
+/// estimate as scene folders there (the estimate with its debug overlays).
+pub fn evaluate(
+    params: &DemoParams,
+    opts: &ReconstructOptions,
+    dump: Option<&std::path::Path>,
+) -> anyhow::Result<EvalRow> {
     let truth = render(params);
     let k = truth.meta.intrinsics;
     let focal = Focal {
         f_px: k.fx,
         source: "the demo's".into(),
     };
-    let opts = ReconstructOptions::default();
     let (est, diagnostics) =
-        reconstruct_image_diagnosed(truth.clean_plate.clone(), focal, &opts, "demo")?;
+        reconstruct_image_diagnosed(truth.clean_plate.clone(), focal, opts, "demo")?;
     if let Some(dir) = dump {
         use crate::scene::io::{Overwrite, save};
         save(&truth, &dir.join("truth"), Overwrite::Replace)?;
@@ -224,7 +227,7 @@ mod tests {
     #[test]
     fn the_demo_horizon_is_found_within_a_few_pixels() {
         for p in scenes(3, 5) {
-            let r = evaluate(&p, None).unwrap();
+            let r = evaluate(&p, &ReconstructOptions::default(), None).unwrap();
             assert!(r.horizon_px < 4.0 && r.normal_deg < 0.5, "{r:?}");
             assert!(r.horizon_source.starts_with("vanishing points"), "{r:?}");
         }
