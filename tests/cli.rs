@@ -293,11 +293,7 @@ fn panoramas_reconstruct_into_faces_and_bad_ones_are_refused() {
 
 /// A GLB's JSON and binary chunks (the format's two chunks, as `streetlife assets` writes them).
 fn glb_chunks(glb: &[u8]) -> (serde_json::Value, Vec<u8>) {
-    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-    let json = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
-    let at = 20 + json_len;
-    let bin_len = u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
-    (json, glb[at + 8..at + 8 + bin_len].to_vec())
+    streetlife::agents::glb::split(glb).expect("a two-chunk GLB")
 }
 
 #[test]

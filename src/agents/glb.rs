@@ -111,27 +111,45 @@ impl GlbBuilder {
         if !self.animations.is_empty() {
             doc["animations"] = json!(self.animations);
         }
-        let mut json_bytes = serde_json::to_vec(&doc).expect("glTF JSON serialises");
-        while !json_bytes.len().is_multiple_of(4) {
-            json_bytes.push(b' ');
-        }
-        let mut bin = self.bin;
-        while !bin.len().is_multiple_of(4) {
-            bin.push(0);
-        }
-        let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&json_bytes);
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
-        out
+        pack(&doc, &self.bin)
     }
+}
+
+/// A GLB file of a glTF JSON document and its binary chunk (each padded to 4 bytes).
+pub fn pack(doc: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut json_bytes = serde_json::to_vec(doc).expect("glTF JSON serialises");
+    while !json_bytes.len().is_multiple_of(4) {
+        json_bytes.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json_bytes);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// A GLB's JSON document and binary chunk (`None` if it is not a two-chunk GLB).
+pub fn split(glb: &[u8]) -> Option<(Value, Vec<u8>)> {
+    let word = |at: usize| {
+        glb.get(at..at + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    let json_len = word(12)?;
+    let json = serde_json::from_slice(glb.get(20..20 + json_len)?).ok()?;
+    let bin_at = 20 + json_len;
+    let bin_len = word(bin_at)?;
+    Some((json, glb.get(bin_at + 8..bin_at + 8 + bin_len)?.to_vec()))
 }
 
 /// Flat-shaded geometry under construction: positions, normals, indices (and joints).

@@ -273,35 +273,12 @@ mod tests {
 
     use crate::agents::{AgentAsset, AgentKind, car_model, pedestrian_model};
 
-    /// A GLB's JSON and binary chunk.
     fn split(glb: &[u8]) -> (Value, Vec<u8>) {
-        let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-        let json = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
-        let bin_at = 20 + json_len;
-        let bin_len = u32::from_le_bytes(glb[bin_at..bin_at + 4].try_into().unwrap()) as usize;
-        (json, glb[bin_at + 8..bin_at + 8 + bin_len].to_vec())
+        crate::agents::glb::split(glb).expect("a two-chunk GLB")
     }
 
     fn pack(json: &Value, bin: &[u8]) -> Vec<u8> {
-        let mut j = serde_json::to_vec(json).unwrap();
-        while !j.len().is_multiple_of(4) {
-            j.push(b' ');
-        }
-        let mut b = bin.to_vec();
-        while !b.len().is_multiple_of(4) {
-            b.push(0);
-        }
-        let mut out = Vec::new();
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&((12 + 8 + j.len() + 8 + b.len()) as u32).to_le_bytes());
-        out.extend_from_slice(&(j.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&j);
-        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&b);
-        out
+        crate::agents::glb::pack(json, bin)
     }
 
     /// The built-in pedestrian as a .gltf with its buffer embedded as a data: URI.
