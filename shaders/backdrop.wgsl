@@ -6,8 +6,14 @@
 // without the photo's existing shadows (the paper's final = photo * (1 - m (1 - k))). The pixel's
 // depth is written to the depth buffer (pushed back by a small tolerance), so agents behind a
 // nearer wall or pole in the photo fail the depth test and stay hidden.
+//
+// Only agents' shadows darken the photo. The shadow map also holds the occluder sheet (the
+// photo's own shadows lifted to a sheet above every agent, so that they fall on agents), which
+// must never darken the photo: a second lookup from the point where the pixel's sun ray reaches
+// `agent_top` sees only what lies above that height, the sheet; a pixel is in an agent's shadow
+// when the first lookup says shadow and the second says lit.
 
-#import bevy_pbr::mesh_view_bindings::view
+#import bevy_pbr::mesh_view_bindings::{view, lights}
 #import bevy_pbr::shadows
 
 struct BackdropParams {
@@ -25,7 +31,8 @@ struct BackdropParams {
     tolerance_abs: f32,
     tolerance_rel: f32,
     near: f32,
-    _pad0: f32,
+    // height above the ground below which shadow casters are agents (the occluder is above)
+    agent_top: f32,
     _pad1: f32,
     _pad2: f32,
 }
@@ -81,9 +88,18 @@ fn fragment(in: VertexOut) -> FragmentOut {
     n = select(n, params.up.xyz, dot(n, params.up.xyz) > 0.8);
 
     let lit = shadows::fetch_directional_shadow(0u, world, n, -dd, in.position.xy);
+    // The same sun ray at agent_top: what shadows it there is the occluder, not an agent.
+    let up = params.up.xyz;
+    let to_sun = normalize(lights.directional_lights[0].direction_to_light);
+    let sin_el = dot(to_sun, up);
+    let rise = max(params.agent_top - dot(world.xyz, up), 0.0);
+    let lifted = vec4<f32>(world.xyz + to_sun * (rise / max(sin_el, 0.05)), 1.0);
+    let lifted_z = (view.view_from_world * lifted).z;
+    let above = shadows::fetch_directional_shadow(0u, lifted, up, lifted_z, in.position.xy);
+    let by_agent = select(1.0 - lit, (1.0 - lit) * above, rise > 0.0 && sin_el > 0.05);
     let has_depth = d > 0.0;
     let shadows_on = (params.flags & 1u) != 0u;
-    let m = select(0.0, (1.0 - lit) * (1.0 - m_photo), has_depth && shadows_on);
+    let m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
 
     var out: FragmentOut;
     out.color = vec4<f32>(colour * (1.0 - m * (1.0 - params.shadow_ratio)), 1.0);

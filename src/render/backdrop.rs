@@ -24,6 +24,32 @@ pub const SHADER_PATH: &str = "embedded://streetlife/backdrop.wgsl";
 pub const TOLERANCE_ABS: f32 = 0.3;
 pub const TOLERANCE_REL: f32 = 0.03;
 
+/// How far the photo's shadow mask is widened for the backdrop, pixels: the occluder's shadow
+/// comes back onto the photo's shadows through a filtered shadow map, so it reaches a little
+/// past the mask's edges and into its holes (a lane line in a shadow).
+pub const MASK_WIDENING: u32 = 3;
+
+/// `mask` with each pixel the largest within `r` pixels (a square max filter, separable).
+pub fn widen(mask: &image::GrayImage, r: u32) -> image::GrayImage {
+    let (w, h) = mask.dimensions();
+    let max_of = |get: &dyn Fn(u32) -> u8, n: u32, i: u32| {
+        (i.saturating_sub(r)..(i + r + 1).min(n))
+            .map(get)
+            .max()
+            .unwrap_or(0)
+    };
+    let rows = image::GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([max_of(&|i| mask.get_pixel(i, y)[0], w, x)])
+    });
+    image::GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([max_of(&|j| rows.get_pixel(x, j)[0], h, y)])
+    })
+}
+
+/// How far under the occluder's sheet the backdrop's second shadow lookup starts, metres (the
+/// shadow map's depth bias and filtering reach about this far).
+pub const AGENT_TOP_MARGIN: f32 = 0.3;
+
 #[derive(Clone, Copy, Debug, ShaderType)]
 pub struct BackdropParams {
     pub mapping: Vec4,
@@ -35,7 +61,9 @@ pub struct BackdropParams {
     pub tolerance_abs: f32,
     pub tolerance_rel: f32,
     pub near: f32,
-    pub _pad0: f32,
+    /// Height above the ground below which shadow casters are agents: just under the shadow
+    /// occluder's sheet, whose shadows must not fall on the photo (see `backdrop.wgsl`).
+    pub agent_top: f32,
     pub _pad1: f32,
     pub _pad2: f32,
 }
@@ -137,7 +165,7 @@ pub fn scene_images(
     let shadow = Image::new(
         size,
         TextureDimension::D2,
-        scene.shadow.as_raw().clone(),
+        widen(&scene.shadow, MASK_WIDENING).into_raw(),
         TextureFormat::R8Unorm,
         RenderAssetUsages::RENDER_WORLD,
     );
@@ -176,7 +204,7 @@ pub fn backdrop_material(
             tolerance_abs: TOLERANCE_ABS,
             tolerance_rel: TOLERANCE_REL,
             near: NEAR,
-            _pad0: 0.0,
+            agent_top: crate::scene::occluder::OccluderParams::default().height - AGENT_TOP_MARGIN,
             _pad1: 0.0,
             _pad2: 0.0,
         },
@@ -202,4 +230,20 @@ pub fn backdrop_bundle(mesh: Handle<Mesh>, material: Handle<BackdropMaterial>) -
         NoFrustumCulling,
         NotShadowCaster,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn widening_reaches_r_pixels_and_no_further() {
+        let mut m = image::GrayImage::new(11, 9);
+        m.put_pixel(5, 4, image::Luma([200]));
+        let w = widen(&m, 2);
+        for (x, y, p) in w.enumerate_pixels() {
+            let inside = x.abs_diff(5) <= 2 && y.abs_diff(4) <= 2;
+            assert_eq!(p[0], if inside { 200 } else { 0 }, "({x}, {y})");
+        }
+    }
 }
