@@ -114,6 +114,32 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
     }
 }
 
+/// The first `frames` frames of `scene` recorded headless at 10 fps with `pedestrians` people
+/// and no cars.
+fn record(
+    scene: streetlife::scene::Scene,
+    pedestrians: usize,
+    size: UVec2,
+    frames: u64,
+) -> Vec<streetlife::app::headless::Frame> {
+    let cfg = HeadlessConfig {
+        rig: Arc::new(scene.into()),
+        assets: builtin_assets(),
+        settings: SimSettings {
+            pedestrians,
+            cars: 0,
+            ..Default::default()
+        },
+        seed: 1,
+        size,
+        fps: 10,
+    };
+    let mut app = HeadlessApp::new(cfg, 16);
+    let out = app.render_frames(frames).unwrap();
+    app.exit();
+    out
+}
+
 #[test]
 fn each_test_photo_reconstructs_and_records() {
     let _lock = render_lock();
@@ -139,21 +165,7 @@ fn each_test_photo_reconstructs_and_records() {
         let size =
             UVec2::new(scene.width() / 2 * 2, scene.height() / 2 * 2).min(UVec2::new(640, 480));
         let plate = scene.clean_plate.clone();
-        let cfg = HeadlessConfig {
-            rig: Arc::new(scene.into()),
-            assets: builtin_assets(),
-            settings: SimSettings {
-                pedestrians: 6,
-                cars: 0,
-                ..Default::default()
-            },
-            seed: 1,
-            size,
-            fps: 10,
-        };
-        let mut app = HeadlessApp::new(cfg, 16);
-        let frames = app.render_frames(3).unwrap();
-        app.exit();
+        let frames = record(scene, 6, size, 3);
         assert_eq!(frames.len(), 3);
         assert_ne!(
             frames[0].image.as_raw(),
@@ -414,21 +426,7 @@ fn without_agents_the_photo_is_unchanged() {
         let scene = reconstruct(&photo, &opts).unwrap();
         let size = UVec2::new(scene.width(), scene.height());
         let plate = scene.clean_plate.clone();
-        let cfg = HeadlessConfig {
-            rig: Arc::new(scene.into()),
-            assets: builtin_assets(),
-            settings: SimSettings {
-                pedestrians: 0,
-                cars: 0,
-                ..Default::default()
-            },
-            seed: 1,
-            size,
-            fps: 10,
-        };
-        let mut app = HeadlessApp::new(cfg, 16);
-        let frame = app.render_frames(1).unwrap().remove(0).image;
-        app.exit();
+        let frame = record(scene, 0, size, 1).remove(0).image;
         let (mut sum, mut off) = (0u64, 0usize);
         for (p, q) in frame.pixels().zip(plate.pixels()) {
             let d = (0..3)
