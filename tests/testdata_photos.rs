@@ -411,10 +411,9 @@ fn a_broken_segmentation_model_names_itself_and_the_fallback() {
 }
 
 /// With no agents, a recorded frame is the clean plate: the photo's own shadows come back
-/// through the occluder onto agents only. Issue 14's target is a mean under 0.5/255 and no more
-/// than 0.05% of pixels off by over 8/255; the second is not met yet (up to 0.7% on the
-/// Cityscapes photo, where its default sun puts the occluder's shadow on lane lines near the
-/// camera), so this guards the figures reached: mean under 0.5, under 1% off.
+/// through the occluder onto agents only, and a sun that is only a guess gives soft light.
+/// Issue 14's target: a mean under 0.5/255 and no more than 0.05% of pixels off by over 8/255
+/// (reached on four photos; Berlin, lit by its EXIF sun, is at 0.056%).
 #[test]
 fn without_agents_the_photo_is_unchanged() {
     let _lock = render_lock();

@@ -173,8 +173,9 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
     })
 }
 
-/// The photo's light: options, else the EXIF capture through a solar position algorithm, else a default;
-/// an overcast photo (no ground shadows at all) gets a diffuse light from above.
+/// The photo's light: options, else the EXIF capture through a solar position algorithm, else
+/// the shadows of vertical things; without any of them, and for an overcast photo (no ground
+/// shadows at all), a diffuse light from above.
 pub fn estimate(
     plane: &crate::scene::GroundPlane,
     (azimuth, elevation): (Option<f32>, Option<f32>),
@@ -234,13 +235,20 @@ pub fn estimate(
     let mut sun = from_angles(plane, az, el.max(1.0));
     sun.confidence = confidence;
     let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0;
-    if overcast || el <= 0.0 {
+    // A guessed direction would cast hard shadows that can cross the photo's own: without a
+    // source for the sun, the light is soft, from above.
+    let guessed = confidence == 0.0;
+    if overcast || guessed || el <= 0.0 {
         sun = Sun {
             confidence,
             ..diffuse(plane)
         };
         if overcast {
             note.push_str("; no ground shadows in the photo: overcast, diffuse light from above");
+        } else if guessed {
+            note.push_str(
+                "; with no source for its direction, diffuse light from above (no hard shadows that could contradict the photo's; --sun-azimuth/--sun-elevation set it)",
+            );
         }
     }
     (sun, note)
