@@ -29,17 +29,42 @@ pub(crate) fn segment(
         };
         return Ok((None, note.into()));
     };
-    let loaded = Segmenter::load(&path, entry).and_then(|mut s| s.segment(img));
-    match (loaded, &opts.segmentation) {
-        (Ok(seg), _) => {
+    // The session is kept for the process, as the detector's: an upside-down check segments
+    // twice, a panorama four faces, a batch many photos.
+    static LOADED: std::sync::Mutex<Option<(std::path::PathBuf, Segmenter)>> =
+        std::sync::Mutex::new(None);
+    let mut cache = LOADED.lock().unwrap_or_else(|e| e.into_inner());
+    if cache.as_ref().is_none_or(|(p, _)| *p != path) {
+        *cache = None;
+        match Segmenter::load(&path, entry) {
+            Ok(s) => *cache = Some((path.clone(), s)),
+            Err(e) => return fallback(e, opts),
+        }
+    }
+    let loaded = match cache.as_mut() {
+        Some((_, s)) => s.segment(img),
+        None => return Ok((None, "none".into())),
+    };
+    match loaded {
+        Ok(seg) => {
             let note = format!("{} ({}, {:.2} s)", entry.name, path.display(), seg.seconds);
             Ok((Some(seg), note))
         }
-        (Err(e), ModelChoice::Auto) => {
+        Err(e) => fallback(e, opts),
+    }
+}
+
+/// A segmentation model that fails: with `Auto`, the classical regions (said); else the error.
+fn fallback(
+    e: anyhow::Error,
+    opts: &ReconstructOptions,
+) -> anyhow::Result<(Option<crate::infer::segmentation::Segmentation>, String)> {
+    match opts.segmentation {
+        ModelChoice::Auto => {
             tracing::warn!("{e:#}: going on with the classical regions");
             Ok((None, format!("none: {e}")))
         }
-        (Err(e), _) => Err(e),
+        _ => Err(e),
     }
 }
 
