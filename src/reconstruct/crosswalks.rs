@@ -4,8 +4,8 @@
 //! The road band (see [`super::road`]) is cut into 0.5 m slices along the street; in each, the
 //! brightness across the road is binned at 0.1 m. A zebra slice is periodic (autocorrelation
 //! above 0.4 at a lag between 0.6 and 1.8 m, the stripe period) and contrasted (bright stripes
-//! at least twice the asphalt). Runs of zebra slices 1.5 to 8 m long are crosswalks: the road's
-//! width by the run's length.
+//! at least twice the asphalt) with three bright stripes or more (a lane line is one). Runs of
+//! zebra slices 1.5 to 8 m long are crosswalks: the road's width by the run's length.
 
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
@@ -16,6 +16,16 @@ use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
 const SLICE: f32 = 0.5;
 const LATERAL_BIN: f32 = 0.1;
 const FAR: f32 = 25.0;
+/// A zebra has several stripes: one or two bright bands across a slice are lane lines or a
+/// stop line.
+const MIN_STRIPES: usize = 3;
+
+/// The bright runs of a brightness profile (above `threshold`, at least two bins wide).
+fn stripes(row: &[f32], threshold: f32) -> usize {
+    row.split(|&v| v <= threshold)
+        .filter(|run| run.len() >= 2)
+        .count()
+}
 
 /// A crosswalk in the street frame: (u0, u1) across and (v0, v1) along, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,7 +95,9 @@ pub fn find_crosswalks(
             let mut sorted = row.clone();
             sorted.sort_by(f32::total_cmp);
             let (dark, bright) = (sorted[sorted.len() / 10], sorted[sorted.len() * 9 / 10]);
-            bright > 2.0 * dark.max(0.02) && periodicity(&row, lags.clone()) > 0.4
+            bright > 2.0 * dark.max(0.02)
+                && periodicity(&row, lags.clone()) > 0.4
+                && stripes(&row, 0.5 * (dark + bright)) >= MIN_STRIPES
         })
         .collect();
     // Runs of zebra slices (one odd slice inside a run is forgiven).
@@ -158,6 +170,18 @@ pub fn apply(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lane_line_is_one_stripe_and_a_zebra_many() {
+        let zebra: Vec<f32> = (0..60)
+            .map(|i| if (i / 5) % 2 == 0 { 0.7 } else { 0.1 })
+            .collect();
+        assert_eq!(stripes(&zebra, 0.4), 6);
+        let line: Vec<f32> = (0..60)
+            .map(|i| if (20..23).contains(&i) { 0.8 } else { 0.1 })
+            .collect();
+        assert_eq!(stripes(&line, 0.45), 1);
+    }
 
     #[test]
     fn stripes_are_periodic_and_asphalt_is_not() {
