@@ -143,7 +143,7 @@ fn run(
     opts: &ReconstructOptions,
     source: &str,
 ) -> anyhow::Result<(Scene, Diagnostics)> {
-    let mut clock = Stages::default();
+    let mut clock = Stages::start();
     let photo = working_photo(image, opts, source)?;
     clock.lap("working resolution");
     let (photo, labels) = label_map(photo, opts)?;
@@ -170,15 +170,18 @@ fn run(
 }
 
 /// Wall time of each step, milliseconds.
-#[derive(Default)]
-struct Stages(Vec<(&'static str, f64)>, Option<std::time::Instant>);
+struct Stages(Vec<(&'static str, f64)>, std::time::Instant);
 
 impl Stages {
+    fn start() -> Self {
+        Self(Vec::new(), std::time::Instant::now())
+    }
+
+    /// The time since the last lap (or the start), as step `name`'s.
     fn lap(&mut self, name: &'static str) {
         let now = std::time::Instant::now();
-        let since = self.1.unwrap_or(now);
-        self.0.push((name, (now - since).as_secs_f64() * 1e3));
-        self.1 = Some(now);
+        self.0.push((name, (now - self.1).as_secs_f64() * 1e3));
+        self.1 = now;
     }
 }
 
