@@ -49,6 +49,8 @@ pub fn populate(
             // people on little ground, or trips that share their ways) takes them closer.
             let spacing = if attempt < attempts / 3 { 1.5 } else { 1.0 };
             let trip = ground.trips[rng.random_range(0..ground.trips.len())];
+            // Not in the last quarter of the way: on a short trip that is the goal's doorstep,
+            // and a person placed there arrives (and leaves) at the first step.
             let on_way = along_the_way(&ground, trip, rng.random_range(0.0..0.75));
             // Spread about the way, as people are (a crowd is not a single file); nearer the
             // way where the ground beside it is narrow.
