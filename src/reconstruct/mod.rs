@@ -57,6 +57,7 @@ use glam::Vec2;
 use image::RgbImage;
 
 use crate::infer::detector::Detection;
+use crate::infer::manifest::Manifest;
 use crate::infer::segmentation::Segmentation;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
@@ -144,17 +145,18 @@ fn run(
     source: &str,
 ) -> anyhow::Result<(Scene, Diagnostics)> {
     let mut clock = Stages::start();
+    let manifest = crate::infer::manifest::Manifest::builtin();
     let photo = working_photo(image, opts, source)?;
     clock.lap("working resolution");
-    let (photo, labels) = label_map(photo, opts)?;
+    let (photo, labels) = label_map(photo, opts, &manifest)?;
     clock.lap("segmentation");
     let camera = camera_pose(&photo, focal, opts)?;
     clock.lap("camera");
-    let learned = learned_geometry(&photo, opts)?;
+    let learned = learned_geometry(&photo, opts, &manifest)?;
     clock.lap("detector and depth");
     let ground = ground_plane(&photo, &camera, &labels, &learned, opts)?;
     clock.lap("ground plane");
-    let plate = clean_plate(photo.image, &labels, &learned, opts)?;
+    let plate = clean_plate(photo.image, &labels, &learned, opts, &manifest)?;
     clock.lap("clean plate");
     let regions = regions(&plate, &camera, &ground, &labels, &learned, opts);
     clock.lap("regions and depth");
@@ -239,9 +241,9 @@ pub struct LabelMap {
 fn label_map(
     mut photo: WorkingPhoto,
     opts: &ReconstructOptions,
+    manifest: &Manifest,
 ) -> anyhow::Result<(WorkingPhoto, LabelMap)> {
-    let manifest = crate::infer::manifest::Manifest::builtin();
-    let (segmentation, note) = learned::segment(&photo.image, opts, &manifest)?;
+    let (segmentation, note) = learned::segment(&photo.image, opts, manifest)?;
     let Some(seg) = segmentation else {
         let labels = LabelMap {
             segmentation: None,
@@ -261,7 +263,7 @@ fn label_map(
     }
     // Not clearly a street this way up: is it one the other way up?
     let turned = image::imageops::rotate180(&photo.image);
-    let (again, again_note) = learned::segment(&turned, opts, &manifest)?;
+    let (again, again_note) = learned::segment(&turned, opts, manifest)?;
     let turned_order = again.as_ref().map(upright::sky_ground_order);
     match (again, turned_order) {
         (Some(seg_turned), Some(t)) if t.score > order.score + upright::TURN_MARGIN => {
@@ -389,10 +391,10 @@ pub struct LearnedGeometry {
 fn learned_geometry(
     photo: &WorkingPhoto,
     opts: &ReconstructOptions,
+    manifest: &Manifest,
 ) -> anyhow::Result<LearnedGeometry> {
-    let manifest = crate::infer::manifest::Manifest::builtin();
     let (detections, detector_note) = learned::detect(&photo.image, opts)?;
-    let (depth, depth_note) = learned::metric_depth(&photo.image, opts, &manifest, photo.original)?;
+    let (depth, depth_note) = learned::metric_depth(&photo.image, opts, manifest, photo.original)?;
     let depth = match (depth, photo.turned) {
         (Some(d), true) if opts.depth_map.is_some() => Some(image::imageops::rotate180(&d)),
         (d, _) => d,
@@ -507,6 +509,7 @@ fn clean_plate(
     labels: &LabelMap,
     learned: &LearnedGeometry,
     opts: &ReconstructOptions,
+    manifest: &Manifest,
 ) -> anyhow::Result<CleanPlate> {
     let (w, h) = image.dimensions();
     // Boxes grown by 10%, as in the paper; segmented people and vehicles count too.
@@ -525,9 +528,8 @@ fn clean_plate(
             "the photo itself (nothing detected to remove)".to_string(),
         )
     } else {
-        let manifest = crate::infer::manifest::Manifest::builtin();
         let hole = inpaint::box_mask(w, h, &boxes, 0.1);
-        learned::fill(image, &hole, opts, &manifest, boxes.len())?
+        learned::fill(image, &hole, opts, manifest, boxes.len())?
     };
     Ok(CleanPlate { image, boxes, note })
 }
