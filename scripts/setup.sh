@@ -35,7 +35,8 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-if ! python3 -c "import onnxruntime" 2>/dev/null && ! python3 -c "import ensurepip, venv" 2>/dev/null; then
+# Virtual environments: for ONNX Runtime where python3 lacks it, and for pip where it lacks pip.
+if ! python3 -c "import ensurepip, venv" 2>/dev/null; then
   missing+=(python3-venv)
 fi
 if [ ${#missing[@]} -gt 0 ]; then

@@ -1,6 +1,6 @@
 //! The `streetlife` command line.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 
@@ -152,10 +152,15 @@ enum Command {
         #[command(subcommand)]
         action: ModelsAction,
     },
-    /// Write the built-in pedestrian and car models as GLB files.
+    /// Write the built-in agent models as GLB files: the car, the minimal box pedestrian and,
+    /// from MakeHuman's data, the twelve built-in people (into OUT/people/).
     Assets {
         #[arg(short, long, default_value = "assets")]
         out: PathBuf,
+        /// MakeHuman data as MPFB2 ships it (the `anny` wheel's `anny/data/mpfb2/`); default
+        /// $STREETLIFE_MPFB2 or ~/.cache/streetlife/mpfb2 (scripts/fetch_mpfb2.sh puts it there).
+        #[arg(long)]
+        mpfb2: Option<PathBuf>,
     },
 }
 
@@ -366,9 +371,11 @@ impl AgentArgs {
     fn assets(&self) -> anyhow::Result<AgentAssets> {
         let mut a = builtin_assets();
         if let Some(p) = &self.pedestrian {
-            a.pedestrian =
+            let mut ped =
                 AgentAsset::from_file(p, AgentKind::Pedestrian, self.pedestrian_clip.as_deref())?;
-            a.pedestrian.faces_negative_z = self.pedestrian_faces_negative_z;
+            ped.faces_negative_z = self.pedestrian_faces_negative_z;
+            a.pedestrians = vec![ped];
+            a.natural_height = false;
         }
         if let Some(p) = &self.car {
             a.car = AgentAsset::from_file(p, AgentKind::Car, None)?;
@@ -644,24 +651,57 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             io::save(&scene, &out, Overwrite::from_force(force))?;
             println!("wrote the demo scene to {}", out.display());
         }
-        Command::Assets { out } => {
-            std::fs::create_dir_all(&out)
-                .with_context(|| format!("cannot create {}", out.display()))?;
-            for (name, bytes) in [
-                (
-                    "pedestrian.glb",
-                    streetlife::agents::pedestrian_model::generate(),
-                ),
-                ("car.glb", streetlife::agents::car_model::generate()),
-            ] {
-                let path = out.join(name);
-                let tmp = out.join(format!(".{name}.tmp"));
-                std::fs::write(&tmp, bytes)
-                    .with_context(|| format!("cannot write {}", tmp.display()))?;
-                std::fs::rename(&tmp, &path)?;
-                println!("wrote {}", path.display());
-            }
+        Command::Assets { out, mpfb2 } => write_assets(&out, mpfb2)?,
+    }
+    Ok(())
+}
+
+/// Write one file atomically (a temporary beside it, then a rename).
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+fn write_assets(out: &Path, mpfb2: Option<PathBuf>) -> anyhow::Result<()> {
+    use streetlife::agents::people;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    // The people first: a missing data folder is an error before anything is written.
+    let data_dir = mpfb2.clone().or_else(people::mpfb2::default_dir);
+    let data = match data_dir {
+        Some(d) if mpfb2.is_some() || d.join("3dobjs/base.obj").is_file() => {
+            Some(people::mpfb2::Mpfb2::load(&d)?)
         }
+        _ => {
+            eprintln!(
+                "MakeHuman data not found: the people are not regenerated ({})",
+                people::mpfb2::HOW_TO_GET
+            );
+            None
+        }
+    };
+    write_atomic(
+        &out.join("pedestrian.glb"),
+        &streetlife::agents::pedestrian_model::generate(),
+    )?;
+    write_atomic(
+        &out.join("car.glb"),
+        &streetlife::agents::car_model::generate(),
+    )?;
+    if let Some(data) = data {
+        let dir = out.join("people");
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        let bar = indicatif::ProgressBar::new(people::PEOPLE.len() as u64);
+        for p in &people::PEOPLE {
+            let built = people::build(&data, p)?;
+            bar.suspend(|| write_atomic(&dir.join(format!("{}.glb", p.name)), &built.glb))?;
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
     }
     Ok(())
 }

@@ -27,6 +27,11 @@ pub struct AgentAsset {
     pub max: Vec3,
     /// The clip to play and its length, seconds.
     pub clip: Option<(usize, String, f32)>,
+    /// Distance (asset units) the walk clip's body covers per cycle, where the file says so
+    /// (`extras.cycle_distance` on the animation, as the built-in people have).
+    pub stride: Option<f32>,
+    /// A standing clip (named idle or stand), blended in as a pedestrian slows to a stop.
+    pub idle: Option<(usize, String, f32)>,
     /// Whether the model's front is -Z rather than glTF's +Z (many exporters do that).
     pub faces_negative_z: bool,
 }
@@ -129,7 +134,30 @@ impl AgentAsset {
         if kind == AgentKind::Pedestrian && clips.is_empty() {
             bail!("{name}: has no animation: a pedestrian needs a walk clip");
         }
-        let clip = choose_clip(&clips, clip_hint).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        let clip =
+            choose_clip(&clips, clip_hint, kind).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        let stride = clip.as_ref().and_then(|c| {
+            let extras = gltf
+                .animations()
+                .nth(c.0)?
+                .extras()
+                .as_ref()?
+                .get()
+                .to_string();
+            let v: serde_json::Value = serde_json::from_str(&extras).ok()?;
+            v.get("cycle_distance")?
+                .as_f64()
+                .map(|d| d as f32)
+                .filter(|d| d.is_finite() && *d > 0.0)
+        });
+        let idle = clips
+            .iter()
+            .filter(|c| c.2 > 0.0 && clip.as_ref().is_none_or(|w| w.0 != c.0))
+            .find(|c| {
+                let n = c.1.to_ascii_lowercase();
+                n.contains("idle") || n.contains("stand")
+            })
+            .cloned();
 
         // Rest-pose bounds: world transforms of the node tree; skinned vertices through their joints.
         // The hierarchy is a checked forest, walked without recursion (however deep it is).
@@ -197,6 +225,8 @@ impl AgentAsset {
             min,
             max,
             clip,
+            stride,
+            idle,
             faces_negative_z: false,
         })
     }
@@ -226,24 +256,22 @@ impl AgentAsset {
     }
 }
 
-/// The walk clip: the one named by the hint, else the first whose name says walk, then move,
-/// then the first clip.
+/// The clip to play: the one named by the hint, else the first whose name says walk, then move
+/// or run, else (for cars, or a pedestrian with one clip that is not a standing one) the first.
+/// A pedestrian with no such clip is refused: it would slide about frozen.
 fn choose_clip(
     clips: &[(usize, String, f32)],
     hint: Option<&str>,
+    kind: AgentKind,
 ) -> anyhow::Result<Option<(usize, String, f32)>> {
+    let names = || clips.iter().map(|c| c.1.as_str()).collect::<Vec<_>>();
     if let Some(h) = hint {
         return clips
             .iter()
             .find(|c| c.1.eq_ignore_ascii_case(h))
             .cloned()
             .map(Some)
-            .with_context(|| {
-                format!(
-                    "has no clip named {h:?} (it has {:?})",
-                    clips.iter().map(|c| &c.1).collect::<Vec<_>>()
-                )
-            });
+            .with_context(|| format!("has no clip named {h:?} (it has {:?})", names()));
     }
     let by = |word: &str| {
         clips
@@ -251,10 +279,38 @@ fn choose_clip(
             .find(|c| c.1.to_ascii_lowercase().contains(word))
             .cloned()
     };
-    Ok(by("walk")
-        .or_else(|| by("move"))
-        .or_else(|| clips.first().cloned())
-        .filter(|c| c.2 > 0.0))
+    let named = by("walk").or_else(|| by("move")).or_else(|| by("run"));
+    let chosen = match (named, kind) {
+        (Some(c), _) => Some(c),
+        (None, AgentKind::Car) => clips.first().cloned(),
+        (None, AgentKind::Pedestrian) => {
+            let standing = |n: &str| {
+                let n = n.to_ascii_lowercase();
+                ["idle", "stand", "pose", "rest"]
+                    .iter()
+                    .any(|w| n.contains(w))
+            };
+            let moving: Vec<_> = clips.iter().filter(|c| !standing(&c.1)).collect();
+            match moving.as_slice() {
+                [one] => Some((*one).clone()),
+                [] => bail!(
+                    "has no walk clip (its clips: {:?}): a pedestrian needs one, or name the clip to use with --pedestrian-clip",
+                    names()
+                ),
+                _ => bail!(
+                    "has several clips and none is named walk (its clips: {:?}): name the walk with --pedestrian-clip",
+                    names()
+                ),
+            }
+        }
+    };
+    match chosen {
+        Some(c) if c.2 <= 0.0 && kind == AgentKind::Pedestrian => bail!(
+            "its clip {:?} has no length (a single pose): a pedestrian needs a walk cycle",
+            c.1
+        ),
+        c => Ok(c.filter(|c| c.2 > 0.0)),
+    }
 }
 
 #[cfg(test)]
@@ -296,6 +352,8 @@ mod tests {
             min: Vec3::ZERO,
             max: Vec3::new(1.5, 1.3, 2.55),
             clip: None,
+            stride: None,
+            idle: None,
             faces_negative_z: false,
         };
         let s = toy.scale_to(AgentKind::Car, 4.3);
@@ -310,6 +368,31 @@ mod tests {
         let e = AgentAsset::from_bytes("still.glb", still, None, AgentKind::Pedestrian, None)
             .unwrap_err();
         assert!(e.to_string().contains("no animation"), "{e}");
+    }
+
+    #[test]
+    fn a_pedestrian_needs_a_walk_clip() {
+        let clip = |i: usize, n: &str, d: f32| (i, n.to_string(), d);
+        let walkless = [clip(0, "Idle", 2.0), clip(1, "T-Pose", 0.0)];
+        let e = choose_clip(&walkless, None, AgentKind::Pedestrian).unwrap_err();
+        assert!(e.to_string().contains("no walk clip"), "{e}");
+        assert!(e.to_string().contains("--pedestrian-clip"), "{e}");
+        let two = [clip(0, "Jump", 1.0), clip(1, "Wave", 1.0)];
+        let e = choose_clip(&two, None, AgentKind::Pedestrian).unwrap_err();
+        assert!(e.to_string().contains("several clips"), "{e}");
+        // One clip that is not a standing one is taken (exporters name clips oddly).
+        let one = [clip(0, "Idle", 2.0), clip(3, "mixamo.com", 1.1)];
+        let c = choose_clip(&one, None, AgentKind::Pedestrian).unwrap();
+        assert_eq!(c.unwrap().0, 3);
+        let frozen = [clip(0, "Walk", 0.0)];
+        assert!(choose_clip(&frozen, None, AgentKind::Pedestrian).is_err());
+        // A hint wins; a car takes its first clip.
+        let c = choose_clip(&two, Some("wave"), AgentKind::Pedestrian).unwrap();
+        assert_eq!(c.unwrap().0, 1);
+        assert_eq!(
+            choose_clip(&two, None, AgentKind::Car).unwrap().unwrap().0,
+            0
+        );
     }
 
     #[test]

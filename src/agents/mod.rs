@@ -5,6 +5,7 @@ pub mod asset;
 pub mod car_model;
 pub mod glb;
 pub mod pedestrian_model;
+pub mod people;
 pub mod validate;
 
 pub use asset::{AgentAsset, AgentKind};
@@ -22,6 +23,23 @@ pub fn builtin_pedestrian() -> AgentAsset {
         None,
     )
     .expect("the generated pedestrian is valid")
+}
+
+/// The built-in people (see [`people`]), inspected.
+pub fn builtin_people() -> Vec<AgentAsset> {
+    people::BUILTIN
+        .iter()
+        .map(|(name, bytes)| {
+            AgentAsset::from_bytes(
+                &format!("{name}.glb"),
+                bytes.to_vec(),
+                None,
+                AgentKind::Pedestrian,
+                None,
+            )
+            .expect("the committed people are valid")
+        })
+        .collect()
 }
 
 /// The built-in car, inspected.

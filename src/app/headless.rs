@@ -246,24 +246,19 @@ impl HeadlessApp {
             return Ok(false);
         };
         let server = world.resource::<AssetServer>();
-        for m in [&models.pedestrian, &models.car] {
+        for m in models.all() {
             if let bevy::asset::LoadState::Failed(e) = server.load_state(&m.scene) {
                 anyhow::bail!("{}: Bevy cannot load this model: {e}", m.asset.name);
             }
         }
-        let loaded = [&models.pedestrian, &models.car]
-            .iter()
+        let loaded = models
+            .all()
             .all(|m| server.is_loaded_with_dependencies(&m.scene));
-        let mut q = world.query::<(&Animator, Has<crate::simulate::Pedestrian>)>();
+        let mut q = world.query::<&Animator>();
         // Every agent whose model has a clip is playing it.
-        let all_playing = q.iter(world).all(|(a, is_ped)| {
-            let has_clip = if is_ped {
-                models.pedestrian.graph.is_some()
-            } else {
-                models.car.graph.is_some()
-            };
-            a.player.is_some() || !has_clip
-        });
+        let all_playing = q
+            .iter(world)
+            .all(|a| a.player.is_some() || a.clips.is_none());
         Ok(loaded && all_playing)
     }
 

@@ -13,27 +13,50 @@ use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldInstanceReady};
 use crate::agents::{AgentAsset, AgentKind, CYCLE_DISTANCE_PER_HEIGHT, car_model};
 use crate::simulate::{Car, Look, Motion, Pedestrian, PreviousMotion};
 
-/// A model kind ready for spawning: its asset facts, scene handle and one-clip graph.
+/// A model ready for spawning: its asset facts, scene handle and clip graph.
 #[derive(Clone)]
 pub struct AgentModel {
     pub asset: AgentAsset,
     pub path: String,
     /// Held so the model stays loaded between agents.
     pub scene: Handle<WorldAsset>,
-    pub graph: Option<(Handle<AnimationGraph>, AnimationNodeIndex)>,
+    pub graph: Option<ClipGraph>,
     pub kind: AgentKind,
+}
+
+/// The walk (or drive) clip's node and, where the model has one, the idle clip's.
+#[derive(Clone)]
+pub struct ClipGraph {
+    pub graph: Handle<AnimationGraph>,
+    pub walk: AnimationNodeIndex,
+    pub idle: Option<AnimationNodeIndex>,
 }
 
 #[derive(Resource, Clone)]
 pub struct AgentModels {
-    pub pedestrian: AgentModel,
+    /// Each person draws one of these (by its look's variant).
+    pub pedestrians: Vec<AgentModel>,
     pub car: AgentModel,
+}
+
+impl AgentModels {
+    pub fn pedestrian(&self, look: &Look) -> &AgentModel {
+        &self.pedestrians[look.variant as usize % self.pedestrians.len()]
+    }
+
+    pub fn all(&self) -> impl Iterator<Item = &AgentModel> {
+        self.pedestrians.iter().chain([&self.car])
+    }
 }
 
 /// The assets to use (built-in unless the user gave others).
 #[derive(Resource, Clone)]
 pub struct AgentAssets {
-    pub pedestrian: AgentAsset,
+    /// At least one.
+    pub pedestrians: Vec<AgentAsset>,
+    /// Whether the pedestrians are drawn at their own height (the built-in people, whose
+    /// heights are part of who they are) rather than at the height the simulation gave.
+    pub natural_height: bool,
     pub car: AgentAsset,
 }
 
@@ -56,9 +79,17 @@ pub fn load_models(
     let mut load = |slot: &str, asset: &AgentAsset, kind| {
         let path = register_asset(&registry, slot, asset);
         let graph = asset.clip.as_ref().map(|(i, _, _)| {
-            let clip = server.load(GltfAssetLabel::Animation(*i).from_asset(path.clone()));
-            let (graph, index) = AnimationGraph::from_clip(clip);
-            (graphs.add(graph), index)
+            let mut clips =
+                vec![server.load(GltfAssetLabel::Animation(*i).from_asset(path.clone()))];
+            if let Some((j, _, _)) = &asset.idle {
+                clips.push(server.load(GltfAssetLabel::Animation(*j).from_asset(path.clone())));
+            }
+            let (graph, nodes) = AnimationGraph::from_clips(clips);
+            ClipGraph {
+                graph: graphs.add(graph),
+                walk: nodes[0],
+                idle: nodes.get(1).copied(),
+            }
         });
         let scene = server.load(GltfAssetLabel::Scene(0).from_asset(path.clone()));
         AgentModel {
@@ -69,41 +100,59 @@ pub fn load_models(
             kind,
         }
     };
-    let pedestrian = load("pedestrian", &assets.pedestrian, AgentKind::Pedestrian);
+    let pedestrians = assets
+        .pedestrians
+        .iter()
+        .enumerate()
+        .map(|(i, a)| load(&format!("pedestrian{i}"), a, AgentKind::Pedestrian))
+        .collect();
     let car = load("car", &assets.car, AgentKind::Car);
-    commands.insert_resource(AgentModels { pedestrian, car });
+    commands.insert_resource(AgentModels { pedestrians, car });
 }
 
 /// On the model child: which agent it belongs to.
 #[derive(Component)]
 pub struct ModelOf(pub Entity);
 
-/// On the agent: its animation player (once the model is spawned) and the clip's rate factor
-/// (playback speed per m/s).
+/// On the agent: its animation player (once the model is spawned), its clip nodes and the walk
+/// clip's rate factor (playback speed per m/s).
 #[derive(Component)]
 pub struct Animator {
     pub player: Option<Entity>,
+    pub clips: Option<ClipGraph>,
     pub rate_per_speed: f32,
 }
+
+/// Below this speed (m/s) a person with an idle clip blends from walking to standing.
+const STAND_SPEED: f32 = 0.35;
 
 pub fn attach_models(
     mut commands: Commands,
     models: Res<AgentModels>,
+    assets: Res<AgentAssets>,
     added: Query<(Entity, &Look, Option<&Pedestrian>), Or<(Added<Pedestrian>, Added<Car>)>>,
 ) {
     for (agent, look, pedestrian) in &added {
         let is_ped = pedestrian.is_some();
         let model = if is_ped {
-            &models.pedestrian
+            models.pedestrian(look)
         } else {
             &models.car
         };
         let a = &model.asset;
         let (target, rate_per_speed) = if is_ped {
-            // The height the simulation gave this person.
-            let h = pedestrian.map_or(crate::simulate::PEDESTRIAN_HEIGHT, |p| p.height);
+            // The person's own height, or the one the simulation gave.
+            let h = if assets.natural_height {
+                a.height()
+            } else {
+                pedestrian.map_or(crate::simulate::PEDESTRIAN_HEIGHT, |p| p.height)
+            };
             let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
-            (h, duration / (CYCLE_DISTANCE_PER_HEIGHT * h))
+            // The stride the clip was made for (scaled with the model), else a typical one.
+            let stride = a.stride.map_or(CYCLE_DISTANCE_PER_HEIGHT * h, |d| {
+                d * a.scale_to(AgentKind::Pedestrian, h)
+            });
+            (h, duration / stride)
         } else {
             let len = crate::simulate::CAR_LENGTH * look.scale;
             let s = a.scale_to(AgentKind::Car, len);
@@ -135,6 +184,7 @@ pub fn attach_models(
             .id();
         commands.entity(agent).add_child(child).insert(Animator {
             player: None,
+            clips: model.graph.clone(),
             rate_per_speed,
         });
     }
@@ -161,20 +211,26 @@ fn on_model_ready(
         return;
     };
     let model = if is_ped {
-        &models.pedestrian
+        models.pedestrian(look)
     } else {
         &models.car
     };
     for e in children.iter_descendants(ready.entity) {
-        if let (Ok(mut player), Some((graph, index))) = (players.get_mut(e), model.graph.as_ref()) {
+        if let (Ok(mut player), Some(clips)) = (players.get_mut(e), model.graph.as_ref()) {
             let duration = model.asset.clip.as_ref().map_or(1.0, |c| c.2);
             // A phase from the agent's start, so people do not walk in lockstep.
-            let phase =
-                (motion.position.x * 0.37 + motion.position.y * 0.61).rem_euclid(1.0) * duration;
-            player.play(*index).repeat().seek_to(phase);
+            let offset = (motion.position.x * 0.37 + motion.position.y * 0.61).rem_euclid(1.0);
+            player.play(clips.walk).repeat().seek_to(offset * duration);
+            if let (Some(idle), Some((_, _, idle_len))) = (clips.idle, &model.asset.idle) {
+                player
+                    .play(idle)
+                    .repeat()
+                    .seek_to(offset * idle_len)
+                    .set_weight(0.0);
+            }
             commands
                 .entity(e)
-                .insert(AnimationGraphHandle(graph.clone()));
+                .insert(AnimationGraphHandle(clips.graph.clone()));
             if let Ok(mut a) = animators.get_mut(agent) {
                 a.player = Some(e);
             }
@@ -192,6 +248,11 @@ fn on_model_ready(
             }
         }
     }
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
 }
 
 /// Whether agents are drawn between simulation steps (the live window) or exactly at the last
@@ -233,13 +294,22 @@ pub fn sync_agents(
         t.rotation = Quat::from_rotation_y(heading);
         if let Some(Animator {
             player: Some(p),
+            clips: Some(clips),
             rate_per_speed,
         }) = anim
             && let Ok(mut player) = players.get_mut(*p)
         {
-            let rate = m.speed() * rate_per_speed;
-            for (_, active) in player.playing_animations_mut() {
-                active.set_speed(rate);
+            let speed = m.speed();
+            // Walking fades into standing as a person stops (where the model can stand).
+            let walking = match clips.idle {
+                Some(_) => smoothstep(speed / STAND_SPEED),
+                None => 1.0,
+            };
+            if let Some(walk) = player.animation_mut(clips.walk) {
+                walk.set_speed(speed * rate_per_speed).set_weight(walking);
+            }
+            if let Some(idle) = clips.idle.and_then(|i| player.animation_mut(i)) {
+                idle.set_weight(1.0 - walking);
             }
         }
     }

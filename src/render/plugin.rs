@@ -203,7 +203,8 @@ pub use agents::AgentModels;
 /// Default agent assets: the generated pedestrian and car.
 pub fn builtin_assets() -> AgentAssets {
     AgentAssets {
-        pedestrian: crate::agents::builtin_pedestrian(),
+        pedestrians: crate::agents::builtin_people(),
+        natural_height: true,
         car: crate::agents::builtin_car(),
     }
 }

@@ -67,6 +67,8 @@ pub struct PreviousMotion(pub Motion);
 pub struct Look {
     pub tint: [Color; 2],
     pub scale: f32,
+    /// Which of the models of its kind the agent is drawn with (taken modulo their number).
+    pub variant: u32,
 }
 
 /// What the user asks of the simulation (CLI and egui).

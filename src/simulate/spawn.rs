@@ -194,6 +194,7 @@ fn pedestrian_bundle(
         Look {
             tint: [shirt, pant],
             scale,
+            variant: variant_of(clock.next_id),
         },
         ids(clock),
     )
@@ -221,6 +222,15 @@ pub fn walker(ground: &Ground, start: Vec2, goal: usize, speed: f32, scale: f32)
         Transform::default(),
         Visibility::default(),
     )
+}
+
+/// Which model an agent is drawn with, from its id: a hash, so that neighbours differ and the
+/// simulation's random stream is not touched by how agents look.
+fn variant_of(id: u64) -> u32 {
+    let mut x = id.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    (x ^ (x >> 31)) as u32
 }
 
 fn ids(clock: &mut SimClock) -> (AgentId, Born) {
@@ -265,6 +275,7 @@ fn car_bundle(
         Look {
             tint: [paint, paint],
             scale: 1.0,
+            variant: variant_of(clock.next_id),
         },
         ids(clock),
         Transform::default(),

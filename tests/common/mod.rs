@@ -96,6 +96,7 @@ pub fn place_pedestrian(app: &mut HeadlessApp, at: Vec2, heading: f32) {
         Look {
             tint: [Color::srgb(0.8, 0.1, 0.1), Color::srgb(0.1, 0.1, 0.7)],
             scale: 1.0,
+            variant: 0,
         },
         Transform::default(),
         Visibility::default(),
