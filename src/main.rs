@@ -378,8 +378,10 @@ impl AgentArgs {
             a.natural_height = false;
         }
         if let Some(p) = &self.car {
-            a.car = AgentAsset::from_file(p, AgentKind::Car, None)?;
-            a.car.faces_negative_z = self.car_faces_negative_z;
+            let mut car = AgentAsset::from_file(p, AgentKind::Car, None)?;
+            car.faces_negative_z = self.car_faces_negative_z;
+            a.cars = vec![car];
+            a.natural_length = false;
         }
         Ok(a)
     }
@@ -687,10 +689,14 @@ fn write_assets(out: &Path, mpfb2: Option<PathBuf>) -> anyhow::Result<()> {
         &out.join("pedestrian.glb"),
         &streetlife::agents::pedestrian_model::generate(),
     )?;
-    write_atomic(
-        &out.join("car.glb"),
-        &streetlife::agents::car_model::generate(),
-    )?;
+    let cars = out.join("cars");
+    std::fs::create_dir_all(&cars).with_context(|| format!("cannot create {}", cars.display()))?;
+    for shape in &streetlife::agents::car_model::SHAPES {
+        write_atomic(
+            &cars.join(format!("{}.glb", shape.name)),
+            &streetlife::agents::car_model::build(shape),
+        )?;
+    }
     if let Some(data) = data {
         let dir = out.join("people");
         std::fs::create_dir_all(&dir)

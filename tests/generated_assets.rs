@@ -8,10 +8,11 @@ use streetlife::agents::{AgentAsset, AgentKind, car_model, pedestrian_model};
 #[test]
 fn committed_models_match_their_generators() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    for (name, bytes) in [
-        ("pedestrian.glb", pedestrian_model::generate()),
-        ("car.glb", car_model::generate()),
-    ] {
+    let mut files = vec![("pedestrian.glb".to_string(), pedestrian_model::generate())];
+    for shape in &car_model::SHAPES {
+        files.push((format!("cars/{}.glb", shape.name), car_model::build(shape)));
+    }
+    for (name, bytes) in files {
         let on_disk = std::fs::read(dir.join(name)).unwrap();
         assert!(
             on_disk == bytes,

@@ -30,6 +30,9 @@ pub struct AgentAsset {
     /// Distance (asset units) the walk clip's body covers per cycle, where the file says so
     /// (`extras.cycle_distance` on the animation, as the built-in people have).
     pub stride: Option<f32>,
+    /// Wheel radius (asset units) a car's clip turns its wheels for, once per cycle, where the
+    /// file says so (`extras.wheel_radius`, as the built-in cars have).
+    pub wheel_radius: Option<f32>,
     /// A standing clip (named idle or stand), blended in as a pedestrian slows to a stop.
     pub idle: Option<(usize, String, f32)>,
     /// Whether the model's front is -Z rather than glTF's +Z (many exporters do that).
@@ -136,20 +139,17 @@ impl AgentAsset {
         }
         let clip =
             choose_clip(&clips, clip_hint, kind).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        let stride = clip.as_ref().and_then(|c| {
-            let extras = gltf
-                .animations()
-                .nth(c.0)?
-                .extras()
-                .as_ref()?
-                .get()
-                .to_string();
+        let clip_extra = |key: &str| {
+            let c = clip.as_ref()?;
+            let extras = gltf.animations().nth(c.0)?.extras().as_ref()?.get().to_string();
             let v: serde_json::Value = serde_json::from_str(&extras).ok()?;
-            v.get("cycle_distance")?
+            v.get(key)?
                 .as_f64()
                 .map(|d| d as f32)
                 .filter(|d| d.is_finite() && *d > 0.0)
-        });
+        };
+        let stride = clip_extra("cycle_distance");
+        let wheel_radius = clip_extra("wheel_radius");
         let idle = clips
             .iter()
             .filter(|c| c.2 > 0.0 && clip.as_ref().is_none_or(|w| w.0 != c.0))
@@ -226,6 +226,7 @@ impl AgentAsset {
             max,
             clip,
             stride,
+            wheel_radius,
             idle,
             faces_negative_z: false,
         })
@@ -353,6 +354,7 @@ mod tests {
             max: Vec3::new(1.5, 1.3, 2.55),
             clip: None,
             stride: None,
+            wheel_radius: None,
             idle: None,
             faces_negative_z: false,
         };

@@ -1,7 +1,10 @@
-//! The built-in car: a low-poly hatchback (4.2 m long, 1.8 m wide, 1.45 m tall), facing +Z,
-//! wheels at y = 0, with a clip that turns its four wheel nodes once per second.
+//! The built-in cars: low-poly bodies of real proportions (hatchback, sedan, van, taxi), each a
+//! side profile extruded across its width with the top drawn in (tumblehome), a glass
+//! greenhouse under a painted roof, bumpers, lights, mirrors and four wheels whose clip
+//! `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
-//! Its body colour is the material `paint`, so each spawned car can get its own.
+//! The body colour is the material `paint`, so each spawned car can be given its own; the
+//! animation's `extras.wheel_radius` tells the player how fast to turn the wheels.
 
 use std::f32::consts::TAU;
 
@@ -9,82 +12,313 @@ use serde_json::json;
 
 use super::glb::{GlbBuilder, MeshData, quat_x};
 
-pub const LENGTH: f32 = 4.2;
-pub const WHEEL_RADIUS: f32 = 0.32;
 /// Duration of the wheel clip (one full turn), seconds.
 pub const CYCLE_SECONDS: f32 = 1.0;
 
-/// Generate the car GLB.
-pub fn generate() -> Vec<u8> {
-    let mut b = GlbBuilder::default();
-    let paint = b.material("paint", [0.6, 0.08, 0.06], 0.35, 0.3);
-    let glass = b.material("glass", [0.05, 0.07, 0.09], 0.1, 0.6);
-    let trim = b.material("trim", [0.03, 0.03, 0.03], 0.7, 0.0);
-    let lights = b.material("lights", [0.95, 0.92, 0.8], 0.3, 0.0);
-    let tail = b.material("taillights", [0.6, 0.02, 0.02], 0.3, 0.0);
-    let tyre = b.material("tyre", [0.02, 0.02, 0.02], 0.9, 0.0);
-    let hub = b.material("hub", [0.55, 0.55, 0.58], 0.4, 0.8);
+/// A car's dimensions (metres) and look.
+#[derive(Clone, Copy, Debug)]
+pub struct CarShape {
+    pub name: &'static str,
+    pub length: f32,
+    pub width: f32,
+    pub height: f32,
+    /// Height of the belt line (where the glass starts).
+    pub belt: f32,
+    pub wheelbase: f32,
+    pub wheel_radius: f32,
+    /// Lower body side profile (z from the front bumper back, y), clockwise from the front
+    /// bottom, as fractions of the length and of the belt height.
+    pub body: &'static [[f32; 2]],
+    /// Greenhouse profile over the belt: windscreen base, roof front, roof rear, rear glass
+    /// base, as fractions of the length (z from the front).
+    pub glass: [f32; 4],
+    /// Default paint (linear RGB).
+    pub paint: [f32; 3],
+    /// A roof sign (taxi).
+    pub sign: bool,
+}
 
-    let hl = LENGTH * 0.5;
-    let mut body = [
-        (paint, MeshData::default()),
-        (glass, MeshData::default()),
-        (trim, MeshData::default()),
-        (lights, MeshData::default()),
-        (tail, MeshData::default()),
-    ];
-    let mut add = |mat: usize, min: [f32; 3], max: [f32; 3]| {
-        body.iter_mut()
-            .find(|(m, _)| *m == mat)
-            .expect("material")
-            .1
-            .add_box(min, max, 0);
-    };
-    add(paint, [-0.9, 0.3, -hl], [0.9, 0.88, hl]);
-    add(glass, [-0.82, 0.88, -1.05], [0.82, 1.36, 0.75]);
-    add(paint, [-0.84, 1.36, -1.1], [0.84, 1.45, 0.7]);
-    add(paint, [-0.86, 0.88, 0.75], [0.86, 0.95, 1.2]);
-    add(trim, [-0.92, 0.18, hl - 0.05], [0.92, 0.42, hl + 0.06]);
-    add(trim, [-0.92, 0.18, -hl - 0.06], [0.92, 0.42, -hl + 0.05]);
-    add(trim, [-0.91, 0.25, -1.55], [0.91, 0.32, 1.55]);
-    add(lights, [0.5, 0.62, hl], [0.82, 0.74, hl + 0.02]);
-    add(lights, [-0.82, 0.62, hl], [-0.5, 0.74, hl + 0.02]);
-    add(tail, [0.55, 0.62, -hl - 0.02], [0.85, 0.76, -hl]);
-    add(tail, [-0.85, 0.62, -hl - 0.02], [-0.55, 0.76, -hl]);
-    let prims: Vec<_> = body
+const HATCH_BODY: &[[f32; 2]] = &[
+    [0.0, 0.25],
+    [0.0, 0.72],
+    [0.04, 0.85],
+    [0.22, 1.0],
+    [0.97, 1.0],
+    [1.0, 0.9],
+    [1.0, 0.25],
+];
+const SEDAN_BODY: &[[f32; 2]] = &[
+    [0.0, 0.25],
+    [0.0, 0.7],
+    [0.03, 0.82],
+    [0.25, 1.0],
+    [0.8, 1.0],
+    [0.99, 0.96],
+    [1.0, 0.85],
+    [1.0, 0.25],
+];
+const VAN_BODY: &[[f32; 2]] = &[
+    [0.0, 0.22],
+    [0.0, 0.8],
+    [0.05, 0.95],
+    [0.14, 1.0],
+    [1.0, 1.0],
+    [1.0, 0.22],
+];
+
+/// The built-in cars, in the order agents draw them.
+pub const SHAPES: [CarShape; 4] = [
+    CarShape {
+        name: "hatchback",
+        length: 4.05,
+        width: 1.76,
+        height: 1.46,
+        belt: 0.9,
+        wheelbase: 2.55,
+        wheel_radius: 0.31,
+        body: HATCH_BODY,
+        glass: [0.3, 0.5, 0.9, 0.98],
+        paint: [0.45, 0.03, 0.025],
+        sign: false,
+    },
+    CarShape {
+        name: "sedan",
+        length: 4.7,
+        width: 1.82,
+        height: 1.44,
+        belt: 0.88,
+        wheelbase: 2.8,
+        wheel_radius: 0.32,
+        body: SEDAN_BODY,
+        glass: [0.3, 0.45, 0.68, 0.8],
+        paint: [0.03, 0.06, 0.16],
+        sign: false,
+    },
+    CarShape {
+        name: "van",
+        length: 5.0,
+        width: 1.95,
+        height: 1.98,
+        belt: 1.05,
+        wheelbase: 3.1,
+        wheel_radius: 0.34,
+        body: VAN_BODY,
+        glass: [0.14, 0.27, 0.99, 0.995],
+        paint: [0.75, 0.75, 0.75],
+        sign: false,
+    },
+    CarShape {
+        name: "taxi",
+        length: 4.7,
+        width: 1.82,
+        height: 1.44,
+        belt: 0.88,
+        wheelbase: 2.8,
+        wheel_radius: 0.32,
+        body: SEDAN_BODY,
+        glass: [0.3, 0.45, 0.68, 0.8],
+        paint: [0.8, 0.55, 0.02],
+        sign: true,
+    },
+];
+
+/// The first built-in car (the hatchback), for tests and as the simplest example.
+pub fn generate() -> Vec<u8> {
+    build(&SHAPES[0])
+}
+
+/// Extrude a convex side profile (points (z, y), in order) across `x` in [-w/2, w/2], the
+/// top drawn in by `tumble` (metres at the highest point). Flat normals.
+fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
+    let y_lo = profile.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
+    let y_hi = profile.iter().map(|p| p[1]).fold(f32::NEG_INFINITY, f32::max);
+    let half = |y: f32| 0.5 * w - tumble * ((y - y_lo) / (y_hi - y_lo)).powi(2);
+    let at = |p: [f32; 2], side: f32| [side * half(p[1]), p[1], p[0]];
+    let n_points = profile.len();
+    for side in [1.0f32, -1.0] {
+        for i in 1..n_points - 1 {
+            let (a, b, c) = (
+                at(profile[0], side),
+                at(profile[i], side),
+                at(profile[i + 1], side),
+            );
+            add_facing(mesh, [a, b, c, c], [side, 0.0, 0.0]);
+        }
+    }
+    // The band around the profile; outward is away from the profile's centre.
+    let centre = profile
         .iter()
+        .fold([0.0, 0.0], |c, p| [c[0] + p[0], c[1] + p[1]])
+        .map(|v| v / n_points as f32);
+    for i in 0..n_points {
+        let (p, q) = (profile[i], profile[(i + 1) % n_points]);
+        let (dz, dy) = (q[0] - p[0], q[1] - p[1]);
+        let (mut nz, mut ny) = (dy, -dz);
+        let mid = [0.5 * (p[0] + q[0]) - centre[0], 0.5 * (p[1] + q[1]) - centre[1]];
+        if nz * mid[0] + ny * mid[1] < 0.0 {
+            (nz, ny) = (-nz, -ny);
+        }
+        let len = (nz * nz + ny * ny).sqrt().max(1e-6);
+        let quad = [at(p, -1.0), at(p, 1.0), at(q, 1.0), at(q, -1.0)];
+        add_facing(mesh, quad, [0.0, ny / len, nz / len]);
+    }
+}
+
+/// A quad wound counter-clockwise as seen from where `n` points.
+fn add_facing(mesh: &mut MeshData, q: [[f32; 3]; 4], n: [f32; 3]) {
+    if dot(cross(sub(q[1], q[0]), sub(q[2], q[0])), n) >= 0.0 {
+        mesh.add_quad(q, n, 0);
+    } else {
+        mesh.add_quad([q[0], q[3], q[2], q[1]], n, 0);
+    }
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Generate one car's GLB.
+pub fn build(s: &CarShape) -> Vec<u8> {
+    let mut b = GlbBuilder::default();
+    let paint = b.material("paint", s.paint, 0.3, 0.4);
+    let glass = b.material("glass", [0.03, 0.045, 0.06], 0.08, 0.6);
+    let trim = b.material("trim", [0.025, 0.025, 0.025], 0.7, 0.0);
+    let lights = b.material("lights", [0.9, 0.88, 0.8], 0.25, 0.0);
+    let tail = b.material("taillights", [0.5, 0.02, 0.015], 0.3, 0.0);
+    let tyre = b.material("tyre", [0.02, 0.02, 0.02], 0.9, 0.0);
+    let hub = b.material("hub", [0.5, 0.5, 0.52], 0.4, 0.8);
+    let sign_mat = b.material("sign", [0.9, 0.85, 0.6], 0.4, 0.0);
+
+    let (l, w, hl) = (s.length, s.width, 0.5 * s.length);
+    // Profiles are z from the front; the model's front is +Z.
+    let to_model = |f: [f32; 2], y_scale: f32| [hl - f[0] * l, f[1] * y_scale];
+    let mut parts: Vec<(usize, MeshData)> = [paint, glass, trim, lights, tail, sign_mat]
+        .iter()
+        .map(|&m| (m, MeshData::default()))
+        .collect();
+    let body: Vec<[f32; 2]> = s.body.iter().map(|&f| to_model(f, s.belt)).collect();
+    let idx = |m: usize| parts.iter().position(|(x, _)| *x == m).expect("material");
+    let (i_paint, i_glass, i_trim, i_lights, i_tail, i_sign) = (
+        idx(paint),
+        idx(glass),
+        idx(trim),
+        idx(lights),
+        idx(tail),
+        idx(sign_mat),
+    );
+    extrude(&mut parts[i_paint].1, &body, w, 0.04);
+    // Greenhouse: from the belt to the roof, narrower by the tumblehome.
+    let roof = s.height - 0.05;
+    let g = s.glass;
+    let greenhouse = [
+        [hl - g[0] * l, s.belt],
+        [hl - g[1] * l, roof],
+        [hl - g[2] * l, roof],
+        [hl - g[3] * l, s.belt],
+    ];
+    extrude(&mut parts[i_glass].1, &greenhouse, w - 0.1, 0.12);
+    // Roof panel and pillars in paint.
+    let (rz0, rz1) = (hl - g[2] * l - 0.02, hl - g[1] * l + 0.02);
+    let rw = 0.5 * (w - 0.1) - 0.12;
+    parts[i_paint]
+        .1
+        .add_box([-rw - 0.01, roof - 0.01, rz0], [rw + 0.01, s.height, rz1], 0);
+    // The B pillars: painted strips down each side of the glass, midway along the roof.
+    let mid = 0.5 * (hl - g[1] * l + hl - g[2] * l);
+    for side in [1.0f32, -1.0] {
+        let (x0, x1) = order(side * (rw - 0.02), side * (0.5 * (w - 0.1) + 0.01));
+        parts[i_paint]
+            .1
+            .add_box([x0, s.belt, mid - 0.05], [x1, roof, mid + 0.05], 0);
+    }
+    // Bumpers, sills, wheel arches' shadows, lights, mirrors.
+    let bw = 0.5 * w + 0.02;
+    let bumper_top = 0.25 * s.belt + 0.2;
+    parts[i_trim].1.add_box(
+        [-bw, 0.18, hl - 0.08],
+        [bw, bumper_top, hl + 0.04],
+        0,
+    );
+    parts[i_trim].1.add_box(
+        [-bw, 0.18, -hl - 0.04],
+        [bw, bumper_top, -hl + 0.08],
+        0,
+    );
+    let axle = 0.5 * s.wheelbase;
+    parts[i_trim].1.add_box(
+        [-bw + 0.01, 0.2, -axle + s.wheel_radius + 0.05],
+        [bw - 0.01, 0.3, axle - s.wheel_radius - 0.05],
+        0,
+    );
+    let light_y = 0.7 * s.belt;
+    for side in [1.0f32, -1.0] {
+        let (x0, x1) = order(side * (0.5 * w - 0.32), side * (0.5 * w - 0.06));
+        parts[i_lights]
+            .1
+            .add_box([x0, light_y - 0.06, hl - 0.01], [x1, light_y + 0.06, hl + 0.015], 0);
+        parts[i_tail]
+            .1
+            .add_box([x0, light_y - 0.05, -hl - 0.015], [x1, light_y + 0.08, -hl + 0.01], 0);
+        let mx = side * (0.5 * w + 0.08);
+        let (m0, m1) = order(side * (0.5 * w - 0.02), mx);
+        let mz = hl - g[0] * l - 0.1;
+        parts[i_trim]
+            .1
+            .add_box([m0, s.belt + 0.02, mz - 0.06], [m1, s.belt + 0.14, mz + 0.06], 0);
+    }
+    if s.sign {
+        let z = 0.5 * (rz0 + rz1);
+        parts[i_sign]
+            .1
+            .add_box([-0.3, s.height, z - 0.12], [0.3, s.height + 0.16, z + 0.12], 0);
+    }
+    let prims: Vec<_> = parts
+        .iter()
+        .filter(|(_, d)| !d.is_empty())
         .map(|(m, d)| d.primitive(&mut b, *m, false))
         .collect();
     b.meshes
-        .push(json!({ "name": "CarBody", "primitives": prims }));
+        .push(json!({ "name": format!("{}Body", s.name), "primitives": prims }));
 
-    // A wheel: an octagonal tyre about X with a hub box on each side.
+    // A wheel: a twelve-sided tyre about X with a hub on each side.
     let mut tyre_mesh = MeshData::default();
-    let (w, r) = (0.11, WHEEL_RADIUS);
-    for i in 0..8 {
-        let a0 = TAU * i as f32 / 8.0;
-        let a1 = TAU * (i + 1) as f32 / 8.0;
+    let (tw, r) = (0.11 + 0.02 * (s.width - 1.76) / 0.2, s.wheel_radius);
+    const SIDES: usize = 12;
+    for i in 0..SIDES {
+        let a0 = TAU * i as f32 / SIDES as f32;
+        let a1 = TAU * (i + 1) as f32 / SIDES as f32;
         let p = |a: f32, x: f32| [x, r * a.cos(), r * a.sin()];
         let mid = 0.5 * (a0 + a1);
         tyre_mesh.add_quad(
-            [p(a0, -w), p(a1, -w), p(a1, w), p(a0, w)],
+            [p(a0, -tw), p(a1, -tw), p(a1, tw), p(a0, tw)],
             [0.0, mid.cos(), mid.sin()],
             0,
         );
         tyre_mesh.add_quad(
-            [p(a0, w), p(a1, w), [w, 0.0, 0.0], [w, 0.0, 0.0]],
+            [p(a0, tw), p(a1, tw), [tw, 0.0, 0.0], [tw, 0.0, 0.0]],
             [1.0, 0.0, 0.0],
             0,
         );
         tyre_mesh.add_quad(
-            [p(a1, -w), p(a0, -w), [-w, 0.0, 0.0], [-w, 0.0, 0.0]],
+            [p(a1, -tw), p(a0, -tw), [-tw, 0.0, 0.0], [-tw, 0.0, 0.0]],
             [-1.0, 0.0, 0.0],
             0,
         );
     }
     let mut hub_mesh = MeshData::default();
-    hub_mesh.add_box([-w - 0.01, -0.16, -0.05], [w + 0.01, 0.16, 0.05], 0);
-    hub_mesh.add_box([-w - 0.01, -0.05, -0.16], [w + 0.01, 0.05, 0.16], 0);
+    let hr = 0.55 * r;
+    hub_mesh.add_box([-tw - 0.01, -hr, -0.05], [tw + 0.01, hr, 0.05], 0);
+    hub_mesh.add_box([-tw - 0.01, -0.05, -hr], [tw + 0.01, 0.05, hr], 0);
     let wheel_prims = vec![
         tyre_mesh.primitive(&mut b, tyre, false),
         hub_mesh.primitive(&mut b, hub, false),
@@ -94,19 +328,20 @@ pub fn generate() -> Vec<u8> {
 
     let body_node = b.node(json!({ "name": "Body", "mesh": 0 }));
     let mut wheels = Vec::new();
+    let wx = 0.5 * w - tw - 0.03;
     for (name, x, z) in [
-        ("Wheel.FL", 0.8, 1.35),
-        ("Wheel.FR", -0.8, 1.35),
-        ("Wheel.RL", 0.8, -1.35),
-        ("Wheel.RR", -0.8, -1.35),
+        ("Wheel.FL", wx, axle),
+        ("Wheel.FR", -wx, axle),
+        ("Wheel.RL", wx, -axle),
+        ("Wheel.RR", -wx, -axle),
     ] {
         wheels.push(b.node(json!({ "name": name, "mesh": 1, "translation": [x, r, z] })));
     }
     let mut children = vec![body_node];
     children.extend(&wheels);
-    let root = b.node(json!({ "name": "Car", "children": children }));
+    let root = b.node(json!({ "name": s.name, "children": children }));
 
-    // Wheel spin: a full turn per cycle, keyed every quarter turn.
+    // Wheel spin: a full turn per cycle, keyed every eighth of a turn.
     let times: Vec<f32> = (0..=8).map(|i| CYCLE_SECONDS * i as f32 / 8.0).collect();
     let t_acc = b.floats(&times, "SCALAR", 1, false, true);
     let rot: Vec<f32> = times
@@ -119,7 +354,15 @@ pub fn generate() -> Vec<u8> {
         .iter()
         .map(|&n| json!({ "sampler": 0, "target": { "node": n, "path": "rotation" } }))
         .collect();
-    b.animations
-        .push(json!({ "name": "Drive", "channels": channels, "samplers": samplers }));
+    b.animations.push(json!({
+        "name": "Drive",
+        "channels": channels,
+        "samplers": samplers,
+        "extras": { "wheel_radius": r }
+    }));
     b.finish(&[root], "streetlife car generator")
+}
+
+fn order(a: f32, b: f32) -> (f32, f32) {
+    (a.min(b), a.max(b))
 }

@@ -42,8 +42,24 @@ pub fn builtin_people() -> Vec<AgentAsset> {
         .collect()
 }
 
-/// The built-in car, inspected.
+/// The built-in cars (see [`car_model::SHAPES`]), inspected.
+pub fn builtin_cars() -> Vec<AgentAsset> {
+    car_model::SHAPES
+        .iter()
+        .map(|shape| {
+            AgentAsset::from_bytes(
+                &format!("{}.glb", shape.name),
+                car_model::build(shape),
+                None,
+                AgentKind::Car,
+                None,
+            )
+            .expect("the generated cars are valid")
+        })
+        .collect()
+}
+
+/// The first built-in car, inspected.
 pub fn builtin_car() -> AgentAsset {
-    AgentAsset::from_bytes("car.glb", car_model::generate(), None, AgentKind::Car, None)
-        .expect("the generated car is valid")
+    builtin_cars().swap_remove(0)
 }

@@ -10,7 +10,7 @@ use bevy::gltf::{GltfAssetLabel, GltfMaterialName};
 use bevy::prelude::*;
 use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldInstanceReady};
 
-use crate::agents::{AgentAsset, AgentKind, CYCLE_DISTANCE_PER_HEIGHT, car_model};
+use crate::agents::{AgentAsset, AgentKind, CYCLE_DISTANCE_PER_HEIGHT};
 use crate::simulate::{Car, Look, Motion, Pedestrian, PreviousMotion};
 
 /// A model ready for spawning: its asset facts, scene handle and clip graph.
@@ -34,9 +34,9 @@ pub struct ClipGraph {
 
 #[derive(Resource, Clone)]
 pub struct AgentModels {
-    /// Each person draws one of these (by its look's variant).
+    /// Each agent draws one of the models of its kind (by its look's variant).
     pub pedestrians: Vec<AgentModel>,
-    pub car: AgentModel,
+    pub cars: Vec<AgentModel>,
 }
 
 impl AgentModels {
@@ -44,8 +44,21 @@ impl AgentModels {
         &self.pedestrians[look.variant as usize % self.pedestrians.len()]
     }
 
+    pub fn car(&self, look: &Look) -> &AgentModel {
+        &self.cars[look.variant as usize % self.cars.len()]
+    }
+
+    /// The model an agent is drawn with.
+    pub fn of(&self, look: &Look, is_pedestrian: bool) -> &AgentModel {
+        if is_pedestrian {
+            self.pedestrian(look)
+        } else {
+            self.car(look)
+        }
+    }
+
     pub fn all(&self) -> impl Iterator<Item = &AgentModel> {
-        self.pedestrians.iter().chain([&self.car])
+        self.pedestrians.iter().chain(&self.cars)
     }
 }
 
@@ -57,7 +70,11 @@ pub struct AgentAssets {
     /// Whether the pedestrians are drawn at their own height (the built-in people, whose
     /// heights are part of who they are) rather than at the height the simulation gave.
     pub natural_height: bool,
-    pub car: AgentAsset,
+    /// At least one.
+    pub cars: Vec<AgentAsset>,
+    /// Whether the cars keep their own length (the built-in ones) rather than the standard
+    /// length the simulation spaces them for.
+    pub natural_length: bool,
 }
 
 /// Register an asset's files in the embedded asset source under `streetlife/agents/<slot>/`.
@@ -106,8 +123,13 @@ pub fn load_models(
         .enumerate()
         .map(|(i, a)| load(&format!("pedestrian{i}"), a, AgentKind::Pedestrian))
         .collect();
-    let car = load("car", &assets.car, AgentKind::Car);
-    commands.insert_resource(AgentModels { pedestrians, car });
+    let cars = assets
+        .cars
+        .iter()
+        .enumerate()
+        .map(|(i, a)| load(&format!("car{i}"), a, AgentKind::Car))
+        .collect();
+    commands.insert_resource(AgentModels { pedestrians, cars });
 }
 
 /// On the model child: which agent it belongs to.
@@ -134,11 +156,7 @@ pub fn attach_models(
 ) {
     for (agent, look, pedestrian) in &added {
         let is_ped = pedestrian.is_some();
-        let model = if is_ped {
-            models.pedestrian(look)
-        } else {
-            &models.car
-        };
+        let model = models.of(look, is_ped);
         let a = &model.asset;
         let (target, rate_per_speed) = if is_ped {
             // The person's own height, or the one the simulation gave.
@@ -154,14 +172,15 @@ pub fn attach_models(
             });
             (h, duration / stride)
         } else {
-            let len = crate::simulate::CAR_LENGTH * look.scale;
-            let s = a.scale_to(AgentKind::Car, len);
-            // Built-in wheels are known; other cars are assumed to have ~0.33 m wheels.
-            let radius = if a.name == "car.glb" {
-                car_model::WHEEL_RADIUS * s
+            let len = if assets.natural_length {
+                let size = a.max - a.min;
+                size.z.max(size.x)
             } else {
-                0.33
+                crate::simulate::CAR_LENGTH * look.scale
             };
+            let s = a.scale_to(AgentKind::Car, len);
+            // Wheels the file describes (the built-in cars), else typical ~0.33 m ones.
+            let radius = a.wheel_radius.map_or(0.33, |r| r * s);
             let duration = a.clip.as_ref().map_or(1.0, |c| c.2);
             (len, duration / (std::f32::consts::TAU * radius))
         };
@@ -210,11 +229,7 @@ fn on_model_ready(
     let Ok((look, is_ped, motion)) = agents.get(agent) else {
         return;
     };
-    let model = if is_ped {
-        models.pedestrian(look)
-    } else {
-        &models.car
-    };
+    let model = models.of(look, is_ped);
     for e in children.iter_descendants(ready.entity) {
         if let (Ok(mut player), Some(clips)) = (players.get_mut(e), model.graph.as_ref()) {
             let duration = model.asset.clip.as_ref().map_or(1.0, |c| c.2);

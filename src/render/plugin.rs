@@ -205,6 +205,7 @@ pub fn builtin_assets() -> AgentAssets {
     AgentAssets {
         pedestrians: crate::agents::builtin_people(),
         natural_height: true,
-        car: crate::agents::builtin_car(),
+        cars: crate::agents::builtin_cars(),
+        natural_length: true,
     }
 }
