@@ -12,6 +12,11 @@
 // must never darken the photo: a second lookup from the point where the pixel's sun ray reaches
 // `agent_top` sees only what lies above that height, the sheet; a pixel is in an agent's shadow
 // when the first lookup says shadow and the second says lit.
+//
+// Contact shadows: the ground under and around each agent loses the part of the sky it hides
+// (ambient occlusion), whatever the sun: a soft darkening that falls off with the distance to
+// the agent's footprint (a rounded box). It takes the ambient share of the pixel's light: all
+// of it in shadow or under a diffuse sky, the shadow ratio k in sunlight.
 
 #import bevy_pbr::mesh_view_bindings::{view, lights}
 #import bevy_pbr::shadows
@@ -42,6 +47,37 @@ struct BackdropParams {
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var plate_sampler: sampler;
 @group(#{MATERIAL_BIND_GROUP}) @binding(3) var depth_map: texture_2d<f32>;
 @group(#{MATERIAL_BIND_GROUP}) @binding(4) var photo_shadow: texture_2d<f32>;
+
+const MAX_CONTACTS: u32 = 64u;
+struct ContactShadows {
+    count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+    // x, z of the footprint's centre; sin, cos of the heading
+    at: array<vec4<f32>, 64>,
+    // half length, half width, falloff, strength
+    size: array<vec4<f32>, 64>,
+}
+@group(#{MATERIAL_BIND_GROUP}) @binding(5) var<uniform> contacts: ContactShadows;
+
+// How much of the sky the agents hide at a ground point (0 none, 1 all).
+fn contact_occlusion(p: vec2<f32>) -> f32 {
+    var open = 1.0;
+    let n = min(contacts.count, MAX_CONTACTS);
+    for (var i = 0u; i < n; i++) {
+        let a = contacts.at[i];
+        let s = contacts.size[i];
+        let d = p - a.xy;
+        // Into the footprint's frame: forward (sin h, cos h), side (cos h, -sin h).
+        let local = vec2<f32>(dot(d, vec2<f32>(a.w, -a.z)), dot(d, a.zw));
+        let q = abs(local) - vec2<f32>(s.y, s.x);
+        let outside = length(max(q, vec2<f32>(0.0))) + min(max(q.x, q.y), 0.0);
+        let t = clamp(outside / s.z, 0.0, 1.0);
+        open *= 1.0 - s.w * (1.0 - t) * (1.0 - t);
+    }
+    return 1.0 - open;
+}
 
 struct VertexOut {
     @builtin(position) position: vec4<f32>,
@@ -101,8 +137,21 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let shadows_on = (params.flags & 1u) != 0u;
     let m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
 
+    // Contact shadows on the ground (up-facing and near the plane).
+    let height = dot(world.xyz, up);
+    let on_ground = has_depth && dot(n, up) > 0.8 && abs(height) < 0.4;
+    let contact_on = (params.flags & 4u) != 0u && contacts.count > 0u;
+    var ao = 0.0;
+    if (on_ground && contact_on) {
+        let directional = (params.flags & 1u) != 0u;
+        let shade = max(m, m_photo);
+        let ambient_share = select(1.0, mix(params.shadow_ratio, 1.0, shade), directional);
+        let p = world.xyz - up * height;
+        ao = contact_occlusion(vec2<f32>(p.x, p.z)) * ambient_share;
+    }
+
     var out: FragmentOut;
-    out.color = vec4<f32>(colour * (1.0 - m * (1.0 - params.shadow_ratio)), 1.0);
+    out.color = vec4<f32>(colour * (1.0 - m * (1.0 - params.shadow_ratio)) * (1.0 - ao), 1.0);
     // Reverse-Z depth of the photo's surface, pushed back by the tolerance; 0 = infinitely far.
     let occlusion_on = (params.flags & 2u) != 0u;
     let pushed = d + max(params.tolerance_abs, params.tolerance_rel * d);

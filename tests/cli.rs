@@ -95,7 +95,7 @@ fn bad_agent_models_get_clear_errors() {
         &[
             "record",
             "--pedestrian",
-            "models/car.glb",
+            "models/cars/hatchback.glb",
             "-o",
             "rec",
             "--seconds",
@@ -104,7 +104,7 @@ fn bad_agent_models_get_clear_errors() {
         d,
     );
     assert!(
-        !ok && msg.contains("car.glb") && msg.contains("no skin"),
+        !ok && msg.contains("hatchback.glb") && msg.contains("no skin"),
         "{msg}"
     );
     std::fs::write(d.join("broken.glb"), b"glTF garbage").unwrap();
@@ -352,7 +352,7 @@ fn cut_photos_strips_and_cyclic_models_are_refused() {
     // point past its vertices.
     let (ok, msg) = streetlife(&["assets", "-o", "models"], d);
     assert!(ok, "{msg}");
-    let car = std::fs::read(d.join("models/car.glb")).unwrap();
+    let car = std::fs::read(d.join("models/cars/hatchback.glb")).unwrap();
     let (mut json, bin) = glb_chunks(&car);
     let root = json["scenes"][0]["nodes"][0].as_u64().unwrap() as usize;
     let child = json["nodes"][root]["children"][0].as_u64().unwrap() as usize;

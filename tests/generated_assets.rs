@@ -13,7 +13,7 @@ fn committed_models_match_their_generators() {
         files.push((format!("cars/{}.glb", shape.name), car_model::build(shape)));
     }
     for (name, bytes) in files {
-        let on_disk = std::fs::read(dir.join(name)).unwrap();
+        let on_disk = std::fs::read(dir.join(&name)).unwrap();
         assert!(
             on_disk == bytes,
             "assets/{name} is stale: run `streetlife assets -o assets`"

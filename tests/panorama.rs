@@ -8,7 +8,7 @@ use bevy::prelude::*;
 use common::{empty_rig_app, flat_panorama, place_pedestrian, render_lock};
 use image::RgbaImage;
 use streetlife::reconstruct::panorama::direction_pixel;
-use streetlife::render::backdrop::{BackdropMaterial, FLAG_SHADOWS};
+use streetlife::render::backdrop::{BackdropMaterial, FLAG_CONTACT, FLAG_SHADOWS};
 use streetlife::scene::GroundFrame;
 
 fn changed(img: &RgbaImage, grey: u8, x: u32, y: u32) -> bool {
@@ -43,7 +43,7 @@ fn agents_appear_all_around_where_their_directions_say() {
         .resource_mut::<Assets<BackdropMaterial>>()
         .iter_mut()
     {
-        m.set_flag(FLAG_SHADOWS, false);
+        m.set_flag(FLAG_SHADOWS | FLAG_CONTACT, false);
     }
     let img = app.render_frames(1).unwrap().remove(0).image;
     assert_eq!(img.dimensions(), (w, h));

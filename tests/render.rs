@@ -8,19 +8,25 @@ use bevy::prelude::*;
 use common::{empty_app, flat_scene, linear, place_pedestrian, render_lock};
 use image::{Rgb, RgbaImage};
 use streetlife::app::headless::HeadlessApp;
-use streetlife::render::backdrop::{BackdropMaterial, FLAG_SHADOWS};
+use streetlife::render::backdrop::{BackdropMaterial, FLAG_CONTACT, FLAG_SHADOWS};
 use streetlife::scene::geometry::world_to_pixel;
 use streetlife::scene::{GroundFrame, Scene};
 
 const AT: Vec2 = Vec2::new(0.0, -8.0);
 
+/// Cast shadows on or off; contact shadows off (they have a test of their own).
 fn set_agent_shadows(app: &mut HeadlessApp, on: bool) {
+    set_flags(app, FLAG_CONTACT, false);
+    set_flags(app, FLAG_SHADOWS, on);
+}
+
+fn set_flags(app: &mut HeadlessApp, flags: u32, on: bool) {
     let mut mats = app
         .app
         .world_mut()
         .resource_mut::<Assets<BackdropMaterial>>();
     for (_, m) in mats.iter_mut() {
-        m.set_flag(FLAG_SHADOWS, on);
+        m.set_flag(flags, on);
     }
 }
 
@@ -228,4 +234,46 @@ fn photo_shadows_fall_on_agents_through_the_occluder() {
         stray < 320 * 240 / 100,
         "{stray} ground pixels darkened twice"
     );
+}
+
+/// Contact shadows: under a diffuse sky (no cast shadow) the ground at a person's feet is
+/// darker than the plate, falling off with distance, and untouched a few metres away.
+#[test]
+fn contact_shadows_darken_the_ground_at_the_feet_only() {
+    let _lock = render_lock();
+    let mut scene = flat_scene(320, 240, 150);
+    scene.meta.sun.kind = streetlife::scene::LightKind::Diffuse;
+    scene.meta.sun.intensity = 0.0;
+    scene.meta.sun.ambient = 1.0;
+    let k = scene.meta.intrinsics;
+    let frame = scene.frame();
+    let plate = scene.clean_plate.clone();
+    let render = |contact: bool| {
+        let mut app = empty_app(scene.clone(), 1);
+        place_pedestrian(&mut app, AT, 0.0);
+        app.warm_up().unwrap();
+        set_flags(&mut app, FLAG_CONTACT, contact);
+        app.render_frames(1).unwrap().remove(0).image
+    };
+    let (on, off) = (render(true), render(false));
+    let luma = |img: &RgbaImage, p: Vec2| {
+        let px = img.get_pixel(p.x.round() as u32, p.y.round() as u32);
+        linear(px[1])
+    };
+    let ground = |dx: f32, dz: f32| {
+        world_to_pixel(&k, &frame, GroundFrame::on_ground(AT + Vec2::new(dx, dz))).unwrap()
+    };
+    let plate_luma = linear(plate.get_pixel(0, 239)[1]);
+    // Beside the feet (the body hides what is right under them), then further out.
+    let near = ground(0.3, 0.0);
+    let mid = ground(0.55, 0.0);
+    let far = ground(3.0, 0.0);
+    assert!(
+        (luma(&off, near) - plate_luma).abs() < 0.01,
+        "off: the plate"
+    );
+    let (n, m, f) = (luma(&on, near), luma(&on, mid), luma(&on, far));
+    assert!(n < 0.85 * plate_luma, "beside the feet {n} vs {plate_luma}");
+    assert!(m > n && m < plate_luma, "falls off: {n} {m}");
+    assert!((f - plate_luma).abs() < 0.005, "3 m away untouched: {f}");
 }

@@ -45,14 +45,14 @@ impl AgentAsset {
     }
 
     /// Scale that makes this asset `target` metres tall (pedestrians) or long (cars; a car is
-    /// also kept at most 0.43 x its length wide, so toy-proportioned models do not become giants).
+    /// also kept at most half its length wide, mirrors included, so toy-proportioned models do not become giants).
     pub fn scale_to(&self, kind: AgentKind, target: f32) -> f32 {
         let size = self.max - self.min;
         match kind {
             AgentKind::Pedestrian => target / size.y,
             AgentKind::Car => {
                 let (length, width) = (size.z.max(size.x), size.z.min(size.x));
-                (target / length).min(0.43 * target / width)
+                (target / length).min(0.5 * target / width)
             }
         }
     }
@@ -141,7 +141,13 @@ impl AgentAsset {
             choose_clip(&clips, clip_hint, kind).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
         let clip_extra = |key: &str| {
             let c = clip.as_ref()?;
-            let extras = gltf.animations().nth(c.0)?.extras().as_ref()?.get().to_string();
+            let extras = gltf
+                .animations()
+                .nth(c.0)?
+                .extras()
+                .as_ref()?
+                .get()
+                .to_string();
             let v: serde_json::Value = serde_json::from_str(&extras).ok()?;
             v.get(key)?
                 .as_f64()
@@ -335,14 +341,26 @@ mod tests {
 
     #[test]
     fn built_in_car_is_measured_right() {
-        let a = crate::agents::builtin_car();
-        assert!(
-            (a.max.z - a.min.z - 4.32).abs() < 0.05,
-            "{:?} {:?}",
-            a.min,
-            a.max
-        );
-        assert!(a.min.y.abs() < 1e-3, "wheels touch y = 0: {}", a.min.y);
+        for (a, shape) in crate::agents::builtin_cars()
+            .iter()
+            .zip(&crate::agents::car_model::SHAPES)
+        {
+            let size = a.max - a.min;
+            // Bumpers stand 4 cm proud at each end, mirrors 8 cm at each side.
+            assert!(
+                (size.z - shape.length - 0.08).abs() < 0.01,
+                "{}: {size}",
+                shape.name
+            );
+            assert!(
+                (size.x - shape.width - 0.16).abs() < 0.01,
+                "{}: {size}",
+                shape.name
+            );
+            assert!(a.min.y.abs() < 1e-3, "wheels touch y = 0: {}", a.min.y);
+            assert!((a.scale_to(AgentKind::Car, size.z) - 1.0).abs() < 1e-4);
+            assert_eq!(a.wheel_radius, Some(shape.wheel_radius));
+        }
     }
 
     #[test]
@@ -359,9 +377,7 @@ mod tests {
             faces_negative_z: false,
         };
         let s = toy.scale_to(AgentKind::Car, 4.3);
-        assert!((s * 1.5 - 0.43 * 4.3).abs() < 1e-4, "width limited: {s}");
-        let builtin = crate::agents::builtin_car();
-        assert!((builtin.scale_to(AgentKind::Car, 4.3) - 1.0).abs() < 0.02);
+        assert!((s * 1.5 - 0.5 * 4.3).abs() < 1e-4, "width limited: {s}");
     }
 
     #[test]

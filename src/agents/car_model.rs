@@ -131,7 +131,10 @@ pub fn generate() -> Vec<u8> {
 /// top drawn in by `tumble` (metres at the highest point). Flat normals.
 fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
     let y_lo = profile.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
-    let y_hi = profile.iter().map(|p| p[1]).fold(f32::NEG_INFINITY, f32::max);
+    let y_hi = profile
+        .iter()
+        .map(|p| p[1])
+        .fold(f32::NEG_INFINITY, f32::max);
     let half = |y: f32| 0.5 * w - tumble * ((y - y_lo) / (y_hi - y_lo)).powi(2);
     let at = |p: [f32; 2], side: f32| [side * half(p[1]), p[1], p[0]];
     let n_points = profile.len();
@@ -154,7 +157,10 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
         let (p, q) = (profile[i], profile[(i + 1) % n_points]);
         let (dz, dy) = (q[0] - p[0], q[1] - p[1]);
         let (mut nz, mut ny) = (dy, -dz);
-        let mid = [0.5 * (p[0] + q[0]) - centre[0], 0.5 * (p[1] + q[1]) - centre[1]];
+        let mid = [
+            0.5 * (p[0] + q[0]) - centre[0],
+            0.5 * (p[1] + q[1]) - centre[1],
+        ];
         if nz * mid[0] + ny * mid[1] < 0.0 {
             (nz, ny) = (-nz, -ny);
         }
@@ -230,9 +236,11 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     // Roof panel and pillars in paint.
     let (rz0, rz1) = (hl - g[2] * l - 0.02, hl - g[1] * l + 0.02);
     let rw = 0.5 * (w - 0.1) - 0.12;
-    parts[i_paint]
-        .1
-        .add_box([-rw - 0.01, roof - 0.01, rz0], [rw + 0.01, s.height, rz1], 0);
+    parts[i_paint].1.add_box(
+        [-rw - 0.01, roof - 0.01, rz0],
+        [rw + 0.01, s.height, rz1],
+        0,
+    );
     // The B pillars: painted strips down each side of the glass, midway along the roof.
     let mid = 0.5 * (hl - g[1] * l + hl - g[2] * l);
     for side in [1.0f32, -1.0] {
@@ -244,16 +252,12 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     // Bumpers, sills, wheel arches' shadows, lights, mirrors.
     let bw = 0.5 * w + 0.02;
     let bumper_top = 0.25 * s.belt + 0.2;
-    parts[i_trim].1.add_box(
-        [-bw, 0.18, hl - 0.08],
-        [bw, bumper_top, hl + 0.04],
-        0,
-    );
-    parts[i_trim].1.add_box(
-        [-bw, 0.18, -hl - 0.04],
-        [bw, bumper_top, -hl + 0.08],
-        0,
-    );
+    parts[i_trim]
+        .1
+        .add_box([-bw, 0.18, hl - 0.08], [bw, bumper_top, hl + 0.04], 0);
+    parts[i_trim]
+        .1
+        .add_box([-bw, 0.18, -hl - 0.04], [bw, bumper_top, -hl + 0.08], 0);
     let axle = 0.5 * s.wheelbase;
     parts[i_trim].1.add_box(
         [-bw + 0.01, 0.2, -axle + s.wheel_radius + 0.05],
@@ -263,24 +267,32 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     let light_y = 0.7 * s.belt;
     for side in [1.0f32, -1.0] {
         let (x0, x1) = order(side * (0.5 * w - 0.32), side * (0.5 * w - 0.06));
-        parts[i_lights]
-            .1
-            .add_box([x0, light_y - 0.06, hl - 0.01], [x1, light_y + 0.06, hl + 0.015], 0);
-        parts[i_tail]
-            .1
-            .add_box([x0, light_y - 0.05, -hl - 0.015], [x1, light_y + 0.08, -hl + 0.01], 0);
+        parts[i_lights].1.add_box(
+            [x0, light_y - 0.06, hl - 0.01],
+            [x1, light_y + 0.06, hl + 0.015],
+            0,
+        );
+        parts[i_tail].1.add_box(
+            [x0, light_y - 0.05, -hl - 0.015],
+            [x1, light_y + 0.08, -hl + 0.01],
+            0,
+        );
         let mx = side * (0.5 * w + 0.08);
         let (m0, m1) = order(side * (0.5 * w - 0.02), mx);
         let mz = hl - g[0] * l - 0.1;
-        parts[i_trim]
-            .1
-            .add_box([m0, s.belt + 0.02, mz - 0.06], [m1, s.belt + 0.14, mz + 0.06], 0);
+        parts[i_trim].1.add_box(
+            [m0, s.belt + 0.02, mz - 0.06],
+            [m1, s.belt + 0.14, mz + 0.06],
+            0,
+        );
     }
     if s.sign {
         let z = 0.5 * (rz0 + rz1);
-        parts[i_sign]
-            .1
-            .add_box([-0.3, s.height, z - 0.12], [0.3, s.height + 0.16, z + 0.12], 0);
+        parts[i_sign].1.add_box(
+            [-0.3, s.height, z - 0.12],
+            [0.3, s.height + 0.16, z + 0.12],
+            0,
+        );
     }
     let prims: Vec<_> = parts
         .iter()

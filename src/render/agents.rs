@@ -145,6 +145,37 @@ pub struct Animator {
     pub rate_per_speed: f32,
 }
 
+/// On the agent: the ground it hides from the sky (its contact shadow), in its own frame.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct Footprint {
+    /// Half length (along its heading) and half width, metres.
+    pub half: Vec2,
+    /// Distance over which the darkening fades out, metres.
+    pub falloff: f32,
+    /// Darkening at the footprint (0..1 of the ambient light).
+    pub strength: f32,
+}
+
+impl Footprint {
+    /// A person of height `h`: the feet and the body above them.
+    pub fn pedestrian(h: f32) -> Self {
+        Self {
+            half: Vec2::new(0.08 * h, 0.1 * h),
+            falloff: 0.3 * h,
+            strength: 0.45,
+        }
+    }
+
+    /// A car of this length and width: dark under the floor, fading out a little past it.
+    pub fn car(length: f32, width: f32) -> Self {
+        Self {
+            half: Vec2::new(0.5 * length - 0.2, 0.5 * width - 0.12),
+            falloff: 0.16 * length,
+            strength: 0.9,
+        }
+    }
+}
+
 /// Below this speed (m/s) a person with an idle clip blends from walking to standing.
 const STAND_SPEED: f32 = 0.35;
 
@@ -185,6 +216,12 @@ pub fn attach_models(
             (len, duration / (std::f32::consts::TAU * radius))
         };
         let s = a.scale_to(model.kind, target);
+        let size = (a.max - a.min) * s;
+        let footprint = if is_ped {
+            Footprint::pedestrian(target)
+        } else {
+            Footprint::car(size.z.max(size.x), size.z.min(size.x))
+        };
         let centre = 0.5 * (a.min + a.max);
         let offset = Vec3::new(-centre.x, -a.min.y, -centre.z) * s;
         let child = commands
@@ -201,11 +238,14 @@ pub fn attach_models(
             }))
             .observe(on_model_ready)
             .id();
-        commands.entity(agent).add_child(child).insert(Animator {
-            player: None,
-            clips: model.graph.clone(),
-            rate_per_speed,
-        });
+        commands.entity(agent).add_child(child).insert((
+            Animator {
+                player: None,
+                clips: model.graph.clone(),
+                rate_per_speed,
+            },
+            footprint,
+        ));
     }
 }
 
@@ -326,6 +366,48 @@ pub fn sync_agents(
             if let Some(idle) = clips.idle.and_then(|i| player.animation_mut(i)) {
                 idle.set_weight(1.0 - walking);
             }
+        }
+    }
+}
+
+/// Each backdrop's contact shadows from the agents' footprints, the nearest to its camera first.
+pub fn sync_contact_shadows(
+    agents: Query<(&Transform, &Footprint)>,
+    cameras: Query<&Transform, With<super::plugin::PhotoCamera>>,
+    backdrops: Query<&MeshMaterial3d<super::backdrop::BackdropMaterial>>,
+    mut materials: ResMut<Assets<super::backdrop::BackdropMaterial>>,
+) {
+    use super::backdrop::{ContactShadows, MAX_CONTACTS};
+    let eye = cameras.iter().next().map_or(Vec3::ZERO, |t| t.translation);
+    let mut list: Vec<(f32, Vec4, Vec4)> = agents
+        .iter()
+        .map(|(t, f)| {
+            let forward = t.rotation * Vec3::Z;
+            let heading = Vec2::new(forward.x, forward.z).normalize_or(Vec2::Y);
+            (
+                t.translation.distance_squared(eye),
+                Vec4::new(t.translation.x, t.translation.z, heading.x, heading.y),
+                Vec4::new(f.half.x, f.half.y, f.falloff, f.strength),
+            )
+        })
+        .collect();
+    list.sort_by(|a, b| a.0.total_cmp(&b.0));
+    list.truncate(MAX_CONTACTS);
+    let mut contacts = ContactShadows {
+        count: list.len() as u32,
+        ..Default::default()
+    };
+    for (i, (_, at, size)) in list.into_iter().enumerate() {
+        contacts.at[i] = at;
+        contacts.size[i] = size;
+    }
+    for handle in &backdrops {
+        if materials
+            .get(&handle.0)
+            .is_some_and(|m| m.contacts.count != 0 || contacts.count != 0)
+            && let Some(mut m) = materials.get_mut(&handle.0)
+        {
+            m.contacts = contacts;
         }
     }
 }

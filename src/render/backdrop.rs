@@ -70,6 +70,37 @@ pub struct BackdropParams {
 
 pub const FLAG_SHADOWS: u32 = 1;
 pub const FLAG_OCCLUSION: u32 = 2;
+pub const FLAG_CONTACT: u32 = 4;
+
+/// The most agents whose contact shadows the backdrop draws (the nearest first).
+pub const MAX_CONTACTS: usize = 64;
+
+/// Soft contact shadows: each agent's footprint on the ground darkens the ambient light there
+/// (ambient occlusion of a box standing on the plane, in closed form, no extra pass).
+#[derive(Clone, Copy, Debug, ShaderType)]
+pub struct ContactShadows {
+    pub count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    /// Centre on the ground (world x, z) and heading (sin, cos).
+    pub at: [Vec4; MAX_CONTACTS],
+    /// Half length and half width of the footprint, its falloff distance and strength.
+    pub size: [Vec4; MAX_CONTACTS],
+}
+
+impl Default for ContactShadows {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+            at: [Vec4::ZERO; MAX_CONTACTS],
+            size: [Vec4::ZERO; MAX_CONTACTS],
+        }
+    }
+}
 
 #[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
 pub struct BackdropMaterial {
@@ -82,6 +113,8 @@ pub struct BackdropMaterial {
     pub depth: Handle<Image>,
     #[texture(4)]
     pub photo_shadow: Handle<Image>,
+    #[uniform(5)]
+    pub contacts: ContactShadows,
 }
 
 impl BackdropMaterial {
@@ -200,7 +233,7 @@ pub fn backdrop_material(
             intrinsics: Vec4::new(k.fx, k.fy, k.cx, k.cy),
             up: Vec4::new(0.0, 1.0, 0.0, 0.0),
             shadow_ratio: scene.meta.sun.shadow_ratio,
-            flags: FLAG_SHADOWS | FLAG_OCCLUSION,
+            flags: FLAG_SHADOWS | FLAG_OCCLUSION | FLAG_CONTACT,
             tolerance_abs: TOLERANCE_ABS,
             tolerance_rel: TOLERANCE_REL,
             near: NEAR,
@@ -211,6 +244,7 @@ pub fn backdrop_material(
         clean_plate: images.0,
         depth: images.1,
         photo_shadow: images.2,
+        contacts: ContactShadows::default(),
     };
     m.set_mapping(mapping);
     m

@@ -89,7 +89,11 @@ impl Plugin for CompositePlugin {
             )
             .add_systems(
                 PostUpdate,
-                (agents::sync_agents, sync_backdrop_mapping)
+                (
+                    agents::sync_agents,
+                    agents::sync_contact_shadows.after(agents::sync_agents),
+                    sync_backdrop_mapping,
+                )
                     .in_set(CompositeSystems::Sync)
                     .before(TransformSystems::Propagate),
             );
