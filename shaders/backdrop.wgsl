@@ -2,7 +2,7 @@
 //
 // Every output pixel shows the clean plate, darkened where the agents' shadows fall on the
 // photo's own geometry: the pixel is unprojected with the scene's metric depth, shadow-tested
-// against the sun's shadow map, and multiplied by 1 - m (1 - k), where m is the new shadow
+// against the sun's shadow map, and multiplied by 1 - m (1 - k) per channel, where m is the new shadow
 // without the photo's existing shadows (the paper's final = photo * (1 - m (1 - k))). The pixel's
 // depth is written to the depth buffer (pushed back by a small tolerance), so agents behind a
 // nearer wall or pole in the photo fail the depth test and stay hidden.
@@ -30,6 +30,8 @@ struct BackdropParams {
     intrinsics: vec4<f32>,
     // world up (xyz)
     up: vec4<f32>,
+    // the shadow factor per channel (rgb): the photo's shadowed over lit ground
+    shadow_rgb: vec4<f32>,
     shadow_ratio: f32,
     // bit 0: agent shadows on, bit 1: occlusion on
     flags: u32,
@@ -151,7 +153,8 @@ fn fragment(in: VertexOut) -> FragmentOut {
     }
 
     var out: FragmentOut;
-    out.color = vec4<f32>(colour * (1.0 - m * (1.0 - params.shadow_ratio)) * (1.0 - ao), 1.0);
+    let k_rgb = params.shadow_rgb.rgb;
+    out.color = vec4<f32>(colour * (vec3<f32>(1.0) - m * (vec3<f32>(1.0) - k_rgb)) * (1.0 - ao), 1.0);
     // Reverse-Z depth of the photo's surface, pushed back by the tolerance; 0 = infinitely far.
     let occlusion_on = (params.flags & 2u) != 0u;
     let pushed = d + max(params.tolerance_abs, params.tolerance_rel * d);

@@ -153,3 +153,26 @@ fn lane_off_the_plane() {
     });
     assert_eq!(load_err(&dir).field.as_deref(), Some("lanes[0].points[0]"));
 }
+
+#[test]
+fn a_missing_or_broken_sun_becomes_soft_light() {
+    use streetlife::scene::LightKind;
+    for breakage in ["missing", "null direction", "negative intensity", "ratio 0"] {
+        let (_tmp, dir, _) = saved();
+        edit_json(&dir, |v| match breakage {
+            "missing" => {
+                v.as_object_mut().unwrap().remove("sun");
+            }
+            "null direction" => v["sun"]["direction"] = serde_json::Value::Null,
+            "negative intensity" => v["sun"]["intensity"] = (-1.0).into(),
+            _ => v["sun"]["shadow_ratio"] = 0.0.into(),
+        });
+        let scene = io::load(&dir).unwrap_or_else(|e| panic!("{breakage}: {e}"));
+        let sun = scene.meta.sun;
+        assert_eq!(sun.kind, LightKind::Diffuse, "{breakage}");
+        assert_eq!(sun.confidence, 0.0);
+        // From above: along the ground's up.
+        let up = scene.meta.ground_plane.up();
+        assert!(sun.direction.normalize().dot(up) > 0.999, "{breakage}");
+    }
+}

@@ -226,6 +226,7 @@ pub fn render(p: &DemoParams) -> Scene {
         intrinsics: cam.k,
         ground_plane: plane,
         sun: Sun {
+            colour: crate::scene::LightColour::default(),
             direction: sun_cam,
             intensity: SUN_INTENSITY,
             ambient: SKY_AMBIENT,

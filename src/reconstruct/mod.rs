@@ -37,6 +37,7 @@ pub mod hdr;
 pub mod height;
 pub mod inpaint;
 pub mod learned;
+pub mod light_colour;
 pub mod options;
 pub mod panorama;
 pub mod photo;
@@ -706,11 +707,36 @@ fn light(
             100.0 * found.coverage
         ),
     };
+    // Colours per channel: from the shadowed and lit ground, or the overcast ground.
+    let colour_note = match (sun.kind, found.shadowed_and_lit) {
+        (LightKind::Directional, Some((shadowed, lit))) => {
+            match light_colour::from_shadows(shadowed, lit) {
+                Some(c) => {
+                    sun.colour = c;
+                    format!(
+                        "sun {:.2} {:.2} {:.2}, sky {:.2} {:.2} {:.2} (from shadowed and lit ground)",
+                        c.sun.x, c.sun.y, c.sun.z, c.ambient.x, c.ambient.y, c.ambient.z
+                    )
+                }
+                None => "white (the ground's colours were unusable)".to_string(),
+            }
+        }
+        (LightKind::Diffuse, _) => {
+            sun.colour = light_colour::overcast(found.ground);
+            let a = sun.colour.ambient;
+            format!(
+                "sky {:.2} {:.2} {:.2} (from the ground's colour)",
+                a.x, a.y, a.z
+            )
+        }
+        _ => "white (no lit and shadowed ground side by side)".to_string(),
+    };
+    tracing::info!("light colour: {colour_note}");
     Light {
         shadow: found.mask,
         sun,
         sun_note,
-        shadow_note,
+        shadow_note: format!("{shadow_note}; colour: {colour_note}"),
     }
 }
 

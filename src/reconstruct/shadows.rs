@@ -9,6 +9,7 @@
 //! a 3x3 majority vote removes speckle; k = the median over blocks of median(shadow) /
 //! median(lit).
 
+use glam::Vec3;
 use image::{GrayImage, Luma, RgbImage};
 
 use crate::scene::Label;
@@ -40,6 +41,11 @@ pub struct PhotoShadows {
     pub ratio: Option<f32>,
     /// Share of the ground in shadow.
     pub coverage: f32,
+    /// Mean linear colour of the shadowed and of the lit ground where both lie side by side
+    /// (the blocks `ratio` is measured in).
+    pub shadowed_and_lit: Option<(Vec3, Vec3)>,
+    /// Mean linear colour of all the ground.
+    pub ground: Vec3,
 }
 
 fn linear(c: u8) -> f32 {
@@ -169,37 +175,50 @@ pub fn photo_shadows(photo: &RgbImage, labels: &GrayImage, p: &ShadowParams) -> 
             }
         }
     }
-    // k from blocks with enough of both, per kind of ground.
+    // k from blocks with enough of both, per kind of ground; their colours alongside.
     let mut ratios = Vec::new();
-    let mut groups: Vec<Vec<(Vec<f32>, Vec<f32>)>> =
-        vec![vec![(Vec::new(), Vec::new()); kinds.len()]; nb];
+    type Side = (Vec<f32>, Vec3);
+    let mut groups: Vec<Vec<(Side, Side)>> =
+        vec![vec![((Vec::new(), Vec3::ZERO), (Vec::new(), Vec3::ZERO)); kinds.len()]; nb];
+    let mut ground = (Vec3::ZERO, 0usize);
     for y in 0..h {
         for x in 0..w {
             if let Some(kind) = kind_of(x, y) {
                 let b = &mut groups[((y / side) * bx + x / side) as usize][kind];
                 let l = lum_chroma(x, y).0;
-                if mask.get_pixel(x, y)[0] > 0 {
-                    b.0.push(l)
+                let rgb = Vec3::from(photo.get_pixel(x, y).0.map(linear));
+                ground = (ground.0 + rgb, ground.1 + 1);
+                let side = if mask.get_pixel(x, y)[0] > 0 {
+                    &mut b.0
                 } else {
-                    b.1.push(l)
-                }
+                    &mut b.1
+                };
+                side.0.push(l);
+                side.1 += rgb;
             }
         }
     }
+    let (mut shadowed_sum, mut lit_sum) = (Vec3::ZERO, Vec3::ZERO);
     for per_kind in &mut groups {
         for (shadow, lit) in per_kind.iter_mut() {
-            if shadow.len() >= 64
-                && lit.len() >= 64
-                && let (Some(s), Some(l)) = (median(shadow), median(lit))
+            let (ns, nl) = (shadow.0.len(), lit.0.len());
+            if ns >= 64
+                && nl >= 64
+                && let (Some(s), Some(l)) = (median(&mut shadow.0), median(&mut lit.0))
                 && l > 1e-4
             {
                 ratios.push(s / l);
+                shadowed_sum += shadow.1 / ns as f32;
+                lit_sum += lit.1 / nl as f32;
             }
         }
     }
+    let found_pairs = !ratios.is_empty();
     PhotoShadows {
         mask,
         ratio: median(&mut ratios),
+        shadowed_and_lit: found_pairs.then_some((shadowed_sum, lit_sum)),
+        ground: ground.0 / ground.1.max(1) as f32,
         coverage: if ground_px == 0 {
             0.0
         } else {

@@ -240,6 +240,7 @@ pub fn estimate(
     let guessed = confidence == 0.0;
     if overcast || guessed || el <= 0.0 {
         sun = Sun {
+            colour: crate::scene::LightColour::default(),
             confidence,
             ..diffuse(plane)
         };
@@ -257,6 +258,7 @@ pub fn estimate(
 /// Light from the whole sky: from above, soft, and no cast shadow of its own.
 pub fn diffuse(plane: &crate::scene::GroundPlane) -> Sun {
     Sun {
+        colour: crate::scene::LightColour::default(),
         kind: LightKind::Diffuse,
         direction: plane.up(),
         intensity: 0.35,
@@ -278,6 +280,7 @@ pub fn from_angles(plane: &crate::scene::GroundPlane, azimuth_deg: f32, elevatio
     let direction = frame.rotation.transpose() * world;
     let (intensity, ambient) = (1.0, 0.45);
     Sun {
+        colour: crate::scene::LightColour::default(),
         direction,
         intensity,
         ambient,

@@ -56,6 +56,8 @@ pub struct BackdropParams {
     pub photo_size: Vec4,
     pub intrinsics: Vec4,
     pub up: Vec4,
+    /// The shadow factor per channel (rgb), the photo's shadowed over lit ground.
+    pub shadow_rgb: Vec4,
     pub shadow_ratio: f32,
     pub flags: u32,
     pub tolerance_abs: f32,
@@ -232,6 +234,7 @@ pub fn backdrop_material(
             photo_size: Vec4::new(w, h, 1.0 / w, 1.0 / h),
             intrinsics: Vec4::new(k.fx, k.fy, k.cx, k.cy),
             up: Vec4::new(0.0, 1.0, 0.0, 0.0),
+            shadow_rgb: scene.meta.sun.shadow_rgb().extend(1.0),
             shadow_ratio: scene.meta.sun.shadow_ratio,
             flags: FLAG_SHADOWS | FLAG_OCCLUSION | FLAG_CONTACT,
             tolerance_abs: TOLERANCE_ABS,

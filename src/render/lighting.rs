@@ -42,6 +42,7 @@ pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
     };
     (
         DirectionalLight {
+            color: Color::linear_rgb(sun.colour.sun.x, sun.colour.sun.y, sun.colour.sun.z),
             illuminance: illuminance(sun.intensity),
             shadow_maps_enabled: sun.kind == LightKind::Directional,
             ..default()
@@ -59,8 +60,9 @@ pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
 }
 
 pub fn ambient(sun: &Sun) -> GlobalAmbientLight {
+    let c = sun.colour.ambient;
     GlobalAmbientLight {
-        color: Color::WHITE,
+        color: Color::linear_rgb(c.x, c.y, c.z),
         brightness: ambient_brightness(sun.ambient),
         affects_lightmapped_meshes: true,
     }

@@ -41,6 +41,37 @@ pub struct Sun {
     pub shadow_ratio: f32,
     /// How sure the estimate is, 0..1 (1 for ground truth).
     pub confidence: f32,
+    /// The colours of the sun, the sky and the shadows (white and grey when not measured).
+    #[serde(default)]
+    pub colour: LightColour,
+}
+
+/// The light's colour, per channel (linear RGB). The sun's and the sky's colours are
+/// normalised to a luminance of 1 (their strengths are `Sun::intensity` and `Sun::ambient`);
+/// `shadow` is the paper's shadow factor per channel, shadowed over lit ground.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LightColour {
+    pub sun: Vec3,
+    pub ambient: Vec3,
+    /// `None`: grey, every channel `Sun::shadow_ratio`.
+    pub shadow: Option<Vec3>,
+}
+
+impl Default for LightColour {
+    fn default() -> Self {
+        Self {
+            sun: Vec3::ONE,
+            ambient: Vec3::ONE,
+            shadow: None,
+        }
+    }
+}
+
+impl Sun {
+    /// The shadow factor per channel.
+    pub fn shadow_rgb(&self) -> Vec3 {
+        self.colour.shadow.unwrap_or(Vec3::splat(self.shadow_ratio))
+    }
 }
 
 /// A traffic lane: a polyline on the ground in camera coordinates, driven from first to last point.

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use image::{GrayImage, ImageBuffer, Luma, RgbImage};
 
-use super::format::{FORMAT_NAME, FORMAT_VERSION, SceneMeta};
+use super::format::{FORMAT_NAME, FORMAT_VERSION, SceneMeta, Sun};
 use super::{DepthMap, Label, Scene};
 
 /// Largest image side the tools accept.
@@ -117,7 +117,29 @@ pub fn load(dir: &Path) -> Result<Scene, SceneError> {
             ));
         }
     }
-    let meta: SceneMeta = serde_json::from_value(raw).map_err(|e| {
+    // A sun that is missing or not a light is replaced by a soft light from above (the scene
+    // is still usable: only its cast shadows are lost), and the log says so.
+    let mut raw = raw;
+    let sun_problem = match raw.get("sun") {
+        None => Some("has no sun".to_string()),
+        Some(v) => match serde_json::from_value::<Sun>(v.clone()) {
+            Err(e) => Some(format!("has a sun that is not one ({e})")),
+            Ok(sun) => sun_is_invalid(&sun),
+        },
+    };
+    if let Some(problem) = &sun_problem
+        && let Some(obj) = raw.as_object_mut()
+    {
+        obj.insert(
+            "sun".into(),
+            serde_json::to_value(placeholder_sun()).expect("a sun serialises"),
+        );
+        tracing::warn!(
+            "{}: {problem}: lit with a soft light from above instead (reconstruct again, or set the sun in the editor, for cast shadows)",
+            json_path.display()
+        );
+    }
+    let mut meta: SceneMeta = serde_json::from_value(raw).map_err(|e| {
         SceneError::new(
             &json_path,
             None,
@@ -125,6 +147,9 @@ pub fn load(dir: &Path) -> Result<Scene, SceneError> {
             REGENERATE,
         )
     })?;
+    if sun_problem.is_some() && meta.ground_plane.normal().is_finite() {
+        meta.sun.direction = meta.ground_plane.up();
+    }
     validate_meta(&meta, &json_path)?;
 
     let (w, h) = (meta.image.width, meta.image.height);
@@ -402,6 +427,44 @@ impl Overwrite {
     /// `--force` replaces, its absence refuses.
     pub fn from_force(force: bool) -> Self {
         if force { Self::Replace } else { Self::Refuse }
+    }
+}
+
+/// What is wrong with a sun that parsed, if anything.
+fn sun_is_invalid(sun: &Sun) -> Option<String> {
+    let finite = |v: Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
+    if !finite(sun.direction) || sun.direction.length() < 1e-4 {
+        return Some(format!(
+            "has a sun direction {:?} that is no direction",
+            sun.direction
+        ));
+    }
+    for (name, v) in [
+        ("intensity", sun.intensity),
+        ("ambient", sun.ambient),
+        ("confidence", sun.confidence),
+    ] {
+        if !v.is_finite() || v < 0.0 {
+            return Some(format!("has a sun {name} of {v}"));
+        }
+    }
+    if !(sun.shadow_ratio > 0.0 && sun.shadow_ratio <= 1.0) {
+        return Some(format!("has a sun shadow ratio of {}", sun.shadow_ratio));
+    }
+    None
+}
+
+/// The soft light a scene without a usable sun gets (its direction is set to the ground's up
+/// once the plane is read).
+fn placeholder_sun() -> Sun {
+    Sun {
+        colour: crate::scene::LightColour::default(),
+        direction: Vec3::new(0.0, -1.0, 0.0),
+        intensity: 0.35,
+        ambient: 0.65,
+        kind: crate::scene::LightKind::Diffuse,
+        shadow_ratio: 0.65,
+        confidence: 0.0,
     }
 }
 

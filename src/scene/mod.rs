@@ -20,8 +20,8 @@ pub mod rig;
 use image::{GrayImage, ImageBuffer, Luma, RgbImage};
 
 pub use format::{
-    Crosswalk, FORMAT_NAME, FORMAT_VERSION, ImageSize, Lane, LightKind, Provenance, RemovedObject,
-    SceneFiles, SceneMeta, Sun,
+    Crosswalk, FORMAT_NAME, FORMAT_VERSION, ImageSize, Lane, LightColour, LightKind, Provenance,
+    RemovedObject, SceneFiles, SceneMeta, Sun,
 };
 pub use geometry::{GroundFrame, GroundPlane, Intrinsics};
 pub use io::SceneError;

@@ -288,6 +288,7 @@ mod tests {
                 intrinsics: k,
                 ground_plane: plane,
                 sun: Sun {
+                    colour: crate::scene::LightColour::default(),
                     direction: frame.rotation.transpose() * to_sun,
                     intensity: 1.0,
                     ambient: 0.4,

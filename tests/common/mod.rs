@@ -48,6 +48,7 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
         intrinsics: k,
         ground_plane: plane,
         sun: Sun {
+            colour: streetlife::scene::LightColour::default(),
             direction: frame.rotation.transpose() * sun_world,
             intensity,
             ambient,
@@ -120,6 +121,7 @@ pub fn flat_panorama(face: u32, grey: u8) -> streetlife::scene::Rig {
     use streetlife::reconstruct::panorama::rig::{polar_scene, rig};
     let plane = GroundPlane::from_pose(1.6, 0.0, 0.0);
     let sun = Sun {
+        colour: streetlife::scene::LightColour::default(),
         // Panorama frame (the front face's camera): up is -Y, forward +Z.
         direction: Vec3::new(-0.4, -0.8, -0.45).normalize(),
         intensity: 1.0,

@@ -341,6 +341,7 @@ pub fn reconstruct_equirect(
     for (scene, &i) in scenes.iter_mut().zip(&sides) {
         let rt = FACES[i].rotation().transpose();
         scene.meta.sun = Sun {
+            colour: crate::scene::LightColour::default(),
             direction: (rt * sun.direction).normalize(),
             ..sun
         };
@@ -460,6 +461,7 @@ fn shared_sun(scenes: &[Scene], sides: &[usize], plane: &GroundPlane) -> (Sun, S
         };
         return (
             Sun {
+                colour: crate::scene::LightColour::default(),
                 kind: LightKind::Diffuse,
                 direction: plane.up(),
                 confidence: pick(&|s| s.confidence, &all),
@@ -493,6 +495,7 @@ fn shared_sun(scenes: &[Scene], sides: &[usize], plane: &GroundPlane) -> (Sun, S
     let direction = Vec3::new(axis(0), axis(1), axis(2)).normalize();
     (
         Sun {
+            colour: crate::scene::LightColour::default(),
             direction,
             intensity: pick(&|s| s.intensity, &suns),
             ambient: pick(&|s| s.ambient, &suns),

@@ -77,6 +77,7 @@ pub fn polar_scene(image: RgbImage, face: &Face, plane: &GroundPlane, sun: &Sun)
         intrinsics: k,
         ground_plane: plane,
         sun: Sun {
+            colour: crate::scene::LightColour::default(),
             direction: (rt * sun.direction).normalize(),
             ..*sun
         },
@@ -309,6 +310,7 @@ mod tests {
     fn flat_rig(size: u32) -> Rig {
         let plane = GroundPlane::from_pose(1.6, 0.0, 0.0);
         let sun = Sun {
+            colour: crate::scene::LightColour::default(),
             direction: Vec3::new(0.3, -0.8, -0.5).normalize(),
             intensity: 1.0,
             ambient: 0.5,

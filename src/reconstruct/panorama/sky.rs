@@ -78,6 +78,7 @@ pub fn from_sky(plane: &crate::scene::GroundPlane, sky: &SkySun) -> (Sun, String
     let sin_el = sky.direction.dot(plane.up());
     if sky.share < MIN_SUN_SHARE || sin_el < 2f32.to_radians().sin() {
         let sun = Sun {
+            colour: crate::scene::LightColour::default(),
             confidence: 0.9,
             ..diffuse(plane)
         };
@@ -90,6 +91,7 @@ pub fn from_sky(plane: &crate::scene::GroundPlane, sky: &SkySun) -> (Sun, String
     let k = sky.shadow_ratio.clamp(0.05, 0.95);
     let intensity = 1.0;
     let sun = Sun {
+        colour: crate::scene::LightColour::default(),
         direction: sky.direction,
         intensity,
         // The model's k = A / (A + I sin(el)).
