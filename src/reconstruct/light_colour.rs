@@ -20,7 +20,7 @@ pub const MAX_TINT: f32 = 0.25;
 /// `c` scaled to luminance 1, each channel within `MAX_TINT` of 1; `None` for black or non-finite.
 pub fn normalised(c: Vec3) -> Option<Vec3> {
     let l = c.dot(LUMA);
-    if !(l > 1e-5) || !c.is_finite() || c.min_element() < 0.0 {
+    if !c.is_finite() || l.is_nan() || l <= 1e-5 || c.min_element() < 0.0 {
         return None;
     }
     let t = (c / l).clamp(Vec3::splat(1.0 - MAX_TINT), Vec3::splat(1.0 + MAX_TINT));
