@@ -1,9 +1,12 @@
 //! Record throughput (frames/s) at 640x480 and 1920x1080 with 20 pedestrians and 5 cars, and
 //! peak memory over a 600-frame recording; 360-degree recordings of the Dresden panorama
 //! (six faces rendered and stitched per frame) at 1024x512 and 2048x1024, and the stitch alone.
-//! `cargo bench --bench record_throughput`; figures go into BENCHMARKS.md.
+//! The agents' cost: the demo at 1280x720 with 20 pedestrians and 5 cars against the same
+//! recording with none (MSAA 4 and every refinement on), MSAA's own cost, and writing the
+//! frames alone. `cargo bench --bench record_throughput`; figures go into BENCHMARKS.md.
 //!
-//! Set `STREETLIFE_BENCH_QUICK=1` for a short smoke run.
+//! Set `STREETLIFE_BENCH_QUICK=1` for a short smoke run, `STREETLIFE_BENCH_ONLY=agents` for the
+//! agents' cost only.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -28,18 +31,36 @@ fn peak_rss_mib() -> f64 {
 }
 
 fn run(rig: &Arc<Rig>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
+    run_with(rig, size, frames, fps, (20, 5), 4)
+}
+
+fn run_with(
+    rig: &Arc<Rig>,
+    size: UVec2,
+    frames: u32,
+    fps: u32,
+    (pedestrians, cars): (usize, usize),
+    msaa: u32,
+) -> (f64, u64) {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = HeadlessConfig {
         rig: rig.clone(),
         assets: builtin_assets(),
         settings: SimSettings {
-            pedestrians: 20,
-            cars: 5,
+            pedestrians,
+            cars,
+            // Everyone in place from the first frame.
+            spawn_rate: 100.0,
+            car_rate: 100.0,
             ..Default::default()
         },
         seed: 1,
         size,
         fps,
+        render: streetlife::render::plugin::RenderOptions {
+            msaa,
+            ..Default::default()
+        },
     };
     let opts = RecordOptions {
         seconds: frames as f32 / fps as f32,
@@ -67,10 +88,54 @@ fn throughput(rig: &Arc<Rig>, label: &str, runs: [(UVec2, u32); 2]) {
     }
 }
 
+/// Seconds per frame of a recording, start-up (a 1-frame run of the same kind) subtracted.
+fn per_frame(rig: &Arc<Rig>, size: UVec2, n: u32, agents: (usize, usize), msaa: u32) -> f64 {
+    let (t1, _) = run_with(rig, size, 1, 30, agents, msaa);
+    let (t, frames) = run_with(rig, size, n, 30, agents, msaa);
+    (t - t1).max(1e-6) / (frames - 1) as f64
+}
+
+/// The agents' cost at 1280x720 as ratios measured in one run.
+fn agent_cost(scene: &Arc<Rig>, n: u32) {
+    let size = UVec2::new(1280, 720);
+    let none = per_frame(scene, size, n, (0, 0), 4);
+    let full = per_frame(scene, size, n, (20, 5), 4);
+    let no_msaa = per_frame(scene, size, n, (20, 5), 1);
+    // Writing the frames alone: the PNG encoding every recording does.
+    let frame = image::RgbaImage::from_pixel(1280, 720, image::Rgba([120, 110, 100, 255]));
+    let noisy = image::RgbaImage::from_fn(1280, 720, |x, y| {
+        let v = ((x * 7 + y * 13) % 97) as u8;
+        image::Rgba([v, v / 2, 255 - v, 255])
+    });
+    let tmp = tempfile::tempdir().unwrap();
+    let reps = 10;
+    let t = Instant::now();
+    for i in 0..reps {
+        let img = if i % 2 == 0 { &frame } else { &noisy };
+        img.save(tmp.path().join(format!("f{i}.png"))).unwrap();
+    }
+    let write = t.elapsed().as_secs_f64() / reps as f64;
+    println!(
+        "agents 1280x720: no agents {:.0} ms/frame, 20 pedestrians + 5 cars {:.0} ms/frame: {:.2}x; \
+         MSAA 4 vs off {:.0} ms vs {:.0} ms: {:.2}x; writing a PNG frame alone {:.0} ms",
+        1e3 * none,
+        1e3 * full,
+        full / none,
+        1e3 * full,
+        1e3 * no_msaa,
+        full / no_msaa,
+        1e3 * write
+    );
+}
+
 fn main() {
     // `cargo bench` passes --bench; nothing else to parse.
     let quick = std::env::var_os("STREETLIFE_BENCH_QUICK").is_some();
     let scene = Arc::new(Rig::single(Arc::new(demo::render(&DemoParams::default()))));
+    agent_cost(&scene, if quick { 10 } else { 60 });
+    if std::env::var("STREETLIFE_BENCH_ONLY").is_ok_and(|v| v == "agents") {
+        return;
+    }
     let (n_small, n_large, n_long) = if quick { (20, 5, 40) } else { (120, 30, 600) };
     // Memory first, while nothing larger has run: a short and a long recording at 640x480 have
     // the same peak if memory does not grow with the video's length.

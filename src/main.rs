@@ -98,6 +98,15 @@ enum Command {
         /// Write PNG frames only, no video.mp4.
         #[arg(long)]
         no_mp4: bool,
+        /// Anti-aliasing of the agents' edges: multisamples per pixel (1 = off; 2, 4 or 8).
+        #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
+        msaa: u32,
+        /// No contact shadows under the agents (to see what they do).
+        #[arg(long)]
+        no_contact_shadows: bool,
+        /// White light and grey shadows instead of the colours measured in the photo.
+        #[arg(long)]
+        no_light_colour: bool,
         #[command(flatten)]
         agents: AgentArgs,
         #[command(flatten)]
@@ -565,6 +574,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             input,
             seconds,
             fps,
+            msaa,
+            no_contact_shadows,
+            no_light_colour,
             size,
             out,
             force,
@@ -588,6 +600,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 seed: agents.sim.seed,
                 size,
                 fps,
+                render: streetlife::render::plugin::RenderOptions {
+                    msaa,
+                    contact_shadows: !no_contact_shadows,
+                    light_colour: !no_light_colour,
+                },
             };
             let opts = record::RecordOptions {
                 seconds,
@@ -656,6 +673,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Assets { out, mpfb2 } => write_assets(&out, mpfb2)?,
     }
     Ok(())
+}
+
+/// MSAA sample counts a GPU (and lavapipe) offers.
+fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
+        _ => Err(format!("{s:?}: give 1 (off), 2, 4 or 8 samples per pixel")),
+    }
 }
 
 /// Write one file atomically (a temporary beside it, then a rename).

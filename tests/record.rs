@@ -29,6 +29,7 @@ fn config(seed: u64) -> HeadlessConfig {
         seed,
         size: UVec2::new(320, 180),
         fps: 15,
+        render: Default::default(),
     }
 }
 

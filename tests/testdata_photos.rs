@@ -133,6 +133,7 @@ fn record(
         seed: 1,
         size,
         fps: 10,
+        render: Default::default(),
     };
     let mut app = HeadlessApp::new(cfg, 16);
     let out = app.render_frames(frames).unwrap();

@@ -41,6 +41,8 @@ pub struct HeadlessConfig {
     /// width / 2) and the faces render a quarter of it across.
     pub size: UVec2,
     pub fps: u32,
+    /// Anti-aliasing and the refinements that can be switched off.
+    pub render: crate::render::plugin::RenderOptions,
 }
 
 impl HeadlessConfig {
@@ -153,6 +155,7 @@ impl HeadlessApp {
                 targets.iter().map(|t| (t.clone(), view_size)).collect(),
             ))
             .insert_resource(cfg.assets.clone())
+            .insert_resource(cfg.render)
             .insert_resource(FrameSink {
                 tx,
                 views,

@@ -51,6 +51,40 @@ pub enum OutputTarget {
 #[derive(Component)]
 pub struct PhotoCamera;
 
+/// How the compositor renders: anti-aliasing and the refinements one can switch off (to see
+/// what each does, or to save time).
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// Multisample anti-aliasing: samples per pixel (1, 2, 4 or 8; 1 is off). The backdrop
+    /// writes every sample of a pixel alike, so only the agents' edges are smoothed.
+    pub msaa: u32,
+    /// Contact shadows under agents.
+    pub contact_shadows: bool,
+    /// The light's colour from the photo (else white light and grey shadows).
+    pub light_colour: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            msaa: 4,
+            contact_shadows: true,
+            light_colour: true,
+        }
+    }
+}
+
+impl RenderOptions {
+    pub fn msaa(self) -> Msaa {
+        match self.msaa {
+            0 | 1 => Msaa::Off,
+            2 => Msaa::Sample2,
+            3..=5 => Msaa::Sample4,
+            _ => Msaa::Sample8,
+        }
+    }
+}
+
 /// Which view of the rig a camera or backdrop belongs to.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ViewIndex(pub usize);
@@ -108,8 +142,16 @@ fn setup(
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<BackdropMaterial>>,
     mut standard: ResMut<Assets<StandardMaterial>>,
+    options: Option<Res<RenderOptions>>,
 ) {
+    let options = options.map_or(RenderOptions::default(), |o| *o);
+    let msaa = options.msaa();
     let rig = &rig.0;
+    // The light as the compositor uses it (white when the light's colour is switched off).
+    let mut sun = rig.primary().meta.sun;
+    if !options.light_colour {
+        sun.colour = crate::scene::LightColour::default();
+    }
     let targets: Vec<Option<(Handle<Image>, UVec2)>> = match &*target {
         OutputTarget::PrimaryWindow => vec![None],
         OutputTarget::Images(t) => t.iter().cloned().map(Some).collect(),
@@ -133,7 +175,7 @@ fn setup(
                 .with_rotation(view.bevy_camera_rotation()),
             Tonemapping::None,
             DebandDither::Disabled,
-            Msaa::Off,
+            msaa,
             Exposure {
                 ev100: lighting::EV100,
             },
@@ -150,6 +192,10 @@ fn setup(
         let mut material = backdrop::backdrop_material(s, imgs, mapping);
         // No sharp shadows under an overcast sky.
         material.set_flag(backdrop::FLAG_SHADOWS, directional);
+        material.set_flag(backdrop::FLAG_CONTACT, options.contact_shadows);
+        if !options.light_colour {
+            material.params.shadow_rgb = Vec4::splat(s.meta.sun.shadow_ratio);
+        }
         commands.spawn((
             backdrop::backdrop_bundle(backdrop_mesh.clone(), materials.add(material)),
             ViewIndex(i),
@@ -157,7 +203,7 @@ fn setup(
         ));
     }
     commands.spawn((
-        lighting::sun_bundle(&primary.meta.sun, &primary.frame()),
+        lighting::sun_bundle(&sun, &primary.frame()),
         occluder::sun_layers(),
     ));
     let sheets: Vec<Occluder> = rig
@@ -176,7 +222,7 @@ fn setup(
         occluder::spawn(&mut commands, sheet, turn, &mut meshes, &mut standard);
     }
     commands.insert_resource(occluder::ShadowOccluder(sheets));
-    commands.insert_resource(lighting::ambient(&primary.meta.sun));
+    commands.insert_resource(lighting::ambient(&sun));
 }
 
 /// Keep each backdrop's photo-to-output mapping equal to its camera's (windows resize).

@@ -161,6 +161,7 @@ pub fn empty_rig_app(rig: streetlife::scene::Rig, size: UVec2, seed: u64) -> Hea
         seed,
         size,
         fps: 30,
+        render: Default::default(),
     };
     HeadlessApp::new(cfg, 16)
 }
