@@ -729,7 +729,10 @@ fn write_assets(out: &Path, mpfb2: Option<PathBuf>) -> anyhow::Result<()> {
         let bar = indicatif::ProgressBar::new(people::PEOPLE.len() as u64);
         for p in &people::PEOPLE {
             let built = people::build(&data, p)?;
-            bar.suspend(|| write_atomic(&dir.join(format!("{}.glb", p.name)), &built.glb))?;
+            bar.suspend(|| {
+                println!("{}: {} triangles", p.name, built.triangles);
+                write_atomic(&dir.join(format!("{}.glb", p.name)), &built.glb)
+            })?;
             bar.inc(1);
         }
         bar.finish_and_clear();
