@@ -161,6 +161,20 @@ enum Command {
         #[command(subcommand)]
         action: ModelsAction,
     },
+    /// Reconstruct and record every photo and panorama of a folder: OUT/NAME per photo (skipped
+    /// when already complete), a report (report.json, report.md) and a contact sheet
+    /// (index.html). Record options come after -o OUT, e.g. `batch photos -o out --seconds 4`.
+    Batch {
+        photos: PathBuf,
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Photos recorded at once (default: half the cores, each render uses several).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Options for every `streetlife record` (not -o or --force).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        record_args: Vec<String>,
+    },
     /// Write the built-in agent models as GLB files: the car, the minimal box pedestrian and,
     /// from MakeHuman's data, the twelve built-in people (into OUT/people/).
     Assets {
@@ -671,6 +685,42 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("wrote the demo scene to {}", out.display());
         }
         Command::Assets { out, mpfb2 } => write_assets(&out, mpfb2)?,
+        Command::Batch {
+            photos,
+            out,
+            jobs,
+            record_args,
+        } => {
+            use streetlife::app::batch;
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let summary = batch::run(&batch::BatchOptions {
+                photos,
+                out: out.clone(),
+                jobs: jobs.unwrap_or((cores / 2).max(1)),
+                record_args,
+                exe: std::env::current_exe().context("cannot find the streetlife executable")?,
+                progress: true,
+            })?;
+            for e in summary.entries.iter().filter(|e| e.error.is_some()) {
+                eprintln!("{}: {}", e.name, e.error.as_deref().unwrap_or(""));
+            }
+            println!(
+                "{} photos: {} recorded, {} already done, {} failed; report in {}, contact sheet {}",
+                summary.entries.len(),
+                summary.recorded,
+                summary.already_done,
+                summary.failed,
+                out.join("report.md").display(),
+                out.join("index.html").display()
+            );
+            if summary.failed > 0 {
+                anyhow::bail!(
+                    "{} of {} photos failed (see the report)",
+                    summary.failed,
+                    summary.entries.len()
+                );
+            }
+        }
     }
     Ok(())
 }

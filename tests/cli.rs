@@ -419,3 +419,113 @@ fn a_gltf_with_embedded_buffers_walks() {
     let frames = std::fs::read_dir(d.join("rec")).unwrap().count();
     assert!(frames >= 6, "{frames} files recorded");
 }
+
+/// `batch` over the test photos: every photo recorded with people, a report and a contact
+/// sheet; a second run skips them all; a broken file fails alone; an empty folder is refused.
+#[test]
+fn batch_records_a_folder_resumably_and_reports_each_photo() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let photos = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/photos");
+    let photos = photos.to_str().unwrap();
+    let args = [
+        "batch",
+        photos,
+        "-o",
+        "out",
+        "--jobs",
+        "2",
+        "--seconds",
+        "0.6",
+        "--fps",
+        "5",
+        "--size",
+        "256x144",
+        "--no-mp4",
+        "--pedestrians",
+        "5",
+    ];
+    let (ok, msg) = streetlife(&args, d);
+    assert!(ok, "{msg}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("out/report.json")).unwrap()).unwrap();
+    let entries = report["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 5, "{report}");
+    for e in entries {
+        let name = e["name"].as_str().unwrap();
+        assert_eq!(e["result"], "recorded", "{e}");
+        // Not a panorama: Cityscapes' photo is 2:1 but its edges do not meet.
+        assert_eq!(e["panorama"], false, "{name}");
+        let r = &e["report"];
+        assert_eq!(r["frames"], 3, "{name}");
+        assert!(
+            r["most_pedestrians"].as_u64().unwrap() >= 1,
+            "{name}: nobody"
+        );
+        assert!(
+            r["provenance"]["estimators"]["segmentation"].is_string(),
+            "{name}"
+        );
+        assert!(d.join("out").join(name).join("frame_000001.png").is_file());
+    }
+    let sheet = std::fs::read_to_string(d.join("out/index.html")).unwrap();
+    assert_eq!(sheet.matches("<img ").count(), 5, "{sheet}");
+    assert!(
+        sheet.contains("kitti_0000000050/frame_000001.png"),
+        "{sheet}"
+    );
+    assert!(
+        std::fs::read_to_string(d.join("out/report.md"))
+            .unwrap()
+            .contains("| opensfm_berlin_02 | recorded |")
+    );
+
+    // Again: nothing to do.
+    let (ok, msg) = streetlife(&args, d);
+    assert!(
+        ok && msg.contains("0 recorded, 5 already done, 0 failed"),
+        "{msg}"
+    );
+
+    // A folder with a photo and a broken file: the photo is recorded, the file reported.
+    std::fs::create_dir(d.join("mixed")).unwrap();
+    std::fs::copy(
+        Path::new(photos).join("kitti_0000000100.png"),
+        d.join("mixed/street.png"),
+    )
+    .unwrap();
+    std::fs::write(d.join("mixed/broken.jpg"), b"not a jpeg").unwrap();
+    let (ok, msg) = streetlife(
+        &[
+            "batch",
+            "mixed",
+            "-o",
+            "mixed_out",
+            "--seconds",
+            "0.2",
+            "--fps",
+            "5",
+            "--size",
+            "128x72",
+            "--no-mp4",
+        ],
+        d,
+    );
+    assert!(
+        !ok && msg.contains("1 recorded, 0 already done, 1 failed"),
+        "{msg}"
+    );
+    let md = std::fs::read_to_string(d.join("mixed_out/report.md")).unwrap();
+    assert!(md.contains("| street | recorded |"), "{md}");
+    assert!(
+        md.contains("| broken | failed |") && md.contains("broken.jpg"),
+        "{md}"
+    );
+
+    // No photos at all; and options batch sets itself.
+    std::fs::create_dir(d.join("empty")).unwrap();
+    let (ok, msg) = streetlife(&["batch", "empty", "-o", "e"], d);
+    assert!(!ok && msg.contains("no photos"), "{msg}");
+    let (ok, msg) = streetlife(&["batch", "mixed", "-o", "e", "--force"], d);
+    assert!(!ok && msg.contains("--force"), "{msg}");
+}

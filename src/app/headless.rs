@@ -265,6 +265,17 @@ impl HeadlessApp {
         Ok(loaded && all_playing)
     }
 
+    /// Pedestrians and cars in the simulation now.
+    pub fn agent_counts(&mut self) -> (usize, usize) {
+        let world = self.app.world_mut();
+        let p = world
+            .query::<&crate::simulate::Pedestrian>()
+            .iter(world)
+            .count();
+        let c = world.query::<&crate::simulate::Car>().iter(world).count();
+        (p, c)
+    }
+
     /// Render the next frame (frame N shows time N / fps) and request its capture.
     pub fn render_frame(&mut self) -> anyhow::Result<()> {
         if !self.warm {

@@ -1,6 +1,7 @@
 //! The application around the stages: inputs, the headless frame-exact renderer, recording, and
 //! the live window with its panel.
 
+pub mod batch;
 pub mod headless;
 pub mod input;
 pub mod record;

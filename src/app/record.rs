@@ -24,13 +24,21 @@ pub struct RecordOptions {
     pub progress: bool,
 }
 
-/// What a recording produced.
-#[derive(Debug)]
+/// What a recording produced (also written into its folder as `record.json`).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RecordReport {
     pub frames: u64,
     pub mp4: Option<PathBuf>,
     pub seconds_wall: f64,
+    /// The most pedestrians and cars on the ground at once.
+    pub most_pedestrians: usize,
+    pub most_cars: usize,
+    /// Where the scene came from and the estimator of each of its parts.
+    pub provenance: crate::scene::Provenance,
 }
+
+/// The summary file every recording folder holds.
+pub const REPORT_FILE: &str = "record.json";
 
 /// Frames in flight between the renderer and the writer: this bounds memory.
 const FRAMES_IN_FLIGHT: usize = 4;
@@ -53,7 +61,9 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
         None
     };
 
+    let provenance = cfg.rig.primary().meta.provenance.clone();
     let mut app = HeadlessApp::new(cfg, FRAMES_IN_FLIGHT);
+    let (mut most_pedestrians, mut most_cars) = (0, 0);
     let frames = app.frames().clone();
     let dir = staging.path().to_path_buf();
     let mut ffmpeg_stdin = ffmpeg.as_mut().and_then(|c| c.stdin.take());
@@ -88,6 +98,9 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
         app.warm_up()?;
         for _ in 0..n_frames {
             app.render_frame()?;
+            let (p, c) = app.agent_counts();
+            most_pedestrians = most_pedestrians.max(p);
+            most_cars = most_cars.max(c);
             bar.inc(1);
             if writer.is_finished() {
                 break; // the writer failed; its error is reported below
@@ -114,6 +127,17 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
         Some(child) => finish_ffmpeg(child, staging.path())?,
         None => None,
     };
+    let report = RecordReport {
+        frames: written,
+        mp4: mp4.map(|_| opts.out.join("video.mp4")),
+        seconds_wall: started.elapsed().as_secs_f64(),
+        most_pedestrians,
+        most_cars,
+        provenance,
+    };
+    let json = serde_json::to_vec_pretty(&report).expect("the report serialises");
+    std::fs::write(staging.path().join(REPORT_FILE), json)
+        .with_context(|| format!("cannot write {REPORT_FILE} in {}", staging.path().display()))?;
     let staged = staging.keep();
     if opts.out.exists() {
         std::fs::remove_dir_all(&opts.out)
@@ -121,11 +145,7 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
     }
     std::fs::rename(&staged, &opts.out)
         .with_context(|| format!("cannot move the recording to {}", opts.out.display()))?;
-    Ok(RecordReport {
-        frames: written,
-        mp4: mp4.map(|_| opts.out.join("video.mp4")),
-        seconds_wall: started.elapsed().as_secs_f64(),
-    })
+    Ok(report)
 }
 
 /// Check the output folder and make the staging folder beside it.

@@ -1,0 +1,493 @@
+//! `streetlife batch PHOTOS_DIR -o OUT_DIR [record options]`: every photo and panorama of a
+//! folder reconstructed and recorded, one process per photo (the same `streetlife record`
+//! command a job runner would start on many machines), as many at once as asked.
+//!
+//! Steps: list the inputs (`inputs`), skip those whose recording is already complete (its
+//! folder holds `record.json`, written last before the folder is renamed into place), run the
+//! rest (`--jobs` at a time; a panorama is reconstructed with `--panorama` first), then write
+//! the report (`report.json`, `report.md`) and the contact sheet (`index.html`, one frame of
+//! each video). A failed photo is reported and the others go on.
+
+use std::collections::VecDeque;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use serde::Serialize;
+
+use super::record::{REPORT_FILE, RecordReport};
+
+/// Image files batch takes; a 2:1 image (or any .hdr) is a 360-degree panorama.
+const IMAGE_EXTENSIONS: [&str; 4] = ["jpg", "jpeg", "png", "hdr"];
+
+/// Options `batch` decides itself and a user may not pass through to `record`.
+const OWN_OPTIONS: [&str; 3] = ["-o", "--out", "--force"];
+
+pub struct BatchOptions {
+    pub photos: PathBuf,
+    pub out: PathBuf,
+    pub jobs: usize,
+    /// Passed to every `streetlife record`.
+    pub record_args: Vec<String>,
+    /// The streetlife executable to run (this one).
+    pub exe: PathBuf,
+    pub progress: bool,
+}
+
+/// One input's outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct Entry {
+    pub name: String,
+    pub input: PathBuf,
+    pub panorama: bool,
+    /// "recorded", "already done" or "failed".
+    pub result: String,
+    pub error: Option<String>,
+    pub report: Option<RecordReport>,
+}
+
+/// What a batch did, in input order.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub photos: PathBuf,
+    pub out: PathBuf,
+    pub entries: Vec<Entry>,
+    pub recorded: usize,
+    pub already_done: usize,
+    pub failed: usize,
+}
+
+/// The photos and panoramas (image files) and scene or panorama folders in `dir`, by name.
+pub fn inputs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let read = std::fs::read_dir(dir).with_context(|| {
+        format!(
+            "{}: cannot read this folder (does it exist?)",
+            dir.display()
+        )
+    })?;
+    let mut found: Vec<PathBuf> = read
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let ext = p
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
+            let scene = p.join("scene.json").is_file() || p.join("panorama.json").is_file();
+            scene || (p.is_file() && ext.is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.as_str())))
+        })
+        .collect();
+    found.sort();
+    Ok(found)
+}
+
+/// Whether an image is a 360-degree panorama: an .hdr, or twice as wide as high with its left
+/// and right edges meeting (street photos are often 2:1 too: Cityscapes' are).
+fn is_panorama(p: &Path) -> bool {
+    if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("hdr")) {
+        return true;
+    }
+    if !image::image_dimensions(p).is_ok_and(|(w, h)| w == 2 * h) {
+        return false;
+    }
+    image::open(p).is_ok_and(|img| wraps_around(&img.to_rgb8()))
+}
+
+/// The seam between the last and the first column is no worse than neighbouring columns
+/// usually differ: an equirectangular image goes on across it.
+pub fn wraps_around(img: &image::RgbImage) -> bool {
+    let (w, h) = img.dimensions();
+    if w < 4 {
+        return false;
+    }
+    let diff = |a: u32, b: u32| -> f32 {
+        (0..h)
+            .map(|y| {
+                let (p, q) = (img.get_pixel(a, y), img.get_pixel(b, y));
+                (0..3)
+                    .map(|c| (p[c] as f32 - q[c] as f32).abs())
+                    .sum::<f32>()
+            })
+            .sum::<f32>()
+            / h as f32
+    };
+    let neighbours = (diff(0, 1) + diff(w - 2, w - 1) + diff(w / 2, w / 2 + 1)) / 3.0;
+    diff(w - 1, 0) <= 2.0 * neighbours + 3.0
+}
+
+/// An estimator's description cut to its gist (the full one is in report.json).
+fn gist(v: &str) -> String {
+    let end = [v.find(": "), v.find(" (")]
+        .into_iter()
+        .flatten()
+        .min()
+        .unwrap_or(v.len());
+    let mut g: String = v[..end].chars().take(48).collect();
+    if g.len() < v[..end].len() {
+        g.push_str("...");
+    }
+    g
+}
+
+/// An output name for an input: its file stem, made unique in the batch.
+fn names(inputs: &[PathBuf]) -> Vec<String> {
+    let mut used = std::collections::BTreeMap::<String, usize>::new();
+    inputs
+        .iter()
+        .map(|p| {
+            let stem: String = p
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("photo")
+                .chars()
+                .map(|c| {
+                    if c.is_alphanumeric() || "-_.".contains(c) {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect();
+            let n = used.entry(stem.clone()).or_insert(0);
+            *n += 1;
+            if *n == 1 { stem } else { format!("{stem}-{n}") }
+        })
+        .collect()
+}
+
+/// A recording folder that is complete: its report reads.
+fn done(folder: &Path) -> Option<RecordReport> {
+    let text = std::fs::read_to_string(folder.join(REPORT_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+struct Job {
+    index: usize,
+    steps: VecDeque<Vec<OsString>>,
+    child: Option<Child>,
+    log: PathBuf,
+}
+
+impl Job {
+    /// Start the next step; false when there is none.
+    fn start_next(&mut self, exe: &Path) -> anyhow::Result<bool> {
+        let Some(args) = self.steps.pop_front() else {
+            return Ok(false);
+        };
+        let log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&self.log)
+            .with_context(|| format!("cannot write {}", self.log.display()))?;
+        let child = Command::new(exe)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(log.try_clone()?)
+            .stderr(log)
+            .spawn()
+            .with_context(|| format!("cannot start {}", exe.display()))?;
+        self.child = Some(child);
+        Ok(true)
+    }
+}
+
+/// The last line of a log that says what went wrong.
+fn error_of(log: &Path) -> String {
+    let text = std::fs::read_to_string(log).unwrap_or_default();
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+        .collect();
+    lines
+        .iter()
+        .rev()
+        .find(|l| l.contains("error"))
+        .or(lines.last())
+        .map_or("failed without a message".to_string(), |l| {
+            l.trim().to_string()
+        })
+}
+
+pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
+    for a in &opts.record_args {
+        if OWN_OPTIONS.contains(&a.as_str()) || a.starts_with("--out=") {
+            bail!("{a}: batch chooses each recording's folder (OUT_DIR/NAME) itself; leave it out");
+        }
+    }
+    let inputs = inputs(&opts.photos)?;
+    if inputs.is_empty() {
+        bail!(
+            "{}: no photos here (.jpg, .jpeg, .png, .hdr, or scene folders)",
+            opts.photos.display()
+        );
+    }
+    let logs = opts.out.join("logs");
+    std::fs::create_dir_all(&logs).with_context(|| format!("cannot create {}", logs.display()))?;
+    let names = names(&inputs);
+    let mut entries: Vec<Entry> = inputs
+        .iter()
+        .zip(&names)
+        .map(|(p, n)| Entry {
+            name: n.clone(),
+            input: p.clone(),
+            panorama: p.is_file() && is_panorama(p),
+            result: String::new(),
+            error: None,
+            report: done(&opts.out.join(n)),
+        })
+        .collect();
+    let mut queue: VecDeque<Job> = VecDeque::new();
+    for (i, e) in entries.iter_mut().enumerate() {
+        if e.report.is_some() {
+            e.result = "already done".into();
+            continue;
+        }
+        let folder = opts.out.join(&e.name);
+        let mut steps = VecDeque::new();
+        let mut input: OsString = e.input.clone().into();
+        if e.panorama {
+            let scene = opts.out.join(".scenes").join(&e.name);
+            if !scene.join("panorama.json").is_file() {
+                steps.push_back(vec![
+                    "reconstruct".into(),
+                    input.clone(),
+                    "--panorama".into(),
+                    "--force".into(),
+                    "-o".into(),
+                    scene.clone().into(),
+                ]);
+            }
+            input = scene.into();
+        }
+        let mut record: Vec<OsString> = vec!["record".into(), input, "-o".into(), folder.into()];
+        record.extend(opts.record_args.iter().map(OsString::from));
+        // A folder left by an interrupted run has no report: it is replaced.
+        record.push("--force".into());
+        steps.push_back(record);
+        queue.push_back(Job {
+            index: i,
+            steps,
+            child: None,
+            log: logs.join(format!("{}.log", e.name)),
+        });
+    }
+
+    let bar = if opts.progress {
+        indicatif::ProgressBar::new(entries.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} batch [{bar:40}] {pos}/{len} photos, eta {eta} {msg}",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
+    bar.inc((entries.len() - queue.len()) as u64);
+    let mut running: Vec<Job> = Vec::new();
+    while !queue.is_empty() || !running.is_empty() {
+        while running.len() < opts.jobs.max(1)
+            && let Some(mut job) = queue.pop_front()
+        {
+            let _ = std::fs::remove_file(&job.log);
+            match job.start_next(&opts.exe) {
+                Ok(_) => running.push(job),
+                Err(e) => {
+                    entries[job.index].result = "failed".into();
+                    entries[job.index].error = Some(format!("{e:#}"));
+                    bar.inc(1);
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(100));
+        let mut still = Vec::new();
+        for mut job in running.drain(..) {
+            let status = job.child.as_mut().and_then(|c| c.try_wait().ok().flatten());
+            let Some(status) = status else {
+                still.push(job);
+                continue;
+            };
+            let e = &mut entries[job.index];
+            if !status.success() {
+                e.result = "failed".into();
+                e.error = Some(error_of(&job.log));
+            } else {
+                match job.start_next(&opts.exe) {
+                    Ok(true) => {
+                        still.push(job);
+                        continue;
+                    }
+                    Ok(false) => match done(&opts.out.join(&e.name)) {
+                        Some(r) => {
+                            e.result = "recorded".into();
+                            e.report = Some(r);
+                        }
+                        None => {
+                            e.result = "failed".into();
+                            e.error = Some(format!("no {REPORT_FILE} was written"));
+                        }
+                    },
+                    Err(err) => {
+                        e.result = "failed".into();
+                        e.error = Some(format!("{err:#}"));
+                    }
+                }
+            }
+            bar.inc(1);
+            bar.set_message(format!("{}: {}", e.name, e.result));
+        }
+        running = still;
+    }
+    bar.finish_and_clear();
+
+    let count = |r: &str| entries.iter().filter(|e| e.result == r).count();
+    let summary = Summary {
+        photos: opts.photos.clone(),
+        out: opts.out.clone(),
+        recorded: count("recorded"),
+        already_done: count("already done"),
+        failed: count("failed"),
+        entries,
+    };
+    write_reports(&summary)?;
+    Ok(summary)
+}
+
+/// `report.json`, `report.md` and `index.html` in the output folder, each written whole.
+fn write_reports(s: &Summary) -> anyhow::Result<()> {
+    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
+        let path = s.out.join(name);
+        let tmp = s.out.join(format!(".{name}.tmp"));
+        std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write(
+        "report.json",
+        &serde_json::to_vec_pretty(s).expect("the summary serialises"),
+    )?;
+    let mut md = format!(
+        "# streetlife batch\n\n{} photos from {}: {} recorded, {} already done, {} failed.\n\n\
+         | photo | result | people | cars | estimators | error |\n|---|---|---|---|---|---|\n",
+        s.entries.len(),
+        s.photos.display(),
+        s.recorded,
+        s.already_done,
+        s.failed
+    );
+    let mut html = String::from(
+        "<!doctype html><meta charset=\"utf-8\"><title>streetlife batch</title>\
+         <style>body{font-family:sans-serif;background:#222;color:#eee}\
+         .c{display:inline-block;margin:6px;width:320px;vertical-align:top}\
+         img{width:320px;display:block}.f{color:#f88}</style>\n<h1>streetlife batch</h1>\n",
+    );
+    html.push_str(&format!(
+        "<p>{} recorded, {} already done, {} failed</p>\n",
+        s.recorded, s.already_done, s.failed
+    ));
+    for e in &s.entries {
+        let (people, cars, estimators) = match &e.report {
+            Some(r) => (
+                r.most_pedestrians.to_string(),
+                r.most_cars.to_string(),
+                r.provenance
+                    .estimators
+                    .iter()
+                    .map(|(k, v)| format!("{k}: {}", gist(v)))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ),
+            None => ("-".into(), "-".into(), "-".into()),
+        };
+        let err = e.error.clone().unwrap_or_default();
+        let cell = |t: &str| t.replace('|', "/").replace('\n', " ");
+        md.push_str(&format!(
+            "| {} | {} | {people} | {cars} | {} | {} |\n",
+            e.name,
+            e.result,
+            cell(&estimators),
+            cell(&err)
+        ));
+        let picture = e.report.as_ref().map(|r| {
+            let middle = r.frames / 2;
+            format!(
+                "<a href=\"{0}/\"><img src=\"{0}/{1}\" alt=\"{0}\"></a>",
+                html_escape(&e.name),
+                super::record::frame_name(middle)
+            )
+        });
+        html.push_str(&format!(
+            "<div class=\"c\">{}<b>{}</b> {}: {} people, {} cars{}</div>\n",
+            picture.unwrap_or_default(),
+            html_escape(&e.name),
+            html_escape(&e.result),
+            people,
+            cars,
+            if err.is_empty() {
+                String::new()
+            } else {
+                format!("<div class=\"f\">{}</div>", html_escape(&err))
+            }
+        ));
+    }
+    write("report.md", md.as_bytes())?;
+    write("index.html", html.as_bytes())
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn output_names_are_unique_and_plain() {
+        let n = names(&[
+            PathBuf::from("a/street one.jpg"),
+            PathBuf::from("b/street one.png"),
+            PathBuf::from("c/x.hdr"),
+        ]);
+        assert_eq!(n, ["street_one", "street_one-2", "x"]);
+    }
+
+    #[test]
+    fn a_panorama_wraps_around_and_a_street_photo_does_not() {
+        // A smooth horizontal ramp that comes back to its start (cosine), and one that does not.
+        let pano = image::RgbImage::from_fn(64, 32, |x, _| {
+            let v = 128.0 + 100.0 * (std::f32::consts::TAU * x as f32 / 64.0).cos();
+            image::Rgb([v as u8; 3])
+        });
+        let street = image::RgbImage::from_fn(64, 32, |x, _| image::Rgb([(x * 4) as u8; 3]));
+        assert!(wraps_around(&pano));
+        assert!(!wraps_around(&street));
+        assert_eq!(gist("classical: darker ground (x)"), "classical");
+        assert_eq!(
+            gist("streetlife-camvid (/models/a.onnx, 0.1 s)"),
+            "streetlife-camvid"
+        );
+    }
+
+    #[test]
+    fn inputs_are_images_and_scene_folders_by_name() {
+        let d = tempfile::tempdir().unwrap();
+        for f in ["b.JPG", "a.png", "notes.txt", "c.hdr"] {
+            std::fs::write(d.path().join(f), b"x").unwrap();
+        }
+        std::fs::create_dir(d.path().join("scene")).unwrap();
+        std::fs::write(d.path().join("scene/scene.json"), b"{}").unwrap();
+        std::fs::create_dir(d.path().join("empty")).unwrap();
+        let got: Vec<String> = inputs(d.path())
+            .unwrap()
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(got, ["a.png", "b.JPG", "c.hdr", "scene"]);
+        assert!(inputs(&d.path().join("missing")).is_err());
+    }
+}
