@@ -780,7 +780,10 @@ fn write_assets(out: &Path, mpfb2: Option<PathBuf>) -> anyhow::Result<()> {
         for p in &people::PEOPLE {
             let built = people::build(&data, p)?;
             bar.suspend(|| {
-                println!("{}: {} triangles", p.name, built.triangles);
+                println!(
+                    "{}: {} triangles ({} far away)",
+                    p.name, built.triangles, built.far_triangles
+                );
                 write_atomic(&dir.join(format!("{}.glb", p.name)), &built.glb)
             })?;
             bar.inc(1);

@@ -152,6 +152,11 @@ fn built_in_people_stand_still_on_their_stance_foot() {
             .filter_map(|a| a.name().map(String::from))
             .collect();
         assert_eq!(clips, ["Walk", "Idle"], "{name}");
+        let meshes: Vec<_> = doc
+            .meshes()
+            .filter_map(|m| m.name().map(String::from))
+            .collect();
+        assert_eq!(meshes, [name.to_string(), format!("{name}.lod1")]);
         let asset = streetlife::agents::AgentAsset::from_bytes(
             "p.glb",
             bytes.to_vec(),

@@ -35,6 +35,8 @@ pub struct AgentAsset {
     pub wheel_radius: Option<f32>,
     /// A standing clip (named idle or stand), blended in as a pedestrian slows to a stop.
     pub idle: Option<(usize, String, f32)>,
+    /// Whether a mesh of it is a far level of detail (named `*.lod1`, as the built-in people's).
+    pub has_far_level: bool,
     /// Whether the model's front is -Z rather than glTF's +Z (many exporters do that).
     pub faces_negative_z: bool,
 }
@@ -234,6 +236,10 @@ impl AgentAsset {
             stride,
             wheel_radius,
             idle,
+            has_far_level: gltf.meshes().any(|m| {
+                m.name()
+                    .is_some_and(|n| n.ends_with(crate::agents::people::LOD1_SUFFIX))
+            }),
             faces_negative_z: false,
         })
     }
@@ -374,6 +380,7 @@ mod tests {
             stride: None,
             wheel_radius: None,
             idle: None,
+            has_far_level: false,
             faces_negative_z: false,
         };
         let s = toy.scale_to(AgentKind::Car, 4.3);

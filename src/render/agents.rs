@@ -6,7 +6,8 @@ use std::path::Path;
 
 use bevy::animation::{AnimationPlayer, graph::AnimationNodeIndex};
 use bevy::asset::io::embedded::EmbeddedAssetRegistry;
-use bevy::gltf::{GltfAssetLabel, GltfMaterialName};
+use bevy::camera::visibility::VisibilityRange;
+use bevy::gltf::{GltfAssetLabel, GltfMaterialName, GltfMeshName};
 use bevy::prelude::*;
 use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldInstanceReady};
 
@@ -22,6 +23,8 @@ pub struct AgentModel {
     pub scene: Handle<WorldAsset>,
     pub graph: Option<ClipGraph>,
     pub kind: AgentKind,
+    /// Whether the model has a far level of detail (a mesh named `*.lod1`).
+    pub has_far_level: bool,
 }
 
 /// The walk (or drive) clip's node and, where the model has one, the idle clip's.
@@ -115,6 +118,7 @@ pub fn load_models(
             scene,
             graph,
             kind,
+            has_far_level: asset.has_far_level,
         }
     };
     let pedestrians = assets
@@ -261,6 +265,7 @@ fn on_model_ready(
     mut players: Query<&mut AnimationPlayer>,
     mut animators: Query<&mut Animator>,
     named: Query<(&MeshMaterial3d<StandardMaterial>, &GltfMaterialName)>,
+    meshes: Query<&GltfMeshName>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
     let Ok(&ModelOf(agent)) = model_of.get(ready.entity) else {
@@ -289,6 +294,18 @@ fn on_model_ready(
             if let Ok(mut a) = animators.get_mut(agent) {
                 a.player = Some(e);
             }
+        }
+        // Levels of detail: a mesh named `*.lod1` is drawn far away, its sibling near.
+        if let Ok(mesh) = meshes.get(e)
+            && model.has_far_level
+        {
+            let d = crate::agents::people::LOD1_DISTANCE;
+            let range = if mesh.0.ends_with(crate::agents::people::LOD1_SUFFIX) {
+                VisibilityRange::abrupt(d, f32::MAX)
+            } else {
+                VisibilityRange::abrupt(0.0, d)
+            };
+            commands.entity(e).insert(range);
         }
         if let Ok((mat, name)) = named.get(e) {
             let tint = match name.0.as_str() {

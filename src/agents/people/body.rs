@@ -15,6 +15,11 @@ use crate::agents::glb::GlbBuilder;
 
 /// The most triangles a person may have.
 pub const MAX_TRIANGLES: usize = 5000;
+/// The far level of detail: this share of each part's triangles, drawn beyond
+/// [`LOD1_DISTANCE`] metres from the camera. Its mesh's name ends in [`LOD1_SUFFIX`].
+const LOD1_SCALE: f32 = 0.25;
+pub const LOD1_DISTANCE: f32 = 12.0;
+pub const LOD1_SUFFIX: &str = ".lod1";
 /// Triangle budgets: the body (all its colour regions together), hair, skirt, each eye.
 const BODY_TRIANGLES: usize = 4000;
 const HAIR_TRIANGLES: usize = 400;
@@ -79,7 +84,9 @@ impl Part {
 #[derive(Debug)]
 pub struct Built {
     pub glb: Vec<u8>,
+    /// Of the near level (the one the 5,000 limit is for) and of the far one.
     pub triangles: usize,
+    pub far_triangles: usize,
 }
 
 /// Build one persona's GLB.
@@ -287,53 +294,63 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
         })
     };
     let mut material_of = std::collections::BTreeMap::new();
-    let mut primitives = Vec::new();
-    let mut triangles = 0;
-    for (part, quads, budget) in &pieces {
-        if quads.is_empty() {
-            continue;
-        }
-        let tris: Vec<u32> = quads
-            .iter()
-            .flat_map(|q| [q[0], q[1], q[2], q[0], q[2], q[3]])
-            .collect();
-        let kept = meshopt::simplify(
-            &tris,
-            &adapter,
-            (budget * 3).min(tris.len()),
-            1.0,
-            meshopt::SimplifyOptions::LockBorder,
-            None,
-        );
-        if kept.is_empty() {
-            continue;
-        }
-        triangles += kept.len() / 3;
-        let material = *material_of.entry(*part).or_insert_with(|| {
-            let m = b.material(part.name(), colour(*part), part.roughness(), 0.0);
-            // Hair and skirt are open shells, seen from inside too.
-            if matches!(part, Part::Hair | Part::Pants) {
-                b.materials[m]["doubleSided"] = json!(true);
+    let mut triangles = [0usize; 2];
+    for (lod, scale) in [(0usize, 1.0f32), (1, LOD1_SCALE)] {
+        let mut primitives = Vec::new();
+        for (part, quads, budget) in &pieces {
+            let budget = (*budget as f32 * scale) as usize;
+            // The far level drops what is too small to see (the eyes).
+            if quads.is_empty() || budget < 12 {
+                continue;
             }
-            m
-        });
-        primitives.push(primitive(
-            &mut b,
-            &kept,
-            &positions,
-            &all_normals,
-            &influences,
-            material,
-        ));
+            let tris: Vec<u32> = quads
+                .iter()
+                .flat_map(|q| [q[0], q[1], q[2], q[0], q[2], q[3]])
+                .collect();
+            let kept = meshopt::simplify(
+                &tris,
+                &adapter,
+                (budget * 3).min(tris.len()),
+                1.0,
+                meshopt::SimplifyOptions::LockBorder,
+                None,
+            );
+            if kept.is_empty() {
+                continue;
+            }
+            triangles[lod] += kept.len() / 3;
+            let material = *material_of.entry(*part).or_insert_with(|| {
+                let m = b.material(part.name(), colour(*part), part.roughness(), 0.0);
+                // Hair and skirt are open shells, seen from inside too.
+                if matches!(part, Part::Hair | Part::Pants) {
+                    b.materials[m]["doubleSided"] = json!(true);
+                }
+                m
+            });
+            primitives.push(primitive(
+                &mut b,
+                &kept,
+                &positions,
+                &all_normals,
+                &influences,
+                material,
+            ));
+        }
+        let name = if lod == 0 {
+            p.name.to_string()
+        } else {
+            format!("{}{LOD1_SUFFIX}", p.name)
+        };
+        b.meshes
+            .push(json!({ "name": name, "primitives": primitives }));
     }
-    if triangles > MAX_TRIANGLES {
+    if triangles[0] > MAX_TRIANGLES {
         bail!(
-            "{}: {triangles} triangles after decimation (at most {MAX_TRIANGLES})",
-            p.name
+            "{}: {} triangles after decimation (at most {MAX_TRIANGLES})",
+            p.name,
+            triangles[0]
         );
     }
-    b.meshes
-        .push(json!({ "name": p.name, "primitives": primitives }));
 
     // 6. Skeleton nodes (rest rotations identity), skin, clips.
     let first_joint = b.nodes.len();
@@ -362,7 +379,10 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     let joints: Vec<usize> = (0..names.len()).map(|i| first_joint + i).collect();
     b.skins.push(json!({ "name": "game_engine", "joints": joints, "skeleton": first_joint + root_joint, "inverseBindMatrices": ibm_acc }));
     let body_node = b.node(json!({ "name": "Body", "mesh": 0, "skin": 0 }));
-    let root = b.node(json!({ "name": p.name, "children": [body_node, first_joint + root_joint] }));
+    let far_node = b.node(json!({ "name": "Body.LOD1", "mesh": 1, "skin": 0 }));
+    let root = b.node(
+        json!({ "name": p.name, "children": [body_node, far_node, first_joint + root_joint] }),
+    );
 
     let feet = Feet {
         heels: [
@@ -381,7 +401,8 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
             &[root],
             "streetlife people generator (MakeHuman CC0 base mesh)",
         ),
-        triangles,
+        triangles: triangles[0],
+        far_triangles: triangles[1],
     })
 }
 
