@@ -15,6 +15,7 @@
 pub mod agents;
 pub mod app;
 pub mod demo;
+pub mod editor;
 pub mod infer;
 pub mod reconstruct;
 pub mod render;

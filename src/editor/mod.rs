@@ -1,0 +1,570 @@
+//! The scene editor's model (issue 15): a person's corrections to a reconstructed scene, each
+//! checked before it is taken, undoable, recorded in the provenance, and saved atomically as a
+//! format-v1 scene folder that `record` uses as it is.
+//!
+//! Edits: paint labels with a round brush; the camera's height and horizon (pitch, roll),
+//! which move the ground plane and with it the ground's depth, lanes, crosswalks and origins;
+//! the sun (direction or overcast); lanes, crosswalks and origins added or removed. The live
+//! app rebuilds the simulation's ground from [`Editor::scene`] after each edit
+//! ([`crate::simulate::ground::ground_from_scene`]).
+
+use glam::{Vec2, Vec3};
+
+use crate::scene::io::{self, Overwrite};
+use crate::scene::{Crosswalk, GroundPlane, Label, Lane, LightKind, Scene, SceneMeta};
+
+/// One correction.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Edit {
+    /// Paint `label` in a disc of `radius` pixels around `at` (photo pixels).
+    Paint {
+        label: Label,
+        at: Vec2,
+        radius: f32,
+    },
+    /// The camera's height above the ground, metres (the scene scales with it).
+    CameraHeight(f32),
+    /// The camera's pitch (down positive) and roll, degrees, at the same height.
+    Horizon {
+        pitch_deg: f32,
+        roll_deg: f32,
+    },
+    /// The sun: azimuth (clockwise from the view direction) and elevation, degrees; or an
+    /// overcast sky.
+    Sun {
+        azimuth_deg: f32,
+        elevation_deg: f32,
+        overcast: bool,
+    },
+    /// A lane through ground points under these photo pixels, driven first to last.
+    AddLane {
+        pixels: Vec<Vec2>,
+        speed_limit: f32,
+    },
+    RemoveLane(usize),
+    /// A crosswalk: the ground under these photo pixels (a polygon).
+    AddCrosswalk(Vec<Vec2>),
+    RemoveCrosswalk(usize),
+    /// An origin/destination at the ground under a photo pixel.
+    AddOrigin(Vec2),
+    RemoveOrigin(usize),
+}
+
+impl Edit {
+    /// The scene part it changes (its provenance key).
+    fn part(&self) -> &'static str {
+        match self {
+            Edit::Paint { .. } => "regions",
+            Edit::CameraHeight(_) => "camera_height",
+            Edit::Horizon { .. } => "horizon",
+            Edit::Sun { .. } => "sun",
+            Edit::AddLane { .. } | Edit::RemoveLane(_) => "lanes",
+            Edit::AddCrosswalk(_) | Edit::RemoveCrosswalk(_) => "crosswalks",
+            Edit::AddOrigin(_) | Edit::RemoveOrigin(_) => "od_pool",
+        }
+    }
+}
+
+/// Why an edit was refused (the scene is unchanged).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct Refused(pub String);
+
+/// What undo restores: the metadata, and the labels or depth where the edit changed them.
+#[derive(Clone)]
+struct Snapshot {
+    meta: SceneMeta,
+    labels: Option<image::GrayImage>,
+    depth: Option<crate::scene::DepthMap>,
+}
+
+/// The most edits undo remembers.
+pub const UNDO_DEPTH: usize = 64;
+
+/// The provenance a person's edit leaves.
+pub const EDITED: &str = "edited by a person in the scene editor";
+
+pub struct Editor {
+    pub scene: Scene,
+    undo: Vec<Snapshot>,
+    redo: Vec<Snapshot>,
+}
+
+impl Editor {
+    pub fn new(scene: Scene) -> Self {
+        Self {
+            scene,
+            undo: Vec::new(),
+            redo: Vec::new(),
+        }
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    fn snapshot(&self, edit: &Edit) -> Snapshot {
+        let (labels, depth) = match edit {
+            Edit::Paint { .. } => (Some(self.scene.labels.clone()), None),
+            Edit::CameraHeight(_) | Edit::Horizon { .. } => (None, Some(self.scene.depth.clone())),
+            _ => (None, None),
+        };
+        Snapshot {
+            meta: self.scene.meta.clone(),
+            labels,
+            depth,
+        }
+    }
+
+    /// The current state, for redo after an undo (everything a snapshot may hold).
+    fn full_snapshot(&self, like: &Snapshot) -> Snapshot {
+        Snapshot {
+            meta: self.scene.meta.clone(),
+            labels: like.labels.as_ref().map(|_| self.scene.labels.clone()),
+            depth: like.depth.as_ref().map(|_| self.scene.depth.clone()),
+        }
+    }
+
+    fn restore(&mut self, s: Snapshot) {
+        self.scene.meta = s.meta;
+        if let Some(l) = s.labels {
+            self.scene.labels = l;
+        }
+        if let Some(d) = s.depth {
+            self.scene.depth = d;
+        }
+    }
+
+    /// Apply an edit, or refuse it (saying why) and leave the scene as it was.
+    pub fn apply(&mut self, edit: Edit) -> Result<(), Refused> {
+        let before = self.snapshot(&edit);
+        if let Err(e) = self.change(&edit) {
+            self.restore(before);
+            return Err(e);
+        }
+        if let Err(e) = self.usable() {
+            self.restore(before);
+            return Err(e);
+        }
+        self.scene
+            .meta
+            .provenance
+            .estimators
+            .insert(edit.part().to_string(), EDITED.to_string());
+        self.undo.push(before);
+        if self.undo.len() > UNDO_DEPTH {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        Ok(())
+    }
+
+    pub fn undo(&mut self) -> bool {
+        let Some(s) = self.undo.pop() else {
+            return false;
+        };
+        self.redo.push(self.full_snapshot(&s));
+        self.restore(s);
+        true
+    }
+
+    pub fn redo(&mut self) -> bool {
+        let Some(s) = self.redo.pop() else {
+            return false;
+        };
+        self.undo.push(self.full_snapshot(&s));
+        self.restore(s);
+        true
+    }
+
+    /// Save as a scene folder, atomically (replacing one that is there).
+    pub fn save(&self, dir: &std::path::Path) -> anyhow::Result<()> {
+        io::save(&self.scene, dir, Overwrite::Replace)
+    }
+
+    /// Ground points under photo pixels (all of them must be on the ground).
+    fn ground_points(&self, pixels: &[Vec2], what: &str) -> Result<Vec<Vec3>, Refused> {
+        let k = &self.scene.meta.intrinsics;
+        pixels
+            .iter()
+            .map(|&px| {
+                self.scene.meta.ground_plane.intersect(k, px).ok_or_else(|| {
+                    Refused(format!(
+                        "{what}: the pixel ({:.0}, {:.0}) is above the horizon, not on the ground",
+                        px.x, px.y
+                    ))
+                })
+            })
+            .collect()
+    }
+
+    fn label_at(&self, px: Vec2) -> Option<Label> {
+        let (w, h) = self.scene.labels.dimensions();
+        let (x, y) = (px.x.round(), px.y.round());
+        if x < 0.0 || y < 0.0 || x >= w as f32 || y >= h as f32 {
+            return None;
+        }
+        Label::from_id(self.scene.labels.get_pixel(x as u32, y as u32)[0])
+    }
+
+    fn change(&mut self, edit: &Edit) -> Result<(), Refused> {
+        let meta = &mut self.scene.meta;
+        match edit {
+            Edit::Paint { label, at, radius } => {
+                if !(radius.is_finite() && *radius > 0.0) {
+                    return Err(Refused(format!(
+                        "a brush of radius {radius} paints nothing"
+                    )));
+                }
+                let (w, h) = self.scene.labels.dimensions();
+                let r = radius.ceil() as i64;
+                let (cx, cy) = (at.x.round() as i64, at.y.round() as i64);
+                for y in (cy - r).max(0)..=(cy + r).min(h as i64 - 1) {
+                    for x in (cx - r).max(0)..=(cx + r).min(w as i64 - 1) {
+                        let d = Vec2::new((x - cx) as f32, (y - cy) as f32).length();
+                        if d <= *radius {
+                            self.scene.labels.put_pixel(
+                                x as u32,
+                                y as u32,
+                                image::Luma([label.id()]),
+                            );
+                        }
+                    }
+                }
+            }
+            Edit::CameraHeight(h) => {
+                if !(0.3..=50.0).contains(h) {
+                    return Err(Refused(format!(
+                        "a camera {h} m above the ground: give a height between 0.3 and 50 m"
+                    )));
+                }
+                let s = h / meta.ground_plane.camera_height();
+                // The whole scene scales about the camera: the plane, depth and every point.
+                let n = meta.ground_plane.normal() / s;
+                meta.ground_plane = GroundPlane {
+                    a: n.x,
+                    b: n.y,
+                    c: n.z,
+                };
+                for d in self.scene.depth.pixels_mut() {
+                    d[0] *= s;
+                }
+                for lane in &mut meta.lanes {
+                    lane.points.iter_mut().for_each(|p| *p *= s);
+                }
+                for c in &mut meta.crosswalks {
+                    c.polygon.iter_mut().for_each(|p| *p *= s);
+                }
+                meta.od_pool.iter_mut().for_each(|p| *p *= s);
+                for r in &mut meta.removed {
+                    r.foot *= s;
+                    r.height *= s;
+                }
+            }
+            Edit::Horizon {
+                pitch_deg,
+                roll_deg,
+            } => {
+                if !(pitch_deg.abs() < 89.0 && roll_deg.abs() < 45.0) {
+                    return Err(Refused(format!(
+                        "pitch {pitch_deg} and roll {roll_deg} degrees: keep the pitch within 89 and the roll within 45"
+                    )));
+                }
+                let old = meta.ground_plane;
+                let new = GroundPlane::from_pose(
+                    old.camera_height(),
+                    pitch_deg.to_radians(),
+                    roll_deg.to_radians(),
+                );
+                if !new.camera_is_above() {
+                    return Err(Refused("the camera would be under the ground".into()));
+                }
+                let k = meta.intrinsics;
+                let (w, h) = (meta.image.width, meta.image.height);
+                let bottom = new.horizon_row(&k, 0.5 * w as f32);
+                if bottom.is_some_and(|row| row >= h as f32 - 1.0) {
+                    return Err(Refused(
+                        "the horizon would be below the photo: no ground would be left in view"
+                            .into(),
+                    ));
+                }
+                // Pixels that lay on the old ground move to the new one; walls stay.
+                for y in 0..h {
+                    for x in 0..w {
+                        let px = Vec2::new(x as f32, y as f32);
+                        let d = self.scene.depth.get_pixel(x, y)[0];
+                        if let Some(z) = old.depth_at(&k, px)
+                            && d > 0.0
+                            && (d - z).abs() <= 0.02 * z
+                        {
+                            let nz = new.depth_at(&k, px).unwrap_or(0.0);
+                            self.scene.depth.put_pixel(x, y, image::Luma([nz]));
+                        }
+                    }
+                }
+                // Points on the ground follow their pixels onto the new plane.
+                let moved = |p: Vec3| -> Option<Vec3> {
+                    let px = Vec2::new(k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy);
+                    new.intersect(&k, px)
+                };
+                for lane in &mut meta.lanes {
+                    for p in &mut lane.points {
+                        *p = moved(*p).ok_or_else(|| {
+                            Refused("a lane would end up above the horizon".into())
+                        })?;
+                    }
+                }
+                for c in &mut meta.crosswalks {
+                    for p in &mut c.polygon {
+                        *p = moved(*p).ok_or_else(|| {
+                            Refused("a crosswalk would end up above the horizon".into())
+                        })?;
+                    }
+                }
+                meta.od_pool = meta.od_pool.iter().filter_map(|&p| moved(p)).collect();
+                meta.ground_plane = new;
+            }
+            Edit::Sun {
+                azimuth_deg,
+                elevation_deg,
+                overcast,
+            } => {
+                let plane = meta.ground_plane;
+                let mut sun = if *overcast {
+                    crate::reconstruct::sun::diffuse(&plane)
+                } else {
+                    if !(elevation_deg.is_finite()
+                        && *elevation_deg > 0.0
+                        && *elevation_deg <= 90.0
+                        && azimuth_deg.is_finite())
+                    {
+                        return Err(Refused(format!(
+                            "a sun at elevation {elevation_deg} degrees: give 0 to 90 (or overcast)"
+                        )));
+                    }
+                    crate::reconstruct::sun::from_angles(&plane, *azimuth_deg, *elevation_deg)
+                };
+                sun.colour = meta.sun.colour;
+                sun.confidence = 1.0;
+                if !*overcast && meta.sun.kind == LightKind::Directional {
+                    // Keep the photo's measured shadow ratio and ambient where it had one.
+                    sun.shadow_ratio = meta.sun.shadow_ratio;
+                    sun.ambient = meta.sun.ambient;
+                }
+                meta.sun = sun;
+            }
+            Edit::AddLane {
+                pixels,
+                speed_limit,
+            } => {
+                if pixels.len() < 2 {
+                    return Err(Refused("a lane needs two points or more".into()));
+                }
+                for &px in pixels {
+                    if !matches!(self.label_at(px), Some(Label::Drivable | Label::Crosswalk)) {
+                        return Err(Refused(format!(
+                            "a lane off the road: the point at ({:.0}, {:.0}) is not drivable ground (paint it drivable first)",
+                            px.x, px.y
+                        )));
+                    }
+                }
+                let points = self.ground_points(pixels, "a lane")?;
+                self.scene.meta.lanes.push(Lane {
+                    points,
+                    speed_limit: speed_limit.clamp(1.0, 40.0),
+                });
+            }
+            Edit::RemoveLane(i) => {
+                if *i >= meta.lanes.len() {
+                    return Err(Refused(format!("there is no lane {i}")));
+                }
+                meta.lanes.remove(*i);
+            }
+            Edit::AddCrosswalk(pixels) => {
+                if pixels.len() < 3 {
+                    return Err(Refused("a crosswalk needs three corners or more".into()));
+                }
+                let polygon = self.ground_points(pixels, "a crosswalk")?;
+                self.scene.meta.crosswalks.push(Crosswalk { polygon });
+            }
+            Edit::RemoveCrosswalk(i) => {
+                if *i >= meta.crosswalks.len() {
+                    return Err(Refused(format!("there is no crosswalk {i}")));
+                }
+                meta.crosswalks.remove(*i);
+            }
+            Edit::AddOrigin(px) => {
+                if !matches!(self.label_at(*px), Some(Label::Walkable | Label::Crosswalk)) {
+                    return Err(Refused(
+                        "an origin off the walkable ground: people could not start there".into(),
+                    ));
+                }
+                let p = self.ground_points(&[*px], "an origin")?[0];
+                self.scene.meta.od_pool.push(p);
+            }
+            Edit::RemoveOrigin(i) => {
+                if *i >= meta.od_pool.len() {
+                    return Err(Refused(format!("there is no origin {i}")));
+                }
+                meta.od_pool.remove(*i);
+            }
+        }
+        Ok(())
+    }
+
+    /// A scene the simulation can use: walkable ground left, and valid as a scene file.
+    fn usable(&self) -> Result<(), Refused> {
+        let walkable = self
+            .scene
+            .labels
+            .pixels()
+            .filter(|p| p[0] == Label::Walkable.id() || p[0] == Label::Crosswalk.id())
+            .count();
+        if walkable == 0 {
+            return Err(Refused(
+                "no walkable ground would be left: people would have nowhere to walk".into(),
+            ));
+        }
+        io::validate(&self.scene, std::path::Path::new("scene.json"))
+            .map_err(|e| Refused(format!("the scene would not be valid: {e}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::{DemoParams, render};
+
+    fn demo() -> Scene {
+        render(&DemoParams {
+            width: 160,
+            height: 90,
+            ..Default::default()
+        })
+    }
+
+    fn count(s: &Scene, l: Label) -> usize {
+        s.labels.pixels().filter(|p| p[0] == l.id()).count()
+    }
+
+    /// Road pixels of the demo, nearest the camera first.
+    fn road(s: &Scene) -> Vec<Vec2> {
+        let mut r: Vec<(u32, u32)> = s
+            .labels
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p[0] == Label::Drivable.id())
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        r.sort_by_key(|&(x, y)| (u32::MAX - y, x));
+        r.into_iter()
+            .map(|(x, y)| Vec2::new(x as f32, y as f32))
+            .collect()
+    }
+
+    #[test]
+    fn painting_changes_labels_and_undo_redo_restore_them() {
+        let mut e = Editor::new(demo());
+        let before = e.scene.labels.clone();
+        let walk = count(&e.scene, Label::Walkable);
+        e.apply(Edit::Paint {
+            label: Label::Walkable,
+            at: road(&e.scene)[0],
+            radius: 6.0,
+        })
+        .unwrap();
+        assert!(count(&e.scene, Label::Walkable) > walk);
+        assert_eq!(e.scene.meta.provenance.estimators["regions"], EDITED);
+        let after = e.scene.labels.clone();
+        assert!(e.undo());
+        assert_eq!(e.scene.labels, before);
+        assert!(e.redo());
+        assert_eq!(e.scene.labels, after);
+        assert!(!e.redo());
+    }
+
+    #[test]
+    fn edits_that_break_the_scene_are_refused_and_change_nothing() {
+        let mut e = Editor::new(demo());
+        let (labels, meta) = (e.scene.labels.clone(), e.scene.meta.clone());
+        let no_ground = e.apply(Edit::Paint {
+            label: Label::Building,
+            at: Vec2::new(80.0, 45.0),
+            radius: 500.0,
+        });
+        assert!(no_ground.unwrap_err().0.contains("no walkable ground"));
+        let under = e.apply(Edit::Horizon {
+            pitch_deg: -80.0,
+            roll_deg: 0.0,
+        });
+        assert!(under.is_err(), "{under:?}");
+        let sky_lane = e.apply(Edit::AddLane {
+            pixels: vec![Vec2::new(10.0, 2.0), Vec2::new(150.0, 2.0)],
+            speed_limit: 10.0,
+        });
+        assert!(sky_lane.unwrap_err().0.contains("off the road"));
+        assert!(e.apply(Edit::CameraHeight(-1.0)).is_err());
+        assert_eq!(e.scene.labels, labels);
+        assert_eq!(e.scene.meta, meta);
+        assert!(!e.can_undo());
+    }
+
+    #[test]
+    fn camera_height_scales_the_scene_and_saves_and_loads() {
+        let mut e = Editor::new(demo());
+        let h = e.scene.meta.ground_plane.camera_height();
+        let lane0 = e.scene.meta.lanes[0].points[0];
+        e.apply(Edit::CameraHeight(2.0 * h)).unwrap();
+        assert!((e.scene.meta.ground_plane.camera_height() - 2.0 * h).abs() < 1e-4);
+        assert!((e.scene.meta.lanes[0].points[0] - 2.0 * lane0).length() < 1e-4);
+        e.apply(Edit::Sun {
+            azimuth_deg: 30.0,
+            elevation_deg: 40.0,
+            overcast: false,
+        })
+        .unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("edited");
+        e.save(&dir).unwrap();
+        let back = io::load(&dir).unwrap();
+        assert_eq!(back.meta.provenance.estimators["camera_height"], EDITED);
+        assert_eq!(back.meta.provenance.estimators["sun"], EDITED);
+        assert!((back.meta.ground_plane.camera_height() - 2.0 * h).abs() < 1e-4);
+        assert!(e.undo() && e.undo());
+        assert!((e.scene.meta.ground_plane.camera_height() - h).abs() < 1e-5);
+    }
+
+    #[test]
+    fn an_edit_moves_the_simulations_ground() {
+        use crate::scene::bev::WALKABLE;
+        use crate::simulate::{SimSettings, ground::ground_from_scene};
+        let mut e = Editor::new(demo());
+        let settings = SimSettings::default();
+        let before = ground_from_scene(&e.scene, &settings).bev.area(WALKABLE);
+        // Paint the nearest part of the road walkable.
+        for at in road(&e.scene).into_iter().step_by(40).take(12) {
+            e.apply(Edit::Paint {
+                label: Label::Walkable,
+                at,
+                radius: 5.0,
+            })
+            .unwrap();
+        }
+        let after = ground_from_scene(&e.scene, &settings).bev.area(WALKABLE);
+        assert!(after > before + 1.0, "walkable {before} -> {after} m2");
+        // A lane drawn on what is left of the road, then removed.
+        let road = road(&e.scene);
+        let n = e.scene.meta.lanes.len();
+        e.apply(Edit::AddLane {
+            pixels: vec![road[0], road[road.len() - 1]],
+            speed_limit: 8.0,
+        })
+        .unwrap();
+        assert_eq!(e.scene.meta.lanes.len(), n + 1);
+        e.apply(Edit::RemoveLane(n)).unwrap();
+        assert_eq!(e.scene.meta.lanes.len(), n);
+    }
+}
