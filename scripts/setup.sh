@@ -3,7 +3,8 @@
 # Runtime had to be installed into a virtual environment of its own.
 #
 # - System packages (none is needed to build): Mesa's CPU Vulkan driver (headless rendering),
-#   the X11 client libraries winit opens, Xvfb for the window test, ffmpeg for MP4 output.
+#   the X11 client libraries winit opens, Xvfb and xdotool for the window tests (xdotool
+#   drives the editor with real input events), ffmpeg for MP4 output.
 #   Installed with apt-get when missing (as root, or with sudo).
 # - ONNX Runtime for the learned estimators: the PyPI `onnxruntime` wheel ships the library.
 #   Used from python3 when it already imports it, else installed into
@@ -12,7 +13,7 @@
 packages=(
   mesa-vulkan-drivers libvulkan1
   libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0
-  xvfb xauth ffmpeg
+  xvfb xauth xdotool ffmpeg
 )
 
 apt_install() {

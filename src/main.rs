@@ -71,6 +71,10 @@ enum Command {
         /// Open the overlay with this goal's potential field shown.
         #[arg(long)]
         field_goal: Option<usize>,
+        /// Where the scene editor's Save writes the scene folder (default: the scene folder
+        /// opened, or NAME.scene beside a photo; the built-in demo: demo.scene).
+        #[arg(long)]
+        save_to: Option<PathBuf>,
         #[command(flatten)]
         agents: AgentArgs,
         #[command(flatten)]
@@ -566,6 +570,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             screenshot,
             bev,
             field_goal,
+            save_to,
             agents,
             recon,
         } => {
@@ -576,12 +581,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 bev,
                 field_goal,
             };
+            let save_to = save_to.or_else(|| match input.as_deref() {
+                Some(p) if p.is_dir() => Some(p.to_path_buf()),
+                Some(p) => Some(p.with_extension("scene")),
+                None => Some(PathBuf::from("demo.scene")),
+            });
             view::view(
                 rig,
                 agents.assets()?,
                 agents.sim.settings()?,
                 agents.sim.seed,
                 auto,
+                save_to,
             )?;
         }
         Command::Record {

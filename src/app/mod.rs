@@ -2,6 +2,7 @@
 //! the live window with its panel.
 
 pub mod batch;
+pub mod editing;
 pub mod headless;
 pub mod input;
 pub mod record;

@@ -33,42 +33,61 @@ pub fn view(
     settings: SimSettings,
     seed: u64,
     auto: AutoExit,
+    save_to: Option<std::path::PathBuf>,
 ) -> anyhow::Result<()> {
     let (w, h) = (rig.primary().width() as f32, rig.primary().height() as f32);
     // Fit the photo into 1600x900 at most, keeping its aspect; small photos (a panorama's
     // 256-px faces) are shown 720 px high so the panel leaves room to see them.
     let s = (1600.0 / w).min(900.0 / h).min((720.0 / h).max(1.0));
     let ground = ground_from_rig(&rig, &settings);
-    App::new()
-        .add_plugins(
-            DefaultPlugins
-                .set(WindowPlugin {
-                    primary_window: Some(Window {
-                        title: "streetlife".into(),
-                        resolution: WindowResolution::new(
-                            (w * s).round() as u32,
-                            (h * s).round() as u32,
-                        ),
-                        ..default()
-                    }),
+    // The editor works on a photo's scene; a panorama's faces are one world (not yet).
+    let editing = (!rig.is_panorama())
+        .then(|| save_to.clone())
+        .flatten()
+        .map(|dir| {
+            super::editing::EditorState::new(crate::editor::Editor::new(rig.primary().clone()), dir)
+        });
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "streetlife".into(),
+                    resolution: WindowResolution::new(
+                        (w * s).round() as u32,
+                        (h * s).round() as u32,
+                    ),
                     ..default()
-                })
-                .disable::<LogPlugin>(),
-        )
-        .add_plugins(EguiPlugin::default())
-        .insert_resource(Time::<Fixed>::from_hz(60.0))
-        .insert_resource(ground)
-        .init_resource::<crate::simulate::pedestrians::ShowField>()
-        .insert_resource(settings)
-        .insert_resource(SceneRig(Arc::new(rig)))
-        .insert_resource(OutputTarget::PrimaryWindow)
-        .insert_resource(assets)
-        .insert_resource(ViewState::new(auto.bev, auto.field_goal))
-        .add_plugins((SimulationPlugin { seed }, CompositePlugin))
-        .add_systems(EguiPrimaryContextPass, ui::panel)
-        .add_systems(Update, (ui::apply_toggles, auto_exit))
-        .insert_resource(auto)
-        .run();
+                }),
+                ..default()
+            })
+            .disable::<LogPlugin>(),
+    )
+    .add_plugins(EguiPlugin::default())
+    .insert_resource(Time::<Fixed>::from_hz(60.0))
+    .insert_resource(ground)
+    .init_resource::<crate::simulate::pedestrians::ShowField>()
+    .insert_resource(settings)
+    .insert_resource(SceneRig(Arc::new(rig)))
+    .insert_resource(OutputTarget::PrimaryWindow)
+    .insert_resource(assets)
+    .insert_resource(ViewState::new(auto.bev, auto.field_goal))
+    .add_plugins((SimulationPlugin { seed }, CompositePlugin))
+    .add_systems(EguiPrimaryContextPass, ui::panel)
+    .add_systems(Update, (ui::apply_toggles, auto_exit))
+    .insert_resource(auto);
+    if let Some(state) = editing {
+        use super::editing;
+        app.insert_resource(state)
+            .add_systems(
+                EguiPrimaryContextPass,
+                (editing::editor_panel, editing::shortcuts, editing::brush),
+            )
+            // Before the fixed steps and the models' attachment, so no agent is despawned
+            // while a command for it is in flight.
+            .add_systems(PreUpdate, editing::rebuild_ground);
+    }
+    app.run();
     Ok(())
 }
 

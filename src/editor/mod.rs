@@ -16,10 +16,12 @@ use crate::scene::{Crosswalk, GroundPlane, Label, Lane, LightKind, Scene, SceneM
 /// One correction.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Edit {
-    /// Paint `label` in a disc of `radius` pixels around `at` (photo pixels).
+    /// Paint `label` with a round brush of `radius` pixels along the segment from `from` to
+    /// `to` (photo pixels; a dab when they are equal).
     Paint {
         label: Label,
-        at: Vec2,
+        from: Vec2,
+        to: Vec2,
         radius: f32,
     },
     /// The camera's height above the ground, metres (the scene scales with it).
@@ -88,6 +90,8 @@ pub struct Editor {
     pub scene: Scene,
     undo: Vec<Snapshot>,
     redo: Vec<Snapshot>,
+    /// A brush stroke in progress: its segments join the undo step of its first.
+    stroke_open: bool,
 }
 
 impl Editor {
@@ -96,7 +100,34 @@ impl Editor {
             scene,
             undo: Vec::new(),
             redo: Vec::new(),
+            stroke_open: false,
         }
+    }
+
+    /// Paint a segment of a brush stroke: one undo step from the first segment to
+    /// [`Editor::end_stroke`].
+    pub fn stroke(
+        &mut self,
+        label: Label,
+        from: Vec2,
+        to: Vec2,
+        radius: f32,
+    ) -> Result<(), Refused> {
+        let edit = Edit::Paint {
+            label,
+            from,
+            to,
+            radius,
+        };
+        let r = self.apply_inner(edit, !self.stroke_open);
+        if r.is_ok() {
+            self.stroke_open = true;
+        }
+        r
+    }
+
+    pub fn end_stroke(&mut self) {
+        self.stroke_open = false;
     }
 
     pub fn can_undo(&self) -> bool {
@@ -141,6 +172,11 @@ impl Editor {
 
     /// Apply an edit, or refuse it (saying why) and leave the scene as it was.
     pub fn apply(&mut self, edit: Edit) -> Result<(), Refused> {
+        self.stroke_open = false;
+        self.apply_inner(edit, true)
+    }
+
+    fn apply_inner(&mut self, edit: Edit, new_undo_step: bool) -> Result<(), Refused> {
         let before = self.snapshot(&edit);
         if let Err(e) = self.change(&edit) {
             self.restore(before);
@@ -155,15 +191,18 @@ impl Editor {
             .provenance
             .estimators
             .insert(edit.part().to_string(), EDITED.to_string());
-        self.undo.push(before);
-        if self.undo.len() > UNDO_DEPTH {
-            self.undo.remove(0);
+        if new_undo_step {
+            self.undo.push(before);
+            if self.undo.len() > UNDO_DEPTH {
+                self.undo.remove(0);
+            }
         }
         self.redo.clear();
         Ok(())
     }
 
     pub fn undo(&mut self) -> bool {
+        self.stroke_open = false;
         let Some(s) = self.undo.pop() else {
             return false;
         };
@@ -214,24 +253,32 @@ impl Editor {
     fn change(&mut self, edit: &Edit) -> Result<(), Refused> {
         let meta = &mut self.scene.meta;
         match edit {
-            Edit::Paint { label, at, radius } => {
-                if !(radius.is_finite() && *radius > 0.0) {
+            Edit::Paint {
+                label,
+                from,
+                to,
+                radius,
+            } => {
+                if !(radius.is_finite() && *radius > 0.0 && from.is_finite() && to.is_finite()) {
                     return Err(Refused(format!(
                         "a brush of radius {radius} paints nothing"
                     )));
                 }
+                // Every pixel within `radius` of the segment.
                 let (w, h) = self.scene.labels.dimensions();
-                let r = radius.ceil() as i64;
-                let (cx, cy) = (at.x.round() as i64, at.y.round() as i64);
-                for y in (cy - r).max(0)..=(cy + r).min(h as i64 - 1) {
-                    for x in (cx - r).max(0)..=(cx + r).min(w as i64 - 1) {
-                        let d = Vec2::new((x - cx) as f32, (y - cy) as f32).length();
-                        if d <= *radius {
-                            self.scene.labels.put_pixel(
-                                x as u32,
-                                y as u32,
-                                image::Luma([label.id()]),
-                            );
+                let (lo, hi) = (from.min(*to) - *radius, from.max(*to) + *radius);
+                let (x0, x1) = (lo.x.floor().max(0.0), hi.x.ceil().min(w as f32 - 1.0));
+                let (y0, y1) = (lo.y.floor().max(0.0), hi.y.ceil().min(h as f32 - 1.0));
+                let seg = *to - *from;
+                let len2 = seg.length_squared().max(1e-9);
+                if x0 <= x1 && y0 <= y1 {
+                    for y in y0 as u32..=y1 as u32 {
+                        for x in x0 as u32..=x1 as u32 {
+                            let p = Vec2::new(x as f32, y as f32);
+                            let t = ((p - *from).dot(seg) / len2).clamp(0.0, 1.0);
+                            if p.distance(*from + seg * t) <= *radius {
+                                self.scene.labels.put_pixel(x, y, image::Luma([label.id()]));
+                            }
                         }
                     }
                 }
@@ -470,9 +517,11 @@ mod tests {
         let mut e = Editor::new(demo());
         let before = e.scene.labels.clone();
         let walk = count(&e.scene, Label::Walkable);
+        let at = road(&e.scene)[0];
         e.apply(Edit::Paint {
             label: Label::Walkable,
-            at: road(&e.scene)[0],
+            from: at,
+            to: at,
             radius: 6.0,
         })
         .unwrap();
@@ -484,6 +533,15 @@ mod tests {
         assert!(e.redo());
         assert_eq!(e.scene.labels, after);
         assert!(!e.redo());
+        // A stroke of several segments is one undo step.
+        let r = road(&e.scene);
+        let n = r.len();
+        e.stroke(Label::Obstacle, r[n / 2], r[n / 3], 2.0).unwrap();
+        e.stroke(Label::Obstacle, r[n / 3], r[n / 4], 2.0).unwrap();
+        e.end_stroke();
+        assert!(count(&e.scene, Label::Obstacle) > 0);
+        assert!(e.undo());
+        assert_eq!(e.scene.labels, after);
     }
 
     #[test]
@@ -492,7 +550,8 @@ mod tests {
         let (labels, meta) = (e.scene.labels.clone(), e.scene.meta.clone());
         let no_ground = e.apply(Edit::Paint {
             label: Label::Building,
-            at: Vec2::new(80.0, 45.0),
+            from: Vec2::new(80.0, 45.0),
+            to: Vec2::new(80.0, 45.0),
             radius: 500.0,
         });
         assert!(no_ground.unwrap_err().0.contains("no walkable ground"));
@@ -548,7 +607,8 @@ mod tests {
         for at in road(&e.scene).into_iter().step_by(40).take(12) {
             e.apply(Edit::Paint {
                 label: Label::Walkable,
-                at,
+                from: at,
+                to: at,
                 radius: 5.0,
             })
             .unwrap();
