@@ -2,7 +2,8 @@
 //! [`crate::editor::Editor`] model and a brush on the photo.
 //!
 //! Systems: [`editor_panel`] (egui: tools, camera, sun, undo, redo, save, the label overlay),
-//! [`shortcuts`] (P paint on/off, 1-5 the label, Ctrl+Z undo, Ctrl+Y redo, Ctrl+S save),
+//! [`shortcuts`] (P paint on/off, L labels shown, G ground grid shown, 1-5 the label, Ctrl+Z
+//! undo, Ctrl+Y redo, Ctrl+S save),
 //! [`brush`] (paints where the left button is held on the photo, outside the panels) and
 //! [`rebuild_ground`] (after an edit: the BEV grid, fields, lanes and lights anew, and the
 //! crowd and traffic placed again on them).
@@ -40,6 +41,8 @@ pub struct EditorState {
     pub label: Label,
     pub radius: f32,
     pub overlay: bool,
+    /// The 1 m grid on the ground plane (turned on by a camera edit).
+    pub grid: bool,
     pub message: String,
     /// An edit was taken: the ground is rebuilt.
     pub dirty: bool,
@@ -56,7 +59,8 @@ impl EditorState {
             painting: false,
             label: Label::Walkable,
             radius: 8.0,
-            overlay: true,
+            overlay: false,
+            grid: false,
             message: String::new(),
             dirty: false,
             overlay_texture: None,
@@ -140,7 +144,8 @@ pub fn editor_panel(
                 }
             });
             ui.add(egui::Slider::new(&mut st.radius, 1.0..=80.0).text("brush px"));
-            ui.checkbox(&mut st.overlay, "show the labels");
+            ui.checkbox(&mut st.overlay, "show the labels (L)");
+            ui.checkbox(&mut st.grid, "show the 1 m ground grid (G)");
             ui.separator();
             let meta = &st.editor.scene.meta;
             let mut height = meta.ground_plane.camera_height();
@@ -165,8 +170,10 @@ pub fn editor_panel(
                 egui::Slider::new(&mut el, 1.0..=90.0).text("sun elevation deg"),
             );
             if (height - h0).abs() > 1e-3 {
+                st.grid = true;
                 st.apply(Edit::CameraHeight(height));
             } else if (pitch - p0).abs() > 1e-3 || (roll - r0).abs() > 1e-3 {
+                st.grid = true;
                 st.apply(Edit::Horizon {
                     pitch_deg: pitch,
                     roll_deg: roll,
@@ -232,7 +239,7 @@ pub fn editor_panel(
         }
     }
     // The metric grid on the (edited) ground plane.
-    if let Some(rect) = photo_rect(&cameras, ctx) {
+    if let (true, Some(rect)) = (st.grid, photo_rect(&cameras, ctx)) {
         let scene = &st.editor.scene;
         let sx = rect.width() / scene.width() as f32;
         let to_screen =
@@ -296,8 +303,17 @@ pub fn shortcuts(
         state.undo();
     } else if ctrl && keys.just_pressed(KeyCode::KeyY) {
         state.redo();
-    } else if keys.just_pressed(KeyCode::KeyP) {
+    }
+    if !ctrl && keys.just_pressed(KeyCode::KeyP) {
         state.painting = !state.painting;
+        // Painting blind is no use: the labels show while the brush is on.
+        state.overlay |= state.painting;
+    }
+    if !ctrl && keys.just_pressed(KeyCode::KeyL) {
+        state.overlay = !state.overlay;
+    }
+    if !ctrl && keys.just_pressed(KeyCode::KeyG) {
+        state.grid = !state.grid;
     }
     let digits = [
         KeyCode::Digit1,
