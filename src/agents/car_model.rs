@@ -66,6 +66,20 @@ const VAN_BODY: &[[f32; 2]] = &[
     [1.0, 0.22],
 ];
 
+const SEDAN: CarShape = CarShape {
+    name: "sedan",
+    length: 4.7,
+    width: 1.82,
+    height: 1.44,
+    belt: 0.88,
+    wheelbase: 2.8,
+    wheel_radius: 0.32,
+    body: SEDAN_BODY,
+    glass: [0.3, 0.45, 0.68, 0.8],
+    paint: [0.03, 0.06, 0.16],
+    sign: false,
+};
+
 /// The built-in cars, in the order agents draw them.
 pub const SHAPES: [CarShape; 4] = [
     CarShape {
@@ -81,19 +95,7 @@ pub const SHAPES: [CarShape; 4] = [
         paint: [0.45, 0.03, 0.025],
         sign: false,
     },
-    CarShape {
-        name: "sedan",
-        length: 4.7,
-        width: 1.82,
-        height: 1.44,
-        belt: 0.88,
-        wheelbase: 2.8,
-        wheel_radius: 0.32,
-        body: SEDAN_BODY,
-        glass: [0.3, 0.45, 0.68, 0.8],
-        paint: [0.03, 0.06, 0.16],
-        sign: false,
-    },
+    SEDAN,
     CarShape {
         name: "van",
         length: 5.0,
@@ -107,18 +109,12 @@ pub const SHAPES: [CarShape; 4] = [
         paint: [0.75, 0.75, 0.75],
         sign: false,
     },
+    // A sedan in taxi yellow with a roof sign.
     CarShape {
         name: "taxi",
-        length: 4.7,
-        width: 1.82,
-        height: 1.44,
-        belt: 0.88,
-        wheelbase: 2.8,
-        wheel_radius: 0.32,
-        body: SEDAN_BODY,
-        glass: [0.3, 0.45, 0.68, 0.8],
         paint: [0.8, 0.55, 0.02],
         sign: true,
+        ..SEDAN
     },
 ];
 
