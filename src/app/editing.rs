@@ -1,7 +1,8 @@
 //! The scene editor in the live window (`view`, photos and scene folders): a panel over the
 //! [`crate::editor::Editor`] model and a brush on the photo.
 //!
-//! Systems: [`editor_panel`] (egui: tools, camera, sun, undo, redo, save, the label overlay),
+//! Systems: [`editor_panel`] (egui: the brush, the click tools (lane, crosswalk, origin,
+//! erase), camera, sun, undo, redo, save, the label overlay, the shapes drawn over the photo),
 //! [`shortcuts`] (P paint on/off, L labels shown, G ground grid shown, 1-5 the label, Ctrl+Z
 //! undo, Ctrl+Y redo, Ctrl+S save),
 //! [`brush`] (paints where the left button is held on the photo, outside the panels) and
@@ -33,8 +34,28 @@ const PAINTABLE: [(Label, &str, [u8; 3]); 5] = [
     (Label::Building, "building", [170, 90, 200]),
 ];
 
+/// What a click on the photo does (besides the brush).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tool {
+    /// Clicks do nothing.
+    Look,
+    /// Clicks add a lane's points in driving order; Enter ends it.
+    Lane,
+    /// Clicks add a crosswalk's corners; Enter ends it.
+    Crosswalk,
+    /// A click adds an origin/destination.
+    Origin,
+    /// A click removes the lane, crosswalk or origin under it.
+    Erase,
+}
+
 #[derive(Resource)]
 pub struct EditorState {
+    pub tool: Tool,
+    /// The points of a lane or crosswalk being drawn (photo pixels).
+    pub pending: Vec<Vec2>,
+    /// Speed limit of lanes drawn, m/s.
+    pub lane_speed: f32,
     pub editor: Editor,
     pub save_to: PathBuf,
     pub painting: bool,
@@ -54,6 +75,9 @@ pub struct EditorState {
 impl EditorState {
     pub fn new(editor: Editor, save_to: PathBuf) -> Self {
         Self {
+            tool: Tool::Look,
+            pending: Vec::new(),
+            lane_speed: 11.0,
             editor,
             save_to,
             painting: false,
@@ -89,6 +113,32 @@ impl EditorState {
         if self.editor.redo() {
             self.dirty = true;
             self.overlay_stale = true;
+        }
+    }
+
+    /// End the lane or crosswalk being drawn.
+    pub fn finish_shape(&mut self) {
+        let points = std::mem::take(&mut self.pending);
+        match self.tool {
+            Tool::Lane => self.apply(Edit::AddLane {
+                pixels: points,
+                speed_limit: self.lane_speed,
+            }),
+            Tool::Crosswalk => self.apply(Edit::AddCrosswalk(points)),
+            _ => {}
+        }
+    }
+
+    /// A click on the photo with the current tool.
+    pub fn click(&mut self, px: Vec2) {
+        match self.tool {
+            Tool::Look => {}
+            Tool::Lane | Tool::Crosswalk => self.pending.push(px),
+            Tool::Origin => self.apply(Edit::AddOrigin(px)),
+            Tool::Erase => match nearest_shape(&self.editor.scene, px) {
+                Some(edit) => self.apply(edit),
+                None => self.message = "nothing to erase there".into(),
+            },
         }
     }
 
@@ -144,6 +194,28 @@ pub fn editor_panel(
                 }
             });
             ui.add(egui::Slider::new(&mut st.radius, 1.0..=80.0).text("brush px"));
+            ui.horizontal_wrapped(|ui| {
+                ui.label("click:");
+                let before = st.tool;
+                ui.selectable_value(&mut st.tool, Tool::Look, "look");
+                ui.selectable_value(&mut st.tool, Tool::Lane, "lane");
+                ui.selectable_value(&mut st.tool, Tool::Crosswalk, "crosswalk");
+                ui.selectable_value(&mut st.tool, Tool::Origin, "origin");
+                ui.selectable_value(&mut st.tool, Tool::Erase, "erase");
+                if st.tool != before {
+                    st.pending.clear();
+                    st.painting = false;
+                }
+            });
+            if st.tool == Tool::Lane {
+                ui.add(egui::Slider::new(&mut st.lane_speed, 3.0..=25.0).text("lane m/s"));
+            }
+            if matches!(st.tool, Tool::Lane | Tool::Crosswalk) {
+                ui.label(format!(
+                    "{} points: Enter ends, Esc drops them",
+                    st.pending.len()
+                ));
+            }
             ui.checkbox(&mut st.overlay, "show the labels (L)");
             ui.checkbox(&mut st.grid, "show the 1 m ground grid (G)");
             ui.separator();
@@ -250,6 +322,17 @@ pub fn editor_panel(
             painter.line_segment([to_screen(a), to_screen(b)], stroke);
         }
     }
+    // Lanes, crosswalks and origins while a drawing tool is chosen (or the labels shown).
+    if let (true, Some(rect)) = (
+        st.tool != Tool::Look || st.overlay,
+        photo_rect(&cameras, ctx),
+    ) {
+        let sx = rect.width() / st.editor.scene.width() as f32;
+        let to_screen =
+            |p: Vec2| egui::pos2(rect.min.x + (p.x + 0.5) * sx, rect.min.y + (p.y + 0.5) * sx);
+        let painter = ctx.layer_painter(egui::LayerId::background());
+        draw_shapes(st, &painter, &to_screen);
+    }
     Ok(())
 }
 
@@ -304,8 +387,15 @@ pub fn shortcuts(
     } else if ctrl && keys.just_pressed(KeyCode::KeyY) {
         state.redo();
     }
+    if keys.just_pressed(KeyCode::Enter) {
+        state.finish_shape();
+    }
+    if keys.just_pressed(KeyCode::Escape) {
+        state.pending.clear();
+    }
     if !ctrl && keys.just_pressed(KeyCode::KeyP) {
         state.painting = !state.painting;
+        state.tool = Tool::Look;
         // Painting blind is no use: the labels show while the brush is on.
         state.overlay |= state.painting;
     }
@@ -330,7 +420,121 @@ pub fn shortcuts(
     Ok(())
 }
 
-/// Paint where the left button is held on the photo (not over a panel).
+/// A point in camera coordinates to photo pixels.
+fn to_pixel(k: &crate::scene::Intrinsics, p: Vec3) -> Option<Vec2> {
+    (p.z > 0.05).then(|| Vec2::new(k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy))
+}
+
+/// A segment in camera coordinates cut to what lies in front of the camera, in photo pixels.
+fn segment_pixels(k: &crate::scene::Intrinsics, a: Vec3, b: Vec3) -> Option<[Vec2; 2]> {
+    const NEAR: f32 = 0.3;
+    if a.z < NEAR && b.z < NEAR {
+        return None;
+    }
+    let cut = |p: Vec3, q: Vec3| {
+        if p.z >= NEAR {
+            p
+        } else {
+            p + (q - p) * ((NEAR - p.z) / (q.z - p.z))
+        }
+    };
+    Some([to_pixel(k, cut(a, b))?, to_pixel(k, cut(b, a))?])
+}
+
+/// Distance from `p` to the segment a-b.
+fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-9)).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
+}
+
+/// The removal of the origin, lane or crosswalk under a click (within 12 px), nearest first.
+fn nearest_shape(scene: &crate::scene::Scene, px: Vec2) -> Option<Edit> {
+    let k = &scene.meta.intrinsics;
+    let mut best: Option<(f32, Edit)> = None;
+    let mut offer = |d: f32, e: Edit| {
+        if d <= 12.0 && best.as_ref().is_none_or(|b| d < b.0) {
+            best = Some((d, e));
+        }
+    };
+    for (i, &o) in scene.meta.od_pool.iter().enumerate() {
+        if let Some(q) = to_pixel(k, o) {
+            offer(q.distance(px), Edit::RemoveOrigin(i));
+        }
+    }
+    for (i, lane) in scene.meta.lanes.iter().enumerate() {
+        for w in lane.points.windows(2) {
+            if let Some([a, b]) = segment_pixels(k, w[0], w[1]) {
+                offer(to_segment(px, a, b), Edit::RemoveLane(i));
+            }
+        }
+    }
+    for (i, c) in scene.meta.crosswalks.iter().enumerate() {
+        let pts: Vec<Vec2> = c.polygon.iter().filter_map(|&p| to_pixel(k, p)).collect();
+        let n = pts.len();
+        let inside = (0..n).fold(false, |inside, j| {
+            let (a, b) = (pts[j], pts[(j + 1) % n]);
+            if (a.y > px.y) != (b.y > px.y) && px.x < a.x + (px.y - a.y) / (b.y - a.y) * (b.x - a.x)
+            {
+                !inside
+            } else {
+                inside
+            }
+        });
+        if inside {
+            offer(6.0, Edit::RemoveCrosswalk(i));
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// The lanes (with their direction), crosswalks, origins and the shape being drawn, over the
+/// photo.
+fn draw_shapes(st: &EditorState, painter: &egui::Painter, to_screen: &dyn Fn(Vec2) -> egui::Pos2) {
+    let scene = &st.editor.scene;
+    let k = &scene.meta.intrinsics;
+    let lane = egui::Stroke::new(2.0, egui::Color32::from_rgb(90, 160, 255));
+    for l in &scene.meta.lanes {
+        let segments: Vec<[Vec2; 2]> = l
+            .points
+            .windows(2)
+            .filter_map(|w| segment_pixels(k, w[0], w[1]))
+            .collect();
+        for [a, b] in &segments {
+            painter.line_segment([to_screen(*a), to_screen(*b)], lane);
+        }
+        // The driving direction: an arrow on the first segment in view, 40 px long.
+        if let Some([a, b]) = segments.first() {
+            let (a, b) = (to_screen(*a), to_screen(*b));
+            let d = (b - a).normalized() * 40.0;
+            painter.arrow(a, d, lane);
+        }
+    }
+    let cross = egui::Stroke::new(2.0, egui::Color32::from_rgb(250, 220, 60));
+    for c in &scene.meta.crosswalks {
+        let pts: Vec<egui::Pos2> = c
+            .polygon
+            .iter()
+            .filter_map(|&p| to_pixel(k, p))
+            .map(to_screen)
+            .collect();
+        painter.add(egui::Shape::closed_line(pts, cross));
+    }
+    for &o in &scene.meta.od_pool {
+        if let Some(q) = to_pixel(k, o) {
+            painter.circle_filled(to_screen(q), 3.0, egui::Color32::from_rgb(80, 230, 120));
+        }
+    }
+    let pending = egui::Stroke::new(2.0, egui::Color32::WHITE);
+    for w in st.pending.windows(2) {
+        painter.line_segment([to_screen(w[0]), to_screen(w[1])], pending);
+    }
+    for &p in &st.pending {
+        painter.circle_filled(to_screen(p), 3.0, egui::Color32::WHITE);
+    }
+}
+
+/// Paint where the left button is held on the photo (not over a panel); clicks for the tools.
 pub fn brush(
     mut contexts: EguiContexts,
     mut state: ResMut<EditorState>,
@@ -338,6 +542,21 @@ pub fn brush(
     windows: Query<&Window>,
     cameras: Query<&Projection, With<PhotoCamera>>,
 ) -> Result {
+    if state.tool != Tool::Look && buttons.just_pressed(MouseButton::Left) {
+        let over_panel = contexts.ctx_mut()?.is_pointer_over_egui();
+        let cursor = windows
+            .iter()
+            .next()
+            .and_then(|w| w.physical_cursor_position());
+        if let (false, Some(cursor), Some(Projection::Custom(c))) =
+            (over_panel, cursor, cameras.iter().next())
+            && let Some(p) = c.get::<PhotoProjection>()
+        {
+            let m = p.mapping();
+            state.click((cursor - Vec2::splat(0.5) - m.offset) / m.scale);
+        }
+        return Ok(());
+    }
     if !state.painting || !buttons.pressed(MouseButton::Left) {
         if state.last_paint.take().is_some() {
             state.editor.end_stroke();
@@ -440,6 +659,64 @@ fn grid_lines(scene: &crate::scene::Scene) -> Vec<[Vec2; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clicks_draw_and_erase_lanes_and_origins() {
+        let scene = crate::demo::render(&crate::demo::DemoParams {
+            width: 160,
+            height: 90,
+            ..Default::default()
+        });
+        let road: Vec<Vec2> = scene
+            .labels
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p[0] == Label::Drivable.id())
+            .map(|(x, y, _)| Vec2::new(x as f32, y as f32))
+            .collect();
+        let walk = scene
+            .labels
+            .enumerate_pixels()
+            .find(|(_, y, p)| p[0] == Label::Walkable.id() && *y > 60)
+            .map(|(x, y, _)| Vec2::new(x as f32, y as f32))
+            .unwrap();
+        let (lanes, origins) = (scene.meta.lanes.len(), scene.meta.od_pool.len());
+        let mut st = EditorState::new(Editor::new(scene), PathBuf::from("x"));
+        st.tool = Tool::Lane;
+        st.click(road[road.len() - 1]);
+        st.click(road[road.len() * 2 / 3]);
+        st.finish_shape();
+        assert_eq!(
+            st.editor.scene.meta.lanes.len(),
+            lanes + 1,
+            "{}",
+            st.message
+        );
+        st.tool = Tool::Origin;
+        st.click(walk);
+        assert_eq!(
+            st.editor.scene.meta.od_pool.len(),
+            origins + 1,
+            "{}",
+            st.message
+        );
+        // Erase the origin just made (the nearest thing under the click).
+        st.tool = Tool::Erase;
+        st.click(walk);
+        assert_eq!(
+            st.editor.scene.meta.od_pool.len(),
+            origins,
+            "{}",
+            st.message
+        );
+        // A crosswalk needs three corners: two are refused, the scene unchanged.
+        st.tool = Tool::Crosswalk;
+        st.click(road[0]);
+        st.click(road[1]);
+        let n = st.editor.scene.meta.crosswalks.len();
+        st.finish_shape();
+        assert!(st.message.contains("three corners"), "{}", st.message);
+        assert_eq!(st.editor.scene.meta.crosswalks.len(), n);
+    }
 
     #[test]
     fn the_grid_lies_on_the_ground_below_the_horizon() {
