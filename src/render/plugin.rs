@@ -129,7 +129,10 @@ impl Plugin for CompositePlugin {
                     sync_backdrop_mapping,
                 )
                     .in_set(CompositeSystems::Sync)
-                    .before(TransformSystems::Propagate),
+                    .before(TransformSystems::Propagate)
+                    // Material edits must reach this frame's asset events, or the frame is
+                    // drawn with the last one's now and then (recordings would differ).
+                    .before(bevy::asset::AssetEventSystems),
             );
     }
 }
