@@ -63,7 +63,39 @@ fn city_block() -> Ground {
     )
 }
 
+/// The scene editor's rebuild after an edit: the demo street's label brush stroke, then the
+/// simulation's ground (BEV grid, crowd map, fields of every goal, lanes) from the scene.
+fn editor_rebuild() {
+    use streetlife::editor::{Edit, Editor};
+    use streetlife::scene::Label;
+    let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    let (w, h) = (scene.width() as f32, scene.height() as f32);
+    let mut editor = Editor::new(scene);
+    let settings = SimSettings::default();
+    let mut x = 0.3;
+    let (med, lo, hi) = time_ms(7, || {
+        x += 0.01;
+        editor
+            .apply(Edit::Paint {
+                label: Label::Walkable,
+                from: Vec2::new(x * w, 0.85 * h),
+                to: Vec2::new((x + 0.05) * w, 0.85 * h),
+                radius: 10.0,
+            })
+            .unwrap();
+        std::hint::black_box(streetlife::simulate::ground::ground_from_scene(
+            &editor.scene,
+            &settings,
+        ));
+    });
+    println!(
+        "editor: a brush stroke and the ground rebuilt ({}x{} demo): {med:.0} ms ({lo:.0}..{hi:.0})",
+        w, h
+    );
+}
+
 fn main() {
+    editor_rebuild();
     println!("fast marching, one point source, uniform cost (median of 15, min..max):");
     let mut last = None;
     for n in [128u32, 256, 512] {
