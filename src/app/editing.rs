@@ -9,9 +9,9 @@
 //! [`rebuild_ground`] (after an edit: the BEV grid, fields, lanes and lights anew, and the
 //! crowd and traffic placed again on them).
 //!
-//! Camera and horizon edits move the ground plane in the model (saved, and drawn live as a
-//! metric grid on the new plane, 1 m cells); the running simulation takes them when the saved
-//! scene is opened again.
+//! [`follow_edits`] takes camera, horizon and sun edits into the picture at once (the camera's
+//! pose, the backdrop's depth, the sun and the shadow occluder); the 1 m grid shows the ground
+//! plane while it is moved.
 
 use std::path::PathBuf;
 
@@ -741,4 +741,97 @@ mod tests {
         );
         assert!((back.normal() - scene.meta.ground_plane.normal()).length() < 1e-4);
     }
+}
+
+/// What the renderer last took from the edited scene: its ground plane and its sun.
+#[derive(Default)]
+pub struct Applied(Option<(crate::scene::GroundPlane, crate::scene::Sun)>);
+
+/// Camera, horizon and sun edits in the picture at once: the photo camera's pose, the
+/// backdrop's depth, the sun's direction and shadows, and the shadow occluder, from the edited
+/// scene (label edits reach the simulation through [`rebuild_ground`]).
+#[allow(clippy::too_many_arguments)]
+pub fn follow_edits(
+    mut commands: Commands,
+    state: Res<EditorState>,
+    mut applied: Local<Applied>,
+    mut cameras: Query<&mut Transform, (With<PhotoCamera>, Without<DirectionalLight>)>,
+    mut suns: Query<(&mut Transform, &mut DirectionalLight), Without<PhotoCamera>>,
+    backdrops: Query<&MeshMaterial3d<crate::render::backdrop::BackdropMaterial>>,
+    mut materials: ResMut<Assets<crate::render::backdrop::BackdropMaterial>>,
+    mut images: ResMut<Assets<Image>>,
+    named: Query<(Entity, &Name)>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut standard: ResMut<Assets<StandardMaterial>>,
+) {
+    use crate::render::{backdrop, lighting, occluder};
+    let scene = &state.editor.scene;
+    let now = (scene.meta.ground_plane, scene.meta.sun);
+    let Some(before) = applied.0 else {
+        applied.0 = Some(now);
+        return;
+    };
+    if before == now {
+        return;
+    }
+    applied.0 = Some(now);
+    let frame = scene.frame();
+    if before.0 != now.0 {
+        for mut t in &mut cameras {
+            *t = Transform::from_translation(Vec3::Y * frame.height)
+                .with_rotation(frame.bevy_camera_rotation());
+        }
+        let bytes: Vec<u8> = scene
+            .depth
+            .as_raw()
+            .iter()
+            .flat_map(|d| d.to_le_bytes())
+            .collect();
+        for h in &backdrops {
+            if let Some(depth) = materials.get(&h.0).map(|m| m.depth.clone())
+                && let Some(mut img) = images.get_mut(&depth)
+            {
+                img.data = Some(bytes.clone());
+            }
+        }
+    }
+    // The sun (its direction in the world follows the ground frame too) and the occluder its
+    // shadows come from.
+    let sun = scene.meta.sun;
+    let directional = sun.kind == LightKind::Directional;
+    let to_sun = lighting::sun_direction_world(&sun, &frame);
+    let up = if to_sun.y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    for (mut t, mut light) in &mut suns {
+        *t = Transform::from_translation(Vec3::ZERO).looking_to(-to_sun, up);
+        light.illuminance = lighting::illuminance(sun.intensity);
+        light.shadow_maps_enabled = directional;
+    }
+    commands.insert_resource(lighting::ambient(&sun));
+    for h in &backdrops {
+        if let Some(mut m) = materials.get_mut(&h.0) {
+            m.set_flag(backdrop::FLAG_SHADOWS, directional);
+            m.params.shadow_ratio = sun.shadow_ratio;
+            m.params.shadow_rgb = sun.shadow_rgb().extend(1.0);
+        }
+    }
+    for (e, name) in &named {
+        if name.as_str() == "shadow occluder" {
+            commands.entity(e).despawn();
+        }
+    }
+    let sheet = crate::scene::occluder::Occluder::from_scene(
+        scene,
+        &crate::scene::occluder::OccluderParams::default(),
+    );
+    occluder::spawn(
+        &mut commands,
+        &sheet,
+        Quat::IDENTITY,
+        &mut meshes,
+        &mut standard,
+    );
 }

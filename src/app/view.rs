@@ -85,7 +85,8 @@ pub fn view(
             )
             // Before the fixed steps and the models' attachment, so no agent is despawned
             // while a command for it is in flight.
-            .add_systems(PreUpdate, editing::rebuild_ground);
+            .add_systems(PreUpdate, editing::rebuild_ground)
+            .add_systems(Update, editing::follow_edits);
     }
     app.run();
     Ok(())
