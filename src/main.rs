@@ -746,10 +746,7 @@ fn parse_msaa(s: &str) -> Result<u32, String> {
 
 /// Write one file atomically (a temporary beside it, then a rename).
 fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    io::write_file_atomically(path, bytes)?;
     println!("wrote {}", path.display());
     Ok(())
 }
@@ -861,26 +858,9 @@ fn simulate(
     );
     if let Some(path) = trace_path {
         let json = serde_json::to_vec(&trace)?;
-        write_atomically(&path, &json)?;
+        io::write_file_atomically(&path, &json)?;
         println!("wrote {}", path.display());
     }
-    Ok(())
-}
-
-/// Write `bytes` to a temporary file beside `path`, then rename it over: a reader never sees
-/// half a file, and a failure leaves whatever was there.
-fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir)
-        .with_context(|| format!("cannot write in {}", dir.display()))?;
-    tmp.write_all(bytes)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
 

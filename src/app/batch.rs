@@ -357,11 +357,8 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
 
 /// `report.json`, `report.md` and `index.html` in the output folder, each written whole.
 fn write_reports(s: &Summary) -> anyhow::Result<()> {
-    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
-        let path = s.out.join(name);
-        let tmp = s.out.join(format!(".{name}.tmp"));
-        std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        std::fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))
+    let write = |name: &str, bytes: &[u8]| {
+        crate::scene::io::write_file_atomically(&s.out.join(name), bytes)
     };
     write(
         "report.json",

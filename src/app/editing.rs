@@ -230,7 +230,8 @@ pub fn editor_panel(
             let sun = meta.sun;
             let mut overcast = sun.kind == LightKind::Diffuse;
             let was_overcast = overcast;
-            let (mut az, mut el) = sun_angles(&st.editor);
+            let (mut az, mut el) = crate::reconstruct::sun::angles(&sun, &meta.ground_plane);
+            el = el.max(1.0);
             let (az0, el0) = (az, el);
             ui.checkbox(&mut overcast, "overcast (soft light, no cast shadows)");
             ui.add_enabled(
@@ -310,41 +311,26 @@ pub fn editor_panel(
                 });
         }
     }
+    let Some(rect) = photo_rect(&cameras, ctx) else {
+        return Ok(());
+    };
+    // Photo pixels (centres at integers) to points on the screen.
+    let sx = rect.width() / st.editor.scene.width() as f32;
+    let to_screen =
+        |p: Vec2| egui::pos2(rect.min.x + (p.x + 0.5) * sx, rect.min.y + (p.y + 0.5) * sx);
+    let painter = ctx.layer_painter(egui::LayerId::background());
     // The metric grid on the (edited) ground plane.
-    if let (true, Some(rect)) = (st.grid, photo_rect(&cameras, ctx)) {
-        let scene = &st.editor.scene;
-        let sx = rect.width() / scene.width() as f32;
-        let to_screen =
-            |p: Vec2| egui::pos2(rect.min.x + (p.x + 0.5) * sx, rect.min.y + (p.y + 0.5) * sx);
-        let painter = ctx.layer_painter(egui::LayerId::background());
+    if st.grid {
         let stroke = egui::Stroke::new(1.0, egui::Color32::from_white_alpha(90));
-        for [a, b] in grid_lines(scene) {
+        for [a, b] in grid_lines(&st.editor.scene) {
             painter.line_segment([to_screen(a), to_screen(b)], stroke);
         }
     }
     // Lanes, crosswalks and origins while a drawing tool is chosen (or the labels shown).
-    if let (true, Some(rect)) = (
-        st.tool != Tool::Look || st.overlay,
-        photo_rect(&cameras, ctx),
-    ) {
-        let sx = rect.width() / st.editor.scene.width() as f32;
-        let to_screen =
-            |p: Vec2| egui::pos2(rect.min.x + (p.x + 0.5) * sx, rect.min.y + (p.y + 0.5) * sx);
-        let painter = ctx.layer_painter(egui::LayerId::background());
+    if st.tool != Tool::Look || st.overlay {
         draw_shapes(st, &painter, &to_screen);
     }
     Ok(())
-}
-
-/// The sun's azimuth and elevation (degrees) in the ground frame.
-fn sun_angles(editor: &Editor) -> (f32, f32) {
-    let frame = editor.scene.frame();
-    let d = frame
-        .dir_to_world(editor.scene.meta.sun.direction)
-        .normalize();
-    let el = d.y.asin().to_degrees();
-    let az = d.x.atan2(-d.z).to_degrees();
-    (az, el.max(1.0))
 }
 
 /// Where the photo lies in the window, in egui points.
@@ -422,7 +408,7 @@ pub fn shortcuts(
 
 /// A point in camera coordinates to photo pixels.
 fn to_pixel(k: &crate::scene::Intrinsics, p: Vec3) -> Option<Vec2> {
-    (p.z > 0.05).then(|| Vec2::new(k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy))
+    if p.z > 0.05 { k.project(p) } else { None }
 }
 
 /// A segment in camera coordinates cut to what lies in front of the camera, in photo pixels.
@@ -542,18 +528,26 @@ pub fn brush(
     windows: Query<&Window>,
     cameras: Query<&Projection, With<PhotoCamera>>,
 ) -> Result {
-    if state.tool != Tool::Look && buttons.just_pressed(MouseButton::Left) {
-        let over_panel = contexts.ctx_mut()?.is_pointer_over_egui();
-        let cursor = windows
+    // The photo pixel under the pointer, unless a panel is.
+    let pointer = if contexts.ctx_mut()?.is_pointer_over_egui() {
+        None
+    } else {
+        windows
             .iter()
             .next()
-            .and_then(|w| w.physical_cursor_position());
-        if let (false, Some(cursor), Some(Projection::Custom(c))) =
-            (over_panel, cursor, cameras.iter().next())
-            && let Some(p) = c.get::<PhotoProjection>()
-        {
-            let m = p.mapping();
-            state.click((cursor - Vec2::splat(0.5) - m.offset) / m.scale);
+            .and_then(|w| w.physical_cursor_position())
+            .zip(cameras.iter().next())
+            .and_then(|(cursor, projection)| match projection {
+                Projection::Custom(c) => c.get::<PhotoProjection>().map(|p| {
+                    let m = p.mapping();
+                    (cursor - Vec2::splat(0.5) - m.offset) / m.scale
+                }),
+                _ => None,
+            })
+    };
+    if state.tool != Tool::Look && buttons.just_pressed(MouseButton::Left) {
+        if let Some(px) = pointer {
+            state.click(px);
         }
         return Ok(());
     }
@@ -563,25 +557,9 @@ pub fn brush(
         }
         return Ok(());
     }
-    let over_panel = contexts.ctx_mut()?.is_pointer_over_egui();
-    let Some(cursor) = windows
-        .iter()
-        .next()
-        .and_then(|w| w.physical_cursor_position())
-    else {
+    let Some(photo_px) = pointer else {
         return Ok(());
     };
-    let Some(Projection::Custom(c)) = cameras.iter().next() else {
-        return Ok(());
-    };
-    let Some(p) = c.get::<PhotoProjection>() else {
-        return Ok(());
-    };
-    if over_panel {
-        return Ok(());
-    }
-    let m = p.mapping();
-    let photo_px = (cursor - Vec2::splat(0.5) - m.offset) / m.scale;
     // The stroke goes on from where the pointer was last frame.
     let from = state.last_paint.unwrap_or(photo_px);
     if state.last_paint.is_some() && from.distance(photo_px) < 0.25 * state.radius {
@@ -634,7 +612,7 @@ fn grid_lines(scene: &crate::scene::Scene) -> Vec<[Vec2; 2]> {
     let frame = crate::scene::GroundFrame::new(&plane);
     let project = |x: f32, z: f32| -> Option<Vec2> {
         let c = frame.to_camera(Vec3::new(x, 0.0, z));
-        (c.z > 0.3).then(|| Vec2::new(k.fx * c.x / c.z + k.cx, k.fy * c.y / c.z + k.cy))
+        if c.z > 0.3 { k.project(c) } else { None }
     };
     let mut lines = Vec::new();
     let mut segment = |a: (f32, f32), b: (f32, f32)| {
@@ -781,12 +759,7 @@ pub fn follow_edits(
             *t = Transform::from_translation(Vec3::Y * frame.height)
                 .with_rotation(frame.bevy_camera_rotation());
         }
-        let bytes: Vec<u8> = scene
-            .depth
-            .as_raw()
-            .iter()
-            .flat_map(|d| d.to_le_bytes())
-            .collect();
+        let bytes = backdrop::depth_bytes(&scene.depth);
         for h in &backdrops {
             if let Some(depth) = materials.get(&h.0).map(|m| m.depth.clone())
                 && let Some(mut img) = images.get_mut(&depth)
@@ -799,14 +772,8 @@ pub fn follow_edits(
     // shadows come from.
     let sun = scene.meta.sun;
     let directional = sun.kind == LightKind::Directional;
-    let to_sun = lighting::sun_direction_world(&sun, &frame);
-    let up = if to_sun.y.abs() > 0.99 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
     for (mut t, mut light) in &mut suns {
-        *t = Transform::from_translation(Vec3::ZERO).looking_to(-to_sun, up);
+        *t = lighting::sun_transform(&sun, &frame);
         light.illuminance = lighting::illuminance(sun.intensity);
         light.shadow_maps_enabled = directional;
     }

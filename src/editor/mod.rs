@@ -354,10 +354,7 @@ impl Editor {
                     }
                 }
                 // Points on the ground follow their pixels onto the new plane.
-                let moved = |p: Vec3| -> Option<Vec3> {
-                    let px = Vec2::new(k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy);
-                    new.intersect(&k, px)
-                };
+                let moved = |p: Vec3| -> Option<Vec3> { new.intersect(&k, k.project(p)?) };
                 for lane in &mut meta.lanes {
                     for p in &mut lane.points {
                         *p = moved(*p).ok_or_else(|| {

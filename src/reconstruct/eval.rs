@@ -7,7 +7,6 @@
 //! demo's), as EXIF would give it for a photo; what the vanishing points would have said of it
 //! ([`super::focal_vp`], for photos without EXIF) is scored beside.
 
-use glam::Vec3;
 use image::GrayImage;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -16,7 +15,7 @@ use super::camera::Focal;
 use super::shadows::iou;
 use super::{ReconstructOptions, reconstruct_image_diagnosed};
 use crate::demo::{DemoParams, render};
-use crate::scene::{GroundFrame, Label, Scene};
+use crate::scene::{Label, Scene};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct EvalRow {
@@ -63,9 +62,7 @@ fn mask(labels: &GrayImage, keep: impl Fn(Label) -> bool) -> GrayImage {
 /// Sun azimuth (clockwise from the view direction) and elevation, degrees, in the scene's
 /// ground frame.
 fn sun_angles(scene: &Scene) -> (f32, f32) {
-    let frame = GroundFrame::new(&scene.meta.ground_plane);
-    let d: Vec3 = frame.dir_to_world(scene.meta.sun.direction).normalize();
-    (d.x.atan2(-d.z).to_degrees(), d.y.asin().to_degrees())
+    super::sun::angles(&scene.meta.sun, &scene.meta.ground_plane)
 }
 
 fn angle_diff(a: f32, b: f32) -> f32 {

@@ -271,6 +271,14 @@ pub fn diffuse(plane: &crate::scene::GroundPlane) -> Sun {
 /// The sun when nothing tells it: azimuth and elevation, degrees.
 const DEFAULT_SUN: (f32, f32) = (135.0, 45.0);
 
+/// Azimuth (clockwise from the view direction) and elevation, degrees, of a sun in a scene
+/// with this ground plane: what [`from_angles`] was given.
+pub fn angles(sun: &Sun, plane: &crate::scene::GroundPlane) -> (f32, f32) {
+    let frame = crate::scene::GroundFrame::new(plane);
+    let d = frame.dir_to_world(sun.direction).normalize();
+    (d.x.atan2(-d.z).to_degrees(), d.y.asin().to_degrees())
+}
+
 /// A sun from azimuth (clockwise from the view direction, seen from above) and elevation.
 pub fn from_angles(plane: &crate::scene::GroundPlane, azimuth_deg: f32, elevation_deg: f32) -> Sun {
     let frame = crate::scene::GroundFrame::new(plane);

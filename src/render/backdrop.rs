@@ -184,16 +184,10 @@ pub fn scene_images(
         TextureFormat::Rgba8UnormSrgb,
         RenderAssetUsages::RENDER_WORLD,
     );
-    let depth_bytes: Vec<u8> = scene
-        .depth
-        .as_raw()
-        .iter()
-        .flat_map(|d| d.to_le_bytes())
-        .collect();
     let depth = Image::new(
         size,
         TextureDimension::D2,
-        depth_bytes,
+        depth_bytes(&scene.depth),
         TextureFormat::R32Float,
         RenderAssetUsages::RENDER_WORLD,
     );
@@ -205,6 +199,15 @@ pub fn scene_images(
         RenderAssetUsages::RENDER_WORLD,
     );
     (images.add(plate), images.add(depth), images.add(shadow))
+}
+
+/// The depth map as the bytes of its R32Float texture.
+pub fn depth_bytes(depth: &crate::scene::DepthMap) -> Vec<u8> {
+    depth
+        .as_raw()
+        .iter()
+        .flat_map(|d| d.to_le_bytes())
+        .collect()
 }
 
 /// The full-screen triangle (clip-space positions; the vertex shader passes them through).

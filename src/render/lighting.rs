@@ -32,14 +32,19 @@ pub fn sun_direction_world(sun: &Sun, frame: &GroundFrame) -> Vec3 {
     }
 }
 
-/// The sun entity's components.
-pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
+/// The sun entity's pose: looking along the light.
+pub fn sun_transform(sun: &Sun, frame: &GroundFrame) -> Transform {
     let to_sun = sun_direction_world(sun, frame);
     let up = if to_sun.y.abs() > 0.99 {
         Vec3::Z
     } else {
         Vec3::Y
     };
+    Transform::from_translation(Vec3::ZERO).looking_to(-to_sun, up)
+}
+
+/// The sun entity's components.
+pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
     (
         DirectionalLight {
             color: Color::linear_rgb(sun.colour.sun.x, sun.colour.sun.y, sun.colour.sun.z),
@@ -47,7 +52,7 @@ pub fn sun_bundle(sun: &Sun, frame: &GroundFrame) -> impl Bundle {
             shadow_maps_enabled: sun.kind == LightKind::Directional,
             ..default()
         },
-        Transform::from_translation(Vec3::ZERO).looking_to(-to_sun, up),
+        sun_transform(sun, frame),
         CascadeShadowConfigBuilder {
             num_cascades: 2,
             minimum_distance: 0.1,

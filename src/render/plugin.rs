@@ -253,7 +253,7 @@ fn sync_backdrop_mapping(
 
 pub use agents::AgentModels;
 
-/// Default agent assets: the generated pedestrian and car.
+/// Default agent assets: the built-in people and cars.
 pub fn builtin_assets() -> AgentAssets {
     AgentAssets {
         pedestrians: crate::agents::builtin_people(),

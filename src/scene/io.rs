@@ -468,6 +468,24 @@ fn placeholder_sun() -> Sun {
     }
 }
 
+/// Write `bytes` to a temporary file beside `path`, then rename it over: a reader never sees
+/// half a file, and a failure leaves whatever was there.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    use anyhow::Context;
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(&dir)
+        .with_context(|| format!("cannot write in {}", dir.display()))?;
+    tmp.write_all(bytes)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
 /// Save a scene folder atomically: written under a temporary name beside `dir`, then renamed.
 pub fn save(scene: &Scene, dir: &Path, overwrite: Overwrite) -> anyhow::Result<()> {
     validate(scene, &dir.join("scene.json"))?;
