@@ -68,6 +68,10 @@ enum Command {
         /// Open with the bird's-eye-view overlay shown.
         #[arg(long)]
         bev: bool,
+        /// A panorama's first look: YAW,PITCH,FOV degrees (yaw right of its front, pitch up,
+        /// vertical field of view). Then drag to look around, wheel or +/- to zoom.
+        #[arg(long, value_parser = parse_look)]
+        look: Option<streetlife::render::look::Look>,
         /// Open the overlay with this goal's potential field shown.
         #[arg(long)]
         field_goal: Option<usize>,
@@ -469,6 +473,27 @@ fn models(action: ModelsAction) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn parse_look(s: &str) -> Result<streetlife::render::look::Look, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--look {s:?}: expected YAW,PITCH,FOV in degrees, e.g. 90,10,70"))?;
+    let [yaw_deg, pitch_deg, fov_deg] = v[..] else {
+        return Err(format!(
+            "--look {s:?}: expected three numbers YAW,PITCH,FOV, e.g. 90,10,70"
+        ));
+    };
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(format!("--look {s:?}: the angles must be finite numbers"));
+    }
+    Ok(streetlife::render::look::Look {
+        yaw_deg,
+        pitch_deg,
+        fov_deg,
+    })
+}
+
 fn parse_size(s: &str) -> anyhow::Result<UVec2> {
     let (w, h) = s
         .split_once(['x', 'X'])
@@ -569,6 +594,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             exit_after,
             screenshot,
             bev,
+            look,
             field_goal,
             save_to,
             agents,
@@ -593,6 +619,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 agents.sim.seed,
                 auto,
                 save_to,
+                look.unwrap_or_default(),
             )?;
         }
         Command::Record {

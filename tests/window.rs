@@ -144,3 +144,98 @@ wait $pid"#,
         streetlife::editor::EDITED
     );
 }
+
+/// Run `streetlife view ARGS` in a shell script (`$0` the binary, `$1`, `$2`.. the extra
+/// arguments) under Xvfb unless there is a display.
+fn in_window(script: &str, args: &[&str]) -> std::process::Output {
+    let mut cmd = if std::env::var_os("DISPLAY").is_some() {
+        Command::new("sh")
+    } else {
+        let mut c = Command::new("xvfb-run");
+        c.args(["-a", "-s", "-screen 0 1600x1000x24", "sh"]);
+        c
+    };
+    cmd.args(["-c", script, env!("CARGO_BIN_EXE_streetlife")])
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// A panorama is looked around by dragging: a drag of 300 px to the left at a 60-degree view
+/// 720 px high turns the view 25 degrees right, so the window then shows what it shows when
+/// opened looking 25 degrees right, and not what it showed before the drag.
+#[test]
+fn a_panorama_is_looked_around_by_dragging() {
+    let pano = "../shared/testdata/panoramas/dresden_square_1k.hdr";
+    assert!(
+        std::path::Path::new(pano).exists(),
+        "{pano} is missing: the test data is in ../shared/testdata"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("pano");
+    let out = Command::new(env!("CARGO_BIN_EXE_streetlife"))
+        .args(["reconstruct", "--panorama", pano, "-o"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let shot = |name: &str| tmp.path().join(name).to_str().unwrap().to_string();
+    let (dragged, turned, ahead) = (shot("dragged.png"), shot("turned.png"), shot("ahead.png"));
+    let quiet = "--pedestrians 0 --cars 0";
+    let drag = format!(
+        r#""$0" view "$1" {quiet} --look 0,0,60 --exit-after 14 --screenshot "$2" &
+pid=$!
+w=$(xdotool search --sync --name '^streetlife$' | head -1)
+sleep 6
+xdotool mousemove --window "$w" 800 400 mousedown 1
+sleep 0.6
+for x in 750 700 650 600 550 500; do xdotool mousemove --window "$w" $x 400; sleep 0.2; done
+sleep 0.6
+xdotool mouseup 1
+wait $pid"#
+    );
+    let open = format!(r#""$0" view "$1" {quiet} --look "$3" --exit-after 8 --screenshot "$2""#);
+    let d = dir.to_str().unwrap();
+    for (script, args) in [
+        (&drag, vec![d, &dragged]),
+        (&open, vec![d, &turned, "25,0,60"]),
+        (&open, vec![d, &ahead, "0,0,60"]),
+    ] {
+        let out = in_window(script, &args);
+        assert!(
+            out.status.success(),
+            "view failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let load = |p: &str| image::open(p).expect("a screenshot").to_rgb8();
+    let (dragged, turned, ahead) = (load(&dragged), load(&turned), load(&ahead));
+    assert_eq!((dragged.width(), dragged.height()), (1280, 720));
+    // Mean difference per channel, away from the panel (top left) whose clock differs.
+    let diff = |a: &image::RgbImage, b: &image::RgbImage| {
+        let (mut sum, mut n) = (0u64, 0u64);
+        for (x, y, p) in a.enumerate_pixels() {
+            if x < 400 && y < 300 {
+                continue;
+            }
+            let q = b.get_pixel(x, y);
+            sum += (0..3).map(|c| p[c].abs_diff(q[c]) as u64).sum::<u64>();
+            n += 3;
+        }
+        sum as f64 / n as f64
+    };
+    let (same, before) = (diff(&dragged, &turned), diff(&dragged, &ahead));
+    eprintln!("after the drag: {same:.2}/255 from the turned view, {before:.2}/255 from the start");
+    assert!(
+        same < 2.0,
+        "after the drag the view differs from the one 25 degrees right by {same:.2}/255"
+    );
+    assert!(
+        before > 4.0 * same.max(1.0),
+        "the drag did not turn the view ({before:.2}/255 from where it started)"
+    );
+}

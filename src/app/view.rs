@@ -9,6 +9,7 @@ use bevy_egui::{EguiPlugin, EguiPrimaryContextPass};
 
 use super::ui::{self, ViewState};
 use crate::render::agents::AgentAssets;
+use crate::render::look::{Look, LookAroundPlugin};
 use crate::render::{CompositePlugin, OutputTarget, SceneRig};
 use crate::scene::Rig;
 use crate::simulate::ground::ground_from_rig;
@@ -25,8 +26,9 @@ pub struct AutoExit {
     pub screenshot: Option<std::path::PathBuf>,
 }
 
-/// Open the window and run until it is closed (or `auto` says). It shows the rig's first view
-/// (a panorama's front face) of the whole rig's world.
+/// Open the window and run until it is closed (or `auto` says). A photo fills the window; a
+/// panorama is looked around from `look` (its six faces render into images, the window's
+/// camera shows them: [`LookAroundPlugin`]).
 pub fn view(
     rig: Rig,
     assets: AgentAssets,
@@ -34,19 +36,25 @@ pub fn view(
     seed: u64,
     auto: AutoExit,
     save_to: Option<std::path::PathBuf>,
+    look: Look,
 ) -> anyhow::Result<()> {
-    let (w, h) = (rig.primary().width() as f32, rig.primary().height() as f32);
-    // Fit the photo into 1600x900 at most, keeping its aspect; small photos (a panorama's
-    // 256-px faces) are shown 720 px high so the panel leaves room to see them.
+    let panorama = rig.is_panorama();
+    let (w, h) = if panorama {
+        (1280.0, 720.0)
+    } else {
+        (rig.primary().width() as f32, rig.primary().height() as f32)
+    };
+    // Fit the photo into 1600x900 at most, keeping its aspect; small photos are shown 720 px
+    // high so the panel leaves room to see them.
     let s = (1600.0 / w).min(900.0 / h).min((720.0 / h).max(1.0));
     let ground = ground_from_rig(&rig, &settings);
-    // The editor works on a photo's scene; a panorama's faces are one world (not yet).
-    let editing = (!rig.is_panorama())
-        .then(|| save_to.clone())
-        .flatten()
-        .map(|dir| {
-            super::editing::EditorState::new(crate::editor::Editor::new(rig.primary().clone()), dir)
-        });
+    // The editor works on a photo's scene (a panorama's six are not edited in the window).
+    let editing = (!panorama).then(|| save_to.clone()).flatten().map(|dir| {
+        super::editing::EditorState::new(crate::editor::Editor::new(rig.primary().clone()), dir)
+    });
+    // A panorama's faces at their photo's size (at least 512 px, so agents stay sharp when
+    // the view is zoomed in; at most 1024, so a frame stays cheap on a CPU renderer).
+    let face_size = rig.primary().width().clamp(512, 1024);
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
@@ -69,13 +77,30 @@ pub fn view(
     .init_resource::<crate::simulate::pedestrians::ShowField>()
     .insert_resource(settings)
     .insert_resource(SceneRig(Arc::new(rig)))
-    .insert_resource(OutputTarget::PrimaryWindow)
     .insert_resource(assets)
     .insert_resource(ViewState::new(auto.bev, auto.field_goal))
     .add_plugins((SimulationPlugin { seed }, CompositePlugin))
     .add_systems(EguiPrimaryContextPass, ui::panel)
     .add_systems(Update, (ui::apply_toggles, auto_exit))
     .insert_resource(auto);
+    if panorama {
+        let faces = (0..6)
+            .map(|_| {
+                let image = face_image(face_size);
+                let handle = app.world_mut().resource_mut::<Assets<Image>>().add(image);
+                (handle, UVec2::splat(face_size))
+            })
+            .collect();
+        app.insert_resource(OutputTarget::Images(faces))
+            .insert_resource(look.clamped())
+            .insert_resource(bevy_egui::EguiGlobalSettings {
+                auto_create_primary_context: false,
+                ..default()
+            })
+            .add_plugins(LookAroundPlugin);
+    } else {
+        app.insert_resource(OutputTarget::PrimaryWindow);
+    }
     if let Some(state) = editing {
         use super::editing;
         app.insert_resource(state)
@@ -92,6 +117,24 @@ pub fn view(
     Ok(())
 }
 
+/// A cube face's render target, sampled by the look camera.
+fn face_image(size: u32) -> Image {
+    use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat, TextureUsages};
+    let mut image = Image::new_uninit(
+        Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        TextureFormat::Rgba8UnormSrgb,
+        bevy::asset::RenderAssetUsages::RENDER_WORLD,
+    );
+    image.texture_descriptor.usage |=
+        TextureUsages::RENDER_ATTACHMENT | TextureUsages::TEXTURE_BINDING | TextureUsages::COPY_SRC;
+    image
+}
+
 /// Take the screenshot at the deadline, exit once it is written.
 fn auto_exit(
     mut commands: Commands,
@@ -99,12 +142,21 @@ fn auto_exit(
     time: Res<Time<Real>>,
     mut state: Local<u32>,
     mut exit: MessageWriter<AppExit>,
+    frames: Res<bevy::diagnostic::FrameCount>,
 ) {
     let Some(after) = auto.after_seconds else {
         return;
     };
     if time.elapsed_secs() < after {
         return;
+    }
+    if *state == 0 {
+        let secs = time.elapsed_secs();
+        tracing::info!(
+            "drew {} frames in {secs:.1} s ({:.1} frames/s with start-up)",
+            frames.0,
+            frames.0 as f32 / secs
+        );
     }
     match (*state, &auto.screenshot) {
         (0, Some(path)) => {

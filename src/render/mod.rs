@@ -4,6 +4,7 @@
 pub mod agents;
 pub mod backdrop;
 pub mod lighting;
+pub mod look;
 pub mod occluder;
 pub mod plugin;
 pub mod projection;
