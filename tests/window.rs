@@ -239,3 +239,70 @@ wait $pid"#
         "the drag did not turn the view ({before:.2}/255 from where it started)"
     );
 }
+
+/// The horizon dragged on the photo through real input: H picks the horizon tool, a drag of
+/// its middle 40 px down lowers it by 40 px (the camera pitched up), Ctrl+S saves.
+#[test]
+fn the_horizon_is_dragged_on_the_photo() {
+    let tmp = tempfile::tempdir().unwrap();
+    let saved = tmp.path().join("edited");
+    let demo = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    let (k, plane) = (demo.meta.intrinsics, demo.meta.ground_plane);
+    let w = demo.width() as f32 - 1.0;
+    let row = |x: f32| plane.horizon_row(&k, x).unwrap();
+    // The window shows the demo at its own size, so window pixels are photo pixels.
+    let (x, y) = (640.0, row(640.0).round());
+    let expected = streetlife::editor::horizon_through(
+        &k,
+        glam::Vec2::new(0.0, row(0.0) + 40.0),
+        glam::Vec2::new(w, row(w) + 40.0),
+    )
+    .unwrap();
+    let script = format!(
+        r#""$0" view --exit-after 16 --save-to "$1" --pedestrians 2 &
+pid=$!
+w=$(xdotool search --sync --name '^streetlife$' | head -1)
+sleep 6
+xdotool windowfocus --sync "$w"
+xdotool key --window "$w" h
+sleep 1
+xdotool mousemove --window "$w" {x} {y} mousedown 1
+sleep 0.6
+for dy in 10 20 30 40; do xdotool mousemove --window "$w" {x} $(({y} + dy)); sleep 0.3; done
+sleep 0.8
+xdotool mouseup 1
+sleep 1
+xdotool keydown --window "$w" ctrl key --window "$w" s keyup --window "$w" ctrl
+wait $pid"#,
+        y = y as i32
+    );
+    let out = in_window(&script, &[saved.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "view failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let scene = streetlife::scene::io::load(&saved).unwrap_or_else(|e| {
+        panic!(
+            "no saved scene ({e}); the window said: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let up = scene.meta.ground_plane.up();
+    let (pitch, roll) = ((-up.z).asin().to_degrees(), up.x.atan2(-up.y).to_degrees());
+    let before = (-plane.up().z).asin().to_degrees();
+    assert!(
+        (pitch - expected.0).abs() < 0.2 && (roll - expected.1).abs() < 0.2,
+        "pitch {pitch:.2} roll {roll:.2}, expected {:.2} {:.2} (was {before:.2})",
+        expected.0,
+        expected.1
+    );
+    assert!(pitch < before - 1.0, "the camera pitched up");
+    assert_eq!(
+        scene.meta.provenance.estimators["horizon"],
+        streetlife::editor::EDITED
+    );
+    // The saved horizon is 40 px lower across the photo.
+    let moved = scene.meta.ground_plane.horizon_row(&k, 640.0).unwrap();
+    assert!((moved - row(640.0) - 40.0).abs() < 1.0, "{moved}");
+}

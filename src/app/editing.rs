@@ -2,10 +2,11 @@
 //! [`crate::editor::Editor`] model and a brush on the photo.
 //!
 //! Systems: [`editor_panel`] (egui: the brush, the click tools (lane, crosswalk, origin,
-//! erase), camera, sun, undo, redo, save, the label overlay, the shapes drawn over the photo),
-//! [`shortcuts`] (P paint on/off, L labels shown, G ground grid shown, 1-5 the label, Ctrl+Z
-//! undo, Ctrl+Y redo, Ctrl+S save),
-//! [`brush`] (paints where the left button is held on the photo, outside the panels) and
+//! erase), the drag tools (points, horizon, a shadow), camera, sun, undo, redo, save, the label
+//! overlay, the shapes drawn over the photo), [`shortcuts`] (P paint on/off, L labels shown, G
+//! ground grid shown, M move points, H drag the horizon, 1-5 the label, Ctrl+Z undo, Ctrl+Y
+//! redo, Ctrl+S save), [`brush`] (the left button on the photo, outside the panels: paints,
+//! clicks with a click tool, drags with a drag tool; a drag is one undo step) and
 //! [`rebuild_ground`] (after an edit: the BEV grid, fields, lanes and lights anew, and the
 //! crowd and traffic placed again on them).
 //!
@@ -18,7 +19,7 @@ use std::path::PathBuf;
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 
-use crate::editor::{Edit, Editor};
+use crate::editor::{Edit, Editor, Point, horizon_through, shadow_azimuth};
 use crate::render::plugin::PhotoCamera;
 use crate::render::projection::PhotoProjection;
 use crate::scene::{Label, LightKind};
@@ -47,6 +48,31 @@ pub enum Tool {
     Origin,
     /// A click removes the lane, crosswalk or origin under it.
     Erase,
+    /// Drag a lane's point, a crosswalk's corner or an origin.
+    Move,
+    /// Drag the horizon: its middle moves it up and down (pitch), an end turns it (roll).
+    Horizon,
+    /// Drag a shadow on the ground, from a thing's foot along its shadow: the sun's azimuth.
+    Shadow,
+}
+
+/// What a drag with [`Tool::Move`], [`Tool::Horizon`] or [`Tool::Shadow`] holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Grab {
+    Point(Point),
+    /// The horizon's ends (photo pixels at the left and right edges) when grabbed, where it
+    /// was grabbed, and which ends follow the pointer (left, right).
+    Horizon {
+        left: Vec2,
+        right: Vec2,
+        from: Vec2,
+        ends: (bool, bool),
+    },
+    /// The shadow's start (photo pixel) and where the pointer is.
+    Shadow {
+        from: Vec2,
+        to: Vec2,
+    },
 }
 
 #[derive(Resource)]
@@ -67,6 +93,8 @@ pub struct EditorState {
     pub message: String,
     /// An edit was taken: the ground is rebuilt.
     pub dirty: bool,
+    /// A drag of a point, the horizon or a shadow in progress.
+    pub grab: Option<Grab>,
     overlay_texture: Option<egui::TextureHandle>,
     overlay_stale: bool,
     last_paint: Option<Vec2>,
@@ -87,6 +115,7 @@ impl EditorState {
             grid: false,
             message: String::new(),
             dirty: false,
+            grab: None,
             overlay_texture: None,
             overlay_stale: true,
             last_paint: None,
@@ -139,12 +168,109 @@ impl EditorState {
                 Some(edit) => self.apply(edit),
                 None => self.message = "nothing to erase there".into(),
             },
+            Tool::Move => {
+                self.grab = nearest_point(&self.editor.scene, px).map(Grab::Point);
+                if self.grab.is_none() {
+                    self.message = "no lane point, crosswalk corner or origin there".into();
+                }
+            }
+            Tool::Horizon => {
+                let scene = &self.editor.scene;
+                let (k, plane) = (scene.meta.intrinsics, scene.meta.ground_plane);
+                let w = scene.width() as f32 - 1.0;
+                let end = |x: f32| plane.horizon_row(&k, x).map(|y| Vec2::new(x, y));
+                if let (Some(left), Some(right)) = (end(0.0), end(w)) {
+                    let t = px.x / w.max(1.0);
+                    self.grab = Some(Grab::Horizon {
+                        left,
+                        right,
+                        from: px,
+                        ends: (t < 0.75, t > 0.25),
+                    });
+                }
+            }
+            Tool::Shadow => {
+                let scene = &self.editor.scene;
+                self.grab = scene
+                    .meta
+                    .ground_plane
+                    .intersect(&scene.meta.intrinsics, px)
+                    .map(|_| Grab::Shadow { from: px, to: px });
+                if self.grab.is_none() {
+                    self.message = "start the shadow on the ground, at a thing's foot".into();
+                }
+            }
         }
+    }
+
+    /// The pointer moved to `px` while a drag holds something.
+    pub fn drag_to(&mut self, px: Vec2) {
+        let Some(grab) = self.grab else {
+            return;
+        };
+        let scene = &self.editor.scene;
+        let edit = match grab {
+            Grab::Point(point) => Edit::MovePoint { point, to: px },
+            Grab::Horizon {
+                left,
+                right,
+                from,
+                ends,
+            } => {
+                let dy = Vec2::new(0.0, px.y - from.y);
+                let l = if ends.0 { left + dy } else { left };
+                let r = if ends.1 { right + dy } else { right };
+                let Some((pitch_deg, roll_deg)) = horizon_through(&scene.meta.intrinsics, l, r)
+                else {
+                    return;
+                };
+                self.grid = true;
+                Edit::Horizon {
+                    pitch_deg,
+                    roll_deg,
+                }
+            }
+            Grab::Shadow { from, .. } => {
+                self.grab = Some(Grab::Shadow { from, to: px });
+                let Some(azimuth_deg) = shadow_azimuth(scene, from, px) else {
+                    return;
+                };
+                let sun = scene.meta.sun;
+                let elevation_deg = if sun.kind == LightKind::Directional {
+                    crate::reconstruct::sun::angles(&sun, &scene.meta.ground_plane).1
+                } else {
+                    45.0
+                };
+                Edit::Sun {
+                    azimuth_deg,
+                    elevation_deg: elevation_deg.max(1.0),
+                    overcast: false,
+                }
+            }
+        };
+        self.drag(edit);
+    }
+
+    /// The drag is over.
+    pub fn release(&mut self) {
+        self.grab = None;
+        self.editor.end_gesture();
     }
 
     /// Take an edit or say why not.
     pub fn apply(&mut self, edit: Edit) {
-        match self.editor.apply(edit) {
+        let r = self.editor.apply(edit);
+        self.taken(r);
+    }
+
+    /// Take an edit made while dragging (one undo step per drag) or say why not.
+    pub fn drag(&mut self, edit: Edit) {
+        let r = self.editor.drag(edit);
+        self.taken(r);
+    }
+
+    fn taken(&mut self, r: Result<(), crate::editor::Refused>) {
+        match r {
             Ok(()) => {
                 self.dirty = true;
                 self.overlay_stale = true;
@@ -180,6 +306,9 @@ pub fn editor_panel(
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let st = &mut *state;
+    if st.grab.is_none() && !ctx.input(|i| i.pointer.any_down()) {
+        st.editor.end_gesture();
+    }
     egui::Window::new("scene editor")
         .anchor(egui::Align2::RIGHT_TOP, [-10.0, 10.0])
         .resizable(false)
@@ -194,19 +323,25 @@ pub fn editor_panel(
                 }
             });
             ui.add(egui::Slider::new(&mut st.radius, 1.0..=80.0).text("brush px"));
+            let tool_before = st.tool;
             ui.horizontal_wrapped(|ui| {
                 ui.label("click:");
-                let before = st.tool;
                 ui.selectable_value(&mut st.tool, Tool::Look, "look");
                 ui.selectable_value(&mut st.tool, Tool::Lane, "lane");
                 ui.selectable_value(&mut st.tool, Tool::Crosswalk, "crosswalk");
                 ui.selectable_value(&mut st.tool, Tool::Origin, "origin");
                 ui.selectable_value(&mut st.tool, Tool::Erase, "erase");
-                if st.tool != before {
-                    st.pending.clear();
-                    st.painting = false;
-                }
             });
+            ui.horizontal_wrapped(|ui| {
+                ui.label("drag:");
+                ui.selectable_value(&mut st.tool, Tool::Move, "points (M)");
+                ui.selectable_value(&mut st.tool, Tool::Horizon, "horizon (H)");
+                ui.selectable_value(&mut st.tool, Tool::Shadow, "a shadow");
+            });
+            if st.tool != tool_before {
+                st.pending.clear();
+                st.painting = false;
+            }
             if st.tool == Tool::Lane {
                 ui.add(egui::Slider::new(&mut st.lane_speed, 3.0..=25.0).text("lane m/s"));
             }
@@ -242,18 +377,19 @@ pub fn editor_panel(
                 !overcast,
                 egui::Slider::new(&mut el, 1.0..=90.0).text("sun elevation deg"),
             );
+            // A slider dragged is one undo step (the gesture ends when the button is let go).
             if (height - h0).abs() > 1e-3 {
                 st.grid = true;
-                st.apply(Edit::CameraHeight(height));
+                st.drag(Edit::CameraHeight(height));
             } else if (pitch - p0).abs() > 1e-3 || (roll - r0).abs() > 1e-3 {
                 st.grid = true;
-                st.apply(Edit::Horizon {
+                st.drag(Edit::Horizon {
                     pitch_deg: pitch,
                     roll_deg: roll,
                 });
             }
             if overcast != was_overcast || (az - az0).abs() > 1e-3 || (el - el0).abs() > 1e-3 {
-                st.apply(Edit::Sun {
+                st.drag(Edit::Sun {
                     azimuth_deg: az,
                     elevation_deg: el,
                     overcast,
@@ -330,6 +466,37 @@ pub fn editor_panel(
     if st.tool != Tool::Look || st.overlay {
         draw_shapes(st, &painter, &to_screen);
     }
+    let scene = &st.editor.scene;
+    let (k, plane) = (scene.meta.intrinsics, scene.meta.ground_plane);
+    match (st.tool, st.grab) {
+        (Tool::Horizon, _) => {
+            let w = scene.width() as f32 - 1.0;
+            if let (Some(l), Some(r)) = (plane.horizon_row(&k, 0.0), plane.horizon_row(&k, w)) {
+                let stroke = egui::Stroke::new(2.0, egui::Color32::from_rgb(255, 150, 40));
+                let (a, b) = (to_screen(Vec2::new(0.0, l)), to_screen(Vec2::new(w, r)));
+                painter.line_segment([a, b], stroke);
+                // The handles: ends turn the horizon, the middle moves it.
+                for p in [a, b, a + (b - a) * 0.5] {
+                    painter.circle_stroke(p, 6.0, stroke);
+                }
+            }
+        }
+        (Tool::Move, _) => {
+            let handle = egui::Stroke::new(1.5, egui::Color32::WHITE);
+            for p in points(scene)
+                .into_iter()
+                .filter_map(|(_, p)| to_pixel(&k, p))
+            {
+                painter.circle_stroke(to_screen(p), 4.0, handle);
+            }
+        }
+        (Tool::Shadow, Some(Grab::Shadow { from, to })) => {
+            let stroke = egui::Stroke::new(3.0, egui::Color32::from_rgb(40, 40, 60));
+            painter.line_segment([to_screen(from), to_screen(to)], stroke);
+            painter.circle_filled(to_screen(from), 4.0, egui::Color32::WHITE);
+        }
+        _ => {}
+    }
     Ok(())
 }
 
@@ -391,6 +558,13 @@ pub fn shortcuts(
     if !ctrl && keys.just_pressed(KeyCode::KeyG) {
         state.grid = !state.grid;
     }
+    for (key, tool) in [(KeyCode::KeyM, Tool::Move), (KeyCode::KeyH, Tool::Horizon)] {
+        if !ctrl && keys.just_pressed(key) {
+            state.tool = if state.tool == tool { Tool::Look } else { tool };
+            state.painting = false;
+            state.pending.clear();
+        }
+    }
     let digits = [
         KeyCode::Digit1,
         KeyCode::Digit2,
@@ -425,6 +599,40 @@ fn segment_pixels(k: &crate::scene::Intrinsics, a: Vec3, b: Vec3) -> Option<[Vec
         }
     };
     Some([to_pixel(k, cut(a, b))?, to_pixel(k, cut(b, a))?])
+}
+
+/// Every movable point of the scene's shapes (camera coordinates).
+fn points(scene: &crate::scene::Scene) -> Vec<(Point, Vec3)> {
+    let m = &scene.meta;
+    let lanes = m.lanes.iter().enumerate().flat_map(|(lane, l)| {
+        l.points
+            .iter()
+            .enumerate()
+            .map(move |(point, &p)| (Point::Lane { lane, point }, p))
+    });
+    let crosswalks = m.crosswalks.iter().enumerate().flat_map(|(crosswalk, c)| {
+        c.polygon
+            .iter()
+            .enumerate()
+            .map(move |(corner, &p)| (Point::Crosswalk { crosswalk, corner }, p))
+    });
+    let origins = m
+        .od_pool
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| (Point::Origin(i), p));
+    lanes.chain(crosswalks).chain(origins).collect()
+}
+
+/// The movable point nearest a click, within 12 px.
+fn nearest_point(scene: &crate::scene::Scene, px: Vec2) -> Option<Point> {
+    let k = &scene.meta.intrinsics;
+    points(scene)
+        .into_iter()
+        .filter_map(|(id, p)| Some((id, to_pixel(k, p)?.distance(px))))
+        .filter(|&(_, d)| d <= 12.0)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(id, _)| id)
 }
 
 /// Distance from `p` to the segment a-b.
@@ -545,15 +753,22 @@ pub fn brush(
                 _ => None,
             })
     };
-    if state.tool != Tool::Look && buttons.just_pressed(MouseButton::Left) {
-        if let Some(px) = pointer {
-            state.click(px);
+    let held = buttons.pressed(MouseButton::Left);
+    if state.tool != Tool::Look {
+        // A press (even one let go within a slow frame) clicks or grabs; holding drags.
+        match pointer {
+            Some(px) if buttons.just_pressed(MouseButton::Left) => state.click(px),
+            Some(px) if held && state.grab.is_some() => state.drag_to(px),
+            _ => {}
+        }
+        if !held && state.grab.is_some() {
+            state.release();
         }
         return Ok(());
     }
-    if !state.painting || !buttons.pressed(MouseButton::Left) {
+    if !held || !state.painting {
         if state.last_paint.take().is_some() {
-            state.editor.end_stroke();
+            state.release();
         }
         return Ok(());
     }
@@ -694,6 +909,71 @@ mod tests {
         st.finish_shape();
         assert!(st.message.contains("three corners"), "{}", st.message);
         assert_eq!(st.editor.scene.meta.crosswalks.len(), n);
+    }
+
+    #[test]
+    fn drags_move_a_lane_point_and_point_the_shadow() {
+        let scene = crate::demo::render(&crate::demo::DemoParams {
+            width: 160,
+            height: 90,
+            ..Default::default()
+        });
+        let k = scene.meta.intrinsics;
+        let mut st = EditorState::new(Editor::new(scene), PathBuf::from("x"));
+        // Grab lane 0's nearest point by a click on it and drag it along the road.
+        let lane = st.editor.scene.meta.lanes[0].points.clone();
+        let (j, at) = lane
+            .iter()
+            .enumerate()
+            .filter_map(|(j, &p)| Some((j, to_pixel(&k, p)?)))
+            .max_by(|a, b| a.1.y.total_cmp(&b.1.y))
+            .unwrap();
+        st.tool = Tool::Move;
+        st.click(at);
+        assert_eq!(
+            st.grab,
+            Some(Grab::Point(Point::Lane { lane: 0, point: j }))
+        );
+        let labels = &st.editor.scene.labels;
+        let to = labels
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p[0] == Label::Drivable.id())
+            .map(|(x, y, _)| Vec2::new(x as f32, y as f32))
+            .find(|p| (3.0..6.0).contains(&p.distance(at)))
+            .expect("road near the lane's point");
+        st.drag_to(at.lerp(to, 0.5).round());
+        st.drag_to(to);
+        st.release();
+        let moved = st.editor.scene.meta.lanes[0].points[j];
+        assert!(
+            k.project(moved).unwrap().distance(to) < 0.01,
+            "{}",
+            st.message
+        );
+        assert!(st.editor.undo());
+        assert_eq!(st.editor.scene.meta.lanes[0].points, lane, "one undo step");
+        // A shadow dragged straight away from the camera: the sun is behind the camera.
+        st.tool = Tool::Shadow;
+        st.click(Vec2::new(80.0, 80.0));
+        st.drag_to(Vec2::new(80.0, 60.0));
+        st.release();
+        let sun = st.editor.scene.meta.sun;
+        let (az, _) = crate::reconstruct::sun::angles(&sun, &st.editor.scene.meta.ground_plane);
+        assert!(
+            (az.abs() - 180.0).abs() < 5.0,
+            "azimuth {az}: {}",
+            st.message
+        );
+        // The horizon tool grabs anywhere; a click above the photo's ground still grabs it.
+        st.tool = Tool::Horizon;
+        st.click(Vec2::new(80.0, 5.0));
+        assert!(matches!(
+            st.grab,
+            Some(Grab::Horizon {
+                ends: (true, true),
+                ..
+            })
+        ));
     }
 
     #[test]

@@ -4,7 +4,10 @@
 //!
 //! Edits: paint labels with a round brush; the camera's height and horizon (pitch, roll),
 //! which move the ground plane and with it the ground's depth, lanes, crosswalks and origins;
-//! the sun (direction or overcast); lanes, crosswalks and origins added or removed. The live
+//! the sun (direction or overcast); lanes, crosswalks and origins added, moved point by point,
+//! or removed. A drag (a brush stroke, a slider, a point or the horizon dragged) is one undo
+//! step: [`Editor::drag`] until [`Editor::end_gesture`]. [`horizon_through`] and
+//! [`shadow_azimuth`] turn what a person drags on the photo into a pose and a sun. The live
 //! app rebuilds the simulation's ground from [`Editor::scene`] after each edit
 //! ([`crate::simulate::ground::ground_from_scene`]).
 
@@ -50,6 +53,19 @@ pub enum Edit {
     /// An origin/destination at the ground under a photo pixel.
     AddOrigin(Vec2),
     RemoveOrigin(usize),
+    /// A lane's point, a crosswalk's corner or an origin moved to the ground under a pixel.
+    MovePoint {
+        point: Point,
+        to: Vec2,
+    },
+}
+
+/// A point of the scene's shapes that can be moved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Point {
+    Lane { lane: usize, point: usize },
+    Crosswalk { crosswalk: usize, corner: usize },
+    Origin(usize),
 }
 
 impl Edit {
@@ -60,9 +76,24 @@ impl Edit {
             Edit::CameraHeight(_) => "camera_height",
             Edit::Horizon { .. } => "horizon",
             Edit::Sun { .. } => "sun",
-            Edit::AddLane { .. } | Edit::RemoveLane(_) => "lanes",
-            Edit::AddCrosswalk(_) | Edit::RemoveCrosswalk(_) => "crosswalks",
-            Edit::AddOrigin(_) | Edit::RemoveOrigin(_) => "od_pool",
+            Edit::AddLane { .. }
+            | Edit::RemoveLane(_)
+            | Edit::MovePoint {
+                point: Point::Lane { .. },
+                ..
+            } => "lanes",
+            Edit::AddCrosswalk(_)
+            | Edit::RemoveCrosswalk(_)
+            | Edit::MovePoint {
+                point: Point::Crosswalk { .. },
+                ..
+            } => "crosswalks",
+            Edit::AddOrigin(_)
+            | Edit::RemoveOrigin(_)
+            | Edit::MovePoint {
+                point: Point::Origin(_),
+                ..
+            } => "od_pool",
         }
     }
 }
@@ -80,6 +111,10 @@ struct Snapshot {
     depth: Option<crate::scene::DepthMap>,
 }
 
+/// How far from the camera a point moved by a horizon edit may land, metres: beyond it a
+/// pixel near the new horizon is a guess, not ground anyone walks to.
+pub const MAX_GROUND_DISTANCE: f32 = 300.0;
+
 /// The most edits undo remembers.
 pub const UNDO_DEPTH: usize = 64;
 
@@ -90,8 +125,8 @@ pub struct Editor {
     pub scene: Scene,
     undo: Vec<Snapshot>,
     redo: Vec<Snapshot>,
-    /// A brush stroke in progress: its segments join the undo step of its first.
-    stroke_open: bool,
+    /// A drag in progress and the part it changes: its edits join the undo step of its first.
+    gesture: Option<&'static str>,
 }
 
 impl Editor {
@@ -100,12 +135,12 @@ impl Editor {
             scene,
             undo: Vec::new(),
             redo: Vec::new(),
-            stroke_open: false,
+            gesture: None,
         }
     }
 
     /// Paint a segment of a brush stroke: one undo step from the first segment to
-    /// [`Editor::end_stroke`].
+    /// [`Editor::end_gesture`].
     pub fn stroke(
         &mut self,
         label: Label,
@@ -113,21 +148,28 @@ impl Editor {
         to: Vec2,
         radius: f32,
     ) -> Result<(), Refused> {
-        let edit = Edit::Paint {
+        self.drag(Edit::Paint {
             label,
             from,
             to,
             radius,
-        };
-        let r = self.apply_inner(edit, !self.stroke_open);
+        })
+    }
+
+    /// An edit made while dragging (a slider, a point, the horizon): the edits of one drag
+    /// that change the same part are one undo step, until [`Editor::end_gesture`].
+    pub fn drag(&mut self, edit: Edit) -> Result<(), Refused> {
+        let part = edit.part();
+        let r = self.apply_inner(edit, self.gesture != Some(part));
         if r.is_ok() {
-            self.stroke_open = true;
+            self.gesture = Some(part);
         }
         r
     }
 
-    pub fn end_stroke(&mut self) {
-        self.stroke_open = false;
+    /// The drag is over: the next edit is a new undo step.
+    pub fn end_gesture(&mut self) {
+        self.gesture = None;
     }
 
     pub fn can_undo(&self) -> bool {
@@ -172,7 +214,7 @@ impl Editor {
 
     /// Apply an edit, or refuse it (saying why) and leave the scene as it was.
     pub fn apply(&mut self, edit: Edit) -> Result<(), Refused> {
-        self.stroke_open = false;
+        self.gesture = None;
         self.apply_inner(edit, true)
     }
 
@@ -202,7 +244,7 @@ impl Editor {
     }
 
     pub fn undo(&mut self) -> bool {
-        self.stroke_open = false;
+        self.gesture = None;
         let Some(s) = self.undo.pop() else {
             return false;
         };
@@ -353,22 +395,26 @@ impl Editor {
                         }
                     }
                 }
-                // Points on the ground follow their pixels onto the new plane.
-                let moved = |p: Vec3| -> Option<Vec3> { new.intersect(&k, k.project(p)?) };
+                // Points on the ground follow their pixels onto the new plane. Those that would
+                // be above the new horizon or past the ground's reach are dropped: a lane keeps
+                // the part still on the ground (none left: it goes), a crosswalk goes whole.
+                let moved = |p: Vec3| -> Option<Vec3> {
+                    new.intersect(&k, k.project(p)?)
+                        .filter(|q| q.length() <= MAX_GROUND_DISTANCE)
+                };
                 for lane in &mut meta.lanes {
-                    for p in &mut lane.points {
-                        *p = moved(*p).ok_or_else(|| {
-                            Refused("a lane would end up above the horizon".into())
-                        })?;
-                    }
+                    lane.points = lane.points.iter().filter_map(|&p| moved(p)).collect();
                 }
-                for c in &mut meta.crosswalks {
-                    for p in &mut c.polygon {
-                        *p = moved(*p).ok_or_else(|| {
-                            Refused("a crosswalk would end up above the horizon".into())
-                        })?;
-                    }
-                }
+                meta.lanes.retain(|l| l.points.len() >= 2);
+                meta.crosswalks = std::mem::take(&mut meta.crosswalks)
+                    .into_iter()
+                    .filter_map(|mut c| {
+                        for p in &mut c.polygon {
+                            *p = moved(*p)?;
+                        }
+                        Some(c)
+                    })
+                    .collect();
                 meta.od_pool = meta.od_pool.iter().filter_map(|&p| moved(p)).collect();
                 meta.ground_plane = new;
             }
@@ -456,6 +502,38 @@ impl Editor {
                 }
                 meta.od_pool.remove(*i);
             }
+            Edit::MovePoint { point, to } => {
+                let allowed: &[Label] = match point {
+                    Point::Lane { .. } => &[Label::Drivable, Label::Crosswalk],
+                    Point::Origin(_) => &[Label::Walkable, Label::Crosswalk],
+                    Point::Crosswalk { .. } => &[],
+                };
+                if !allowed.is_empty() && !self.label_at(*to).is_some_and(|l| allowed.contains(&l))
+                {
+                    return Err(Refused(match point {
+                        Point::Lane { .. } => {
+                            "a lane off the road: drop its point on drivable ground".into()
+                        }
+                        _ => {
+                            "an origin off the walkable ground: people could not start there".into()
+                        }
+                    }));
+                }
+                let p = self.ground_points(&[*to], "a moved point")?[0];
+                let meta = &mut self.scene.meta;
+                let slot = match *point {
+                    Point::Lane { lane, point } => meta
+                        .lanes
+                        .get_mut(lane)
+                        .and_then(|l| l.points.get_mut(point)),
+                    Point::Crosswalk { crosswalk, corner } => meta
+                        .crosswalks
+                        .get_mut(crosswalk)
+                        .and_then(|c| c.polygon.get_mut(corner)),
+                    Point::Origin(i) => meta.od_pool.get_mut(i),
+                };
+                *slot.ok_or_else(|| Refused(format!("there is no {point:?} to move")))? = p;
+            }
         }
         Ok(())
     }
@@ -476,6 +554,34 @@ impl Editor {
         io::validate(&self.scene, std::path::Path::new("scene.json"))
             .map_err(|e| Refused(format!("the scene would not be valid: {e}")))
     }
+}
+
+/// The camera's pitch (down positive) and roll, degrees, that put the horizon through photo
+/// pixels `a` and `b` (apart): the ground's normal is perpendicular to both their rays.
+pub fn horizon_through(k: &crate::scene::Intrinsics, a: Vec2, b: Vec2) -> Option<(f32, f32)> {
+    if a.distance(b) < 1.0 || !(a.is_finite() && b.is_finite()) {
+        return None;
+    }
+    let ray = |p: Vec2| Vec3::new((p.x - k.cx) / k.fx, (p.y - k.cy) / k.fy, 1.0);
+    let mut n = ray(a).cross(ray(b)).try_normalize()?;
+    // The normal points down from the camera to the ground (+y in camera axes).
+    if n.y < 0.0 {
+        n = -n;
+    }
+    let up = -n;
+    Some(((-up.z).asin().to_degrees(), up.x.atan2(-up.y).to_degrees()))
+}
+
+/// The sun's azimuth (as [`Edit::Sun`] takes it) for a shadow that runs on the ground from
+/// under photo pixel `from` to under `to`: the sun is behind the shadow.
+pub fn shadow_azimuth(scene: &Scene, from: Vec2, to: Vec2) -> Option<f32> {
+    let plane = &scene.meta.ground_plane;
+    let k = &scene.meta.intrinsics;
+    let frame = crate::scene::GroundFrame::new(plane);
+    let a = frame.to_world(plane.intersect(k, from)?);
+    let b = frame.to_world(plane.intersect(k, to)?);
+    let d = b - a;
+    (Vec2::new(d.x, d.z).length() > 0.05).then(|| (-d.x).atan2(d.z).to_degrees())
 }
 
 #[cfg(test)]
@@ -535,7 +641,7 @@ mod tests {
         let n = r.len();
         e.stroke(Label::Obstacle, r[n / 2], r[n / 3], 2.0).unwrap();
         e.stroke(Label::Obstacle, r[n / 3], r[n / 4], 2.0).unwrap();
-        e.end_stroke();
+        e.end_gesture();
         assert!(count(&e.scene, Label::Obstacle) > 0);
         assert!(e.undo());
         assert_eq!(e.scene.labels, after);
@@ -623,5 +729,89 @@ mod tests {
         assert_eq!(e.scene.meta.lanes.len(), n + 1);
         e.apply(Edit::RemoveLane(n)).unwrap();
         assert_eq!(e.scene.meta.lanes.len(), n);
+    }
+
+    #[test]
+    fn the_horizon_through_two_pixels_gives_the_pose_back() {
+        let s = demo();
+        let k = s.meta.intrinsics;
+        for (pitch, roll) in [(5.0f32, 3.0f32), (-4.0, -8.0), (20.0, 0.0)] {
+            let plane = GroundPlane::from_pose(1.6, pitch.to_radians(), roll.to_radians());
+            let at = |x: f32| Vec2::new(x, plane.horizon_row(&k, x).unwrap());
+            let (p, r) = horizon_through(&k, at(0.0), at(159.0)).unwrap();
+            assert!(
+                (p - pitch).abs() < 1e-3 && (r - roll).abs() < 1e-3,
+                "{p} {r}"
+            );
+            // Either order of the two points.
+            let (p2, r2) = horizon_through(&k, at(140.0), at(10.0)).unwrap();
+            assert!((p2 - p).abs() < 1e-3 && (r2 - r).abs() < 1e-3);
+        }
+        assert!(horizon_through(&k, Vec2::ONE, Vec2::ONE).is_none());
+    }
+
+    #[test]
+    fn a_shadow_dragged_on_the_ground_points_away_from_the_sun() {
+        let s = demo();
+        let (plane, k) = (s.meta.ground_plane, s.meta.intrinsics);
+        let frame = crate::scene::GroundFrame::new(&plane);
+        for az in [40.0f32, -120.0, 170.0] {
+            let sun = crate::reconstruct::sun::from_angles(&plane, az, 30.0);
+            let to_sun = frame.dir_to_world(sun.direction);
+            let away = -Vec3::new(to_sun.x, 0.0, to_sun.z).normalize();
+            let foot = Vec3::new(0.5, 0.0, -12.0);
+            let pixel = |w: Vec3| k.project(frame.to_camera(w)).unwrap();
+            let got = shadow_azimuth(&s, pixel(foot), pixel(foot + 2.0 * away)).unwrap();
+            let err = (got - az + 540.0).rem_euclid(360.0) - 180.0;
+            assert!(err.abs() < 0.5, "azimuth {az}: {got}");
+        }
+    }
+
+    #[test]
+    fn points_move_on_their_ground_and_a_drag_is_one_undo_step() {
+        let mut e = Editor::new(demo());
+        let before = e.scene.meta.clone();
+        let road = road(&e.scene);
+        let (a, b) = (road[road.len() / 2], road[road.len() / 3]);
+        let point = Point::Lane { lane: 0, point: 0 };
+        e.drag(Edit::MovePoint { point, to: a }).unwrap();
+        e.drag(Edit::MovePoint { point, to: b }).unwrap();
+        e.end_gesture();
+        let k = e.scene.meta.intrinsics;
+        let at = e.scene.meta.lanes[0].points[0];
+        assert!(k.project(at).unwrap().distance(b) < 0.01, "{at}");
+        assert_eq!(e.scene.meta.provenance.estimators["lanes"], EDITED);
+        // A lane point dropped off the road is refused; the lane stays where it was.
+        let walk = e
+            .scene
+            .labels
+            .enumerate_pixels()
+            .find(|(_, y, p)| p[0] == Label::Walkable.id() && *y > 60)
+            .map(|(x, y, _)| Vec2::new(x as f32, y as f32))
+            .unwrap();
+        let off = e.drag(Edit::MovePoint { point, to: walk });
+        assert!(off.unwrap_err().0.contains("off the road"));
+        assert_eq!(e.scene.meta.lanes[0].points[0], at);
+        // Origins move onto walkable ground; a missing point is refused.
+        e.apply(Edit::MovePoint {
+            point: Point::Origin(0),
+            to: walk,
+        })
+        .unwrap();
+        assert!(
+            e.apply(Edit::MovePoint {
+                point: Point::Origin(999),
+                to: walk
+            })
+            .is_err()
+        );
+        // Slider drags: many heights, one step.
+        for h in [1.7, 1.8, 1.9, 2.0] {
+            e.drag(Edit::CameraHeight(h)).unwrap();
+        }
+        e.end_gesture();
+        assert!(e.undo() && e.undo() && e.undo());
+        assert_eq!(e.scene.meta, before);
+        assert!(!e.can_undo());
     }
 }
