@@ -53,9 +53,11 @@ fn view_opens_a_window_with_the_panel() {
     assert!(dark > 5000, "no panel in the corner ({dark} dark pixels)");
 }
 
-/// The scene editor driven through real X input events (xdotool under Xvfb): P turns the
-/// brush on, 1 picks "walkable", a drag across the road paints it, Ctrl+S saves. The saved
-/// scene folder has the road walkable where the drag went and says a person edited it.
+/// The scene editor driven through real X input events (xdotool under Xvfb): a click on the
+/// panel's "paint labels" box turns the brush on, 1 picks "walkable", a drag across the road
+/// paints it, a click on the panel's "save" saves (the panel is anchored to the window's top
+/// right, so its widgets have fixed places in the 1280x720 window). The saved scene folder has
+/// the road walkable where the drag went and says a person edited it.
 #[test]
 fn the_editor_paints_and_saves_through_real_input() {
     use streetlife::scene::Label;
@@ -88,14 +90,16 @@ pid=$!
 w=$(xdotool search --sync --name '^streetlife$' | head -1)
 sleep 6
 xdotool windowfocus --sync "$w"
-xdotool key --window "$w" p 1
+xdotool mousemove --window "$w" 943 60 click 1
+sleep 0.5
+xdotool key --window "$w" 1
 sleep 1
 xdotool mousemove --window "$w" {x0} {y} mousedown 1
 sleep 0.3
 {moves}
 xdotool mouseup 1
 sleep 1
-xdotool keydown --window "$w" ctrl key --window "$w" s keyup --window "$w" ctrl
+xdotool mousemove --window "$w" 1041 369 click 1
 wait $pid"#,
         x0 = xs[0]
     );
