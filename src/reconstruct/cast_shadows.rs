@@ -34,6 +34,13 @@ pub struct CastShadowSun {
     pub feet: usize,
 }
 
+/// The most of the median ray around a foot that may be shadow for its peak to count.
+pub const MAX_MEDIAN_SHARE: f32 = 0.35;
+
+/// How clear one thing's shadow must be (its ray's shadowed share over the median ray's) for
+/// it to say the sun alone, with no second thing agreeing.
+pub const SINGLE_THING_CLARITY: f32 = 0.75;
+
 /// A ground direction (x, z of the ground frame) at azimuth `a` radians clockwise from forward.
 fn along(a: f32) -> Vec2 {
     Vec2::new(a.sin(), -a.cos())
@@ -83,7 +90,7 @@ pub fn sun_from_cast_shadows(
     };
     let pixel = |g: Vec2| k.project(frame.to_camera(GroundFrame::on_ground(g)));
     let bins = 144;
-    let mut votes: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, weight)
+    let mut votes: Vec<(f32, f32, Vec2)> = Vec::new(); // (shadow azimuth, weight, foot)
     let mut elevations: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, elevation)
     // Candidate things: (lower end, upper end, foot in camera coordinates, foot on the ground).
     let mut things: Vec<(Vec2, Vec2, Vec3, Vec2)> = Vec::new();
@@ -179,7 +186,9 @@ pub fn sun_from_cast_shadows(
                 .iter()
                 .all(|&j| share[j % bins].is_none_or(|s| s < 0.4))
         });
-        if peak < 0.6 || median > 0.2 || !lit_beside {
+        // (Paving joints and cracks in the shadow mask darken every ray a little: the median
+        // ray may be up to a third dark.)
+        if peak < 0.6 || median > MAX_MEDIAN_SHARE || !lit_beside {
             continue;
         }
         let a = (best as f32 + 0.5) * std::f32::consts::TAU / bins as f32;
@@ -208,7 +217,7 @@ pub fn sun_from_cast_shadows(
             f.y,
             a.to_degrees()
         );
-        votes.push((a, peak - median));
+        votes.push((a, peak - median, f));
         // Elevation: the shadow's end along this ray against the thing's height.
         // (A little to either side too: the ray is only as true as its 2.5-degree bin.)
         let mut end = None;
@@ -228,10 +237,19 @@ pub fn sun_from_cast_shadows(
             end = Some(t);
             break;
         }
-        if let Some(len) = end {
+        // A thing that leaves the photo at its top edge is taller than it looks: its length
+        // says nothing of the elevation.
+        let cut_off = top.y < 3.0;
+        if let Some(len) = end.filter(|_| !cut_off) {
             // Height of the segment's top above the foot: where the foot's vertical meets it.
             let height = height_at_row(k, foot, up, top.y);
-            if let Some(hgt) = height.filter(|&x| x > 0.3) {
+            // A short segment is often part of its thing only, a short shadow one cut by a
+            // gap in the mask: neither measures the sun.
+            if let Some(hgt) = height.filter(|&x| x >= 2.0 && len >= 1.0) {
+                tracing::debug!(
+                    "cast shadow: {hgt:.1} m tall, shadow {len:.1} m long: elevation {:.0} deg",
+                    hgt.atan2(len).to_degrees()
+                );
                 elevations.push((a, hgt.atan2(len).to_degrees()));
             }
         }
@@ -248,11 +266,19 @@ pub fn sun_from_cast_shadows(
         .iter()
         .map(|v| (v.0, cluster(v.0)))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
-    let members: Vec<&(f32, f32)> = votes
+    let members: Vec<&(f32, f32, Vec2)> = votes
         .iter()
         .filter(|v| angle_between(v.0, centre) < 10f32.to_radians())
         .collect();
-    if members.len() < 2 {
+    // Distinct things (a pole's two edges are one), and how clear the best is.
+    let mut things_agreeing: Vec<Vec2> = Vec::new();
+    for m in &members {
+        if things_agreeing.iter().all(|t| t.distance(m.2) > 0.5) {
+            things_agreeing.push(m.2);
+        }
+    }
+    let clearest = members.iter().map(|m| m.1).fold(0.0, f32::max);
+    if things_agreeing.len() < 2 && clearest < SINGLE_THING_CLARITY {
         return None;
     }
     // Weighted circular mean of the cluster.
@@ -272,7 +298,7 @@ pub fn sun_from_cast_shadows(
         azimuth_deg: sun_az,
         // One length alone is too easily a shadow cut short by another: two at least.
         elevation_deg: (els.len() >= 2).then(|| els[els.len() / 2]),
-        feet: members.len(),
+        feet: things_agreeing.len(),
     })
 }
 
@@ -369,6 +395,27 @@ mod tests {
             let e = est.elevation_deg.expect("shadow ends in view");
             assert!((e - el).abs() < 5.0, "elevation {e} for {el}");
         }
+    }
+
+    #[test]
+    fn one_clear_pole_on_jointed_paving_gives_the_sun() {
+        let (az, el) = (-20.0f32, 40.0f32);
+        let (segs, labels, mut shadow, k, plane) = scene(&[(-0.5, -9.0, 5.0)], az, el);
+        // Paving joints that pass for shadow: 3 cm lines on a 0.6 m grid on the ground.
+        let frame = GroundFrame::new(&plane);
+        for (x, y, p) in shadow.enumerate_pixels_mut() {
+            if let Some(c) = plane.intersect(&k, Vec2::new(x as f32, y as f32)) {
+                let g = frame.to_world(c);
+                let joint = |v: f32| (v / 0.6 + 0.25).rem_euclid(1.0) < 0.05;
+                if joint(g.x) || joint(g.z) {
+                    *p = Luma([255]);
+                }
+            }
+        }
+        let est = sun_from_cast_shadows(&segs, &labels, &shadow, &k, &plane).expect("a sun");
+        let err = angle_between(est.azimuth_deg.to_radians(), az.to_radians()).to_degrees();
+        assert!(err < 5.0, "azimuth {}", est.azimuth_deg);
+        assert_eq!(est.feet, 1);
     }
 
     #[test]

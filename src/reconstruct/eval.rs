@@ -26,8 +26,10 @@ pub struct EvalRow {
     pub walkable_iou: f32,
     pub drivable_iou: f32,
     pub shadow_iou: f32,
-    pub sun_azimuth_deg: f32,
-    pub sun_elevation_deg: f32,
+    /// Sun errors where the photo gave a directional sun (`None`: soft light from above, the
+    /// reconstruction's answer when nothing in the photo says where the sun is).
+    pub sun_azimuth_deg: Option<f32>,
+    pub sun_elevation_deg: Option<f32>,
     pub shadow_ratio: f32,
     pub horizon_source: String,
     /// |f from vanishing points - f| / f, percent; `None` where they claim nothing.
@@ -119,6 +121,7 @@ pub fn evaluate(
     let shadow_iou = iou(&truth.shadow, &est.shadow);
     let (ta, te) = sun_angles(&truth);
     let (ea, ee) = sun_angles(&est);
+    let directional = ek.sun.kind == crate::scene::LightKind::Directional;
     Ok(EvalRow {
         params: *params,
         horizon_px,
@@ -127,8 +130,8 @@ pub fn evaluate(
         walkable_iou,
         drivable_iou,
         shadow_iou,
-        sun_azimuth_deg: angle_diff(ta, ea),
-        sun_elevation_deg: (te - ee).abs(),
+        sun_azimuth_deg: directional.then(|| angle_diff(ta, ea)),
+        sun_elevation_deg: directional.then(|| (te - ee).abs()),
         shadow_ratio: (tk.sun.shadow_ratio - ek.sun.shadow_ratio).abs(),
         horizon_source: ek
             .provenance
@@ -163,7 +166,7 @@ pub fn report(rows: &[EvalRow]) -> String {
     for (i, r) in rows.iter().enumerate() {
         let p = &r.params;
         s += &format!(
-            "| {i} | {:.0} | {:.2} | {:.1} | {:.1} | {:.0}/{:.0} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} | {} |\n",
+            "| {i} | {:.0} | {:.2} | {:.1} | {:.1} | {:.0}/{:.0} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} | {:.2} | {} |\n",
             p.hfov_deg,
             p.eye_height,
             p.pitch_deg,
@@ -176,24 +179,26 @@ pub fn report(rows: &[EvalRow]) -> String {
             r.walkable_iou,
             r.drivable_iou,
             r.shadow_iou,
-            r.sun_azimuth_deg,
-            r.sun_elevation_deg,
+            r.sun_azimuth_deg
+                .map_or("soft".to_string(), |e| format!("{e:.1}")),
+            r.sun_elevation_deg
+                .map_or("soft".to_string(), |e| format!("{e:.1}")),
             r.shadow_ratio,
             r.focal_error_pct
                 .map_or("none".to_string(), |e| format!("{e:.1}"))
         );
     }
-    type Metric = fn(&EvalRow) -> f32;
+    type Metric = fn(&EvalRow) -> Option<f32>;
     let metrics: [Metric; 9] = [
-        |r| r.horizon_px,
-        |r| r.normal_deg,
-        |r| r.height_m,
-        |r| r.walkable_iou,
-        |r| r.drivable_iou,
-        |r| r.shadow_iou,
+        |r| Some(r.horizon_px),
+        |r| Some(r.normal_deg),
+        |r| Some(r.height_m),
+        |r| Some(r.walkable_iou),
+        |r| Some(r.drivable_iou),
+        |r| Some(r.shadow_iou),
         |r| r.sun_azimuth_deg,
         |r| r.sun_elevation_deg,
-        |r| r.shadow_ratio,
+        |r| Some(r.shadow_ratio),
     ];
     for (name, agg) in [
         (
@@ -204,7 +209,12 @@ pub fn report(rows: &[EvalRow]) -> String {
     ] {
         s += &format!("| **{name}** | | | | | |");
         for m in metrics {
-            s += &format!(" {:.2} |", agg(rows.iter().map(m).collect()));
+            let v: Vec<f32> = rows.iter().filter_map(m).collect();
+            s += &if v.len() == rows.len() {
+                format!(" {:.2} |", agg(v))
+            } else {
+                format!(" {:.2} ({} of {}) |", agg(v.clone()), v.len(), rows.len())
+            };
         }
         let focal: Vec<f32> = rows.iter().filter_map(|r| r.focal_error_pct).collect();
         s += &format!(
