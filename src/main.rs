@@ -106,7 +106,7 @@ enum Command {
         /// Write PNG frames only, no video.mp4.
         #[arg(long)]
         no_mp4: bool,
-        /// Anti-aliasing of the agents' edges: multisamples per pixel (1 = off; 2, 4 or 8).
+        /// Anti-aliasing of the agents' edges: multisamples per pixel (1 = off, or 4).
         #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
         msaa: u32,
         /// No contact shadows under the agents (to see what they do).
@@ -763,11 +763,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// MSAA sample counts a GPU (and lavapipe) offers.
+/// MSAA sample counts every device offers: WebGPU guarantees 1 and 4 (lavapipe, the CPU
+/// renderer, offers no others; 2 and 8 would fail when the first frame is drawn).
 fn parse_msaa(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
-        Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
-        _ => Err(format!("{s:?}: give 1 (off), 2, 4 or 8 samples per pixel")),
+        Ok(n @ (1 | 4)) => Ok(n),
+        Ok(2 | 8) => Err(format!(
+            "{s}: 2 and 8 samples per pixel are not offered by every device (the CPU renderer offers 1 and 4): give 1 (off) or 4"
+        )),
+        _ => Err(format!("{s:?}: give 1 (off) or 4 samples per pixel")),
     }
 }
 

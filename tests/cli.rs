@@ -134,6 +134,9 @@ fn bad_agent_models_get_clear_errors() {
         d,
     );
     assert!(!ok && msg.contains("--size"), "{msg}");
+    // A sample count not every device offers is refused before anything starts.
+    let (ok, msg) = streetlife(&["record", "--msaa", "2", "-o", "rec"], d);
+    assert!(!ok && msg.contains("give 1 (off) or 4"), "{msg}");
     assert!(!d.join("rec").exists());
 }
 

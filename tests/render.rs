@@ -277,3 +277,100 @@ fn contact_shadows_darken_the_ground_at_the_feet_only() {
     assert!(m > n && m < plate_luma, "falls off: {n} {m}");
     assert!((f - plate_luma).abs() < 0.005, "3 m away untouched: {f}");
 }
+
+/// The photo's light on a neutral grey surface: a level grey slab with the ground's own albedo
+/// (the photo's lit ground over its irradiance, I cos + A) renders as bright as the lit ground
+/// around it, and inside the photo's own shadow (the occluder's) as dark as the shadowed ground,
+/// so exposure, sun and sky agree with the photo.
+#[test]
+fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
+    let _lock = render_lock();
+    let lit = flat_scene(320, 240, 150);
+    let sun = lit.meta.sun;
+    let frame = lit.frame();
+    let cos = frame.dir_to_world(sun.direction).normalize().y;
+    let albedo = linear(150) / (sun.intensity * cos + sun.ambient);
+    // The same photo with a building's shadow over 6 x 8 m around the slab, as dark as the
+    // sky alone lights it (the photo's k).
+    let k_ratio = sun.ambient / (sun.ambient + sun.intensity * cos);
+    let shadowed_srgb = {
+        let l = linear(150) * k_ratio;
+        let s = if l <= 0.0031308 {
+            12.92 * l
+        } else {
+            1.055 * l.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    let mut shaded = lit.clone();
+    let k = lit.meta.intrinsics;
+    for y in 0..240 {
+        for x in 0..320 {
+            let g = streetlife::scene::geometry::pixel_to_ground(
+                &k,
+                &lit.meta.ground_plane,
+                &frame,
+                Vec2::new(x as f32, y as f32),
+            );
+            if let Some(g) = g
+                && (g - AT).abs().cmplt(Vec2::new(3.0, 4.0)).all()
+            {
+                shaded.shadow.put_pixel(x, y, image::Luma([255]));
+                shaded
+                    .clean_plate
+                    .put_pixel(x, y, Rgb([shadowed_srgb; 3]));
+            }
+        }
+    }
+    let slab_pixel = |scene: &Scene| -> (f32, f32) {
+        let mut app = empty_app(scene.clone(), 1);
+        {
+            let world = app.app.world_mut();
+            let mesh = world
+                .resource_mut::<Assets<Mesh>>()
+                .add(Plane3d::default().mesh().size(1.6, 1.6));
+            let material = world
+                .resource_mut::<Assets<StandardMaterial>>()
+                .add(StandardMaterial {
+                    base_color: Color::linear_rgb(albedo, albedo, albedo),
+                    perceptual_roughness: 1.0,
+                    reflectance: 0.0,
+                    ..default()
+                });
+            world.spawn((
+                Mesh3d(mesh),
+                MeshMaterial3d(material),
+                Transform::from_xyz(AT.x, 0.03, AT.y),
+            ));
+        }
+        app.warm_up().unwrap();
+        set_agent_shadows(&mut app, false);
+        let img = app.render_frames(1).unwrap().remove(0).image;
+        let centre = world_to_pixel(&k, &frame, Vec3::new(AT.x, 0.03, AT.y)).unwrap();
+        let beside = world_to_pixel(&k, &frame, Vec3::new(AT.x + 1.6, 0.0, AT.y)).unwrap();
+        let mean = |p: Vec2| {
+            let (mut s, mut n) = (0.0, 0.0);
+            for dy in -2..=2 {
+                for dx in -2..=2 {
+                    let q = img.get_pixel((p.x as i32 + dx) as u32, (p.y as i32 + dy) as u32);
+                    s += (0..3).map(|c| q[c] as f32).sum::<f32>() / 3.0;
+                    n += 1.0;
+                }
+            }
+            s / n
+        };
+        (mean(centre), mean(beside))
+    };
+    let (in_sun, ground) = slab_pixel(&lit);
+    eprintln!("in the sun: slab {in_sun:.1}, ground {ground:.1} (photo 150)");
+    assert!(
+        (in_sun - 150.0).abs() <= 8.0,
+        "a grey slab of the ground's albedo in the sun renders {in_sun:.1}, the lit ground is 150"
+    );
+    let (in_shadow, ground) = slab_pixel(&shaded);
+    eprintln!("in the shadow: slab {in_shadow:.1}, ground {ground:.1} (photo {shadowed_srgb})");
+    assert!(
+        (in_shadow - shadowed_srgb as f32).abs() <= 8.0,
+        "in the photo's shadow it renders {in_shadow:.1}, the shadowed ground is {shadowed_srgb}"
+    );
+}

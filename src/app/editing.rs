@@ -48,6 +48,8 @@ pub enum Tool {
     Origin,
     /// A click removes the lane, crosswalk or origin under it.
     Erase,
+    /// A click picks the lane under it: its speed limit and direction can then be set.
+    PickLane,
     /// Drag a lane's point, a crosswalk's corner or an origin.
     Move,
     /// Drag the horizon: its middle moves it up and down (pitch), an end turns it (roll).
@@ -95,6 +97,8 @@ pub struct EditorState {
     pub dirty: bool,
     /// A drag of a point, the horizon or a shadow in progress.
     pub grab: Option<Grab>,
+    /// The lane picked with [`Tool::PickLane`].
+    pub picked_lane: Option<usize>,
     overlay_texture: Option<egui::TextureHandle>,
     overlay_stale: bool,
     last_paint: Option<Vec2>,
@@ -116,6 +120,7 @@ impl EditorState {
             message: String::new(),
             dirty: false,
             grab: None,
+            picked_lane: None,
             overlay_texture: None,
             overlay_stale: true,
             last_paint: None,
@@ -168,6 +173,12 @@ impl EditorState {
                 Some(edit) => self.apply(edit),
                 None => self.message = "nothing to erase there".into(),
             },
+            Tool::PickLane => {
+                self.picked_lane = nearest_lane(&self.editor.scene, px);
+                if self.picked_lane.is_none() {
+                    self.message = "no lane there".into();
+                }
+            }
             Tool::Move => {
                 self.grab = nearest_point(&self.editor.scene, px).map(Grab::Point);
                 if self.grab.is_none() {
@@ -331,6 +342,7 @@ pub fn editor_panel(
                 ui.selectable_value(&mut st.tool, Tool::Crosswalk, "crosswalk");
                 ui.selectable_value(&mut st.tool, Tool::Origin, "origin");
                 ui.selectable_value(&mut st.tool, Tool::Erase, "erase");
+                ui.selectable_value(&mut st.tool, Tool::PickLane, "pick a lane");
             });
             ui.horizontal_wrapped(|ui| {
                 ui.label("drag:");
@@ -344,6 +356,24 @@ pub fn editor_panel(
             }
             if st.tool == Tool::Lane {
                 ui.add(egui::Slider::new(&mut st.lane_speed, 3.0..=25.0).text("lane m/s"));
+            }
+            let lanes = st.editor.scene.meta.lanes.len();
+            if let Some(i) = st.picked_lane.filter(|&i| st.tool == Tool::PickLane && i < lanes) {
+                let mut speed = st.editor.scene.meta.lanes[i].speed_limit;
+                let before = speed;
+                ui.horizontal(|ui| {
+                    ui.label(format!("lane {i}:"));
+                    ui.add(egui::Slider::new(&mut speed, 1.0..=40.0).text("m/s"));
+                });
+                if (speed - before).abs() > 1e-3 {
+                    st.drag(Edit::LaneSpeed {
+                        lane: i,
+                        speed_limit: speed,
+                    });
+                }
+                if ui.button("reverse its direction").clicked() {
+                    st.apply(Edit::ReverseLane(i));
+                }
             }
             if matches!(st.tool, Tool::Lane | Tool::Crosswalk) {
                 ui.label(format!(
@@ -624,6 +654,14 @@ fn points(scene: &crate::scene::Scene) -> Vec<(Point, Vec3)> {
     lanes.chain(crosswalks).chain(origins).collect()
 }
 
+/// The lane nearest a click, within 12 px.
+fn nearest_lane(scene: &crate::scene::Scene, px: Vec2) -> Option<usize> {
+    match nearest_shape_of(scene, px, true) {
+        Some(Edit::RemoveLane(i)) => Some(i),
+        _ => None,
+    }
+}
+
 /// The movable point nearest a click, within 12 px.
 fn nearest_point(scene: &crate::scene::Scene, px: Vec2) -> Option<Point> {
     let k = &scene.meta.intrinsics;
@@ -644,6 +682,11 @@ fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
 
 /// The removal of the origin, lane or crosswalk under a click (within 12 px), nearest first.
 fn nearest_shape(scene: &crate::scene::Scene, px: Vec2) -> Option<Edit> {
+    nearest_shape_of(scene, px, false)
+}
+
+/// [`nearest_shape`], of lanes only with `lanes_only`.
+fn nearest_shape_of(scene: &crate::scene::Scene, px: Vec2, lanes_only: bool) -> Option<Edit> {
     let k = &scene.meta.intrinsics;
     let mut best: Option<(f32, Edit)> = None;
     let mut offer = |d: f32, e: Edit| {
@@ -652,7 +695,7 @@ fn nearest_shape(scene: &crate::scene::Scene, px: Vec2) -> Option<Edit> {
         }
     };
     for (i, &o) in scene.meta.od_pool.iter().enumerate() {
-        if let Some(q) = to_pixel(k, o) {
+        if let Some(q) = to_pixel(k, o).filter(|_| !lanes_only) {
             offer(q.distance(px), Edit::RemoveOrigin(i));
         }
     }
@@ -675,7 +718,7 @@ fn nearest_shape(scene: &crate::scene::Scene, px: Vec2) -> Option<Edit> {
                 inside
             }
         });
-        if inside {
+        if inside && !lanes_only {
             offer(6.0, Edit::RemoveCrosswalk(i));
         }
     }
@@ -687,8 +730,14 @@ fn nearest_shape(scene: &crate::scene::Scene, px: Vec2) -> Option<Edit> {
 fn draw_shapes(st: &EditorState, painter: &egui::Painter, to_screen: &dyn Fn(Vec2) -> egui::Pos2) {
     let scene = &st.editor.scene;
     let k = &scene.meta.intrinsics;
-    let lane = egui::Stroke::new(2.0, egui::Color32::from_rgb(90, 160, 255));
-    for l in &scene.meta.lanes {
+    let normal = egui::Stroke::new(2.0, egui::Color32::from_rgb(90, 160, 255));
+    let picked = egui::Stroke::new(4.0, egui::Color32::from_rgb(160, 220, 255));
+    for (i, l) in scene.meta.lanes.iter().enumerate() {
+        let lane = if st.tool == Tool::PickLane && st.picked_lane == Some(i) {
+            picked
+        } else {
+            normal
+        };
         let segments: Vec<[Vec2; 2]> = l
             .points
             .windows(2)
@@ -884,6 +933,10 @@ mod tests {
             "{}",
             st.message
         );
+        // The lane just drawn is picked by a click on it.
+        st.tool = Tool::PickLane;
+        st.click(road[road.len() - 1]);
+        assert_eq!(st.picked_lane, Some(lanes), "{}", st.message);
         st.tool = Tool::Origin;
         st.click(walk);
         assert_eq!(

@@ -47,6 +47,10 @@ pub enum Edit {
         speed_limit: f32,
     },
     RemoveLane(usize),
+    /// A lane driven the other way.
+    ReverseLane(usize),
+    /// A lane's speed limit, m/s.
+    LaneSpeed { lane: usize, speed_limit: f32 },
     /// A crosswalk: the ground under these photo pixels (a polygon).
     AddCrosswalk(Vec<Vec2>),
     RemoveCrosswalk(usize),
@@ -78,6 +82,8 @@ impl Edit {
             Edit::Sun { .. } => "sun",
             Edit::AddLane { .. }
             | Edit::RemoveLane(_)
+            | Edit::ReverseLane(_)
+            | Edit::LaneSpeed { .. }
             | Edit::MovePoint {
                 point: Point::Lane { .. },
                 ..
@@ -474,6 +480,24 @@ impl Editor {
                 }
                 meta.lanes.remove(*i);
             }
+            Edit::ReverseLane(i) => {
+                let lane = meta
+                    .lanes
+                    .get_mut(*i)
+                    .ok_or_else(|| Refused(format!("there is no lane {i}")))?;
+                lane.points.reverse();
+            }
+            Edit::LaneSpeed { lane, speed_limit } => {
+                if !(1.0..=40.0).contains(speed_limit) {
+                    return Err(Refused(format!(
+                        "a speed limit of {speed_limit} m/s: give 1 to 40 m/s"
+                    )));
+                }
+                meta.lanes
+                    .get_mut(*lane)
+                    .ok_or_else(|| Refused(format!("there is no lane {lane}")))?
+                    .speed_limit = *speed_limit;
+            }
             Edit::AddCrosswalk(pixels) => {
                 if pixels.len() < 3 {
                     return Err(Refused("a crosswalk needs three corners or more".into()));
@@ -805,6 +829,25 @@ mod tests {
             })
             .is_err()
         );
+        // A lane reversed and slowed, then both undone.
+        let lane = e.scene.meta.lanes[0].clone();
+        e.apply(Edit::ReverseLane(0)).unwrap();
+        assert_eq!(e.scene.meta.lanes[0].points[0], *lane.points.last().unwrap());
+        e.apply(Edit::LaneSpeed {
+            lane: 0,
+            speed_limit: 5.0,
+        })
+        .unwrap();
+        assert_eq!(e.scene.meta.lanes[0].speed_limit, 5.0);
+        assert!(
+            e.apply(Edit::LaneSpeed {
+                lane: 0,
+                speed_limit: 0.0
+            })
+            .is_err()
+        );
+        assert!(e.undo() && e.undo());
+        assert_eq!(e.scene.meta.lanes[0], lane);
         // Slider drags: many heights, one step.
         for h in [1.7, 1.8, 1.9, 2.0] {
             e.drag(Edit::CameraHeight(h)).unwrap();

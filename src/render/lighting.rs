@@ -20,8 +20,15 @@ pub fn illuminance(intensity: f32) -> f32 {
     intensity * std::f32::consts::PI / exposure()
 }
 
+/// What Bevy's ambient light gives a diffuse surface per unit of its brightness: the diffuse
+/// ambient term is `EnvBRDFApprox(diffuse, F_AB(1, NdotV))`, whose scale at roughness 1 is
+/// 0.452 (bevy_pbr `pbr_lighting.wgsl`, whatever the view angle). Measured on lavapipe: 0.457
+/// (`a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow`).
+pub const BEVY_DIFFUSE_AMBIENT: f32 = 0.452;
+
+/// Ambient brightness that lights a diffuse surface of albedo `a` as `a * ambient`.
 pub fn ambient_brightness(ambient: f32) -> f32 {
-    ambient / exposure()
+    ambient / exposure() / BEVY_DIFFUSE_AMBIENT
 }
 
 /// Sun direction (toward the sun) in the ground frame; a diffuse sky lights from straight up.

@@ -55,7 +55,7 @@ pub struct PhotoCamera;
 /// what each does, or to save time).
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RenderOptions {
-    /// Multisample anti-aliasing: samples per pixel (1, 2, 4 or 8; 1 is off). The backdrop
+    /// Multisample anti-aliasing: samples per pixel (1 is off, else 4: what every device offers). The backdrop
     /// writes every sample of a pixel alike, so only the agents' edges are smoothed.
     pub msaa: u32,
     /// Contact shadows under agents.
@@ -78,9 +78,7 @@ impl RenderOptions {
     pub fn msaa(self) -> Msaa {
         match self.msaa {
             0 | 1 => Msaa::Off,
-            2 => Msaa::Sample2,
-            3..=5 => Msaa::Sample4,
-            _ => Msaa::Sample8,
+            _ => Msaa::Sample4,
         }
     }
 }
