@@ -316,9 +316,7 @@ fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
                 && (g - AT).abs().cmplt(Vec2::new(3.0, 4.0)).all()
             {
                 shaded.shadow.put_pixel(x, y, image::Luma([255]));
-                shaded
-                    .clean_plate
-                    .put_pixel(x, y, Rgb([shadowed_srgb; 3]));
+                shaded.clean_plate.put_pixel(x, y, Rgb([shadowed_srgb; 3]));
             }
         }
     }

@@ -358,7 +358,10 @@ pub fn editor_panel(
                 ui.add(egui::Slider::new(&mut st.lane_speed, 3.0..=25.0).text("lane m/s"));
             }
             let lanes = st.editor.scene.meta.lanes.len();
-            if let Some(i) = st.picked_lane.filter(|&i| st.tool == Tool::PickLane && i < lanes) {
+            if let Some(i) = st
+                .picked_lane
+                .filter(|&i| st.tool == Tool::PickLane && i < lanes)
+            {
                 let mut speed = st.editor.scene.meta.lanes[i].speed_limit;
                 let before = speed;
                 ui.horizontal(|ui| {

@@ -50,7 +50,10 @@ pub enum Edit {
     /// A lane driven the other way.
     ReverseLane(usize),
     /// A lane's speed limit, m/s.
-    LaneSpeed { lane: usize, speed_limit: f32 },
+    LaneSpeed {
+        lane: usize,
+        speed_limit: f32,
+    },
     /// A crosswalk: the ground under these photo pixels (a polygon).
     AddCrosswalk(Vec<Vec2>),
     RemoveCrosswalk(usize),
@@ -832,7 +835,10 @@ mod tests {
         // A lane reversed and slowed, then both undone.
         let lane = e.scene.meta.lanes[0].clone();
         e.apply(Edit::ReverseLane(0)).unwrap();
-        assert_eq!(e.scene.meta.lanes[0].points[0], *lane.points.last().unwrap());
+        assert_eq!(
+            e.scene.meta.lanes[0].points[0],
+            *lane.points.last().unwrap()
+        );
         e.apply(Edit::LaneSpeed {
             lane: 0,
             speed_limit: 5.0,
