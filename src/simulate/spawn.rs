@@ -170,15 +170,17 @@ fn pedestrian_bundle(
     goal: usize,
 ) -> impl Bundle {
     let speed = rng.random_range(1.1..1.55);
+    // Albedos of real fabrics: lit by the photo's own light (which now matches it), a white
+    // shirt reflects about two thirds of it, not all.
     let shirts = [
         Color::srgb(0.7, 0.15, 0.12),
         Color::srgb(0.15, 0.3, 0.6),
-        Color::srgb(0.85, 0.8, 0.7),
+        Color::srgb(0.78, 0.73, 0.64),
         Color::srgb(0.2, 0.45, 0.25),
         Color::srgb(0.9, 0.6, 0.1),
         Color::srgb(0.3, 0.3, 0.32),
         Color::srgb(0.55, 0.3, 0.55),
-        Color::srgb(0.95, 0.95, 0.95),
+        Color::srgb(0.82, 0.82, 0.82),
     ];
     let pants = [
         Color::srgb(0.1, 0.1, 0.12),
@@ -251,7 +253,7 @@ fn car_bundle(
     let paints = [
         Color::srgb(0.6, 0.06, 0.05),
         Color::srgb(0.05, 0.15, 0.4),
-        Color::srgb(0.85, 0.85, 0.85),
+        Color::srgb(0.8, 0.8, 0.8),
         Color::srgb(0.08, 0.08, 0.08),
         Color::srgb(0.45, 0.47, 0.5),
         Color::srgb(0.1, 0.35, 0.2),
