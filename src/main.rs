@@ -742,6 +742,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             for e in summary.entries.iter().filter(|e| e.error.is_some()) {
                 eprintln!("{}: {}", e.name, e.error.as_deref().unwrap_or(""));
             }
+            if let Some(err) = &summary.report_error {
+                for e in &summary.entries {
+                    println!("{}: {}", e.name, e.result);
+                }
+                anyhow::bail!(
+                    "{} photos: {} recorded, {} already done, {} failed; the report could not be written ({err}): make room in {} and run the same command again (recorded photos are kept and skipped)",
+                    summary.entries.len(),
+                    summary.recorded,
+                    summary.already_done,
+                    summary.failed,
+                    out.display()
+                );
+            }
             println!(
                 "{} photos: {} recorded, {} already done, {} failed; report in {}, contact sheet {}",
                 summary.entries.len(),

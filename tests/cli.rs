@@ -532,3 +532,94 @@ fn batch_records_a_folder_resumably_and_reports_each_photo() {
     let (ok, msg) = streetlife(&["batch", "mixed", "-o", "e", "--force"], d);
     assert!(!ok && msg.contains("--force"), "{msg}");
 }
+
+/// A small tmpfs mounted for a test and unmounted after it, even when it fails.
+struct TinyDisk(std::path::PathBuf);
+
+impl TinyDisk {
+    /// `None` where mounting is not allowed (it needs root, as CI's containers have).
+    fn mount(at: &Path, size: &str) -> Option<Self> {
+        std::fs::create_dir_all(at).ok()?;
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(at)
+            .output()
+            .is_ok_and(|o| o.status.success());
+        ok.then(|| Self(at.to_path_buf()))
+    }
+}
+
+impl Drop for TinyDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).output();
+    }
+}
+
+/// A batch onto a disk that fills up: the photo that does not fit is reported with the disk's
+/// own reason, the one recorded before is kept whole; then with the disk full to the last
+/// byte even the report cannot be written, and the summary printed says how to go on.
+#[test]
+fn a_full_disk_is_reported_per_photo_and_in_the_summary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let Some(disk) = TinyDisk::mount(&d.join("disk"), "300k") else {
+        eprintln!("cannot mount a tmpfs here (needs root): the full-disk case is not exercised");
+        return;
+    };
+    let photos = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/photos");
+    std::fs::create_dir(d.join("two")).unwrap();
+    for name in ["cityscapes_mmseg_demo.png", "kitti_0000000050.png"] {
+        std::fs::copy(photos.join(name), d.join("two").join(name)).unwrap();
+    }
+    let out = disk.0.join("out");
+    let args = [
+        "batch",
+        "two",
+        "-o",
+        out.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--seconds",
+        "0.4",
+        "--fps",
+        "5",
+        "--size",
+        "320x180",
+        "--no-mp4",
+        "--pedestrians",
+        "4",
+    ];
+    let (ok, msg) = streetlife(&args, d);
+    assert!(
+        !ok && msg.contains("1 recorded, 0 already done, 1 failed"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("kitti_0000000050: ") && msg.contains("No space left on device"),
+        "the failed photo's reason: {msg}"
+    );
+    let report = std::fs::read_to_string(out.join("report.json")).unwrap();
+    assert!(report.contains("No space left on device"), "{report}");
+    // What was recorded is whole; what failed left nothing half-written.
+    assert!(out.join("cityscapes_mmseg_demo/record.json").is_file());
+    assert!(!out.join("kitti_0000000050").exists());
+
+    // Fill the disk to the last byte: now the report cannot be written either.
+    {
+        use std::io::Write;
+        let mut f = std::fs::File::create(disk.0.join("filler")).unwrap();
+        let block = vec![0u8; 4096];
+        while f.write_all(&block).is_ok() {}
+        while f.write_all(&block[..1]).is_ok() {}
+    }
+    let (ok, msg) = streetlife(&args, d);
+    assert!(!ok, "{msg}");
+    assert!(
+        msg.contains("cityscapes_mmseg_demo: already done")
+            && msg.contains("kitti_0000000050: failed")
+            && msg.contains("the report could not be written")
+            && msg.contains("run the same command again"),
+        "{msg}"
+    );
+    assert!(out.join("cityscapes_mmseg_demo/record.json").is_file());
+}

@@ -90,7 +90,7 @@ pid=$!
 w=$(xdotool search --sync --name '^streetlife$' | head -1)
 sleep 6
 xdotool windowfocus --sync "$w"
-xdotool mousemove --window "$w" 943 60 click 1
+xdotool mousemove --window "$w" 944 81 click 1
 sleep 0.5
 xdotool key --window "$w" 1
 sleep 1
@@ -99,7 +99,7 @@ sleep 0.3
 {moves}
 xdotool mouseup 1
 sleep 1
-xdotool mousemove --window "$w" 1041 369 click 1
+xdotool mousemove --window "$w" 1044 60 click 1
 wait $pid"#,
         x0 = xs[0]
     );

@@ -57,6 +57,8 @@ pub struct Summary {
     pub recorded: usize,
     pub already_done: usize,
     pub failed: usize,
+    /// Why the report could not be written (a full disk): the summary is then all there is.
+    pub report_error: Option<String>,
 }
 
 /// The photos and panoramas (image files) and scene or panorama folders in `dir`, by name.
@@ -167,7 +169,14 @@ struct Job {
     steps: VecDeque<Vec<OsString>>,
     child: Option<Child>,
     log: PathBuf,
+    /// The end of what the job's processes printed, kept in memory: on a full disk the log
+    /// file cannot hold the reason.
+    tail: std::sync::Arc<std::sync::Mutex<String>>,
+    readers: Vec<std::thread::JoinHandle<()>>,
 }
+
+/// How much of a job's output is kept in memory, bytes.
+const TAIL_BYTES: usize = 16 * 1024;
 
 impl Job {
     /// Start the next step; false when there is none.
@@ -175,26 +184,60 @@ impl Job {
         let Some(args) = self.steps.pop_front() else {
             return Ok(false);
         };
-        let log = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&self.log)
-            .with_context(|| format!("cannot write {}", self.log.display()))?;
-        let child = Command::new(exe)
+        let mut child = Command::new(exe)
             .args(&args)
             .stdin(Stdio::null())
-            .stdout(log.try_clone()?)
-            .stderr(log)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
             .spawn()
             .with_context(|| format!("cannot start {}", exe.display()))?;
+        // Each stream into the log (while the disk takes it) and the in-memory tail.
+        let out: [Option<Box<dyn std::io::Read + Send>>; 2] = [
+            child.stdout.take().map(|s| Box::new(s) as _),
+            child.stderr.take().map(|s| Box::new(s) as _),
+        ];
+        for stream in out.into_iter().flatten() {
+            let (log, tail) = (self.log.clone(), self.tail.clone());
+            self.readers.push(std::thread::spawn(move || {
+                use std::io::{BufRead, Write};
+                let mut file = std::fs::OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(&log)
+                    .ok();
+                for line in std::io::BufReader::new(stream).lines() {
+                    let Ok(line) = line else { break };
+                    if let Some(f) = file.as_mut()
+                        && writeln!(f, "{line}").is_err()
+                    {
+                        file = None;
+                    }
+                    let mut t = tail.lock().unwrap_or_else(|e| e.into_inner());
+                    t.push_str(&line);
+                    t.push('\n');
+                    if t.len() > 2 * TAIL_BYTES {
+                        let cut = t.len() - TAIL_BYTES;
+                        let cut = (cut..t.len()).find(|&i| t.is_char_boundary(i)).unwrap_or(0);
+                        t.drain(..cut);
+                    }
+                }
+            }));
+        }
         self.child = Some(child);
         Ok(true)
     }
+
+    /// What the job printed, once its processes have ended.
+    fn output(&mut self) -> String {
+        for r in self.readers.drain(..) {
+            let _ = r.join();
+        }
+        self.tail.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
 }
 
-/// The last line of a log that says what went wrong.
-fn error_of(log: &Path) -> String {
-    let text = std::fs::read_to_string(log).unwrap_or_default();
+/// The last line of a job's output that says what went wrong.
+fn error_of(text: &str) -> String {
     let lines: Vec<&str> = text
         .lines()
         .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
@@ -270,6 +313,8 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
             steps,
             child: None,
             log: logs.join(format!("{}.log", e.name)),
+            tail: Default::default(),
+            readers: Vec::new(),
         });
     }
 
@@ -312,8 +357,9 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
             let e = &mut entries[job.index];
             if !status.success() {
                 e.result = "failed".into();
-                e.error = Some(error_of(&job.log));
+                e.error = Some(error_of(&job.output()));
             } else {
+                job.output();
                 match job.start_next(&opts.exe) {
                     Ok(true) => {
                         still.push(job);
@@ -343,15 +389,20 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
     bar.finish_and_clear();
 
     let count = |r: &str| entries.iter().filter(|e| e.result == r).count();
-    let summary = Summary {
+    let mut summary = Summary {
         photos: opts.photos.clone(),
         out: opts.out.clone(),
         recorded: count("recorded"),
         already_done: count("already done"),
         failed: count("failed"),
         entries,
+        report_error: None,
     };
-    write_reports(&summary)?;
+    // A report that cannot be written (a full disk) loses nothing recorded: the summary is
+    // still returned, to be printed, and the same command resumes once there is room.
+    if let Err(e) = write_reports(&summary) {
+        summary.report_error = Some(format!("{e:#}"));
+    }
     Ok(summary)
 }
 

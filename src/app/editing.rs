@@ -324,6 +324,24 @@ pub fn editor_panel(
         .anchor(egui::Align2::RIGHT_TOP, [-10.0, 10.0])
         .resizable(false)
         .show(ctx, |ui| {
+            // Undo, redo and save first: always in the same place, whatever the tools show.
+            ui.horizontal(|ui| {
+                if ui
+                    .add_enabled(st.editor.can_undo(), egui::Button::new("undo"))
+                    .clicked()
+                {
+                    st.undo();
+                }
+                if ui
+                    .add_enabled(st.editor.can_redo(), egui::Button::new("redo"))
+                    .clicked()
+                {
+                    st.redo();
+                }
+                if ui.button("save").clicked() {
+                    st.save();
+                }
+            });
             ui.checkbox(
                 &mut st.painting,
                 "paint labels: left button on the photo (P)",
@@ -436,23 +454,6 @@ pub fn editor_panel(
                 m.crosswalks.len(),
                 m.od_pool.len()
             ));
-            ui.horizontal(|ui| {
-                if ui
-                    .add_enabled(st.editor.can_undo(), egui::Button::new("undo"))
-                    .clicked()
-                {
-                    st.undo();
-                }
-                if ui
-                    .add_enabled(st.editor.can_redo(), egui::Button::new("redo"))
-                    .clicked()
-                {
-                    st.redo();
-                }
-                if ui.button("save").clicked() {
-                    st.save();
-                }
-            });
             if !st.message.is_empty() {
                 ui.label(&st.message);
             }
