@@ -52,9 +52,9 @@ pub fn view(
     let editing = (!panorama).then(|| save_to.clone()).flatten().map(|dir| {
         super::editing::EditorState::new(crate::editor::Editor::new(rig.primary().clone()), dir)
     });
-    // A panorama's faces at their photo's size (at least 512 px, so agents stay sharp when
-    // the view is zoomed in; at most 1024, so a frame stays cheap on a CPU renderer).
-    let face_size = rig.primary().width().clamp(512, 1024);
+    // A panorama's faces at their photo's size, so agents are as sharp as the photo around
+    // them (at most 1024 px, so a frame stays cheap on a CPU renderer).
+    let face_size = rig.primary().width().clamp(64, 1024);
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
