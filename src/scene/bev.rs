@@ -18,6 +18,10 @@ pub const OBSTACLE: u8 = 8;
 /// The cell projects inside the photo (it is seen).
 pub const VISIBLE: u8 = 16;
 
+/// Walkable ground narrower than this is not walked on, metres (see
+/// [`BevGrid::remove_thin_walkways`]).
+pub const MIN_WALKWAY_WIDTH: f32 = 1.0;
+
 /// How far the grid reaches and how fine it is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BevConfig {
@@ -76,7 +80,76 @@ impl BevGrid {
                 }
             }
         }
+        grid.remove_thin_walkways(MIN_WALKWAY_WIDTH);
         grid
+    }
+
+    /// Walkable ground narrower than `width` metres is not walked on: rails, kerb stones and
+    /// painted lines that a label map calls pavement (a morphological opening of the walkable
+    /// and crosswalk cells with a disc). Cells not seen count as walkable, so a pavement leaving
+    /// the photo is not shaved at the photo's edge, and so do specks of other labels under a
+    /// square metre (a bollard, label noise), so a plaza they dot keeps its ground between them.
+    pub fn remove_thin_walkways(&mut self, width: f32) {
+        let r = (0.5 * width / self.cell).ceil() as i32;
+        let (w, h) = (self.size.x as i32, self.size.y as i32);
+        let disc: Vec<(i32, i32)> = (-r..=r)
+            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+            .filter(|(dx, dy)| dx * dx + dy * dy <= r * r)
+            .collect();
+        let inside = |x: i32, y: i32| x >= 0 && y >= 0 && x < w && y < h;
+        let open = |c: u8| c & (WALKABLE | CROSSWALK) != 0 || c & VISIBLE == 0;
+        // Specks: components of other cells smaller than a square metre.
+        let speck_cells = (1.0 / (self.cell * self.cell)).ceil() as usize;
+        let mut speck = vec![false; self.cells.len()];
+        let mut seen = vec![false; self.cells.len()];
+        for start in 0..self.cells.len() {
+            if seen[start] || open(self.cells[start]) {
+                continue;
+            }
+            let mut component = vec![start];
+            seen[start] = true;
+            let mut i = 0;
+            while i < component.len() && component.len() <= speck_cells {
+                let k = component[i] as i32;
+                i += 1;
+                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    let (u, v) = (k % w + dx, k / w + dy);
+                    let q = (v * w + u) as usize;
+                    if inside(u, v) && !seen[q] && !open(self.cells[q]) {
+                        seen[q] = true;
+                        component.push(q);
+                    }
+                }
+            }
+            if component.len() <= speck_cells {
+                component.iter().for_each(|&k| speck[k] = true);
+            }
+        }
+        let walk = |k: usize| open(self.cells[k]) || speck[k];
+        let eroded: Vec<bool> = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                disc.iter().all(|(dx, dy)| {
+                    let (u, v) = (x + dx, y + dy);
+                    !inside(u, v) || walk((v * w + u) as usize)
+                })
+            })
+            .collect();
+        for y in 0..h {
+            for x in 0..w {
+                let k = (y * w + x) as usize;
+                if self.cells[k] & WALKABLE == 0 {
+                    continue;
+                }
+                let kept = disc.iter().any(|(dx, dy)| {
+                    let (u, v) = (x + dx, y + dy);
+                    inside(u, v) && eroded[(v * w + u) as usize]
+                });
+                if !kept {
+                    self.cells[k] &= !WALKABLE;
+                }
+            }
+        }
     }
 
     /// Project every view of a rig onto one square grid `half_width` metres each way around the
@@ -284,5 +357,61 @@ mod tests {
         // From a seed at the left end, the right end comes first.
         let more = farthest_point_sample_from(&pts, &[Vec2::ZERO], 2);
         assert_eq!(more, vec![Vec2::new(99.0, 0.0), Vec2::new(50.0, 0.0)]);
+    }
+}
+
+#[cfg(test)]
+mod walkway_tests {
+    use super::*;
+
+    #[test]
+    fn thin_walkable_strips_go_and_pavements_stay() {
+        // 0.25 m cells: a rail-like strip 0.5 m wide, a pavement 2 m wide, a diagonal 1.5 m
+        // band, and a zebra crossing's walkable stripes between crosswalk cells.
+        let mut g = BevGrid::empty(Vec2::ZERO, 0.25, UVec2::new(80, 80));
+        for (i, c) in g.cells.iter_mut().enumerate() {
+            let (x, y) = ((i % 80) as f32 * 0.25, (i / 80) as f32 * 0.25);
+            *c = VISIBLE
+                | if (2.0..2.5).contains(&x) || (6.0..8.0).contains(&x) {
+                    WALKABLE
+                } else if (x - y - 4.0).abs() * std::f32::consts::FRAC_1_SQRT_2 < 0.75 && x > 10.0 {
+                    WALKABLE
+                } else if x > 16.0 && y < 5.0 {
+                    if ((y * 2.0) as i32) % 2 == 0 {
+                        CROSSWALK
+                    } else {
+                        WALKABLE
+                    }
+                } else {
+                    DRIVABLE
+                };
+        }
+        g.remove_thin_walkways(MIN_WALKWAY_WIDTH);
+        let walkable = |x: f32, y: f32| g.flags_at(Vec2::new(x, y)) & WALKABLE != 0;
+        assert!(!walkable(2.1, 10.0), "the thin strip goes");
+        assert!(
+            walkable(6.1, 10.0) && walkable(7.9, 10.0),
+            "the pavement stays, edges too"
+        );
+        assert!(walkable(14.0, 10.0), "a diagonal band 1.5 m wide stays");
+        assert!(walkable(18.0, 2.7), "walkable stripes of a crossing stay");
+        // A plaza dotted with bollards every metre keeps its ground between them.
+        let mut p = BevGrid::empty(Vec2::ZERO, 0.25, UVec2::new(40, 40));
+        for (i, c) in p.cells.iter_mut().enumerate() {
+            let (x, y) = (i % 40, i / 40);
+            *c = VISIBLE
+                | if x % 4 == 0 && y % 4 == 0 {
+                    OBSTACLE
+                } else {
+                    WALKABLE
+                };
+        }
+        p.remove_thin_walkways(MIN_WALKWAY_WIDTH);
+        let left = p.cells.iter().filter(|c| *c & WALKABLE != 0).count();
+        assert_eq!(left, 40 * 40 - 100, "every cell but the bollards");
+        assert!(
+            g.flags_at(Vec2::new(2.1, 10.0)) & VISIBLE != 0,
+            "other flags untouched"
+        );
     }
 }
