@@ -371,12 +371,13 @@ mod walkway_tests {
         let mut g = BevGrid::empty(Vec2::ZERO, 0.25, UVec2::new(80, 80));
         for (i, c) in g.cells.iter_mut().enumerate() {
             let (x, y) = ((i % 80) as f32 * 0.25, (i / 80) as f32 * 0.25);
+            let strip = (2.0..2.5).contains(&x) || (6.0..8.0).contains(&x);
+            let band = (x - y - 4.0).abs() * std::f32::consts::FRAC_1_SQRT_2 < 0.75 && x > 10.0;
+            let zebra = x > 16.0 && y < 5.0;
             *c = VISIBLE
-                | if (2.0..2.5).contains(&x) || (6.0..8.0).contains(&x) {
+                | if strip || band {
                     WALKABLE
-                } else if (x - y - 4.0).abs() * std::f32::consts::FRAC_1_SQRT_2 < 0.75 && x > 10.0 {
-                    WALKABLE
-                } else if x > 16.0 && y < 5.0 {
+                } else if zebra {
                     if ((y * 2.0) as i32) % 2 == 0 {
                         CROSSWALK
                     } else {
