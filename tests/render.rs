@@ -175,33 +175,38 @@ fn changed_brightness(img: &RgbaImage, plate: &image::RgbImage) -> (f32, usize) 
     (sum / n.max(1) as f32, n)
 }
 
+/// The photo with its ground shadowed over 6 x 8 m around [`AT`] (a building's shadow): the
+/// shadow mask set and the plate there `grey`.
+fn shaded_around_at(lit: &Scene, grey: u8) -> Scene {
+    let (k, frame) = (lit.meta.intrinsics, lit.frame());
+    let mut shaded = lit.clone();
+    for (x, y, p) in shaded.clean_plate.enumerate_pixels_mut() {
+        let g = streetlife::scene::geometry::pixel_to_ground(
+            &k,
+            &lit.meta.ground_plane,
+            &frame,
+            Vec2::new(x as f32, y as f32),
+        );
+        if let Some(g) = g
+            && (g - AT).abs().cmplt(Vec2::new(3.0, 4.0)).all()
+        {
+            shaded.shadow.put_pixel(x, y, image::Luma([255]));
+            *p = Rgb([grey; 3]);
+        }
+    }
+    shaded
+}
+
 #[test]
 fn photo_shadows_fall_on_agents_through_the_occluder() {
     let _lock = render_lock();
     // The sun behind the camera's left shoulder, so the agent's side we see faces it.
     let mut lit = flat_scene(320, 240, 150);
-    let k = lit.meta.intrinsics;
     let frame = lit.frame();
     let to_sun = Vec3::new(-0.5, 40f32.to_radians().tan(), 0.866).normalize();
     lit.meta.sun.direction = frame.rotation.transpose() * to_sun;
     // The photo's ground is shadowed over 6 x 8 m around the agent (a building's shadow).
-    let mut shaded = lit.clone();
-    for y in 0..240 {
-        for x in 0..320 {
-            let g = streetlife::scene::geometry::pixel_to_ground(
-                &k,
-                &lit.meta.ground_plane,
-                &frame,
-                Vec2::new(x as f32, y as f32),
-            );
-            if let Some(g) = g
-                && (g - AT).abs().cmplt(Vec2::new(3.0, 4.0)).all()
-            {
-                shaded.shadow.put_pixel(x, y, image::Luma([255]));
-                shaded.clean_plate.put_pixel(x, y, Rgb([95, 95, 95]));
-            }
-        }
-    }
+    let shaded = shaded_around_at(&lit, 95);
     let occ = streetlife::scene::occluder::Occluder::from_scene(&shaded, &Default::default());
     assert!(occ.area() > 40.0, "occluder of {} m2", occ.area());
 
@@ -302,24 +307,8 @@ fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
         };
         (s * 255.0).round() as u8
     };
-    let mut shaded = lit.clone();
+    let shaded = shaded_around_at(&lit, shadowed_srgb);
     let k = lit.meta.intrinsics;
-    for y in 0..240 {
-        for x in 0..320 {
-            let g = streetlife::scene::geometry::pixel_to_ground(
-                &k,
-                &lit.meta.ground_plane,
-                &frame,
-                Vec2::new(x as f32, y as f32),
-            );
-            if let Some(g) = g
-                && (g - AT).abs().cmplt(Vec2::new(3.0, 4.0)).all()
-            {
-                shaded.shadow.put_pixel(x, y, image::Luma([255]));
-                shaded.clean_plate.put_pixel(x, y, Rgb([shadowed_srgb; 3]));
-            }
-        }
-    }
     let slab_pixel = |scene: &Scene| -> (f32, f32) {
         let mut app = empty_app(scene.clone(), 1);
         {

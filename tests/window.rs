@@ -125,12 +125,7 @@ wait $pid"#,
         "view failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let scene = streetlife::scene::io::load(&saved).unwrap_or_else(|e| {
-        panic!(
-            "no saved scene ({e}); the window said: {}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
+    let scene = saved_scene(&saved, &out);
     // Along the drag (the first few points may fall before the press is seen).
     let painted = xs[3..]
         .iter()
@@ -147,6 +142,16 @@ wait $pid"#,
         scene.meta.provenance.estimators["regions"],
         streetlife::editor::EDITED
     );
+}
+
+/// The scene folder the window saved, or a failure with what the window said.
+fn saved_scene(dir: &std::path::Path, out: &std::process::Output) -> streetlife::scene::Scene {
+    streetlife::scene::io::load(dir).unwrap_or_else(|e| {
+        panic!(
+            "no saved scene ({e}); the window said: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
 }
 
 /// Run `streetlife view ARGS` in a shell script (`$0` the binary, `$1`, `$2`.. the extra
@@ -286,12 +291,7 @@ wait $pid"#,
         "view failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let scene = streetlife::scene::io::load(&saved).unwrap_or_else(|e| {
-        panic!(
-            "no saved scene ({e}); the window said: {}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
+    let scene = saved_scene(&saved, &out);
     let up = scene.meta.ground_plane.up();
     let (pitch, roll) = ((-up.z).asin().to_degrees(), up.x.atan2(-up.y).to_degrees());
     let before = (-plane.up().z).asin().to_degrees();

@@ -6,13 +6,10 @@ use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::light::NotShadowCaster;
 use bevy::mesh::{Indices, PrimitiveTopology};
-use bevy::pbr::{Material, MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::render_resource::{
-    AsBindGroup, Extent3d, ShaderType, SpecializedMeshPipelineError, TextureDimension,
-    TextureFormat,
+    AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat,
 };
-use bevy::shader::ShaderRef;
 
 use super::projection::{NEAR, ViewMapping};
 use crate::scene::Scene;
@@ -133,34 +130,7 @@ impl BackdropMaterial {
     }
 }
 
-impl Material for BackdropMaterial {
-    fn vertex_shader() -> ShaderRef {
-        SHADER_PATH.into()
-    }
-
-    fn fragment_shader() -> ShaderRef {
-        SHADER_PATH.into()
-    }
-
-    fn enable_prepass() -> bool {
-        false
-    }
-
-    fn enable_shadows() -> bool {
-        false
-    }
-
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
-        _layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        // The triangle covers the screen whichever way it faces.
-        descriptor.primitive.cull_mode = None;
-        Ok(())
-    }
-}
+super::full_screen_material!(BackdropMaterial, SHADER_PATH);
 
 /// GPU images of the scene: clean plate (sRGB), depth (R32Float metres), photo shadows (R8).
 pub fn scene_images(

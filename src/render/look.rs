@@ -13,16 +13,14 @@
 //!    and zoom the [`Look`]; the camera follows.
 //! 3. `Update`, [`cull_faces`]: only the faces the view can see are rendered this frame.
 
-use bevy::asset::io::embedded::EmbeddedAssetRegistry;
 use bevy::camera::visibility::{NoFrustumCulling, RenderLayers};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::input::mouse::{AccumulatedMouseScroll, MouseScrollUnit};
 use bevy::light::NotShadowCaster;
-use bevy::pbr::{Material, MaterialPipeline, MaterialPipelineKey, MaterialPlugin};
+use bevy::pbr::MaterialPlugin;
 use bevy::prelude::*;
-use bevy::render::render_resource::{AsBindGroup, ShaderType, SpecializedMeshPipelineError};
+use bevy::render::render_resource::{AsBindGroup, ShaderType};
 use bevy::render::view::Msaa;
-use bevy::shader::ShaderRef;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, PrimaryEguiContext};
 
 use super::plugin::{OutputTarget, PhotoCamera, SceneRig, ViewIndex};
@@ -164,33 +162,7 @@ pub struct LookMaterial {
     pub face5: Handle<Image>,
 }
 
-impl Material for LookMaterial {
-    fn vertex_shader() -> ShaderRef {
-        SHADER_PATH.into()
-    }
-
-    fn fragment_shader() -> ShaderRef {
-        SHADER_PATH.into()
-    }
-
-    fn enable_prepass() -> bool {
-        false
-    }
-
-    fn enable_shadows() -> bool {
-        false
-    }
-
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
-        _layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        descriptor.primitive.cull_mode = None;
-        Ok(())
-    }
-}
+super::full_screen_material!(LookMaterial, SHADER_PATH);
 
 /// Marker of the window's look camera.
 #[derive(Component)]
@@ -203,15 +175,7 @@ pub struct LookAroundPlugin;
 
 impl Plugin for LookAroundPlugin {
     fn build(&self, app: &mut App) {
-        {
-            let registry = app.world_mut().resource_mut::<EmbeddedAssetRegistry>();
-            let path = std::path::Path::new("streetlife/look.wgsl");
-            registry.insert_asset(
-                path.to_path_buf(),
-                path,
-                include_bytes!("../../shaders/look.wgsl").as_slice(),
-            );
-        }
+        super::embed_shader(app, "look.wgsl", include_bytes!("../../shaders/look.wgsl"));
         app.add_plugins(MaterialPlugin::<LookMaterial>::default())
             .init_resource::<Look>()
             .add_systems(Startup, setup)

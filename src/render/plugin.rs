@@ -17,7 +17,6 @@
 
 use std::sync::Arc;
 
-use bevy::asset::io::embedded::EmbeddedAssetRegistry;
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{Exposure, RenderTarget};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
@@ -104,15 +103,11 @@ pub struct CompositePlugin;
 
 impl Plugin for CompositePlugin {
     fn build(&self, app: &mut App) {
-        {
-            let registry = app.world_mut().resource_mut::<EmbeddedAssetRegistry>();
-            let path = std::path::Path::new("streetlife/backdrop.wgsl");
-            registry.insert_asset(
-                path.to_path_buf(),
-                path,
-                include_bytes!("../../shaders/backdrop.wgsl").as_slice(),
-            );
-        }
+        super::embed_shader(
+            app,
+            "backdrop.wgsl",
+            include_bytes!("../../shaders/backdrop.wgsl"),
+        );
         app.add_plugins(MaterialPlugin::<BackdropMaterial>::default())
             .add_systems(Startup, (setup, agents::load_models))
             .add_systems(
