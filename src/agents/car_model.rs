@@ -124,7 +124,8 @@ pub fn generate() -> Vec<u8> {
 }
 
 /// Extrude a convex side profile (points (z, y), in order) across `x` in [-w/2, w/2], the
-/// top drawn in by `tumble` (metres at the highest point). Flat normals.
+/// top drawn in by `tumble` (metres at the highest point). Flat sides; the band around the
+/// profile is smooth across gentle joints.
 fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
     let y_lo = profile.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
     let y_hi = profile
@@ -144,27 +145,62 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
             add_facing(mesh, [a, b, c, c], [side, 0.0, 0.0]);
         }
     }
-    // The band around the profile; outward is away from the profile's centre.
+    // The band around the profile; outward is away from the profile's centre. Where two
+    // segments meet at less than SMOOTH_DEG the band is shaded smooth across the joint (a
+    // bonnet rounding into the front), else the edge stays sharp.
     let centre = profile
         .iter()
         .fold([0.0, 0.0], |c, p| [c[0] + p[0], c[1] + p[1]])
         .map(|v| v / n_points as f32);
+    let normals: Vec<[f32; 2]> = (0..n_points)
+        .map(|i| {
+            let (p, q) = (profile[i], profile[(i + 1) % n_points]);
+            let (dz, dy) = (q[0] - p[0], q[1] - p[1]);
+            let (mut nz, mut ny) = (dy, -dz);
+            let mid = [
+                0.5 * (p[0] + q[0]) - centre[0],
+                0.5 * (p[1] + q[1]) - centre[1],
+            ];
+            if nz * mid[0] + ny * mid[1] < 0.0 {
+                (nz, ny) = (-nz, -ny);
+            }
+            let len = (nz * nz + ny * ny).sqrt().max(1e-6);
+            [nz / len, ny / len]
+        })
+        .collect();
+    let cos_smooth = SMOOTH_DEG.to_radians().cos();
+    // The normal of segment `i` at its end `at_start` (its first point) or its last.
+    let corner = |i: usize, at_start: bool| -> [f32; 3] {
+        let j = if at_start {
+            (i + n_points - 1) % n_points
+        } else {
+            (i + 1) % n_points
+        };
+        let (a, b) = (normals[i], normals[j]);
+        let n = if a[0] * b[0] + a[1] * b[1] >= cos_smooth {
+            let (z, y) = (a[0] + b[0], a[1] + b[1]);
+            let len = (z * z + y * y).sqrt().max(1e-6);
+            [z / len, y / len]
+        } else {
+            a
+        };
+        [0.0, n[1], n[0]]
+    };
     for i in 0..n_points {
         let (p, q) = (profile[i], profile[(i + 1) % n_points]);
-        let (dz, dy) = (q[0] - p[0], q[1] - p[1]);
-        let (mut nz, mut ny) = (dy, -dz);
-        let mid = [
-            0.5 * (p[0] + q[0]) - centre[0],
-            0.5 * (p[1] + q[1]) - centre[1],
-        ];
-        if nz * mid[0] + ny * mid[1] < 0.0 {
-            (nz, ny) = (-nz, -ny);
-        }
-        let len = (nz * nz + ny * ny).sqrt().max(1e-6);
+        let flat = [0.0, normals[i][1], normals[i][0]];
         let quad = [at(p, -1.0), at(p, 1.0), at(q, 1.0), at(q, -1.0)];
-        add_facing(mesh, quad, [0.0, ny / len, nz / len]);
+        let (np, nq) = (corner(i, true), corner(i, false));
+        if dot(cross(sub(quad[1], quad[0]), sub(quad[2], quad[0])), flat) >= 0.0 {
+            mesh.add_quad_smooth(quad, [np, np, nq, nq], 0);
+        } else {
+            mesh.add_quad_smooth([quad[0], quad[3], quad[2], quad[1]], [np, nq, nq, np], 0);
+        }
     }
 }
+
+/// Band segments meeting at less than this are shaded smooth across their joint, degrees.
+const SMOOTH_DEG: f32 = 40.0;
 
 /// A quad wound counter-clockwise as seen from where `n` points.
 fn add_facing(mesh: &mut MeshData, q: [[f32; 3]; 4], n: [f32; 3]) {

@@ -237,6 +237,18 @@ impl MeshData {
             .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
     }
 
+    /// A quad with a normal at each corner (a smooth surface across its edges).
+    pub fn add_quad_smooth(&mut self, quad: [[f32; 3]; 4], normals: [[f32; 3]; 4], joint: u16) {
+        let base = (self.positions.len() / 3) as u32;
+        for (p, n) in quad.iter().zip(normals) {
+            self.positions.extend_from_slice(p);
+            self.normals.extend_from_slice(&n);
+            self.joints.extend_from_slice(&[joint, 0, 0, 0]);
+        }
+        self.indices
+            .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+
     pub fn is_empty(&self) -> bool {
         self.indices.is_empty()
     }
