@@ -732,7 +732,8 @@ mod tests {
         use crate::simulate::{SimSettings, ground::ground_from_scene};
         let mut e = Editor::new(demo());
         let settings = SimSettings::default();
-        let before = ground_from_scene(&e.scene, &settings).bev.area(WALKABLE);
+        let ground = ground_from_scene(&e.scene, &settings);
+        let before = ground.bev.area(WALKABLE);
         // Paint the nearest part of the road walkable.
         for at in road(&e.scene).into_iter().step_by(40).take(12) {
             e.apply(Edit::Paint {
@@ -743,8 +744,23 @@ mod tests {
             })
             .unwrap();
         }
-        let after = ground_from_scene(&e.scene, &settings).bev.area(WALKABLE);
+        let edited = ground_from_scene(&e.scene, &settings);
+        let after = edited.bev.area(WALKABLE);
         assert!(after > before + 1.0, "walkable {before} -> {after} m2");
+        // The goals' fields are solved anew on the new ground: the painted road is reached
+        // (finite time) where it was a wall before.
+        let reached = |g: &crate::simulate::Ground| {
+            g.static_potentials
+                .iter()
+                .map(|f| f.iter().filter(|t| t.is_finite()).count())
+                .sum::<usize>()
+        };
+        assert!(
+            reached(&edited) > reached(&ground),
+            "fields reach {} -> {} cells",
+            reached(&ground),
+            reached(&edited)
+        );
         // A lane drawn on what is left of the road, then removed.
         let road = road(&e.scene);
         let n = e.scene.meta.lanes.len();
