@@ -180,24 +180,21 @@ fn built_in_people_stand_still_on_their_stance_foot() {
             "{name}: {d}"
         );
         let world = |t: f32, joint: &str| joints_at(&doc, "Walk", t)[joint] + glam::Vec3::Z * d * t;
+        // A joint that stays put in the world for a quarter second from `from`.
+        let stays = |joint: &str, what: &str, from: f32| {
+            let p0 = world(from, joint);
+            for i in 0..=10 {
+                let t = from + 0.25 * i as f32 / 10.0;
+                let p = world(t, joint);
+                assert!(
+                    (p - p0).length() < 0.01,
+                    "{name}: the {what} slides at {t}: {p} vs {p0}"
+                );
+            }
+        };
+        stays("foot_l", "ankle", 0.07);
+        stays("ball_l", "ball", 0.34);
         let ankle0 = world(0.07, "foot_l");
-        for i in 0..=10 {
-            let t = 0.07 + 0.25 * i as f32 / 10.0;
-            let a = world(t, "foot_l");
-            assert!(
-                (a - ankle0).length() < 0.01,
-                "{name}: the ankle slides at {t}: {a} vs {ankle0}"
-            );
-        }
-        let ball0 = world(0.34, "ball_l");
-        for i in 0..=10 {
-            let t = 0.34 + 0.25 * i as f32 / 10.0;
-            let b = world(t, "ball_l");
-            assert!(
-                (b - ball0).length() < 0.01,
-                "{name}: the ball slides at {t}: {b} vs {ball0}"
-            );
-        }
         // The swing foot lifts off the ground and lands a cycle distance further on.
         let rest_ankle = joints_at(&doc, "Idle", 0.0)["foot_l"].y;
         assert!(

@@ -530,21 +530,21 @@ impl Editor {
                 meta.od_pool.remove(*i);
             }
             Edit::MovePoint { point, to } => {
-                let allowed: &[Label] = match point {
-                    Point::Lane { .. } => &[Label::Drivable, Label::Crosswalk],
-                    Point::Origin(_) => &[Label::Walkable, Label::Crosswalk],
-                    Point::Crosswalk { .. } => &[],
+                // The ground each kind of point needs, and what to say when it is not there.
+                let (allowed, refusal): (&[Label], &str) = match point {
+                    Point::Lane { .. } => (
+                        &[Label::Drivable, Label::Crosswalk],
+                        "a lane off the road: drop its point on drivable ground",
+                    ),
+                    Point::Origin(_) => (
+                        &[Label::Walkable, Label::Crosswalk],
+                        "an origin off the walkable ground: people could not start there",
+                    ),
+                    Point::Crosswalk { .. } => (&[], ""),
                 };
                 if !allowed.is_empty() && !self.label_at(*to).is_some_and(|l| allowed.contains(&l))
                 {
-                    return Err(Refused(match point {
-                        Point::Lane { .. } => {
-                            "a lane off the road: drop its point on drivable ground".into()
-                        }
-                        _ => {
-                            "an origin off the walkable ground: people could not start there".into()
-                        }
-                    }));
+                    return Err(Refused(refusal.into()));
                 }
                 let p = self.ground_points(&[*to], "a moved point")?[0];
                 let meta = &mut self.scene.meta;

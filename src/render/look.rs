@@ -326,9 +326,13 @@ fn follow_look(
 fn cull_faces(
     look: Res<Look>,
     rig: Res<SceneRig>,
-    windows: Query<&Window>,
+    windows: Query<Ref<Window>>,
     mut faces: Query<(&mut Camera, &ViewIndex), With<PhotoCamera>>,
 ) {
+    // Only when the view turns, zooms or changes shape (and at start, when all are new).
+    if !look.is_changed() && !windows.iter().any(|w| w.is_changed()) {
+        return;
+    }
     let aspect = windows
         .iter()
         .next()
