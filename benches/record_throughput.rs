@@ -2,8 +2,9 @@
 //! peak memory over a 600-frame recording; 360-degree recordings of the Dresden panorama
 //! (six faces rendered and stitched per frame) at 1024x512 and 2048x1024, and the stitch alone.
 //! The agents' cost: the demo at 1280x720 with 20 pedestrians and 5 cars against the same
-//! recording with none (MSAA 4 and every refinement on), MSAA's own cost, and writing the
-//! frames alone. `cargo bench --bench record_throughput`; figures go into BENCHMARKS.md.
+//! recording with none (the edge anti-aliasing and every refinement on), the cost of each
+//! anti-aliasing (edges, MSAA 4, none), the backdrop shaded in full everywhere (no agent tiles),
+//! and writing the frames alone. `cargo bench --bench record_throughput`; figures go into BENCHMARKS.md.
 //!
 //! Set `STREETLIFE_BENCH_QUICK=1` for a short smoke run, `STREETLIFE_BENCH_ONLY=agents` for the
 //! agents' cost only.
@@ -17,7 +18,7 @@ use streetlife::app::record::{RecordOptions, record};
 use streetlife::demo::{self, DemoParams};
 use streetlife::reconstruct::panorama::rig::{self as panorama_rig, EquirectMap};
 use streetlife::reconstruct::{ModelChoice, ReconstructOptions, panorama};
-use streetlife::render::plugin::builtin_assets;
+use streetlife::render::plugin::{AntiAliasing, RenderOptions, builtin_assets};
 use streetlife::scene::Rig;
 use streetlife::simulate::SimSettings;
 
@@ -31,7 +32,7 @@ fn peak_rss_mib() -> f64 {
 }
 
 fn run(rig: &Arc<Rig>, size: UVec2, frames: u32, fps: u32) -> (f64, u64) {
-    run_with(rig, size, frames, fps, (20, 5), 4)
+    run_with(rig, size, frames, fps, (20, 5), RenderOptions::default())
 }
 
 fn run_with(
@@ -40,7 +41,7 @@ fn run_with(
     frames: u32,
     fps: u32,
     (pedestrians, cars): (usize, usize),
-    msaa: u32,
+    render: RenderOptions,
 ) -> (f64, u64) {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = HeadlessConfig {
@@ -57,10 +58,7 @@ fn run_with(
         seed: 1,
         size,
         fps,
-        render: streetlife::render::plugin::RenderOptions {
-            msaa,
-            ..Default::default()
-        },
+        render,
     };
     let opts = RecordOptions {
         seconds: frames as f32 / fps as f32,
@@ -89,18 +87,33 @@ fn throughput(rig: &Arc<Rig>, label: &str, runs: [(UVec2, u32); 2]) {
 }
 
 /// Seconds per frame of a recording, start-up (a 1-frame run of the same kind) subtracted.
-fn per_frame(rig: &Arc<Rig>, size: UVec2, n: u32, agents: (usize, usize), msaa: u32) -> f64 {
-    let (t1, _) = run_with(rig, size, 1, 30, agents, msaa);
-    let (t, frames) = run_with(rig, size, n, 30, agents, msaa);
+fn per_frame(
+    rig: &Arc<Rig>,
+    size: UVec2,
+    n: u32,
+    agents: (usize, usize),
+    render: RenderOptions,
+) -> f64 {
+    let (t1, _) = run_with(rig, size, 1, 30, agents, render);
+    let (t, frames) = run_with(rig, size, n, 30, agents, render);
     (t - t1).max(1e-6) / (frames - 1) as f64
 }
 
 /// The agents' cost at 1280x720 as ratios measured in one run.
 fn agent_cost(scene: &Arc<Rig>, n: u32) {
     let size = UVec2::new(1280, 720);
-    let none = per_frame(scene, size, n, (0, 0), 4);
-    let full = per_frame(scene, size, n, (20, 5), 4);
-    let no_msaa = per_frame(scene, size, n, (20, 5), 1);
+    let with = |aa: AntiAliasing, agent_tiles: bool| RenderOptions {
+        aa,
+        agent_tiles,
+        ..Default::default()
+    };
+    let none = per_frame(scene, size, n, (0, 0), with(AntiAliasing::Edges, true));
+    let full = per_frame(scene, size, n, (20, 5), with(AntiAliasing::Edges, true));
+    let no_aa = per_frame(scene, size, n, (20, 5), with(AntiAliasing::Off, true));
+    let msaa = per_frame(scene, size, n, (20, 5), with(AntiAliasing::Msaa, true));
+    let none_msaa = per_frame(scene, size, n, (0, 0), with(AntiAliasing::Msaa, true));
+    let none_untiled = per_frame(scene, size, n, (0, 0), with(AntiAliasing::Edges, false));
+    let full_untiled = per_frame(scene, size, n, (20, 5), with(AntiAliasing::Edges, false));
     // Writing the frames alone: the PNG encoding every recording does.
     let frame = image::RgbaImage::from_pixel(1280, 720, image::Rgba([120, 110, 100, 255]));
     let noisy = image::RgbaImage::from_fn(1280, 720, |x, y| {
@@ -115,16 +128,24 @@ fn agent_cost(scene: &Arc<Rig>, n: u32) {
         img.save(tmp.path().join(format!("f{i}.png"))).unwrap();
     }
     let write = t.elapsed().as_secs_f64() / reps as f64;
+    let ms = |t: f64| 1e3 * t;
     println!(
-        "agents 1280x720: no agents {:.0} ms/frame, 20 pedestrians + 5 cars {:.0} ms/frame: {:.2}x; \
-         MSAA 4 vs off {:.0} ms vs {:.0} ms: {:.2}x; writing a PNG frame alone {:.0} ms",
-        1e3 * none,
-        1e3 * full,
+        "agents 1280x720, ms/frame: no agents {:.0}, 20 pedestrians + 5 cars {:.0}: {:.2}x \
+         (edge anti-aliasing); without anti-aliasing {:.0} ({:.2}x); MSAA 4 {:.0} vs {:.0} with \
+         no agents ({:.2}x); backdrop in full everywhere: {:.0} vs {:.0} ({:.2}x); writing a PNG \
+         frame alone {:.0}",
+        ms(none),
+        ms(full),
         full / none,
-        1e3 * full,
-        1e3 * no_msaa,
-        full / no_msaa,
-        1e3 * write
+        ms(no_aa),
+        no_aa / none,
+        ms(msaa),
+        ms(none_msaa),
+        msaa / none_msaa,
+        ms(full_untiled),
+        ms(none_untiled),
+        full_untiled / none_untiled,
+        ms(write)
     );
 }
 

@@ -30,8 +30,10 @@ pair() { # left, right, output, [crop w:h:x:y]
 record full
 record boxes --pedestrian assets/pedestrian.glb
 record no_contact --no-contact-shadows
-record no_msaa --msaa 1
+record no_aa --aa off
+record msaa --aa msaa
 pair boxes full people.jpg
 pair no_contact full contact_shadows.jpg
-pair no_msaa full msaa.jpg 240:135:560:250
-echo "wrote $out/people.jpg, contact_shadows.jpg, msaa.jpg"
+pair no_aa full aa.jpg 240:135:560:250
+pair msaa full msaa.jpg 240:135:560:250
+echo "wrote $out/people.jpg, contact_shadows.jpg, aa.jpg, msaa.jpg"

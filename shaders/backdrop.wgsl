@@ -13,6 +13,12 @@
 // `agent_top` sees only what lies above that height, the sheet; a pixel is in an agent's shadow
 // when the first lookup says shadow and the second says lit.
 //
+// Only where agents can reach: the backdrop is drawn in two parts that tile the screen
+// (src/render/tiles.rs). The plate part (PLATE_ONLY) covers the tiles that no agent's shadow
+// or contact shadow can reach and only copies the clean plate and writes its depth; this full
+// part covers the rest. (A per-pixel branch would not do: the CPU renderer shades blocks of
+// pixels together and runs both sides of a branch that divides them.)
+//
 // Contact shadows: the ground under and around each agent loses the part of the sky it hides
 // (ambient occlusion), whatever the sun: a soft darkening that falls off with the distance to
 // the agent's footprint (a rounded box). It takes the ambient share of the pixel's light: all
@@ -33,7 +39,8 @@ struct BackdropParams {
     // the shadow factor per channel (rgb): the photo's shadowed over lit ground
     shadow_rgb: vec4<f32>,
     shadow_ratio: f32,
-    // bit 0: agent shadows on, bit 1: occlusion on
+    // bit 0: agent shadows on, bit 1: occlusion on, bit 2: contact shadows, bit 3: alpha 0
+    // (the agents' edge pass is on)
     flags: u32,
     tolerance_abs: f32,
     tolerance_rel: f32,
@@ -49,6 +56,8 @@ struct BackdropParams {
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var plate_sampler: sampler;
 @group(#{MATERIAL_BIND_GROUP}) @binding(3) var depth_map: texture_2d<f32>;
 @group(#{MATERIAL_BIND_GROUP}) @binding(4) var photo_shadow: texture_2d<f32>;
+
+#ifndef PLATE_ONLY
 
 const MAX_CONTACTS: u32 = 64u;
 struct ContactShadows {
@@ -81,6 +90,8 @@ fn contact_occlusion(p: vec2<f32>) -> f32 {
     return 1.0 - open;
 }
 
+#endif
+
 struct VertexOut {
     @builtin(position) position: vec4<f32>,
 }
@@ -108,6 +119,13 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let max_px = vec2<i32>(params.photo_size.xy) - vec2<i32>(1);
     let ip = clamp(vec2<i32>(round(photo_px)), vec2<i32>(0), max_px);
     let d = textureLoad(depth_map, ip, 0).r;
+    let has_depth = d > 0.0;
+    var m = 0.0;
+    var ao = 0.0;
+    var alpha = 1.0;
+#ifndef PLATE_ONLY
+    // Alpha 0 marks the photo for the agents' edge pass (src/render/edge_aa.rs).
+    alpha = select(1.0, 0.0, (params.flags & 8u) != 0u);
     let m_photo = textureLoad(photo_shadow, ip, 0).r;
 
     // The photo's 3D point: OpenCV camera coordinates to Bevy view space (y up, -z forward).
@@ -135,15 +153,13 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let lifted_z = (view.view_from_world * lifted).z;
     let above = shadows::fetch_directional_shadow(0u, lifted, up, lifted_z, in.position.xy);
     let by_agent = select(1.0 - lit, (1.0 - lit) * above, rise > 0.0 && sin_el > 0.05);
-    let has_depth = d > 0.0;
     let shadows_on = (params.flags & 1u) != 0u;
-    let m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
+    m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
 
     // Contact shadows on the ground (up-facing and near the plane).
     let height = dot(world.xyz, up);
     let on_ground = has_depth && dot(n, up) > 0.8 && abs(height) < 0.4;
     let contact_on = (params.flags & 4u) != 0u && contacts.count > 0u;
-    var ao = 0.0;
     if (on_ground && contact_on) {
         let directional = (params.flags & 1u) != 0u;
         let shade = max(m, m_photo);
@@ -152,9 +168,11 @@ fn fragment(in: VertexOut) -> FragmentOut {
         ao = contact_occlusion(vec2<f32>(p.x, p.z)) * ambient_share;
     }
 
+#endif
+
     var out: FragmentOut;
     let k_rgb = params.shadow_rgb.rgb;
-    out.color = vec4<f32>(colour * (vec3<f32>(1.0) - m * (vec3<f32>(1.0) - k_rgb)) * (1.0 - ao), 1.0);
+    out.color = vec4<f32>(colour * (vec3<f32>(1.0) - m * (vec3<f32>(1.0) - k_rgb)) * (1.0 - ao), alpha);
     // Reverse-Z depth of the photo's surface, pushed back by the tolerance; 0 = infinitely far.
     let occlusion_on = (params.flags & 2u) != 0u;
     let pushed = d + max(params.tolerance_abs, params.tolerance_rel * d);

@@ -106,9 +106,10 @@ enum Command {
         /// Write PNG frames only, no video.mp4.
         #[arg(long)]
         no_mp4: bool,
-        /// Anti-aliasing of the agents' edges: multisamples per pixel (1 = off, or 4).
-        #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
-        msaa: u32,
+        /// Anti-aliasing of the agents' edges: smoothed after the main pass round the agents
+        /// (cheap on the CPU renderer), 4 samples per pixel (MSAA), or none.
+        #[arg(long, value_enum, default_value_t = streetlife::render::plugin::AntiAliasing::Edges)]
+        aa: streetlife::render::plugin::AntiAliasing,
         /// No contact shadows under the agents (to see what they do).
         #[arg(long)]
         no_contact_shadows: bool,
@@ -626,7 +627,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             input,
             seconds,
             fps,
-            msaa,
+            aa,
             no_contact_shadows,
             no_light_colour,
             size,
@@ -653,9 +654,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 size,
                 fps,
                 render: streetlife::render::plugin::RenderOptions {
-                    msaa,
+                    aa,
                     contact_shadows: !no_contact_shadows,
                     light_colour: !no_light_colour,
+                    ..Default::default()
                 },
             };
             let opts = record::RecordOptions {
@@ -774,18 +776,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// MSAA sample counts every device offers: WebGPU guarantees 1 and 4 (lavapipe, the CPU
-/// renderer, offers no others; 2 and 8 would fail when the first frame is drawn).
-fn parse_msaa(s: &str) -> Result<u32, String> {
-    match s.parse::<u32>() {
-        Ok(n @ (1 | 4)) => Ok(n),
-        Ok(2 | 8) => Err(format!(
-            "{s}: 2 and 8 samples per pixel are not offered by every device (the CPU renderer offers 1 and 4): give 1 (off) or 4"
-        )),
-        _ => Err(format!("{s:?}: give 1 (off) or 4 samples per pixel")),
-    }
 }
 
 /// Write one file atomically (a temporary beside it, then a rename).

@@ -134,9 +134,10 @@ fn bad_agent_models_get_clear_errors() {
         d,
     );
     assert!(!ok && msg.contains("--size"), "{msg}");
-    // A sample count not every device offers is refused before anything starts.
-    let (ok, msg) = streetlife(&["record", "--msaa", "2", "-o", "rec"], d);
-    assert!(!ok && msg.contains("give 1 (off) or 4"), "{msg}");
+    // An anti-aliasing the tool does not offer (MSAA 2 and 8: not every device has them) is
+    // refused before anything starts, with the ones it does.
+    let (ok, msg) = streetlife(&["record", "--aa", "msaa2", "-o", "rec"], d);
+    assert!(!ok && msg.contains("edges, msaa, off"), "{msg}");
     assert!(!d.join("rec").exists());
 }
 

@@ -361,3 +361,155 @@ fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
         "in the photo's shadow it renders {in_shadow:.1}, the shadowed ground is {shadowed_srgb}"
     );
 }
+
+/// The backdrop is shaded in full only on the screen tiles the agents' shadows can reach: with a
+/// low sun from behind, a person behind the camera casting a long shadow forward, and a wall
+/// catching the shadow of a person in front, the frame is the one the full shader gives
+/// everywhere, while the tiles cover well under the whole screen.
+#[test]
+fn the_backdrop_is_shaded_in_full_wherever_an_agent_can_reach() {
+    let _lock = render_lock();
+    let (w, h) = (320, 240);
+    let mut scene = flat_scene(w, h, 150);
+    let frame = scene.frame();
+    let el = 14f32.to_radians();
+    let to_sun = Vec3::new(-0.3, 0.0, 0.95).normalize() * el.cos() + Vec3::Y * el.sin();
+    scene.meta.sun.direction = frame.rotation.transpose() * to_sun;
+    // A wall along the street's right, 2.5 m from the camera, 6 m high.
+    let k = scene.meta.intrinsics;
+    let eye = Vec3::Y * frame.height;
+    let mut wall = vec![];
+    for y in 0..h {
+        for x in 0..w {
+            let ray = Vec3::new((x as f32 - k.cx) / k.fx, (y as f32 - k.cy) / k.fy, 1.0);
+            let dir = frame.dir_to_world(ray);
+            if dir.x <= 0.0 {
+                continue;
+            }
+            let t = 2.5 / dir.x;
+            let ground = scene.depth.get_pixel(x, y)[0];
+            if (eye + dir * t).y < 6.0 && (ground == 0.0 || t < ground) {
+                scene.depth.put_pixel(x, y, image::Luma([t]));
+                scene.labels.put_pixel(
+                    x,
+                    y,
+                    image::Luma([streetlife::scene::Label::Building.id()]),
+                );
+                wall.push((x, y));
+            }
+        }
+    }
+    let render = |tiles: bool| {
+        let mut app = empty_app(scene.clone(), 1);
+        app.app
+            .world_mut()
+            .resource_mut::<streetlife::render::plugin::RenderOptions>()
+            .agent_tiles = tiles;
+        place_pedestrian(&mut app, Vec2::new(0.0, 1.0), 0.0);
+        place_pedestrian(&mut app, Vec2::new(1.5, -8.0), 0.0);
+        app.warm_up().unwrap();
+        let img = app.render_frames(1).unwrap().remove(0).image;
+        let world = app.app.world_mut();
+        let coverage = world
+            .query::<&streetlife::render::tiles::AgentTiles>()
+            .iter(world)
+            .map(|t| t.mask.coverage())
+            .fold(0.0, f32::max);
+        (img, coverage)
+    };
+    let (tiled, coverage) = render(true);
+    let (full, everywhere) = render(false);
+    assert!(everywhere > 0.99, "tiles off covers {everywhere}");
+    assert!(coverage < 0.6, "the tiles cover {coverage} of the screen");
+    let off = tiled
+        .pixels()
+        .zip(full.pixels())
+        .filter(|(a, b)| (0..3).any(|c| a[c].abs_diff(b[c]) > 1))
+        .count();
+    assert_eq!(off, 0, "pixels that differ from the full shader's frame");
+    // The shadows are there: the one cast forward from behind the camera, on the ground ...
+    let away = -Vec3::new(to_sun.x, 0.0, to_sun.z).normalize();
+    let tip = Vec3::new(0.0, 0.0, 1.0) + away * (0.8 * 1.72 / el.tan());
+    let p = world_to_pixel(&k, &frame, tip).expect("the shadow's tip is in view");
+    let (x, y) = (p.x.round() as u32, p.y.round() as u32);
+    assert!(
+        (full.get_pixel(x, y)[1] as i32) < 150 - 20,
+        "no shadow at the tip {p}: {:?}",
+        full.get_pixel(x, y)
+    );
+    // ... and the front person's on the wall.
+    let on_wall = wall
+        .iter()
+        .filter(|&&(x, y)| changed(&full, &scene.clean_plate, x, y))
+        .count();
+    assert!(on_wall > 20, "{on_wall} wall pixels in a shadow");
+}
+
+/// The agents' edge anti-aliasing: a person's silhouette against the photo is smoothed (less
+/// step between neighbouring pixels along it), their inside keeps its colours, and the photo
+/// away from them is untouched to the last bit.
+#[test]
+fn edge_anti_aliasing_smooths_the_silhouette_and_leaves_the_photo_alone() {
+    use streetlife::render::plugin::{AntiAliasing, RenderOptions};
+    let _lock = render_lock();
+    let scene = flat_scene(320, 240, 150);
+    let render = |aa: AntiAliasing| {
+        let mut app = empty_app(scene.clone(), 1);
+        app.app.world_mut().resource_mut::<RenderOptions>().aa = aa;
+        place_pedestrian(&mut app, Vec2::new(0.0, -6.0), 0.6);
+        app.warm_up().unwrap();
+        set_agent_shadows(&mut app, false);
+        let world = app.app.world_mut();
+        let edges = world
+            .query::<&streetlife::render::edge_aa::AgentEdges>()
+            .iter(world)
+            .count();
+        assert_eq!(edges, usize::from(aa == AntiAliasing::Edges));
+        app.render_frames(1).unwrap().remove(0).image
+    };
+    let off = render(AntiAliasing::Off);
+    let smooth = render(AntiAliasing::Edges);
+    let plate = &scene.clean_plate;
+    let (w, h) = off.dimensions();
+    let agent = |x: i32, y: i32| {
+        x >= 0 && y >= 0 && x < w as i32 && y < h as i32 && changed(&off, plate, x as u32, y as u32)
+    };
+    let near_agent = |x: i32, y: i32, r: i32| {
+        (-r..=r).any(|dy| (-r..=r).any(|dx| agent(x + dx, y + dy)))
+    };
+    let (mut photo_off, mut inside, mut inside_diff) = (0, 0, 0.0);
+    let (mut step_off, mut step_smooth) = (0.0, 0.0);
+    let luma = |img: &RgbaImage, x: u32, y: u32| {
+        let p = img.get_pixel(x, y);
+        (p[0] as f32 + p[1] as f32 + p[2] as f32) / 3.0
+    };
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let (xi, yi) = (x as i32, y as i32);
+            if !near_agent(xi, yi, 2) {
+                photo_off += usize::from(off.get_pixel(x, y) != smooth.get_pixel(x, y));
+            } else if agent(xi, yi) != agent(xi + 1, yi) {
+                // Across the silhouette: the step to the right-hand neighbour.
+                step_off += (luma(&off, x, y) - luma(&off, x + 1, y)).abs();
+                step_smooth += (luma(&smooth, x, y) - luma(&smooth, x + 1, y)).abs();
+            }
+            let deep = (-2..=2).all(|dy| (-2..=2).all(|dx| agent(xi + dx, yi + dy)));
+            if deep {
+                inside += 1;
+                inside_diff += (luma(&off, x, y) - luma(&smooth, x, y)).abs();
+            }
+        }
+    }
+    eprintln!(
+        "silhouette steps {step_off:.0} -> {step_smooth:.0}; inside {inside} px, mean change \
+         {:.2}",
+        inside_diff / inside.max(1) as f32
+    );
+    assert_eq!(photo_off, 0, "photo pixels changed away from the agent");
+    assert!(inside > 100, "the person covers {inside} pixels");
+    assert!(
+        step_smooth < 0.85 * step_off,
+        "silhouette steps {step_off} -> {step_smooth}"
+    );
+    assert!(inside_diff / (inside as f32) < 6.0);
+}

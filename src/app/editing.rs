@@ -1078,6 +1078,7 @@ pub fn follow_edits(
     named: Query<(Entity, &Name)>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut standard: ResMut<Assets<StandardMaterial>>,
+    mut tiles: Query<&mut crate::render::tiles::AgentTiles>,
 ) {
     use crate::render::{backdrop, lighting, occluder};
     let scene = &state.editor.scene;
@@ -1103,6 +1104,9 @@ pub fn follow_edits(
             {
                 img.data = Some(bytes.clone());
             }
+        }
+        for mut t in &mut tiles {
+            t.nearest = crate::render::tiles::nearest_surface(&scene.depth);
         }
     }
     // The sun (its direction in the world follows the ground frame too) and the occluder its

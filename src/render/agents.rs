@@ -242,6 +242,14 @@ pub fn attach_models(
             }))
             .observe(on_model_ready)
             .id();
+        // The box the agent's shadows and contact shadow stay within (the backdrop's tiles).
+        let caster = super::tiles::CasterBox {
+            half: Vec3::new(
+                (0.5 * size.x + super::tiles::MARGIN).max(footprint.half.y + footprint.falloff),
+                size.y + super::tiles::MARGIN,
+                (0.5 * size.z + super::tiles::MARGIN).max(footprint.half.x + footprint.falloff),
+            ),
+        };
         commands.entity(agent).add_child(child).insert((
             Animator {
                 player: None,
@@ -249,6 +257,7 @@ pub fn attach_models(
                 rate_per_speed,
             },
             footprint,
+            caster,
         ));
     }
 }
@@ -391,7 +400,10 @@ pub fn sync_agents(
 pub fn sync_contact_shadows(
     agents: Query<(&Transform, &Footprint)>,
     cameras: Query<&Transform, With<super::plugin::PhotoCamera>>,
-    backdrops: Query<&MeshMaterial3d<super::backdrop::BackdropMaterial>>,
+    backdrops: Query<(
+        &MeshMaterial3d<super::backdrop::BackdropMaterial>,
+        &super::backdrop::Backdrop,
+    )>,
     mut materials: ResMut<Assets<super::backdrop::BackdropMaterial>>,
 ) {
     use super::backdrop::{ContactShadows, MAX_CONTACTS};
@@ -418,10 +430,11 @@ pub fn sync_contact_shadows(
         contacts.at[i] = at;
         contacts.size[i] = size;
     }
-    for handle in &backdrops {
-        if materials
-            .get(&handle.0)
-            .is_some_and(|m| m.contacts.count != 0 || contacts.count != 0)
+    for (handle, part) in &backdrops {
+        if !part.plate_only
+            && materials
+                .get(&handle.0)
+                .is_some_and(|m| m.contacts.count != 0 || contacts.count != 0)
             && let Some(mut m) = materials.get_mut(&handle.0)
         {
             m.contacts = contacts;

@@ -70,6 +70,9 @@ pub struct BackdropParams {
 pub const FLAG_SHADOWS: u32 = 1;
 pub const FLAG_OCCLUSION: u32 = 2;
 pub const FLAG_CONTACT: u32 = 4;
+/// The full part writes alpha 0, so that the agents' edge pass tells them (alpha 1) from the
+/// photo ([`super::edge_aa`]).
+pub const FLAG_AGENT_MASK: u32 = 8;
 
 /// The most agents whose contact shadows the backdrop draws (the nearest first).
 pub const MAX_CONTACTS: usize = 64;
@@ -102,6 +105,7 @@ impl Default for ContactShadows {
 }
 
 #[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+#[bind_group_data(BackdropKey)]
 pub struct BackdropMaterial {
     #[uniform(0)]
     pub params: BackdropParams,
@@ -114,6 +118,24 @@ pub struct BackdropMaterial {
     pub photo_shadow: Handle<Image>,
     #[uniform(5)]
     pub contacts: ContactShadows,
+    /// The part of the screen no agent can reach: the clean plate and its depth alone (the
+    /// shader's `PLATE_ONLY`).
+    pub plate_only: bool,
+}
+
+/// The backdrop's pipeline variant: the whole shader or the plate alone.
+#[repr(C)]
+#[derive(Eq, PartialEq, Hash, Copy, Clone)]
+pub struct BackdropKey {
+    plate_only: bool,
+}
+
+impl From<&BackdropMaterial> for BackdropKey {
+    fn from(m: &BackdropMaterial) -> Self {
+        Self {
+            plate_only: m.plate_only,
+        }
+    }
 }
 
 impl BackdropMaterial {
@@ -130,7 +152,39 @@ impl BackdropMaterial {
     }
 }
 
-super::full_screen_material!(BackdropMaterial, SHADER_PATH);
+impl Material for BackdropMaterial {
+    fn vertex_shader() -> bevy::shader::ShaderRef {
+        SHADER_PATH.into()
+    }
+
+    fn fragment_shader() -> bevy::shader::ShaderRef {
+        SHADER_PATH.into()
+    }
+
+    fn enable_prepass() -> bool {
+        false
+    }
+
+    fn enable_shadows() -> bool {
+        false
+    }
+
+    fn specialize(
+        _pipeline: &bevy::pbr::MaterialPipeline,
+        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
+        _layout: &bevy::mesh::MeshVertexBufferLayoutRef,
+        key: bevy::pbr::MaterialPipelineKey<Self>,
+    ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
+        // The parts are screen-space tiles, drawn whichever way they face.
+        descriptor.primitive.cull_mode = None;
+        if key.bind_group_data.plate_only
+            && let Some(fragment) = descriptor.fragment.as_mut()
+        {
+            fragment.shader_defs.push("PLATE_ONLY".into());
+        }
+        Ok(())
+    }
+}
 
 /// GPU images of the scene: clean plate (sRGB), depth (R32Float metres), photo shadows (R8).
 pub fn scene_images(
@@ -221,21 +275,30 @@ pub fn backdrop_material(
         depth: images.1,
         photo_shadow: images.2,
         contacts: ContactShadows::default(),
+        plate_only: false,
     };
     m.set_mapping(mapping);
     m
 }
 
-/// Marker of the backdrop entity.
-#[derive(Component)]
-pub struct Backdrop;
+/// Marker of a backdrop part's entity, with whether it is the plate-only part.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Backdrop {
+    pub plate_only: bool,
+}
 
-/// The backdrop entity's components.
-pub fn backdrop_bundle(mesh: Handle<Mesh>, material: Handle<BackdropMaterial>) -> impl Bundle {
+/// A backdrop part's entity components (`material.plate_only` says which part).
+pub fn backdrop_bundle(
+    mesh: Handle<Mesh>,
+    material: &BackdropMaterial,
+    materials: &mut Assets<BackdropMaterial>,
+) -> impl Bundle {
     (
-        Backdrop,
+        Backdrop {
+            plate_only: material.plate_only,
+        },
         Mesh3d(mesh),
-        MeshMaterial3d(material),
+        MeshMaterial3d(materials.add(material.clone())),
         Transform::default(),
         NoFrustumCulling,
         NotShadowCaster,

@@ -39,11 +39,13 @@ pub(crate) use full_screen_material;
 
 pub mod agents;
 pub mod backdrop;
+pub mod edge_aa;
 pub mod lighting;
 pub mod look;
 pub mod occluder;
 pub mod plugin;
 pub mod projection;
+pub mod tiles;
 
 pub use plugin::{
     CompositePlugin, CompositeSystems, OutputTarget, PhotoCamera, SceneRig, ViewIndex,

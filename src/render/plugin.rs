@@ -10,7 +10,9 @@
 //!    ([`agents::load_models`]).
 //! 3. `Update`, in [`CompositeSystems::Attach`]: give new agents their models.
 //! 4. `PostUpdate` before transform propagation, in [`CompositeSystems::Sync`]: agents' transforms
-//!    and clip rates from their motion; each backdrop's mapping from its camera's output size.
+//!    and clip rates from their motion; each backdrop's mapping from its camera's output size;
+//!    the screen tiles the agents' shadows can reach, which split each backdrop into its full
+//!    part and its plate-only part ([`super::tiles`]).
 //!
 //! The render passes are Bevy's: shadow maps (agents and the occluder), then the main opaque
 //! pass where the backdrop writes the photo's depth and agents are depth-tested against it.
@@ -50,34 +52,51 @@ pub enum OutputTarget {
 #[derive(Component)]
 pub struct PhotoCamera;
 
+/// How the agents' edges are anti-aliased.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum AntiAliasing {
+    /// Smoothed after the main pass, on the tiles round the agents ([`super::edge_aa`]): the
+    /// photo's own pixels are never touched, and on the CPU renderer it costs a fraction of
+    /// MSAA.
+    #[default]
+    Edges,
+    /// Four samples per pixel (what every device offers; the backdrop writes every sample of
+    /// a pixel alike, so only the agents' edges are smoothed). Finer on a GPU, dear on the CPU.
+    Msaa,
+    /// None.
+    Off,
+}
+
 /// How the compositor renders: anti-aliasing and the refinements one can switch off (to see
 /// what each does, or to save time).
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RenderOptions {
-    /// Multisample anti-aliasing: samples per pixel (1 is off, else 4: what every device offers). The backdrop
-    /// writes every sample of a pixel alike, so only the agents' edges are smoothed.
-    pub msaa: u32,
+    pub aa: AntiAliasing,
     /// Contact shadows under agents.
     pub contact_shadows: bool,
     /// The light's colour from the photo (else white light and grey shadows).
     pub light_colour: bool,
+    /// Shade the backdrop in full only where the agents can reach ([`super::tiles`]); off, the
+    /// whole screen is shaded in full every frame (the same picture, slower: to check the tiles).
+    pub agent_tiles: bool,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
         Self {
-            msaa: 4,
+            aa: AntiAliasing::default(),
             contact_shadows: true,
             light_colour: true,
+            agent_tiles: true,
         }
     }
 }
 
 impl RenderOptions {
     pub fn msaa(self) -> Msaa {
-        match self.msaa {
-            0 | 1 => Msaa::Off,
-            _ => Msaa::Sample4,
+        match self.aa {
+            AntiAliasing::Msaa => Msaa::Sample4,
+            _ => Msaa::Off,
         }
     }
 }
@@ -108,25 +127,31 @@ impl Plugin for CompositePlugin {
             "backdrop.wgsl",
             include_bytes!("../../shaders/backdrop.wgsl"),
         );
-        app.add_plugins(MaterialPlugin::<BackdropMaterial>::default())
-            .add_systems(Startup, (setup, agents::load_models))
-            .add_systems(
-                Update,
-                agents::attach_models.in_set(CompositeSystems::Attach),
+        app.add_plugins((
+            MaterialPlugin::<BackdropMaterial>::default(),
+            super::edge_aa::EdgeAaPlugin,
+        ))
+        .add_systems(Startup, (setup, agents::load_models))
+        .add_systems(
+            Update,
+            agents::attach_models.in_set(CompositeSystems::Attach),
+        )
+        .add_systems(
+            PostUpdate,
+            (
+                agents::sync_agents,
+                agents::sync_contact_shadows.after(agents::sync_agents),
+                super::tiles::sync_agent_tiles
+                    .after(agents::sync_agents)
+                    .after(sync_backdrop_mapping),
+                sync_backdrop_mapping,
             )
-            .add_systems(
-                PostUpdate,
-                (
-                    agents::sync_agents,
-                    agents::sync_contact_shadows.after(agents::sync_agents),
-                    sync_backdrop_mapping,
-                )
-                    .in_set(CompositeSystems::Sync)
-                    .before(TransformSystems::Propagate)
-                    // Material edits must reach this frame's asset events, or the frame is
-                    // drawn with the last one's now and then (recordings would differ).
-                    .before(bevy::asset::AssetEventSystems),
-            );
+                .in_set(CompositeSystems::Sync)
+                .before(TransformSystems::Propagate)
+                // Material edits must reach this frame's asset events, or the frame is
+                // drawn with the last one's now and then (recordings would differ).
+                .before(bevy::asset::AssetEventSystems),
+        );
     }
 }
 
@@ -152,7 +177,6 @@ fn setup(
         OutputTarget::PrimaryWindow => vec![None],
         OutputTarget::Images(t) => t.iter().cloned().map(Some).collect(),
     };
-    let backdrop_mesh = meshes.add(backdrop::fullscreen_triangle());
     let primary = rig.primary();
     let directional = primary.meta.sun.kind == crate::scene::LightKind::Directional;
     for (i, (view, target)) in rig.views.iter().zip(targets).enumerate() {
@@ -182,18 +206,48 @@ fn setup(
             camera.insert(RenderTarget::Image(handle.into()));
         }
         let mapping = projection.mapping();
+        let output_size = projection.output_size.as_uvec2();
         camera.insert(Projection::custom(projection));
+        if options.aa == AntiAliasing::Edges {
+            let none = super::tiles::TileMask::new(output_size);
+            camera.insert(super::edge_aa::AgentEdges {
+                agents: none.clone(),
+                full: none,
+            });
+        }
 
         let imgs = backdrop::scene_images(s, &mut images);
         let mut material = backdrop::backdrop_material(s, imgs, mapping);
         // No sharp shadows under an overcast sky.
         material.set_flag(backdrop::FLAG_SHADOWS, directional);
         material.set_flag(backdrop::FLAG_CONTACT, options.contact_shadows);
+        let edges = options.aa == AntiAliasing::Edges;
+        material.set_flag(backdrop::FLAG_AGENT_MASK, edges);
         if !options.light_colour {
             material.params.shadow_rgb = Vec4::splat(s.meta.sun.shadow_ratio);
         }
+        // Two parts tiling the screen: at first no agent reaches any tile, so the plate part
+        // is the whole screen and the full part a triangle of no area (see `tiles`).
+        let tiles = super::tiles::TileMask::new(output_size);
         commands.spawn((
-            backdrop::backdrop_bundle(backdrop_mesh.clone(), materials.add(material)),
+            backdrop::backdrop_bundle(
+                meshes.add(super::tiles::tile_mesh(&tiles, false)),
+                &backdrop::BackdropMaterial {
+                    plate_only: true,
+                    ..material.clone()
+                },
+                &mut materials,
+            ),
+            ViewIndex(i),
+            RenderLayers::layer(backdrop_layer(i)),
+        ));
+        commands.spawn((
+            backdrop::backdrop_bundle(
+                meshes.add(super::tiles::tile_mesh(&tiles, true)),
+                &material,
+                &mut materials,
+            ),
+            super::tiles::AgentTiles::new(tiles, &s.depth),
             ViewIndex(i),
             RenderLayers::layer(backdrop_layer(i)),
         ));
