@@ -69,6 +69,8 @@ struct ContactShadows {
     at: array<vec4<f32>, 64>,
     // half length, half width, falloff, strength
     size: array<vec4<f32>, 64>,
+    // the agent's box: half width, height, half length
+    caster: array<vec4<f32>, 64>,
 }
 @group(#{MATERIAL_BIND_GROUP}) @binding(5) var<uniform> contacts: ContactShadows;
 
@@ -88,6 +90,33 @@ fn contact_occlusion(p: vec2<f32>) -> f32 {
         open *= 1.0 - s.w * (1.0 - t) * (1.0 - t);
     }
     return 1.0 - open;
+}
+
+// Whether the sun's ray from p passes through an agent's box: only there can the shadow map's
+// darkness be an agent's (elsewhere it is the occluder's, a filter's bleed or a far cascade's
+// coarse texel; none of them may darken the photo). With more agents than the list holds,
+// every point may be.
+fn in_an_agents_shadow(p: vec3<f32>, to_sun: vec3<f32>) -> bool {
+    if (contacts.count >= MAX_CONTACTS) {
+        return true;
+    }
+    var hit = false;
+    for (var i = 0u; i < contacts.count; i++) {
+        let a = contacts.at[i];
+        let b = contacts.caster[i];
+        let d = p.xz - a.xy;
+        // Into the agent's frame (side, up, forward), as for the contact shadows.
+        let side = vec2<f32>(a.w, -a.z);
+        let o = vec3<f32>(dot(d, side), p.y, dot(d, a.zw));
+        var r = vec3<f32>(dot(to_sun.xz, side), to_sun.y, dot(to_sun.xz, a.zw));
+        r = select(r, vec3<f32>(1e-6), abs(r) < vec3<f32>(1e-6));
+        let lo = (vec3<f32>(-b.x, -1.0, -b.z) - o) / r;
+        let hi = (vec3<f32>(b.x, b.y, b.z) - o) / r;
+        let t_in = max(max(min(lo.x, hi.x), min(lo.y, hi.y)), min(lo.z, hi.z));
+        let t_out = min(min(max(lo.x, hi.x), max(lo.y, hi.y)), max(lo.z, hi.z));
+        hit = hit || t_out >= max(t_in, 0.0);
+    }
+    return hit;
 }
 
 #endif
@@ -152,7 +181,8 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let lifted = vec4<f32>(world.xyz + to_sun * (rise / max(sin_el, 0.05)), 1.0);
     let lifted_z = (view.view_from_world * lifted).z;
     let above = shadows::fetch_directional_shadow(0u, lifted, up, lifted_z, in.position.xy);
-    let by_agent = select(1.0 - lit, (1.0 - lit) * above, rise > 0.0 && sin_el > 0.05);
+    let by_agent = select(1.0 - lit, (1.0 - lit) * above, rise > 0.0 && sin_el > 0.05)
+        * select(0.0, 1.0, in_an_agents_shadow(world.xyz, to_sun));
     let shadows_on = (params.flags & 1u) != 0u;
     m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
 

@@ -225,7 +225,8 @@ fn photo_shadows_fall_on_agents_through_the_occluder() {
     );
 
     // With agent shadows on, the occluder's own shadow on the ground is the photo's: nothing
-    // but the agent changes (no doubled shadow), apart from a thin seam along the border.
+    // but the agent changes (no doubled shadow, no seam along the shadow's border: only what
+    // the sun's rays through the agent's box reach may darken the photo).
     let shadows_on = render_one(shaded.clone(), true);
     let (x0, y0, x1, y1) = changed_box(&in_shadow, &shaded.clean_plate).unwrap();
     let stray = shadows_on
@@ -235,10 +236,7 @@ fn photo_shadows_fall_on_agents_through_the_occluder() {
             !near_agent && changed(&shadows_on, &shaded.clean_plate, x, y)
         })
         .count();
-    assert!(
-        stray < 320 * 240 / 100,
-        "{stray} ground pixels darkened twice"
-    );
+    assert_eq!(stray, 0, "ground pixels darkened twice");
 }
 
 /// Contact shadows: under a diffuse sky (no cast shadow) the ground at a person's feet is
@@ -474,9 +472,8 @@ fn edge_anti_aliasing_smooths_the_silhouette_and_leaves_the_photo_alone() {
     let agent = |x: i32, y: i32| {
         x >= 0 && y >= 0 && x < w as i32 && y < h as i32 && changed(&off, plate, x as u32, y as u32)
     };
-    let near_agent = |x: i32, y: i32, r: i32| {
-        (-r..=r).any(|dy| (-r..=r).any(|dx| agent(x + dx, y + dy)))
-    };
+    let near_agent =
+        |x: i32, y: i32, r: i32| (-r..=r).any(|dy| (-r..=r).any(|dx| agent(x + dx, y + dy)));
     let (mut photo_off, mut inside, mut inside_diff) = (0, 0, 0.0);
     let (mut step_off, mut step_smooth) = (0.0, 0.0);
     let luma = |img: &RgbaImage, x: u32, y: u32| {

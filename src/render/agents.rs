@@ -398,7 +398,7 @@ pub fn sync_agents(
 
 /// Each backdrop's contact shadows from the agents' footprints, the nearest to its camera first.
 pub fn sync_contact_shadows(
-    agents: Query<(&Transform, &Footprint)>,
+    agents: Query<(&Transform, &Footprint, &super::tiles::CasterBox)>,
     cameras: Query<&Transform, With<super::plugin::PhotoCamera>>,
     backdrops: Query<(
         &MeshMaterial3d<super::backdrop::BackdropMaterial>,
@@ -408,15 +408,16 @@ pub fn sync_contact_shadows(
 ) {
     use super::backdrop::{ContactShadows, MAX_CONTACTS};
     let eye = cameras.iter().next().map_or(Vec3::ZERO, |t| t.translation);
-    let mut list: Vec<(f32, Vec4, Vec4)> = agents
+    let mut list: Vec<(f32, Vec4, Vec4, Vec4)> = agents
         .iter()
-        .map(|(t, f)| {
+        .map(|(t, f, caster)| {
             let forward = t.rotation * Vec3::Z;
             let heading = Vec2::new(forward.x, forward.z).normalize_or(Vec2::Y);
             (
                 t.translation.distance_squared(eye),
                 Vec4::new(t.translation.x, t.translation.z, heading.x, heading.y),
                 Vec4::new(f.half.x, f.half.y, f.falloff, f.strength),
+                caster.half.extend(0.0),
             )
         })
         .collect();
@@ -426,9 +427,10 @@ pub fn sync_contact_shadows(
         count: list.len() as u32,
         ..Default::default()
     };
-    for (i, (_, at, size)) in list.into_iter().enumerate() {
+    for (i, (_, at, size, caster)) in list.into_iter().enumerate() {
         contacts.at[i] = at;
         contacts.size[i] = size;
+        contacts.caster[i] = caster;
     }
     for (handle, part) in &backdrops {
         if !part.plate_only

@@ -77,8 +77,9 @@ pub const FLAG_AGENT_MASK: u32 = 8;
 /// The most agents whose contact shadows the backdrop draws (the nearest first).
 pub const MAX_CONTACTS: usize = 64;
 
-/// Soft contact shadows: each agent's footprint on the ground darkens the ambient light there
-/// (ambient occlusion of a box standing on the plane, in closed form, no extra pass).
+/// The agents near the camera, for the backdrop: soft contact shadows (each footprint on the
+/// ground darkens the ambient light there: ambient occlusion of a box standing on the plane, in
+/// closed form, no extra pass), and the boxes whose shadows alone may darken the photo.
 #[derive(Clone, Copy, Debug, ShaderType)]
 pub struct ContactShadows {
     pub count: u32,
@@ -89,6 +90,9 @@ pub struct ContactShadows {
     pub at: [Vec4; MAX_CONTACTS],
     /// Half length and half width of the footprint, its falloff distance and strength.
     pub size: [Vec4; MAX_CONTACTS],
+    /// The agent's box (half width, height, half length: [`super::tiles::CasterBox`]): only
+    /// what the sun's rays through it reach can be in its shadow.
+    pub caster: [Vec4; MAX_CONTACTS],
 }
 
 impl Default for ContactShadows {
@@ -100,6 +104,7 @@ impl Default for ContactShadows {
             _pad2: 0,
             at: [Vec4::ZERO; MAX_CONTACTS],
             size: [Vec4::ZERO; MAX_CONTACTS],
+            caster: [Vec4::ZERO; MAX_CONTACTS],
         }
     }
 }
