@@ -3,7 +3,8 @@
 //! greenhouse under a painted roof, bumpers, lights, mirrors and four wheels whose clip
 //! `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
-//! The body colour is the material `paint`, so each spawned car can be given its own; the
+//! The body colour is the material `paint`, so each spawned car can be given its own (a taxi's
+//! is `livery`: it keeps its yellow); the
 //! animation's `extras.wheel_radius` tells the player how fast to turn the wheels.
 
 use std::f32::consts::TAU;
@@ -228,7 +229,8 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// Generate one car's GLB.
 pub fn build(s: &CarShape) -> Vec<u8> {
     let mut b = GlbBuilder::default();
-    let paint = b.material("paint", s.paint, 0.3, 0.4);
+    // A taxi keeps its livery; other cars' `paint` is tinted per car by the renderer.
+    let paint = b.material(if s.sign { "livery" } else { "paint" }, s.paint, 0.3, 0.4);
     let glass = b.material("glass", [0.03, 0.045, 0.06], 0.08, 0.6);
     let trim = b.material("trim", [0.025, 0.025, 0.025], 0.7, 0.0);
     let lights = b.material("lights", [0.9, 0.88, 0.8], 0.25, 0.0);

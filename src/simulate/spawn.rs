@@ -171,22 +171,39 @@ fn pedestrian_bundle(
 ) -> impl Bundle {
     let speed = rng.random_range(1.1..1.55);
     // Albedos of real fabrics: lit by the photo's own light (which now matches it), a white
-    // shirt reflects about two thirds of it, not all.
+    // shirt reflects about two thirds of it, not all. Drawn as a street's clothes are: mostly
+    // black, greys, navy, white and denim, now and then a muted colour (saturated ones made
+    // every agent stand out from the photo's own people).
     let shirts = [
-        Color::srgb(0.7, 0.15, 0.12),
-        Color::srgb(0.15, 0.3, 0.6),
-        Color::srgb(0.78, 0.73, 0.64),
-        Color::srgb(0.2, 0.45, 0.25),
-        Color::srgb(0.9, 0.6, 0.1),
-        Color::srgb(0.3, 0.3, 0.32),
-        Color::srgb(0.55, 0.3, 0.55),
-        Color::srgb(0.82, 0.82, 0.82),
+        Color::srgb(0.06, 0.06, 0.07),
+        Color::srgb(0.06, 0.06, 0.07),
+        Color::srgb(0.06, 0.06, 0.07),
+        Color::srgb(0.2, 0.2, 0.22),
+        Color::srgb(0.2, 0.2, 0.22),
+        Color::srgb(0.72, 0.71, 0.68),
+        Color::srgb(0.72, 0.71, 0.68),
+        Color::srgb(0.48, 0.48, 0.48),
+        Color::srgb(0.09, 0.12, 0.24),
+        Color::srgb(0.09, 0.12, 0.24),
+        Color::srgb(0.6, 0.53, 0.42),
+        Color::srgb(0.27, 0.36, 0.5),
+        Color::srgb(0.3, 0.32, 0.2),
+        Color::srgb(0.4, 0.11, 0.13),
+        Color::srgb(0.6, 0.2, 0.16),
+        Color::srgb(0.62, 0.5, 0.2),
+        Color::srgb(0.45, 0.55, 0.68),
     ];
     let pants = [
-        Color::srgb(0.1, 0.1, 0.12),
-        Color::srgb(0.2, 0.25, 0.4),
-        Color::srgb(0.35, 0.3, 0.25),
-        Color::srgb(0.5, 0.5, 0.52),
+        Color::srgb(0.06, 0.06, 0.07),
+        Color::srgb(0.06, 0.06, 0.07),
+        Color::srgb(0.06, 0.06, 0.07),
+        Color::srgb(0.12, 0.15, 0.26),
+        Color::srgb(0.12, 0.15, 0.26),
+        Color::srgb(0.25, 0.32, 0.45),
+        Color::srgb(0.25, 0.32, 0.45),
+        Color::srgb(0.35, 0.35, 0.36),
+        Color::srgb(0.45, 0.4, 0.3),
+        Color::srgb(0.25, 0.18, 0.12),
     ];
     let shirt = shirts[rng.random_range(0..shirts.len())];
     let pant = pants[rng.random_range(0..pants.len())];
@@ -250,12 +267,17 @@ fn car_bundle(
     let l = &ground.lanes[lane];
     let (pos, dir) = l.path.at(s);
     let v_max = l.speed_limit * rng.random_range(0.85..1.0);
+    // As streets' cars are painted: mostly white, black, silver and grey.
     let paints = [
-        Color::srgb(0.6, 0.06, 0.05),
-        Color::srgb(0.05, 0.15, 0.4),
+        Color::srgb(0.8, 0.8, 0.8),
         Color::srgb(0.8, 0.8, 0.8),
         Color::srgb(0.08, 0.08, 0.08),
-        Color::srgb(0.45, 0.47, 0.5),
+        Color::srgb(0.08, 0.08, 0.08),
+        Color::srgb(0.58, 0.6, 0.62),
+        Color::srgb(0.58, 0.6, 0.62),
+        Color::srgb(0.3, 0.31, 0.33),
+        Color::srgb(0.05, 0.15, 0.4),
+        Color::srgb(0.6, 0.06, 0.05),
         Color::srgb(0.1, 0.35, 0.2),
     ];
     let paint = paints[rng.random_range(0..paints.len())];
