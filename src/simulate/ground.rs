@@ -25,6 +25,104 @@ pub const MAX_REACH: f32 = 60.0;
 pub const PANORAMA_HALF_WIDTH: f32 = 60.0;
 /// Cruise speed of lanes found from the drivable region, m/s (30 km/h, a city street).
 pub const DEFAULT_SPEED_LIMIT: f32 = 8.3;
+/// The most a lane is carried on past an end to take its cars out of the photo's view, metres
+/// (an end that stays in view further, towards the horizon or a building, is left as it is).
+pub const MAX_LANE_EXTENSION: f32 = 15.0;
+/// How far a car reaches from its centre along the lane (half the longest built-in, a van's,
+/// and a margin), and how high (a van's roof), metres: a car is out of view when its box is.
+const CAR_REACH: f32 = 3.0;
+const CAR_TOP: f32 = 2.2;
+/// A lane is not carried on past the camera nearer than this (a car's half width and a margin),
+/// metres: cars would drive through it.
+const CAMERA_CLEARANCE: f32 = 2.0;
+/// New cars do not appear in view nearer the camera than this, metres (farther, a car
+/// appearing is small).
+pub const NEAR_ENTRY: f32 = 15.0;
+
+/// Whether a point of a single photo's rig world (y up) shows in the photo.
+fn photo_shows(rig: &Rig) -> impl Fn(Vec3) -> bool + '_ {
+    let (view, scene) = (&rig.views[0], rig.primary());
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let (w, h) = (scene.width() as f32, scene.height() as f32);
+    move |p: Vec3| {
+        crate::scene::geometry::world_to_pixel(&k, &frame, view.from_world(p))
+            .is_some_and(|px| px.x >= -0.5 && px.y >= -0.5 && px.x < w && px.y < h)
+    }
+}
+
+/// Whether a car centred at `at`, heading along `along`, shows in the photo.
+pub fn car_in_view(at: Vec2, along: Vec2, visible: &dyn Fn(Vec3) -> bool) -> bool {
+    [at, at + along * CAR_REACH, at - along * CAR_REACH]
+        .iter()
+        .any(|p| {
+            [0.0, CAR_TOP]
+                .iter()
+                .any(|&y| visible(Vec3::new(p.x, y, p.y)))
+        })
+}
+
+/// Where along `path` new cars start: its beginning where a car there is out of view or at
+/// least [`NEAR_ENTRY`] from the camera, else the first point that far (a car appearing there
+/// is small), if the lane runs on for a car's spacing after it.
+pub fn entry_of(path: &Path2, visible: &dyn Fn(Vec3) -> bool) -> Option<f32> {
+    let (start, along) = path.at(0.0);
+    if start.length() >= NEAR_ENTRY || !car_in_view(start, along, visible) {
+        return Some(0.0);
+    }
+    let len = path.length();
+    let mut s = 0.0;
+    while s + super::spawn::CAR_SPACING < len {
+        if path.at(s).0.length() >= NEAR_ENTRY {
+            return Some(s);
+        }
+        s += 1.0;
+    }
+    None
+}
+
+/// `lane` carried on straight past each end until a car there is wholly out of view (`visible`
+/// says whether a point of the rig's world, y up, shows in the photo), where that takes at most
+/// [`MAX_LANE_EXTENSION`]: cars then drive into the photo from outside it and out of it again,
+/// instead of appearing and vanishing where the photo's road begins (at its bottom edge).
+pub fn extend_out_of_view(
+    lane: &[Vec2],
+    visible: &dyn Fn(Vec3) -> bool,
+    camera: Vec2,
+) -> Vec<Vec2> {
+    if lane.len() < 2 {
+        return lane.to_vec();
+    }
+    let seen = |c: Vec2, along: Vec2| car_in_view(c, along, visible);
+    // How far past `end` (heading out along `out`) a car's centre must be to be out of view.
+    let reach = |end: Vec2, out: Vec2| {
+        let mut d = 0.0;
+        while seen(end + out * d, out) {
+            d += 1.0;
+            if d > MAX_LANE_EXTENSION {
+                return 0.0;
+            }
+        }
+        // Not through the camera: the distance from it to the added piece.
+        let t = (camera - end).dot(out).clamp(0.0, d + CAR_REACH);
+        if (end + out * t).distance(camera) < CAMERA_CLEARANCE {
+            return 0.0;
+        }
+        d
+    };
+    let n = lane.len();
+    let out_start = (lane[0] - lane[1]).normalize_or_zero();
+    let out_end = (lane[n - 1] - lane[n - 2]).normalize_or_zero();
+    let (before, after) = (reach(lane[0], out_start), reach(lane[n - 1], out_end));
+    let mut out = Vec::with_capacity(n + 2);
+    if before > 0.0 {
+        out.push(lane[0] + out_start * before);
+    }
+    out.extend_from_slice(lane);
+    if after > 0.0 {
+        out.push(lane[n - 1] + out_end * after);
+    }
+    out
+}
 
 /// A lane and the crosswalks on it.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,6 +130,10 @@ pub struct Lane {
     pub path: Path2,
     pub speed_limit: f32,
     pub crossings: Vec<Crossing>,
+    /// Where along it new cars start (arc length), if anywhere: its beginning, unless a car
+    /// would pop up there in plain view near the camera (the lane the camera itself stands in,
+    /// which cannot be carried on behind it); then the first point [`NEAR_ENTRY`] away.
+    pub entry: Option<f32>,
 }
 
 /// Where a lane runs over crosswalk `light` (arc lengths).
@@ -109,6 +211,7 @@ impl Ground {
                     path,
                     speed_limit,
                     crossings,
+                    entry: Some(0.0),
                 }
             })
             .collect();
@@ -243,8 +346,29 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         .fold(0.0, f32::max)
         .min(MAX_REACH)
         + 2.0;
+    // A photo's lanes run on out of its view, and new cars start only where they are not seen
+    // appearing (a panorama sees all round: its lanes end at the BEV grid's edge, 60 m away).
+    let shows = (!rig.is_panorama()).then(|| photo_shows(rig));
+    let lanes: Vec<(Vec<Vec2>, f32)> = match &shows {
+        Some(visible) => lanes
+            .into_iter()
+            .map(|(l, v)| (extend_out_of_view(&l, visible, Vec2::ZERO), v))
+            .collect(),
+        None => lanes,
+    };
     let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
-    let ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
+    let mut ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
+    if let Some(visible) = &shows {
+        for lane in &mut ground.lanes {
+            lane.entry = entry_of(&lane.path, visible);
+            tracing::debug!(
+                "lane from {} ({:.0} m long): new cars at {:?} m",
+                lane.path.at(0.0).0,
+                lane.path.length(),
+                lane.entry
+            );
+        }
+    }
     if ground.trips.is_empty() {
         tracing::warn!(
             "no walkable way between the scene's origins and destinations: no pedestrians"
@@ -254,4 +378,79 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         tracing::info!("too little drivable ground: a pedestrian-only scene");
     }
     ground
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A camera at the origin, 1.6 m up, looking along -z with a 60-degree cone: a point shows
+    /// when it is ahead and within the cone.
+    fn cone(p: Vec3) -> bool {
+        let d = Vec3::new(p.x, p.y - 1.6, p.z);
+        -d.z > 0.5 && d.x.abs() < -d.z * 0.6 && d.y.abs() < -d.z * 0.45
+    }
+
+    #[test]
+    fn a_lane_starting_in_view_is_carried_back_until_a_car_there_is_out_of_view() {
+        // Heading away from the camera from 6 m ahead to 50 m, a lane to its right.
+        let lane = [Vec2::new(3.0, -6.0), Vec2::new(3.0, -50.0)];
+        let out = extend_out_of_view(&lane, &cone, Vec2::ZERO);
+        let start = out[0];
+        assert!(start.y > -6.0, "carried back towards the camera: {start}");
+        // A car's whole box there is out of view, and a step further in it would not be.
+        for y in [0.0, CAR_TOP] {
+            for dz in [-CAR_REACH, 0.0, CAR_REACH] {
+                assert!(!cone(Vec3::new(start.x, y, start.y + dz)));
+            }
+        }
+        let nearer = start - Vec2::new(0.0, 1.0);
+        assert!(
+            [0.0, CAR_TOP].iter().any(|&y| {
+                [-CAR_REACH, 0.0, CAR_REACH]
+                    .iter()
+                    .any(|dz| cone(Vec3::new(nearer.x, y, nearer.y + dz)))
+            }),
+            "no further than needed"
+        );
+        // The far end stays in view for more than MAX_LANE_EXTENSION: left where it was.
+        assert_eq!(*out.last().unwrap(), lane[1]);
+        assert_eq!(&out[1..], &lane);
+    }
+
+    #[test]
+    fn an_oncoming_lane_is_carried_on_past_its_near_end_but_not_through_the_camera() {
+        let lane = [Vec2::new(-3.0, -50.0), Vec2::new(-3.0, -6.0)];
+        let out = extend_out_of_view(&lane, &cone, Vec2::ZERO);
+        assert_eq!(out.len(), 3);
+        assert_eq!(out[0], lane[0]);
+        assert!(out[2].y > -6.0 && out[2].x == -3.0);
+        // The lane the camera stands in is not carried on through it.
+        let own = [Vec2::new(0.5, -6.0), Vec2::new(0.5, -50.0)];
+        assert_eq!(extend_out_of_view(&own, &cone, Vec2::ZERO), own.to_vec());
+        // Wholly out of view already: nothing to add.
+        let behind = [Vec2::new(0.0, 5.0), Vec2::new(0.0, 20.0)];
+        assert_eq!(
+            extend_out_of_view(&behind, &cone, Vec2::ZERO),
+            behind.to_vec()
+        );
+    }
+
+    #[test]
+    fn new_cars_start_out_of_view_or_far_from_the_camera() {
+        // The camera's own lane, from 4 m ahead: cars start 15 m away.
+        let own = Path2::new(vec![Vec2::new(0.5, -4.0), Vec2::new(0.5, -50.0)]);
+        let s = entry_of(&own, &cone).unwrap();
+        assert!((own.at(s).0.length() - NEAR_ENTRY).abs() < 1.0, "{s}");
+        // A lane carried on out of view: at its beginning.
+        let side = extend_out_of_view(
+            &[Vec2::new(3.0, -6.0), Vec2::new(3.0, -50.0)],
+            &cone,
+            Vec2::ZERO,
+        );
+        assert_eq!(entry_of(&Path2::new(side), &cone), Some(0.0));
+        // Too short past 15 m for a car's spacing: none.
+        let short = Path2::new(vec![Vec2::new(0.5, -4.0), Vec2::new(0.5, -20.0)]);
+        assert_eq!(entry_of(&short, &cone), None);
+    }
 }

@@ -12,7 +12,7 @@ use super::ground::Ground;
 use super::lights::TrafficLight;
 
 /// Least distance between cars spawned on the same lane, metres.
-const CAR_SPACING: f32 = 14.0;
+pub(crate) const CAR_SPACING: f32 = 14.0;
 
 /// One traffic light per crosswalk, each later one 9 s further into its cycle.
 pub fn init_lights(mut commands: Commands, ground: Res<Ground>, settings: Res<SimSettings>) {
@@ -150,13 +150,19 @@ pub fn spawn_agents(
             clock.since_pedestrian_spawn = 0.0;
         }
     }
-    if !ground.lanes.is_empty()
+    let entries: Vec<(usize, f32)> = (ground.lanes.iter().enumerate())
+        .filter_map(|(i, l)| l.entry.map(|s| (i, s)))
+        .collect();
+    if !entries.is_empty()
         && cars.iter().count() < settings.cars
         && clock.since_car_spawn * settings.car_rate >= 1.0
     {
-        let lane = rng.random_range(0..ground.lanes.len());
-        if cars.iter().all(|c| c.lane != lane || c.s >= CAR_SPACING) {
-            commands.spawn(car_bundle(rng, &mut clock, &ground, lane, 0.0));
+        let (lane, at) = entries[rng.random_range(0..entries.len())];
+        if cars
+            .iter()
+            .all(|c| c.lane != lane || (c.s - at).abs() >= CAR_SPACING)
+        {
+            commands.spawn(car_bundle(rng, &mut clock, &ground, lane, at));
             clock.since_car_spawn = 0.0;
         }
     }
