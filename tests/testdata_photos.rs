@@ -97,8 +97,11 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
                 let hidden = f & VISIBLE == 0 || f & OBSTACLE != 0;
                 assert!(
                     on_lane && (hidden || near(c.position, DRIVABLE | CROSSWALK)),
-                    "{name}: step {step}: a car at {} off its lane or the road ({f:#b})",
-                    c.position
+                    "{name}: step {step}: a car at {} off its lane or the road ({f:#b}), {:.1} m \
+                     along its lane from {}",
+                    c.position,
+                    c.s.unwrap(),
+                    lane.at(0.0).0
                 );
             }
         }

@@ -157,39 +157,13 @@ impl BackdropMaterial {
     }
 }
 
-impl Material for BackdropMaterial {
-    fn vertex_shader() -> bevy::shader::ShaderRef {
-        SHADER_PATH.into()
+super::full_screen_material!(BackdropMaterial, SHADER_PATH, |descriptor, key| {
+    if key.bind_group_data.plate_only
+        && let Some(fragment) = descriptor.fragment.as_mut()
+    {
+        fragment.shader_defs.push("PLATE_ONLY".into());
     }
-
-    fn fragment_shader() -> bevy::shader::ShaderRef {
-        SHADER_PATH.into()
-    }
-
-    fn enable_prepass() -> bool {
-        false
-    }
-
-    fn enable_shadows() -> bool {
-        false
-    }
-
-    fn specialize(
-        _pipeline: &bevy::pbr::MaterialPipeline,
-        descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
-        _layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-        key: bevy::pbr::MaterialPipelineKey<Self>,
-    ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
-        // The parts are screen-space tiles, drawn whichever way they face.
-        descriptor.primitive.cull_mode = None;
-        if key.bind_group_data.plate_only
-            && let Some(fragment) = descriptor.fragment.as_mut()
-        {
-            fragment.shader_defs.push("PLATE_ONLY".into());
-        }
-        Ok(())
-    }
-}
+});
 
 /// GPU images of the scene: clean plate (sRGB), depth (R32Float metres), photo shadows (R8).
 pub fn scene_images(

@@ -1,11 +1,16 @@
 //! Rendering: the photo camera, the backdrop with the photo's depth and shadow catching, the
 //! photo's light, the shadow occluder, and the agents' models.
 
-/// `impl Material` for a material drawn as one full-screen triangle by its own WGSL file
-/// (vertex and fragment): no prepass, casts no shadows, no face culling (the triangle covers
-/// the screen whichever way it faces).
+/// `impl Material` for a material drawn in screen space by its own WGSL file (vertex and
+/// fragment; the mesh is clip-space geometry: one full-screen triangle, or the backdrop's
+/// screen tiles): no prepass, casts no shadows, no face culling (the geometry covers the
+/// screen whichever way it faces). An optional `|descriptor, key| { .. }` block specialises
+/// the pipeline further.
 macro_rules! full_screen_material {
     ($ty:ty, $shader:expr) => {
+        $crate::render::full_screen_material!($ty, $shader, |_descriptor, _key| {});
+    };
+    ($ty:ty, $shader:expr, |$descriptor:ident, $key:ident| $extra:block) => {
         impl bevy::pbr::Material for $ty {
             fn vertex_shader() -> bevy::shader::ShaderRef {
                 $shader.into()
@@ -25,11 +30,12 @@ macro_rules! full_screen_material {
 
             fn specialize(
                 _pipeline: &bevy::pbr::MaterialPipeline,
-                descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
+                $descriptor: &mut bevy::render::render_resource::RenderPipelineDescriptor,
                 _layout: &bevy::mesh::MeshVertexBufferLayoutRef,
-                _key: bevy::pbr::MaterialPipelineKey<Self>,
+                $key: bevy::pbr::MaterialPipelineKey<Self>,
             ) -> Result<(), bevy::render::render_resource::SpecializedMeshPipelineError> {
-                descriptor.primitive.cull_mode = None;
+                $descriptor.primitive.cull_mode = None;
+                $extra
                 Ok(())
             }
         }

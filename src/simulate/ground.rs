@@ -9,7 +9,7 @@ use super::components::SimSettings;
 use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
-use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, WALKABLE, to_sim};
+use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 use crate::scene::{Rig, RigView, Scene};
 
@@ -82,11 +82,13 @@ pub fn entry_of(path: &Path2, visible: &dyn Fn(Vec3) -> bool) -> Option<f32> {
 
 /// `lane` carried on straight past each end until a car there is wholly out of view (`visible`
 /// says whether a point of the rig's world, y up, shows in the photo), where that takes at most
-/// [`MAX_LANE_EXTENSION`]: cars then drive into the photo from outside it and out of it again,
-/// instead of appearing and vanishing where the photo's road begins (at its bottom edge).
+/// [`MAX_LANE_EXTENSION`] over ground that is road or unseen (`road`) and keeps clear of the
+/// camera: cars then drive into the photo from outside it and out of it again, instead of
+/// appearing and vanishing where the photo's road begins (at its bottom edge).
 pub fn extend_out_of_view(
     lane: &[Vec2],
     visible: &dyn Fn(Vec3) -> bool,
+    road: &dyn Fn(Vec2) -> bool,
     camera: Vec2,
 ) -> Vec<Vec2> {
     if lane.len() < 2 {
@@ -97,8 +99,11 @@ pub fn extend_out_of_view(
     let reach = |end: Vec2, out: Vec2| {
         let mut d = 0.0;
         while seen(end + out * d, out) {
+            // Not over ground the photo shows as something else than road (every quarter
+            // metre: a BEV cell).
+            let over_road = (1..=4).all(|q| road(end + out * (d + 0.25 * q as f32)));
             d += 1.0;
-            if d > MAX_LANE_EXTENSION {
+            if d > MAX_LANE_EXTENSION || !over_road {
                 return 0.0;
             }
         }
@@ -352,7 +357,24 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let lanes: Vec<(Vec<Vec2>, f32)> = match &shows {
         Some(visible) => lanes
             .into_iter()
-            .map(|(l, v)| (extend_out_of_view(&l, visible, Vec2::ZERO), v))
+            .map(|(l, v)| {
+                // Road, or ground the photo does not show.
+                let road = |p: Vec2| {
+                    let f = bev.flags_at(p);
+                    f & VISIBLE == 0 || f & (DRIVABLE | CROSSWALK) != 0
+                };
+                let carried = extend_out_of_view(&l, visible, &road, Vec2::ZERO);
+                if carried.len() > l.len() {
+                    tracing::debug!(
+                        "lane from {} to {} carried on: from {} to {}",
+                        l[0],
+                        l[l.len() - 1],
+                        carried[0],
+                        carried[carried.len() - 1]
+                    );
+                }
+                (carried, v)
+            })
             .collect(),
         None => lanes,
     };
@@ -395,7 +417,7 @@ mod tests {
     fn a_lane_starting_in_view_is_carried_back_until_a_car_there_is_out_of_view() {
         // Heading away from the camera from 6 m ahead to 50 m, a lane to its right.
         let lane = [Vec2::new(3.0, -6.0), Vec2::new(3.0, -50.0)];
-        let out = extend_out_of_view(&lane, &cone, Vec2::ZERO);
+        let out = extend_out_of_view(&lane, &cone, &|_| true, Vec2::ZERO);
         let start = out[0];
         assert!(start.y > -6.0, "carried back towards the camera: {start}");
         // A car's whole box there is out of view, and a step further in it would not be.
@@ -421,17 +443,26 @@ mod tests {
     #[test]
     fn an_oncoming_lane_is_carried_on_past_its_near_end_but_not_through_the_camera() {
         let lane = [Vec2::new(-3.0, -50.0), Vec2::new(-3.0, -6.0)];
-        let out = extend_out_of_view(&lane, &cone, Vec2::ZERO);
+        let out = extend_out_of_view(&lane, &cone, &|_| true, Vec2::ZERO);
         assert_eq!(out.len(), 3);
         assert_eq!(out[0], lane[0]);
         assert!(out[2].y > -6.0 && out[2].x == -3.0);
+        // Nor over ground the photo shows as something else than road (pavement from 5 m in).
+        let pavement_near = |p: Vec2| p.y < -5.0;
+        assert_eq!(
+            extend_out_of_view(&lane, &cone, &pavement_near, Vec2::ZERO),
+            lane.to_vec()
+        );
         // The lane the camera stands in is not carried on through it.
         let own = [Vec2::new(0.5, -6.0), Vec2::new(0.5, -50.0)];
-        assert_eq!(extend_out_of_view(&own, &cone, Vec2::ZERO), own.to_vec());
+        assert_eq!(
+            extend_out_of_view(&own, &cone, &|_| true, Vec2::ZERO),
+            own.to_vec()
+        );
         // Wholly out of view already: nothing to add.
         let behind = [Vec2::new(0.0, 5.0), Vec2::new(0.0, 20.0)];
         assert_eq!(
-            extend_out_of_view(&behind, &cone, Vec2::ZERO),
+            extend_out_of_view(&behind, &cone, &|_| true, Vec2::ZERO),
             behind.to_vec()
         );
     }
@@ -446,6 +477,7 @@ mod tests {
         let side = extend_out_of_view(
             &[Vec2::new(3.0, -6.0), Vec2::new(3.0, -50.0)],
             &cone,
+            &|_| true,
             Vec2::ZERO,
         );
         assert_eq!(entry_of(&Path2::new(side), &cone), Some(0.0));
