@@ -416,8 +416,8 @@ fn a_broken_segmentation_model_names_itself_and_the_fallback() {
 
 /// With no agents, a recorded frame is the clean plate: the photo's own shadows come back
 /// through the occluder onto agents only, and a sun that is only a guess gives soft light.
-/// Issue 14's target: a mean under 0.5/255 and no more than 0.05% of pixels off by over 8/255
-/// (reached on four photos; Berlin, lit by its EXIF sun, is at 0.056%).
+/// Issue 14's target was a mean under 0.5/255 and no more than 0.05% of pixels off by over
+/// 8/255 (Berlin, lit by its EXIF sun, was at 0.056%); now it is exact.
 #[test]
 fn without_agents_the_photo_is_unchanged() {
     let _lock = render_lock();
@@ -430,26 +430,23 @@ fn without_agents_the_photo_is_unchanged() {
         let size = UVec2::new(scene.width(), scene.height());
         let plate = scene.clean_plate.clone();
         let frame = record(scene, 0, size, 1).remove(0).image;
-        let (mut sum, mut off) = (0u64, 0usize);
-        for (p, q) in frame.pixels().zip(plate.pixels()) {
-            let d = (0..3)
-                .map(|c| (p[c] as i32 - q[c] as i32).unsigned_abs())
-                .max()
-                .unwrap();
-            sum += (0..3)
-                .map(|c| (p[c] as i32 - q[c] as i32).unsigned_abs() as u64)
-                .sum::<u64>();
-            off += (d > 8) as usize;
-        }
-        let n = (plate.width() * plate.height()) as f64;
-        let mean = sum as f64 / (3.0 * n);
-        let share = off as f64 / n;
+        // Where no agent can reach, the backdrop is the clean plate copied (render/tiles.rs):
+        // with none at all, every pixel is the plate's, but for sRGB rounding.
+        let worst = frame
+            .pixels()
+            .zip(plate.pixels())
+            .map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap())
+            .max()
+            .unwrap();
+        let off = frame
+            .pixels()
+            .zip(plate.pixels())
+            .filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 1))
+            .count();
         let name = photo.display();
-        assert!(mean < 0.5, "{name}: mean difference {mean:.3}/255");
         assert!(
-            share < 0.01,
-            "{name}: {:.2}% of pixels off by over 8/255",
-            100.0 * share
+            worst <= 1 && off == 0,
+            "{name}: {off} pixels differ from the clean plate, by up to {worst}/255"
         );
     }
 }
