@@ -8,7 +8,7 @@
 //! same box swept along the sun's rays down to [`FLOOR`] below the ground, which holds every
 //! surface its shadow can fall on (a wall in the way meets the ray before the ground does). The
 //! region's corners are clipped to the camera's near plane, projected, and the tiles their
-//! convex hull touches, and one more all round, are marked.
+//! convex hull touches are marked.
 
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::PrimitiveTopology;
@@ -20,7 +20,7 @@ use super::projection::{NEAR, PhotoProjection};
 
 /// The grid's size limit: at most this many tiles a side (coarse enough that marking and the
 /// parts' meshes cost nothing next to a frame, fine enough to follow a person's shadow).
-pub const MAX_TILES: u32 = 64;
+pub const MAX_TILES: u32 = 128;
 /// Words of tile bits (32 tiles each).
 pub const TILE_WORDS: usize = (MAX_TILES * MAX_TILES / 32) as usize;
 
@@ -151,8 +151,8 @@ impl TileMask {
         }
     }
 
-    /// Mark the tiles a convex polygon (output pixels) touches, one tile more all round: row by
-    /// row, the polygon's extent over the row's band widened by a tile.
+    /// Mark the tiles a convex polygon (output pixels) touches: row by row, the polygon's extent
+    /// over the row's band (the regions are conservative already: no tile more is needed).
     pub fn mark_polygon(&mut self, hull: &[Vec2]) {
         let Some(first) = hull.first() else {
             return;
@@ -160,7 +160,7 @@ impl TileMask {
         let t = self.tile as f32;
         let n = hull.len();
         for r in 0..self.rows {
-            let (y0, y1) = ((r as f32 - 1.0) * t, (r as f32 + 2.0) * t);
+            let (y0, y1) = (r as f32 * t, (r as f32 + 1.0) * t);
             let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
             let mut take = |x: f32| {
                 lo = lo.min(x);
@@ -183,8 +183,8 @@ impl TileMask {
             if lo > hi {
                 continue;
             }
-            let c0 = ((lo / t).floor() - 1.0).max(0.0);
-            let c1 = ((hi / t).floor() + 1.0).min(self.columns as f32 - 1.0);
+            let c0 = (lo / t).floor().max(0.0);
+            let c1 = (hi / t).floor().min(self.columns as f32 - 1.0);
             if c1 < c0 {
                 continue;
             }
@@ -496,7 +496,7 @@ mod tests {
     }
 
     #[test]
-    fn the_grid_is_at_most_64_tiles_a_side_and_covers_the_output() {
+    fn the_grid_is_at_most_128_tiles_a_side_and_covers_the_output() {
         for size in [
             UVec2::new(640, 480),
             UVec2::new(3840, 2160),
@@ -509,7 +509,7 @@ mod tests {
             );
             assert!(m.columns * m.tile >= size.x && m.rows * m.tile >= size.y);
         }
-        assert_eq!(TileMask::new(UVec2::new(1280, 720)).tile, 20);
+        assert_eq!(TileMask::new(UVec2::new(1280, 720)).tile, 10);
     }
 
     #[test]
