@@ -245,9 +245,13 @@ pub fn attach_models(
         // The box the agent's shadows and contact shadow stay within (the backdrop's tiles).
         let caster = super::tiles::CasterBox {
             half: Vec3::new(
-                (0.5 * size.x + super::tiles::MARGIN).max(footprint.half.y + footprint.falloff),
+                0.5 * size.x + super::tiles::MARGIN,
                 size.y + super::tiles::MARGIN,
-                (0.5 * size.z + super::tiles::MARGIN).max(footprint.half.x + footprint.falloff),
+                0.5 * size.z + super::tiles::MARGIN,
+            ),
+            contact: Vec2::new(
+                footprint.half.y + footprint.falloff,
+                footprint.half.x + footprint.falloff,
             ),
         };
         commands.entity(agent).add_child(child).insert((

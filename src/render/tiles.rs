@@ -4,8 +4,8 @@
 //! contact loop: the photo's pixels need no per-frame work where no agent can darken them), the
 //! others the whole shader (`shaders/backdrop.wgsl`).
 //!
-//! Each agent's region is conservative: its box (widened by its contact shadow's reach), and the
-//! same box swept along the sun's rays down to [`FLOOR`] below the ground, which holds every
+//! Each agent's region is conservative: its box, the ground its contact shadow reaches, and the
+//! box swept along the sun's rays down to [`FLOOR`] below the ground, which holds every
 //! surface its shadow can fall on (a wall in the way meets the ray before the ground does). The
 //! region's corners are clipped to the camera's near plane, projected, and the tiles their
 //! convex hull touches are marked.
@@ -33,12 +33,18 @@ pub const MARGIN: f32 = 0.3;
 /// backdrop's shader clamps the same way).
 pub const MIN_SIN_ELEVATION: f32 = 0.05;
 
-/// A shadow caster's box in its own frame (x across, y up from the ground, z along its heading).
+/// A shadow caster's box in its own frame (x across, y up from the ground, z along its heading),
+/// and the ground its contact shadow reaches.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct CasterBox {
     /// Half width and half length on the ground (x, z), and height (y), metres.
     pub half: Vec3,
+    /// Half width and half length of the ground its contact shadow darkens, metres.
+    pub contact: Vec2,
 }
+
+/// How high above the ground the backdrop draws contact shadows, metres (`backdrop.wgsl`).
+pub const CONTACT_TOP: f32 = 0.4;
 
 /// The tiles of one output image, as the backdrop's shader reads them.
 #[derive(Clone, Debug, PartialEq)]
@@ -415,6 +421,17 @@ pub fn sync_agent_tiles(
                 );
             };
             mark(&mut mask, to_sun.filter(|_| sharp));
+            // The contact shadow: a low, wider box on the ground.
+            let low = Vec3::new(caster.contact.x, CONTACT_TOP, caster.contact.y);
+            let corners = region_corners(t, low, None);
+            mark_region(
+                &mut mask,
+                &corners,
+                &view_from_world,
+                &clip_from_view,
+                size,
+                near,
+            );
             if edges.is_some() {
                 mark(&mut bodies, None);
             }
