@@ -126,18 +126,14 @@ fn pipelines_for(
     ]
 }
 
-#[derive(Default)]
-struct Scratch {
-    texture: Option<(Texture, TextureView)>,
-}
-
 #[allow(clippy::too_many_arguments)]
 fn smooth_agent_edges(
     view: ViewQuery<(&ViewTarget, &AgentEdges)>,
     pipelines: Option<Res<EdgeAaPipelines>>,
     cache: Res<PipelineCache>,
     mut by_format: Local<HashMap<TextureFormat, [CachedRenderPipelineId; 2]>>,
-    mut scratch: Local<Scratch>,
+    // The frame's copy, kept while the frame's size and format stay.
+    mut scratch: Local<Option<(Texture, TextureView)>>,
     mut ctx: RenderContext,
 ) {
     let Some(pipelines) = pipelines else {
@@ -163,7 +159,6 @@ fn smooth_agent_edges(
     let size = frame.size();
     let device = ctx.render_device().clone();
     let fits = scratch
-        .texture
         .as_ref()
         .is_some_and(|(t, _)| t.size() == size && t.format() == frame.format());
     if !fits {
@@ -178,9 +173,9 @@ fn smooth_agent_edges(
             view_formats: &[],
         });
         let view = texture.create_view(&TextureViewDescriptor::default());
-        scratch.texture = Some((texture, view));
+        *scratch = Some((texture, view));
     }
-    let Some((copy, copy_view)) = scratch.texture.as_ref() else {
+    let Some((copy, copy_view)) = scratch.as_ref() else {
         return;
     };
     ctx.command_encoder().copy_texture_to_texture(

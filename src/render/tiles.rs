@@ -201,8 +201,8 @@ impl TileMask {
     }
 }
 
-/// The corners of the region where a caster at `pose` with box `half` (already widened) can
-/// change the backdrop: its box from [`FLOOR`] up, and with `to_sun` (the unit direction to a
+/// The corners of the region where a caster at `pose` with box `half` can change the
+/// backdrop: its box from [`FLOOR`] up, and with `to_sun` (the unit direction to a
 /// sun that casts sharp shadows) the box swept down the sun's rays to [`FLOOR`].
 pub fn region_corners(pose: &Transform, half: Vec3, to_sun: Option<Vec3>) -> Vec<Vec3> {
     let mut corners = Vec::with_capacity(16);
@@ -273,24 +273,24 @@ pub fn convex_hull(mut points: Vec<Vec2>) -> Vec<Vec2> {
         return points;
     }
     let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
+    // The lower chain left to right, then the upper one right to left.
     let mut hull: Vec<Vec2> = Vec::with_capacity(2 * points.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let ordered: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
-            Box::new(points.iter())
-        } else {
-            Box::new(points.iter().rev())
-        };
-        for &p in ordered {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
+    let chain = |hull: &mut Vec<Vec2>, p: Vec2, start: usize| {
+        while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+        {
+            hull.pop();
         }
-        hull.pop();
+        hull.push(p);
+    };
+    for &p in &points {
+        chain(&mut hull, p, 0);
     }
+    hull.pop();
+    let start = hull.len();
+    for &p in points.iter().rev() {
+        chain(&mut hull, p, start);
+    }
+    hull.pop();
     hull
 }
 
@@ -409,8 +409,8 @@ pub fn sync_agent_tiles(
         let mut bodies = TileMask::new(size.as_uvec2());
         let near = held.nearest;
         for (t, caster) in &agents {
-            let mark = |mask: &mut TileMask, sun: Option<Vec3>| {
-                let corners = region_corners(t, caster.half, sun);
+            let mark = |mask: &mut TileMask, half: Vec3, sun: Option<Vec3>| {
+                let corners = region_corners(t, half, sun);
                 mark_region(
                     mask,
                     &corners,
@@ -420,20 +420,12 @@ pub fn sync_agent_tiles(
                     near,
                 );
             };
-            mark(&mut mask, to_sun.filter(|_| sharp));
+            mark(&mut mask, caster.half, to_sun.filter(|_| sharp));
             // The contact shadow: a low, wider box on the ground.
             let low = Vec3::new(caster.contact.x, CONTACT_TOP, caster.contact.y);
-            let corners = region_corners(t, low, None);
-            mark_region(
-                &mut mask,
-                &corners,
-                &view_from_world,
-                &clip_from_view,
-                size,
-                near,
-            );
+            mark(&mut mask, low, None);
             if edges.is_some() {
-                mark(&mut bodies, None);
+                mark(&mut bodies, caster.half, None);
             }
         }
         if let Some(edges) = edges.as_mut() {
@@ -445,13 +437,10 @@ pub fn sync_agent_tiles(
                 edges.full = mask.clone();
             }
         }
-        let changed = held.mask != mask;
-        if changed {
-            held.mask = mask.clone();
-        }
-        if !changed {
+        if held.mask == mask {
             continue;
         }
+        held.mask = mask.clone();
         debug!(view = view.0, coverage = mask.coverage(), "agents' tiles");
         for (part, v, mesh, ..) in &parts {
             if v == view

@@ -94,11 +94,10 @@ pub fn extend_out_of_view(
     if lane.len() < 2 {
         return lane.to_vec();
     }
-    let seen = |c: Vec2, along: Vec2| car_in_view(c, along, visible);
     // How far past `end` (heading out along `out`) a car's centre must be to be out of view.
     let reach = |end: Vec2, out: Vec2| {
         let mut d = 0.0;
-        while seen(end + out * d, out) {
+        while car_in_view(end + out * d, out, visible) {
             // Not over ground the photo shows as something else than road (every quarter
             // metre: a BEV cell).
             let over_road = (1..=4).all(|q| road(end + out * (d + 0.25 * q as f32)));
@@ -354,15 +353,15 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     // A photo's lanes run on out of its view, and new cars start only where they are not seen
     // appearing (a panorama sees all round: its lanes end at the BEV grid's edge, 60 m away).
     let shows = (!rig.is_panorama()).then(|| photo_shows(rig));
+    // Road, or ground the photo does not show.
+    let road = |p: Vec2| {
+        let f = bev.flags_at(p);
+        f & VISIBLE == 0 || f & (DRIVABLE | CROSSWALK) != 0
+    };
     let lanes: Vec<(Vec<Vec2>, f32)> = match &shows {
         Some(visible) => lanes
             .into_iter()
             .map(|(l, v)| {
-                // Road, or ground the photo does not show.
-                let road = |p: Vec2| {
-                    let f = bev.flags_at(p);
-                    f & VISIBLE == 0 || f & (DRIVABLE | CROSSWALK) != 0
-                };
                 let carried = extend_out_of_view(&l, visible, &road, Vec2::ZERO);
                 if carried.len() > l.len() {
                     tracing::debug!(
