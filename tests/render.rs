@@ -510,3 +510,70 @@ fn edge_anti_aliasing_smooths_the_silhouette_and_leaves_the_photo_alone() {
     );
     assert!(inside_diff / (inside as f32) < 6.0);
 }
+
+#[test]
+fn agents_of_one_model_and_colours_share_their_materials() {
+    use bevy::gltf::GltfMaterialName;
+    use streetlife::render::agents::ModelOf;
+    use streetlife::simulate::Look;
+    let _guard = render_lock();
+    let mut app = empty_app(flat_scene(160, 120, 128), 1);
+    for i in 0..4 {
+        place_pedestrian(&mut app, AT + Vec2::new(i as f32 - 1.5, 0.0), 0.0);
+    }
+    // The last one wears another shirt.
+    let green = Color::srgb(0.1, 0.6, 0.2);
+    {
+        let world = app.app.world_mut();
+        let mut looks = world.query::<&mut Look>();
+        let mut last = looks.iter_mut(world).last().unwrap();
+        last.tint[0] = green;
+    }
+    app.warm_up().unwrap();
+    let world = app.app.world_mut();
+    // Each agent's shirt: its material handle and colour, found up the model's hierarchy.
+    let mut shirts = Vec::new();
+    let mut q = world.query::<(Entity, &MeshMaterial3d<StandardMaterial>, &GltfMaterialName)>();
+    let parts: Vec<_> = q
+        .iter(world)
+        .filter(|(_, _, n)| n.0 == "shirt")
+        .map(|(e, m, _)| (e, m.0.clone()))
+        .collect();
+    for (e, handle) in parts {
+        let mut at = e;
+        let agent = loop {
+            if let Some(m) = world.get::<ModelOf>(at) {
+                break m.0;
+            }
+            at = world
+                .get::<ChildOf>(at)
+                .expect("a shirt under an agent")
+                .parent();
+        };
+        let tint = world.get::<Look>(agent).unwrap().tint[0];
+        let colour = world
+            .resource::<Assets<StandardMaterial>>()
+            .get(&handle)
+            .unwrap()
+            .base_color;
+        assert_eq!(colour, tint, "the shirt has the agent's colour");
+        shirts.push((tint, handle));
+    }
+    // The model has a near and a far level, each with a shirt.
+    assert_eq!(shirts.len(), 8, "two levels of four people's shirts");
+    let handles = |c: Color| {
+        let mut h: Vec<_> = shirts
+            .iter()
+            .filter(|s| s.0 == c)
+            .map(|s| s.1.id())
+            .collect();
+        h.sort();
+        h.dedup();
+        h
+    };
+    let red = Color::srgb(0.8, 0.1, 0.1);
+    // Both levels of detail use the model's one shirt material.
+    assert_eq!(handles(red).len(), 1, "three alike share one shirt");
+    assert_eq!(handles(green).len(), 1);
+    assert!(handles(red).iter().all(|h| !handles(green).contains(h)));
+}

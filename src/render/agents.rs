@@ -266,6 +266,13 @@ pub fn attach_models(
     }
 }
 
+/// The tinted copies of the models' materials, by base material and colour (a resource, since
+/// each model's observer is a system of its own).
+#[derive(Resource, Default)]
+pub struct TintedMaterials(
+    std::collections::HashMap<(AssetId<StandardMaterial>, [u8; 4]), Handle<StandardMaterial>>,
+);
+
 /// When a model's scene is spawned: start its clip (at the agent's own phase) and give it the
 /// agent's colours.
 fn on_model_ready(
@@ -280,6 +287,7 @@ fn on_model_ready(
     named: Query<(&MeshMaterial3d<StandardMaterial>, &GltfMaterialName)>,
     meshes: Query<&GltfMeshName>,
     mut materials: ResMut<Assets<StandardMaterial>>,
+    mut tinted: ResMut<TintedMaterials>,
 ) {
     let Ok(&ModelOf(agent)) = model_of.get(ready.entity) else {
         return;
@@ -326,10 +334,23 @@ fn on_model_ready(
                 "pants" => Some(look.tint[1]),
                 _ => None,
             };
-            if let (Some(tint), Some(base)) = (tint, materials.get(&mat.0).cloned()) {
-                let mut m = base;
-                m.base_color = tint;
-                commands.entity(e).insert(MeshMaterial3d(materials.add(m)));
+            let Some(tint) = tint else {
+                continue;
+            };
+            // Agents of one model and colours share their materials (the colours come from
+            // palettes), so the renderer draws them together and keeps few materials.
+            let key = (mat.0.id(), tint.to_srgba().to_u8_array());
+            let shared = match tinted.0.get(&key) {
+                Some(handle) => Some(handle.clone()),
+                None => materials.get(&mat.0).cloned().map(|mut m| {
+                    m.base_color = tint;
+                    let handle = materials.add(m);
+                    tinted.0.insert(key, handle.clone());
+                    handle
+                }),
+            };
+            if let Some(handle) = shared {
+                commands.entity(e).insert(MeshMaterial3d(handle));
             }
         }
     }

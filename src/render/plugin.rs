@@ -131,6 +131,7 @@ impl Plugin for CompositePlugin {
             MaterialPlugin::<BackdropMaterial>::default(),
             super::edge_aa::EdgeAaPlugin,
         ))
+        .init_resource::<agents::TintedMaterials>()
         .add_systems(Startup, (setup, agents::load_models))
         .add_systems(
             Update,
