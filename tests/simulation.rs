@@ -489,3 +489,30 @@ fn a_scene_with_too_little_road_is_pedestrian_only_and_its_road_walkable() {
     assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
     assert!(agents.len() >= 5, "{} pedestrians", agents.len());
 }
+
+#[test]
+fn cars_placed_at_start_up_keep_clear_of_a_lane_start_in_plain_view() {
+    let settings = SimSettings {
+        pedestrians: 0,
+        cars: 4,
+        car_rate: 0.0,
+        ..Default::default()
+    };
+    // The lane's first 40 m are where a car would show big by the camera (its entry is past
+    // them); its start-up cars are all beyond.
+    let mut g = street();
+    g.lanes[0].entry = Some(40.0);
+    let mut r = SimRunner::new(g.clone(), settings.clone(), 7, RATE);
+    r.step();
+    let s: Vec<f32> = r.agents().iter().filter_map(|a| a.s).collect();
+    assert!(s.len() >= 2, "cars placed: {s:?}");
+    assert!(
+        s.iter().all(|&s| s >= 40.0),
+        "a car before the entry: {s:?}"
+    );
+    // A lane no car may enter gets none at start-up either.
+    g.lanes[0].entry = None;
+    let mut r = SimRunner::new(g, settings, 7, RATE);
+    r.step();
+    assert_eq!(r.agents().len(), 0);
+}

@@ -32,9 +32,12 @@ pub const MAX_LANE_EXTENSION: f32 = 15.0;
 /// and a margin), and how high (a van's roof), metres: a car is out of view when its box is.
 const CAR_REACH: f32 = 3.0;
 const CAR_TOP: f32 = 2.2;
-/// A lane is not carried on past the camera nearer than this (a car's half width and a margin),
-/// metres: cars would drive through it.
-const CAMERA_CLEARANCE: f32 = 2.0;
+/// A lane is not carried on past the camera nearer than this, metres: a car's half width, the
+/// half width of the car a street camera is often on, and a margin (cars would drive through
+/// it, or out from under its bonnet).
+const CAMERA_CLEARANCE: f32 = 2.5;
+/// The length of a lane's end whose direction it is carried on in, metres.
+const END_SPAN: f32 = 10.0;
 /// New cars do not appear in view nearer the camera than this, metres (farther, a car
 /// appearing is small).
 pub const NEAR_ENTRY: f32 = 15.0;
@@ -114,8 +117,8 @@ pub fn extend_out_of_view(
         d
     };
     let n = lane.len();
-    let out_start = (lane[0] - lane[1]).normalize_or_zero();
-    let out_end = (lane[n - 1] - lane[n - 2]).normalize_or_zero();
+    let reversed: Vec<Vec2> = lane.iter().rev().copied().collect();
+    let (out_start, out_end) = (outward(lane), outward(&reversed));
     let (before, after) = (reach(lane[0], out_start), reach(lane[n - 1], out_end));
     let mut out = Vec::with_capacity(n + 2);
     if before > 0.0 {
@@ -128,13 +131,24 @@ pub fn extend_out_of_view(
     out
 }
 
+/// The way out past `lane`'s first point: along its first [`END_SPAN`] (a lane's points near
+/// the camera are the least sure, and its first segment alone can be turned far off its line).
+fn outward(lane: &[Vec2]) -> Vec2 {
+    let far = lane
+        .iter()
+        .find(|p| p.distance(lane[0]) >= END_SPAN)
+        .unwrap_or(&lane[lane.len() - 1]);
+    (lane[0] - *far).normalize_or_zero()
+}
+
 /// A lane and the crosswalks on it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lane {
     pub path: Path2,
     pub speed_limit: f32,
     pub crossings: Vec<Crossing>,
-    /// Where along it new cars start (arc length), if anywhere: its beginning, unless a car
+    /// Where along it new cars start (arc length), and past which the start-up's cars are
+    /// placed, if anywhere: its beginning, unless a car
     /// would pop up there in plain view near the camera (the lane the camera itself stands in,
     /// which cannot be carried on behind it); then the first point [`NEAR_ENTRY`] away.
     pub entry: Option<f32>,
@@ -457,6 +471,18 @@ mod tests {
         assert_eq!(
             extend_out_of_view(&own, &cone, &|_| true, Vec2::ZERO),
             own.to_vec()
+        );
+        // Nor is it where its first metres turn across the camera's way (a lane's points near
+        // the camera are the least sure): it is carried on along its line, not its first step.
+        let kinked = [
+            Vec2::new(1.5, -5.0),
+            Vec2::new(0.6, -7.0),
+            Vec2::new(0.5, -20.0),
+            Vec2::new(0.4, -50.0),
+        ];
+        assert_eq!(
+            extend_out_of_view(&kinked, &cone, &|_| true, Vec2::ZERO),
+            kinked.to_vec()
         );
         // Wholly out of view already: nothing to add.
         let behind = [Vec2::new(0.0, 5.0), Vec2::new(0.0, 20.0)];

@@ -80,7 +80,13 @@ pub fn populate(
             break;
         }
         let lane = rng.random_range(0..ground.lanes.len());
-        let s = rng.random_range(0.0..0.8) * ground.lanes[lane].path.length();
+        // From where new cars start on (not in plain view near the camera: before it lies
+        // the lane the camera itself stands in, its own car's bonnet), to 80% of the rest.
+        let Some(entry) = ground.lanes[lane].entry else {
+            continue;
+        };
+        let rest = (ground.lanes[lane].path.length() - entry).max(0.0);
+        let s = entry + rng.random_range(0.0..0.8) * rest;
         let on_crossing = ground.lanes[lane]
             .crossings
             .iter()
