@@ -337,8 +337,8 @@ fn on_model_ready(
             let Some(tint) = tint else {
                 continue;
             };
-            // Agents of one model and colours share their materials (the colours come from
-            // palettes), so the renderer draws them together and keeps few materials.
+            // Agents of one model and colours share their materials: the colours come from
+            // palettes, so the materials' number follows them, not the crowd's size.
             let key = (mat.0.id(), tint.to_srgba().to_u8_array());
             let shared = match tinted.0.get(&key) {
                 Some(handle) => Some(handle.clone()),

@@ -147,10 +147,10 @@ pub struct Lane {
     pub path: Path2,
     pub speed_limit: f32,
     pub crossings: Vec<Crossing>,
-    /// Where along it new cars start (arc length), and past which the start-up's cars are
-    /// placed, if anywhere: its beginning, unless a car
-    /// would pop up there in plain view near the camera (the lane the camera itself stands in,
-    /// which cannot be carried on behind it); then the first point [`NEAR_ENTRY`] away.
+    /// Where along it new cars start, and past which the start-up places its cars (arc
+    /// length), if anywhere: its beginning, unless a car would pop up there in plain view near
+    /// the camera (the lane the camera itself stands in, which cannot be carried on behind
+    /// it); then the first point [`NEAR_ENTRY`] away.
     pub entry: Option<f32>,
 }
 

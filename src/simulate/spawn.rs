@@ -80,8 +80,8 @@ pub fn populate(
             break;
         }
         let lane = rng.random_range(0..ground.lanes.len());
-        // From where new cars start on (not in plain view near the camera: before it lies
-        // the lane the camera itself stands in, its own car's bonnet), to 80% of the rest.
+        // Past the lane's entry (before it a car would stand big in plain view by the camera,
+        // in the camera's own lane, even on its car's bonnet), within 80% of the rest.
         let Some(entry) = ground.lanes[lane].entry else {
             continue;
         };
