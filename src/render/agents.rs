@@ -340,18 +340,19 @@ fn on_model_ready(
             // Agents of one model and colours share their materials: the colours come from
             // palettes, so the materials' number follows them, not the crowd's size.
             let key = (mat.0.id(), tint.to_srgba().to_u8_array());
-            let shared = match tinted.0.get(&key) {
-                Some(handle) => Some(handle.clone()),
-                None => materials.get(&mat.0).cloned().map(|mut m| {
+            let handle = match tinted.0.get(&key) {
+                Some(handle) => handle.clone(),
+                None => {
+                    let Some(mut m) = materials.get(&mat.0).cloned() else {
+                        continue;
+                    };
                     m.base_color = tint;
                     let handle = materials.add(m);
                     tinted.0.insert(key, handle.clone());
                     handle
-                }),
+                }
             };
-            if let Some(handle) = shared {
-                commands.entity(e).insert(MeshMaterial3d(handle));
-            }
+            commands.entity(e).insert(MeshMaterial3d(handle));
         }
     }
 }

@@ -117,8 +117,7 @@ pub fn extend_out_of_view(
         d
     };
     let n = lane.len();
-    let reversed: Vec<Vec2> = lane.iter().rev().copied().collect();
-    let (out_start, out_end) = (outward(lane), outward(&reversed));
+    let (out_start, out_end) = (outward(lane.iter()), outward(lane.iter().rev()));
     let (before, after) = (reach(lane[0], out_start), reach(lane[n - 1], out_end));
     let mut out = Vec::with_capacity(n + 2);
     if before > 0.0 {
@@ -131,14 +130,21 @@ pub fn extend_out_of_view(
     out
 }
 
-/// The way out past `lane`'s first point: along its first [`END_SPAN`] (a lane's points near
-/// the camera are the least sure, and its first segment alone can be turned far off its line).
-fn outward(lane: &[Vec2]) -> Vec2 {
-    let far = lane
-        .iter()
-        .find(|p| p.distance(lane[0]) >= END_SPAN)
-        .unwrap_or(&lane[lane.len() - 1]);
-    (lane[0] - *far).normalize_or_zero()
+/// The way out past a lane's end, given its points from that end: along its first
+/// [`END_SPAN`] (a lane's points near the camera are the least sure, and its first segment
+/// alone can be turned far off its line).
+fn outward<'a>(mut points: impl Iterator<Item = &'a Vec2>) -> Vec2 {
+    let Some(&end) = points.next() else {
+        return Vec2::ZERO;
+    };
+    let mut far = end;
+    for &p in points {
+        far = p;
+        if p.distance(end) >= END_SPAN {
+            break;
+        }
+    }
+    (end - far).normalize_or_zero()
 }
 
 /// A lane and the crosswalks on it.
