@@ -200,6 +200,46 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
     }
 }
 
+/// How far from a corner of the body's side profile its rounding starts, metres (at most a
+/// quarter of either edge): the bonnet, boot and bumpers' corners, cut twice.
+const BODY_ROUNDING: f32 = 0.14;
+/// The same for the greenhouse's two roof corners.
+const GLASS_ROUNDING: f32 = 0.16;
+
+/// A closed convex profile with every corner rounded: each cut off twice at `cut` (at most a
+/// quarter of its edges) from the corner along both edges (Chaikin's corner cutting, capped).
+fn rounded(profile: &[[f32; 2]], cut: f32) -> Vec<[f32; 2]> {
+    let once = rounded_where(profile, cut, |_| true);
+    rounded_where(&once, 0.5 * cut, |_| true)
+}
+
+/// `profile` (closed) with the corners `at` says cut off at `cut` from the corner along both
+/// edges (at most a quarter of an edge).
+fn rounded_where(profile: &[[f32; 2]], cut: f32, at: impl Fn(usize) -> bool) -> Vec<[f32; 2]> {
+    let n = profile.len();
+    let toward = |p: [f32; 2], q: [f32; 2]| {
+        let (dz, dy) = (q[0] - p[0], q[1] - p[1]);
+        let len = (dz * dz + dy * dy).sqrt();
+        let t = if len > 0.0 {
+            (cut / len).min(0.25)
+        } else {
+            0.0
+        };
+        [p[0] + dz * t, p[1] + dy * t]
+    };
+    let mut out = Vec::with_capacity(2 * n);
+    for i in 0..n {
+        let p = profile[i];
+        if at(i) {
+            out.push(toward(p, profile[(i + n - 1) % n]));
+            out.push(toward(p, profile[(i + 1) % n]));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
 /// Band segments meeting at less than this are shaded smooth across their joint, degrees.
 const SMOOTH_DEG: f32 = 40.0;
 
@@ -256,7 +296,12 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         idx(tail),
         idx(sign_mat),
     );
-    extrude(&mut parts[i_paint].1, &body, w, 0.04);
+    extrude(
+        &mut parts[i_paint].1,
+        &rounded(&body, BODY_ROUNDING),
+        w,
+        0.04,
+    );
     // Greenhouse: from the belt to the roof, narrower by the tumblehome.
     let roof = s.height - 0.05;
     let g = s.glass;
@@ -266,9 +311,20 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         [hl - g[2] * l, roof],
         [hl - g[3] * l, s.belt],
     ];
-    extrude(&mut parts[i_glass].1, &greenhouse, w - 0.1, 0.12);
+    // Its roof corners rounded (not the belt's: the glass would pull away from the body).
+    extrude(
+        &mut parts[i_glass].1,
+        &rounded_where(&greenhouse, GLASS_ROUNDING, |i| i == 1 || i == 2),
+        w - 0.1,
+        0.12,
+    );
     // Roof panel and pillars in paint.
-    let (rz0, rz1) = (hl - g[2] * l - 0.02, hl - g[1] * l + 0.02);
+    // Over the glass's flat top only: its rounded corners stay glass, not a slab's edge.
+    let roof_cut = GLASS_ROUNDING.min(0.25 * (g[2] - g[1]) * l);
+    let (rz0, rz1) = (
+        hl - g[2] * l + roof_cut - 0.02,
+        hl - g[1] * l - roof_cut + 0.02,
+    );
     let rw = 0.5 * (w - 0.1) - 0.12;
     parts[i_paint].1.add_box(
         [-rw - 0.01, roof - 0.01, rz0],
@@ -411,4 +467,37 @@ pub fn build(s: &CarShape) -> Vec<u8> {
 
 fn order(a: f32, b: f32) -> (f32, f32) {
     (a.min(b), a.max(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounding_cuts_each_corner_within_its_edges_and_keeps_the_profile_convex() {
+        // A 4 x 1 box: every corner is cut at 0.1 along both edges, then again at 0.05.
+        let square = [[0.0, 0.0], [0.0, 1.0], [4.0, 1.0], [4.0, 0.0]];
+        let once = rounded_where(&square, 0.1, |_| true);
+        assert_eq!(once.len(), 8);
+        // The first corner, (0, 0): toward the last point, then toward the next.
+        assert_eq!(once[0], [0.1, 0.0]);
+        assert_eq!(once[1], [0.0, 0.1]);
+        assert_eq!(once[2], [0.0, 0.9]);
+        let round = rounded(&square, 0.1);
+        assert_eq!(round.len(), 16);
+        // Convex, wound one way: every turn has the same sign.
+        let n = round.len();
+        let turns: Vec<f32> = (0..n)
+            .map(|i| {
+                let (a, b, c) = (round[i], round[(i + 1) % n], round[(i + 2) % n]);
+                (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+            })
+            .collect();
+        assert!(turns.iter().all(|&t| t <= 1e-6) || turns.iter().all(|&t| t >= -1e-6));
+        // A short edge is cut at a quarter of its length, not past its middle.
+        let thin = [[0.0, 0.0], [0.0, 0.2], [4.0, 0.2], [4.0, 0.0]];
+        assert_eq!(rounded_where(&thin, 0.1, |i| i == 1)[1], [0.0, 0.15]);
+        // Only the corners asked for.
+        assert_eq!(rounded_where(&square, 0.1, |i| i == 2).len(), 5);
+    }
 }
