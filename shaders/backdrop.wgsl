@@ -186,9 +186,11 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let shadows_on = (params.flags & 1u) != 0u;
     m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
 
-    // Contact shadows on the ground (up-facing and near the plane).
+    // Contact shadows on what lies near the ground plane. Not also by the normal: where the
+    // output is larger than the photo, the depth's nearest texels repeat rows unevenly, the
+    // derivatives' normal turns from row to row, and such a test left the shadow in stripes.
     let height = dot(world.xyz, up);
-    let on_ground = has_depth && dot(n, up) > 0.8 && abs(height) < 0.4;
+    let on_ground = has_depth && abs(height) < 0.4;
     let contact_on = (params.flags & 4u) != 0u && contacts.count > 0u;
     if (on_ground && contact_on) {
         let directional = (params.flags & 1u) != 0u;

@@ -577,3 +577,50 @@ fn agents_of_one_model_and_colours_share_their_materials() {
     assert_eq!(handles(green).len(), 1);
     assert!(handles(red).iter().all(|h| !handles(green).contains(h)));
 }
+
+/// On a depth map in steps (a depth model's coarse output, scaled up) shown larger than the
+/// photo, the contact shadow is one smooth patch, not stripes of shadow and none (a test of
+/// the surface's normal from the depth's derivatives turned at each step).
+#[test]
+fn contact_shadows_are_smooth_on_a_stepped_depth_map() {
+    let _lock = render_lock();
+    let mut scene = flat_scene(400, 300, 150);
+    // Each run of four rows takes its first row's depth.
+    let depth = scene.depth.clone();
+    for (x, y, d) in scene.depth.enumerate_pixels_mut() {
+        *d = *depth.get_pixel(x, y - y % 4);
+    }
+    scene.meta.sun.kind = streetlife::scene::LightKind::Diffuse;
+    scene.meta.sun.intensity = 0.0;
+    scene.meta.sun.ambient = 1.0;
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let scale = 1.44;
+    let size = UVec2::new(576, 432);
+    let mut app = common::empty_rig_app(scene.clone().into(), size, 1);
+    place_pedestrian(&mut app, AT, 0.0);
+    app.warm_up().unwrap();
+    set_flags(&mut app, FLAG_CONTACT, true);
+    let img = app.render_frames(1).unwrap().remove(0).image;
+    let plate = linear(150);
+    // Down the image beside the feet, from 0.6 m behind them to 0.6 m in front: how much
+    // darker than the plate each output row is.
+    let at = |dz: f32| {
+        world_to_pixel(&k, &frame, GroundFrame::on_ground(AT + Vec2::new(0.35, dz))).unwrap()
+            * scale
+    };
+    let (top, bottom) = (at(-0.6), at(0.6));
+    let x = (0.5 * (top.x + bottom.x)).round() as u32;
+    let dark: Vec<f32> = (top.y.round() as u32..=bottom.y.round() as u32)
+        .map(|y| plate - linear(img.get_pixel(x, y)[1]))
+        .collect();
+    assert!(dark.len() >= 6, "{} rows", dark.len());
+    let most = dark.iter().copied().fold(0.0, f32::max);
+    assert!(most > 0.05, "a contact shadow beside the feet: {dark:?}");
+    // No row between two shadowed ones goes back to (nearly) the plate.
+    for w in dark.windows(3) {
+        assert!(
+            w[0].min(w[2]) < 0.01 || w[1] > 0.3 * w[0].min(w[2]),
+            "a stripe without shadow: {dark:?}"
+        );
+    }
+}
