@@ -186,9 +186,9 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let shadows_on = (params.flags & 1u) != 0u;
     m = select(0.0, by_agent * (1.0 - m_photo), has_depth && shadows_on);
 
-    // Contact shadows on what lies near the ground plane. Not also by the normal: where the
-    // output is larger than the photo, the depth's nearest texels repeat rows unevenly, the
-    // derivatives' normal turns from row to row, and such a test left the shadow in stripes.
+    // Contact shadows on what lies near the ground plane. Not also by the normal: on a depth
+    // map in steps (a depth model's coarse output), shown larger than the photo, the
+    // derivatives' normal turns at every step, and such a test left the shadow in stripes.
     let height = dot(world.xyz, up);
     let on_ground = has_depth && abs(height) < 0.4;
     let contact_on = (params.flags & 4u) != 0u && contacts.count > 0u;

@@ -206,8 +206,9 @@ const BODY_ROUNDING: f32 = 0.14;
 /// The same for the greenhouse's two roof corners.
 const GLASS_ROUNDING: f32 = 0.16;
 
-/// A closed convex profile with every corner rounded: each cut off twice at `cut` (at most a
-/// quarter of its edges) from the corner along both edges (Chaikin's corner cutting, capped).
+/// A closed convex profile with every corner rounded: cut off at `cut` from the corner along
+/// both edges (at most a quarter of an edge), then the new corners at half that (Chaikin's
+/// corner cutting, capped).
 fn rounded(profile: &[[f32; 2]], cut: f32) -> Vec<[f32; 2]> {
     let once = rounded_where(profile, cut, |_| true);
     rounded_where(&once, 0.5 * cut, |_| true)
@@ -318,8 +319,8 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         w - 0.1,
         0.12,
     );
-    // Roof panel and pillars in paint.
-    // Over the glass's flat top only: its rounded corners stay glass, not a slab's edge.
+    // Roof panel and pillars in paint; the panel over the glass's flat top only (its rounded
+    // corners stay glass, not a slab's edge).
     let roof_cut = GLASS_ROUNDING.min(0.25 * (g[2] - g[1]) * l);
     let (rz0, rz1) = (
         hl - g[2] * l + roof_cut - 0.02,
