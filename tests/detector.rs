@@ -180,3 +180,26 @@ fn removal_changes_only_the_detected_boxes() {
         assert!((0.3..4.0).contains(&r.height), "{r:?}");
     }
 }
+
+/// KITTI's rig is 1.65 m up (the LiDAR ground fit says so, `testdata_photos.rs`). Its frames
+/// show one far car (0000000050) and four parked cars behind a hedge (0000000100) under a
+/// horizon from the street's lines that is 13-20 px off; each car alone said 0.80 m and
+/// 2.56-2.78 m. With the horizon and height estimated together, with their priors, both
+/// frames come within 0.5 m of the rig's height.
+#[test]
+fn the_camera_height_from_kittis_cars_is_near_the_rigs() {
+    use streetlife::reconstruct::{DetectorChoice, ReconstructOptions, reconstruct};
+    for frame in ["0000000050", "0000000100"] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("../shared/testdata/photos/kitti_{frame}.png"));
+        let opts = ReconstructOptions {
+            detector: DetectorChoice::Path(model()),
+            ..Default::default()
+        };
+        let scene = reconstruct(&path, &opts).unwrap();
+        let note = &scene.meta.provenance.estimators["camera_height"];
+        let h = scene.meta.ground_plane.camera_height();
+        assert!(note.contains("cars standing on the ground"), "{note}");
+        assert!((h - 1.65).abs() < 0.5, "{frame}: {h:.2} m ({note})");
+    }
+}

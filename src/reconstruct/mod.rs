@@ -75,6 +75,14 @@ pub use sun::from_angles as sun_from_angles;
 /// The camera height when nothing tells it, metres (eye level).
 pub const DEFAULT_CAMERA_HEIGHT: f32 = 1.6;
 
+/// The horizon's error, one sigma, as a share of the image's height: from the photo's vanishing
+/// lines (3.5-5% on the KITTI and Cityscapes photos: a focal length guessed, a street's lines
+/// on a bend or a slope), from the vertical vanishing point with a focal length given (which
+/// then fixes the horizon well), and from a level camera assumed (Havana: 7%).
+const HORIZON_SIGMA_LINES: f32 = 0.04;
+const HORIZON_SIGMA_VERTICAL_FOCAL: f32 = 0.015;
+const HORIZON_SIGMA_LEVEL: f32 = 0.08;
+
 /// Origins and destinations farther than this are not used: people there are a few pixels tall.
 const MAX_OD_DISTANCE: f32 = 35.0;
 
@@ -307,6 +315,8 @@ fn label_map(
 pub struct CameraPose {
     pub k: Intrinsics,
     pub focal_note: String,
+    /// Whether the focal length was given (options, EXIF), not estimated or assumed.
+    pub focal_given: bool,
     /// The ground plane one metre below the camera (world up; the height comes later).
     pub unit_plane: GroundPlane,
     pub horizon_note: String,
@@ -322,6 +332,7 @@ fn camera_pose(
     let (w, h) = photo.image.dimensions();
     let (w0, h0) = photo.original;
     let shared = opts.ground_plane.is_some();
+    let focal_given = focal.is_some();
     // Lines are needed for the vanishing points, and for the focal length when nothing gave it.
     let segments = if (opts.horizon_y.is_some() || shared) && focal.is_some() {
         Vec::new()
@@ -374,6 +385,7 @@ fn camera_pose(
     Ok(CameraPose {
         k,
         focal_note: focal.source,
+        focal_given,
         unit_plane,
         horizon_note,
         segments,
@@ -428,7 +440,20 @@ fn ground_plane(
         .depth
         .as_ref()
         .and_then(|d| learned::fit_ground(d, k, &camera.unit_plane, labels.segmentation.as_ref()));
-    let estimate = height::camera_height(&learned.detections, k, &camera.unit_plane, (w, h));
+    // The horizon may move with the camera height only where it came from the photo's lines or
+    // a level camera assumed, not where it was given (or shared by a panorama's faces).
+    let horizon_sigma = match (opts.horizon_y, opts.ground_plane, &camera.camera_up) {
+        (None, None, Some(up))
+            if camera.focal_given && matches!(up.source, vanishing::UpSource::Vertical(_)) =>
+        {
+            HORIZON_SIGMA_VERTICAL_FOCAL * h as f32
+        }
+        (None, None, Some(_)) => HORIZON_SIGMA_LINES * h as f32,
+        (None, None, None) => HORIZON_SIGMA_LEVEL * h as f32,
+        _ => 0.0,
+    };
+    let objects = height::standing(&learned.detections, k, &camera.unit_plane, (w, h));
+    let estimate = height::viewpoint(&objects, horizon_sigma);
     let (plane, height_note, plane_note) = match (
         opts.ground_plane,
         &fit,
@@ -461,12 +486,27 @@ fn ground_plane(
             "world up and the camera height".to_string(),
         ),
         (None, None, None, Some(e)) => (
-            plane::with_height(&camera.unit_plane, e.height),
-            format!(
-                "from {} people and {} cars standing on the ground (Hoiem et al.): {:.2} m",
-                e.people, e.cars, e.height
+            plane::with_height(
+                &height::shift_horizon(&camera.unit_plane, k, e.horizon_shift),
+                e.height,
             ),
-            "world up and the camera height".to_string(),
+            format!(
+                "from {} people and {} cars standing on the ground and a prior of {} m (Hoiem et al.): {:.2} m (alone they give {})",
+                e.people,
+                e.cars,
+                height::PRIOR_HEIGHT,
+                e.height,
+                objects
+                    .iter()
+                    .map(|o| format!("{:.2}", o.height_alone(0.0)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            format!(
+                "world up, its horizon moved {:.0} px {} by the people and cars, and the camera height",
+                e.horizon_shift.abs(),
+                if e.horizon_shift >= 0.0 { "down" } else { "up" }
+            ),
         ),
         (None, None, None, None) => (
             plane::with_height(&camera.unit_plane, DEFAULT_CAMERA_HEIGHT),

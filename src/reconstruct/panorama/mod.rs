@@ -273,25 +273,28 @@ pub fn reconstruct_equirect(
     }
     let (up, up_note) = shared_up(&ups);
     // Camera height: people and cars on every side face.
-    let mut heights = Vec::new();
+    let mut objects = Vec::new();
     let mut detector_note = String::new();
     if opts.camera_height.is_none() {
         for &i in &sides {
             let (dets, note) = reconstruct::detect(&faces[i], opts)?;
             detector_note = note;
             let unit = plane::plane_from_up(FACES[i].rotation().transpose() * up, 1.0);
-            if let Some(e) = height::camera_height(&dets, &k, &unit, (size, size)) {
-                heights.push(e.height);
-            }
+            objects.extend(height::standing(&dets, &k, &unit, (size, size)));
         }
     }
-    let (camera_height, height_note) = match (opts.camera_height, median(&mut heights)) {
+    // One estimate from all the side faces' people and cars; the shared up is kept.
+    let (camera_height, height_note) = match (opts.camera_height, height::viewpoint(&objects, 0.0))
+    {
         (Some(hc), _) => (hc, format!("option --camera-height: {hc} m")),
-        (None, Some(m)) => (
-            m,
+        (None, Some(e)) => (
+            e.height,
             format!(
-                "median of {} side faces' people and cars: {m:.2} m",
-                heights.len()
+                "from the side faces' {} people and {} cars and a prior of {} m (Hoiem et al.): {:.2} m",
+                e.people,
+                e.cars,
+                height::PRIOR_HEIGHT,
+                e.height
             ),
         ),
         (None, None) => (
