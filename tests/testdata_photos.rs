@@ -72,19 +72,23 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
             let cars: Vec<_> = agents.iter().filter(|a| a.kind == AgentKind::Car).collect();
             most_people = most_people.max(people.len());
             most_cars = most_cars.max(cars.len());
-            // Within a BEV cell (0.25 m) of walkable ground: the crowd's 0.5 m cells count
-            // as walkable where three of their four quarters are.
-            let near = |p: Vec2, flags: u8| {
-                (-1..=1).any(|i| {
-                    (-1..=1).any(|j| {
+            // Within `cells` BEV cells (0.25 m) of ground with `flags`.
+            let near_by = |p: Vec2, flags: u8, cells: i32| {
+                (-cells..=cells).any(|i| {
+                    (-cells..=cells).any(|j| {
                         bev.flags_at(p + Vec2::new(i as f32, j as f32) * bev.cell) & flags != 0
                     })
                 })
             };
+            let near = |p: Vec2, flags: u8| near_by(p, flags, 1);
             for p in &people {
                 let f = bev.flags_at(p.position);
+                // Within a crowd cell (0.5 m, two BEV cells) of walkable ground: the crowd's
+                // cells count as walkable where three of their four quarters are, and it
+                // closes one-cell gaps (the ground behind a pole, between two strips of
+                // KITTI's track bed) that have no road in them.
                 assert!(
-                    near(p.position, WALKABLE | CROSSWALK),
+                    near_by(p.position, WALKABLE | CROSSWALK, 2),
                     "{name}: step {step}: a pedestrian at {} on ground flagged {f:#b}",
                     p.position
                 );
@@ -447,6 +451,27 @@ fn without_agents_the_photo_is_unchanged() {
         assert!(
             worst <= 1 && off == 0,
             "{name}: {off} pixels differ from the clean plate, by up to {worst}/255"
+        );
+    }
+}
+
+/// KITTI's frames show no crosswalk, but tram rails (narrow lines about 1.5 m apart, as
+/// periodic as a zebra's stripes) and stripes of tree shade across the road: neither is found
+/// as one (both were: people waited at a crossing that was not there).
+#[test]
+fn tram_rails_and_stripes_of_shade_are_not_crosswalks() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/photos");
+    for frame in ["0000000050", "0000000100"] {
+        let scene = reconstruct(
+            &root.join(format!("kitti_{frame}.png")),
+            &ReconstructOptions::default(),
+        )
+        .unwrap();
+        assert!(
+            scene.meta.crosswalks.is_empty(),
+            "{frame}: {:?} ({})",
+            scene.meta.crosswalks,
+            scene.meta.provenance.estimators["crosswalks"]
         );
     }
 }

@@ -4,8 +4,10 @@
 //! The road band (see [`super::road`]) is cut into 0.5 m slices along the street; in each, the
 //! brightness across the road is binned at 0.1 m. A zebra slice is periodic (autocorrelation
 //! above 0.4 at a lag between 0.6 and 1.8 m, the stripe period) and contrasted (bright stripes
-//! at least twice the asphalt) with three bright stripes or more (a lane line is one). Runs of
-//! zebra slices 1.5 to 8 m long are crosswalks: the road's width by the run's length.
+//! at least twice the asphalt) with three bright stripes or more, each as wide as a zebra's
+//! (a lane line is one, and narrower; tram rails are narrower too). Runs of
+//! zebra slices 1.5 to 8 m long (three in four of their slices zebra) are crosswalks: the
+//! road's width by the run's length.
 
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
@@ -19,11 +21,19 @@ const FAR: f32 = 25.0;
 /// A zebra has several stripes: one or two bright bands across a slice are lane lines or a
 /// stop line.
 const MIN_STRIPES: usize = 3;
+/// A zebra's stripe is 0.3-0.6 m wide (0.5 m in most of Europe), seen as 0.3-1.2 m under a
+/// camera height off by a third: narrower bright runs are lane lines and tram rails (a pair
+/// of tracks is four rails about 1.5 m apart, as periodic as a zebra: KITTI's frames), wider
+/// ones paving or gravel.
+const STRIPE_BINS: std::ops::RangeInclusive<usize> = 3..=12;
+/// The bright tenth of a zebra slice over its dark tenth (of the photo's encoded values, in
+/// which paint is about 2.5 times asphalt).
+const MIN_CONTRAST: f32 = 2.0;
 
-/// The bright runs of a brightness profile (above `threshold`, at least two bins wide).
+/// The bright runs of a brightness profile (above `threshold`) as wide as a zebra's stripes.
 fn stripes(row: &[f32], threshold: f32) -> usize {
     row.split(|&v| v <= threshold)
-        .filter(|run| run.len() >= 2)
+        .filter(|run| STRIPE_BINS.contains(&run.len()))
         .count()
 }
 
@@ -95,7 +105,7 @@ pub fn find_crosswalks(
             let mut sorted = row.clone();
             sorted.sort_by(f32::total_cmp);
             let (dark, bright) = (sorted[sorted.len() / 10], sorted[sorted.len() * 9 / 10]);
-            bright > 2.0 * dark.max(0.02)
+            bright > MIN_CONTRAST * dark.max(0.02)
                 && periodicity(&row, lags.clone()) > 0.4
                 && stripes(&row, 0.5 * (dark + bright)) >= MIN_STRIPES
         })
@@ -116,7 +126,10 @@ pub fn find_crosswalks(
             end += 1;
         }
         let (v0, v1) = (start as f32 * SLICE, (end + 1) as f32 * SLICE);
-        if (1.5..=8.0).contains(&(v1 - v0)) {
+        // Most of a run's slices are zebra: two stray slices one apart (stripes of shade
+        // across the road, KITTI 0000000100) are not a crossing.
+        let zebras = zebra_slice[start..=end].iter().filter(|&&z| z).count();
+        if (1.5..=8.0).contains(&(v1 - v0)) && 4 * zebras >= 3 * (end + 1 - start) {
             found.push(Zebra {
                 u: (u0, u1),
                 v: (v0, v1),
@@ -181,6 +194,16 @@ mod tests {
             .map(|i| if (20..23).contains(&i) { 0.8 } else { 0.1 })
             .collect();
         assert_eq!(stripes(&line, 0.45), 1);
+        // Rails: narrow lines as periodic as a zebra's stripes are not stripes.
+        let rails: Vec<f32> = (0..60)
+            .map(|i| if i % 15 < 2 { 0.8 } else { 0.1 })
+            .collect();
+        assert_eq!(stripes(&rails, 0.45), 0);
+        // Nor is a wide bright band (gravel, paving).
+        let band: Vec<f32> = (0..60)
+            .map(|i| if (10..40).contains(&i) { 0.8 } else { 0.1 })
+            .collect();
+        assert_eq!(stripes(&band, 0.45), 0);
     }
 
     #[test]
