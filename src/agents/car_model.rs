@@ -1,6 +1,6 @@
 //! The built-in cars: low-poly bodies of real proportions (hatchback, sedan, van, taxi), each a
 //! side profile extruded across its width with the top drawn in (tumblehome), a glass
-//! greenhouse under a painted roof, bumpers, lights, mirrors and four wheels whose clip
+//! greenhouse under a painted roof, wheel arches, bumpers, lights, mirrors and four wheels whose clip
 //! `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
 //! The body colour is the material `paint`, so each spawned car can be given its own (a taxi's
@@ -124,10 +124,51 @@ pub fn generate() -> Vec<u8> {
     build(&SHAPES[0])
 }
 
+/// A wheel arch cut out of the body's sides: a circle about the wheel's centre (z, y), of
+/// radius `r` (the tyre's and a gap).
+#[derive(Clone, Copy, Debug)]
+struct Arch {
+    z: f32,
+    y: f32,
+    r: f32,
+}
+
+impl Arch {
+    /// The arch's top at `z`, where it is over the wheel.
+    fn top(&self, z: f32) -> Option<f32> {
+        let d = z - self.z;
+        (d.abs() < self.r).then(|| self.y + (self.r * self.r - d * d).sqrt())
+    }
+}
+
+/// Where a vertical line at `z` crosses a convex profile: its lowest and highest y.
+fn span_at(profile: &[[f32; 2]], z: f32) -> Option<(f32, f32)> {
+    let n = profile.len();
+    let mut span: Option<(f32, f32)> = None;
+    for i in 0..n {
+        let (p, q) = (profile[i], profile[(i + 1) % n]);
+        let (lo, hi) = order(p[0], q[0]);
+        if z < lo || z > hi {
+            continue;
+        }
+        let y = if hi - lo < 1e-6 {
+            // A vertical edge: both its ends.
+            for y in [p[1], q[1]] {
+                span = Some(span.map_or((y, y), |(a, b)| (a.min(y), b.max(y))));
+            }
+            continue;
+        } else {
+            p[1] + (q[1] - p[1]) * (z - p[0]) / (q[0] - p[0])
+        };
+        span = Some(span.map_or((y, y), |(a, b)| (a.min(y), b.max(y))));
+    }
+    span
+}
+
 /// Extrude a convex side profile (points (z, y), in order) across `x` in [-w/2, w/2], the
-/// top drawn in by `tumble` (metres at the highest point). Flat sides; the band around the
-/// profile is smooth across gentle joints.
-fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
+/// top drawn in by `tumble` (metres at the highest point), its sides cut by `arches`. Flat
+/// sides; the band around the profile is smooth across gentle joints.
+fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32, arches: &[Arch]) {
     let y_lo = profile.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
     let y_hi = profile
         .iter()
@@ -136,14 +177,47 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
     let half = |y: f32| 0.5 * w - tumble * ((y - y_lo) / (y_hi - y_lo)).powi(2);
     let at = |p: [f32; 2], side: f32| [side * half(p[1]), p[1], p[0]];
     let n_points = profile.len();
-    for side in [1.0f32, -1.0] {
-        for i in 1..n_points - 1 {
-            let (a, b, c) = (
-                at(profile[0], side),
-                at(profile[i], side),
-                at(profile[i + 1], side),
+    if arches.is_empty() {
+        for side in [1.0f32, -1.0] {
+            for i in 1..n_points - 1 {
+                let (a, b, c) = (
+                    at(profile[0], side),
+                    at(profile[i], side),
+                    at(profile[i + 1], side),
+                );
+                add_facing(mesh, [a, b, c, c], [side, 0.0, 0.0]);
+            }
+        }
+    } else {
+        // Vertical strips from the profile's bottom (or an arch's top) to its top, at the
+        // profile's corners and along each arch.
+        let mut zs: Vec<f32> = profile.iter().map(|p| p[0]).collect();
+        for a in arches {
+            zs.extend(
+                (0..=ARCH_STEPS).map(|i| a.z - a.r + 2.0 * a.r * i as f32 / ARCH_STEPS as f32),
             );
-            add_facing(mesh, [a, b, c, c], [side, 0.0, 0.0]);
+        }
+        zs.sort_by(f32::total_cmp);
+        zs.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
+        let column = |z: f32| {
+            span_at(profile, z).map(|(lo, hi)| {
+                let cut = arches.iter().filter_map(|a| a.top(z)).fold(lo, f32::max);
+                (cut.min(hi), hi)
+            })
+        };
+        for pair in zs.windows(2) {
+            let (Some((lo0, hi0)), Some((lo1, hi1))) = (column(pair[0]), column(pair[1])) else {
+                continue;
+            };
+            for side in [1.0f32, -1.0] {
+                let q = [
+                    at([pair[0], lo0], side),
+                    at([pair[1], lo1], side),
+                    at([pair[1], hi1], side),
+                    at([pair[0], hi0], side),
+                ];
+                add_facing(mesh, q, [side, 0.0, 0.0]);
+            }
         }
     }
     // The band around the profile; outward is away from the profile's centre. Where two
@@ -200,6 +274,9 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32) {
     }
 }
 
+/// Segments of a wheel arch's curve.
+const ARCH_STEPS: usize = 10;
+
 /// How far from a corner of the body's side profile its rounding starts, metres (at most a
 /// quarter of either edge): the bonnet, boot and bumpers' corners, cut twice.
 const BODY_ROUNDING: f32 = 0.14;
@@ -243,6 +320,35 @@ fn rounded_where(profile: &[[f32; 2]], cut: f32, at: impl Fn(usize) -> bool) -> 
 
 /// Band segments meeting at less than this are shaded smooth across their joint, degrees.
 const SMOOTH_DEG: f32 = 40.0;
+
+/// The gap between a tyre and its arch, metres.
+const ARCH_GAP: f32 = 0.05;
+
+/// The inside of a wheel arch, across the body (`half` its half width): the arch's curve
+/// above the body's `bottom`, facing in, so that the arch shows a dark well, not the car's
+/// far side.
+fn arch_liner(mesh: &mut MeshData, a: &Arch, half: f32, bottom: f32) {
+    let point = |t: f32| [a.z + a.r * t.cos(), a.y + a.r * t.sin()];
+    // The arch's angles above the bottom: from where it leaves the bottom to where it returns.
+    let t0 = ((bottom - a.y) / a.r).clamp(-1.0, 1.0).asin();
+    let (from, to) = (t0, std::f32::consts::PI - t0);
+    for i in 0..ARCH_STEPS {
+        let ta = from + (to - from) * i as f32 / ARCH_STEPS as f32;
+        let tb = from + (to - from) * (i + 1) as f32 / ARCH_STEPS as f32;
+        let (p, q) = (point(ta), point(tb));
+        let mid = 0.5 * (ta + tb);
+        add_facing(
+            mesh,
+            [
+                [-half, p[1], p[0]],
+                [half, p[1], p[0]],
+                [half, q[1], q[0]],
+                [-half, q[1], q[0]],
+            ],
+            [0.0, -mid.sin(), -mid.cos()],
+        );
+    }
+}
 
 /// A quad wound counter-clockwise as seen from where `n` points.
 fn add_facing(mesh: &mut MeshData, q: [[f32; 3]; 4], n: [f32; 3]) {
@@ -297,12 +403,24 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         idx(tail),
         idx(sign_mat),
     );
+    // Wheel arches over the wheels, a few centimetres clear of the tyres, lined in black.
+    let axle = 0.5 * s.wheelbase;
+    let arches = [axle, -axle].map(|z| Arch {
+        z,
+        y: s.wheel_radius,
+        r: s.wheel_radius + ARCH_GAP,
+    });
     extrude(
         &mut parts[i_paint].1,
         &rounded(&body, BODY_ROUNDING),
         w,
         0.04,
+        &arches,
     );
+    let body_bottom = body.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
+    for a in &arches {
+        arch_liner(&mut parts[i_trim].1, a, 0.5 * w - 0.01, body_bottom);
+    }
     // Greenhouse: from the belt to the roof, narrower by the tumblehome.
     let roof = s.height - 0.05;
     let g = s.glass;
@@ -318,6 +436,7 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         &rounded_where(&greenhouse, GLASS_ROUNDING, |i| i == 1 || i == 2),
         w - 0.1,
         0.12,
+        &[],
     );
     // Roof panel and pillars in paint; the panel over the glass's flat top only (its rounded
     // corners stay glass, not a slab's edge).
@@ -349,7 +468,6 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     parts[i_trim]
         .1
         .add_box([-bw, 0.18, -hl - 0.04], [bw, bumper_top, -hl + 0.08], 0);
-    let axle = 0.5 * s.wheelbase;
     parts[i_trim].1.add_box(
         [-bw + 0.01, 0.2, -axle + s.wheel_radius + 0.05],
         [bw - 0.01, 0.3, axle - s.wheel_radius - 0.05],
@@ -500,5 +618,59 @@ mod tests {
         assert_eq!(rounded_where(&thin, 0.1, |i| i == 1)[1], [0.0, 0.15]);
         // Only the corners asked for.
         assert_eq!(rounded_where(&square, 0.1, |i| i == 2).len(), 5);
+    }
+
+    /// Whether a triangle of `mesh` facing +X covers the point (z, y) of the side.
+    fn side_covers(mesh: &MeshData, z: f32, y: f32) -> bool {
+        let p = |i: u32| {
+            let i = i as usize * 3;
+            [mesh.positions[i + 2], mesh.positions[i + 1]]
+        };
+        mesh.indices.chunks(3).any(|t| {
+            let n = t[0] as usize * 3;
+            if mesh.normals[n] < 0.9 {
+                return false;
+            }
+            let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+            let edge =
+                |u: [f32; 2], v: [f32; 2]| (v[0] - u[0]) * (y - u[1]) - (v[1] - u[1]) * (z - u[0]);
+            let (e0, e1, e2) = (edge(a, b), edge(b, c), edge(c, a));
+            (e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0) || (e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0)
+        })
+    }
+
+    #[test]
+    fn wheel_arches_open_the_sides_over_the_wheels_and_are_lined() {
+        let body = [[0.0, 0.2], [0.0, 1.0], [4.0, 1.0], [4.0, 0.2]];
+        let arch = Arch {
+            z: 1.0,
+            y: 0.3,
+            r: 0.4,
+        };
+        let mut mesh = MeshData::default();
+        extrude(&mut mesh, &body, 1.8, 0.0, &[arch]);
+        // Open over the wheel's centre and under the arch's top (0.7 m); closed above it,
+        // beside it and between the wheels.
+        assert!(!side_covers(&mesh, 1.0, 0.3));
+        assert!(!side_covers(&mesh, 1.0, 0.65));
+        assert!(!side_covers(&mesh, 1.3, 0.4));
+        assert!(side_covers(&mesh, 1.0, 0.8));
+        assert!(side_covers(&mesh, 0.5, 0.4));
+        assert!(side_covers(&mesh, 2.5, 0.3));
+        // Without arches the side is whole.
+        let mut plain = MeshData::default();
+        extrude(&mut plain, &body, 1.8, 0.0, &[]);
+        assert!(side_covers(&plain, 1.0, 0.3));
+        // The liner faces into the arch: at its top, down.
+        let mut liner = MeshData::default();
+        arch_liner(&mut liner, &arch, 0.9, 0.2);
+        let top = liner
+            .normals
+            .chunks(3)
+            .zip(liner.positions.chunks(3))
+            .max_by(|a, b| a.1[1].total_cmp(&b.1[1]))
+            .unwrap();
+        assert!(top.0[1] < -0.9, "{:?}", top.0);
+        assert!(liner.positions.chunks(3).all(|p| p[1] >= 0.2 - 1e-4));
     }
 }
