@@ -469,7 +469,8 @@ fn placeholder_sun() -> Sun {
 }
 
 /// Write `bytes` to a temporary file beside `path`, then rename it over: a reader never sees
-/// half a file, and a failure leaves whatever was there.
+/// half a file, and a failure leaves whatever was there. The file gets the permissions any
+/// new file gets (0666 less the umask), not a temporary file's owner-only 0600.
 pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     use anyhow::Context;
     use std::io::Write;
@@ -477,7 +478,14 @@ pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir)
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder
+        .tempfile_in(&dir)
         .with_context(|| format!("cannot write in {}", dir.display()))?;
     tmp.write_all(bytes)
         .with_context(|| format!("cannot write {}", path.display()))?;
@@ -582,4 +590,22 @@ pub fn blank_images(w: u32, h: u32) -> (RgbImage, GrayImage, DepthMap, GrayImage
         DepthMap::new(w, h),
         GrayImage::new(w, h),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[cfg(unix)]
+    fn a_file_written_atomically_gets_a_new_files_permissions() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let (atomic, plain) = (dir.path().join("a.json"), dir.path().join("b.json"));
+        write_file_atomically(&atomic, b"{}").unwrap();
+        fs::write(&plain, b"{}").unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&atomic), mode(&plain));
+        assert_eq!(fs::read(&atomic).unwrap(), b"{}");
+    }
 }
