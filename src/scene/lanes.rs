@@ -171,10 +171,19 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
             s += step;
         }
     }
+    // The road's two edges as smooth curves along the axis, fit to the slices' runs: a run's
+    // edge moves with the label map's ragged border, a person or a parked car in the road,
+    // and lanes through the runs' own centres weaved a metre or more from slice to slice.
+    let kept_runs: Vec<(f32, (f32, f32))> = (0..n_slices)
+        .filter(|&s| kept[s])
+        .filter_map(|s| full(s).map(|r| (u_min + (s as f32 + 0.5) * p.slice, r)))
+        .collect();
+    let us: Vec<f32> = kept_runs.iter().map(|k| k.0).collect();
+    let lo_edge = robust_fit(&us, &kept_runs.iter().map(|k| k.1.0).collect::<Vec<_>>());
+    let hi_edge = robust_fit(&us, &kept_runs.iter().map(|k| k.1.1).collect::<Vec<_>>());
     let mut lanes: Vec<Vec<Vec2>> = vec![Vec::new(); n_lanes];
-    for s in (0..n_slices).filter(|&s| kept[s]) {
-        let Some((lo, hi)) = full(s) else { continue };
-        let u = u_min + (s as f32 + 0.5) * p.slice;
+    for &u in &us {
+        let (lo, hi) = (lo_edge(u), hi_edge(u));
         for (i, lane) in lanes.iter_mut().enumerate() {
             let w = lo + (i as f32 + 0.5) * (hi - lo) / n_lanes as f32;
             lane.push(mean + axis * u + right * w);
@@ -227,6 +236,91 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
         }
     }
     out
+}
+
+/// The road's edge over this much of its length or more is fit by a parabola (a bend), else
+/// by a line, metres.
+const BEND_SPAN: f32 = 15.0;
+
+/// `y(u)` fit to the points by least squares (a parabola over [`BEND_SPAN`] and six points or
+/// more, else a line, a single point a constant), then again without the points more than
+/// three median deviations (at least 0.3 m) off the first fit.
+fn robust_fit(us: &[f32], ys: &[f32]) -> impl Fn(f32) -> f32 + use<> {
+    let n = us.len();
+    let span = us.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+        - us.iter().copied().fold(f32::INFINITY, f32::min);
+    let degree = match n {
+        0 | 1 => 0,
+        _ if n >= 6 && span >= BEND_SPAN => 2,
+        _ => 1,
+    };
+    let mid = if n == 0 {
+        0.0
+    } else {
+        us.iter().sum::<f32>() / n as f32
+    };
+    let first = fit_polynomial(us, ys, mid, degree, &vec![true; n]);
+    let residuals: Vec<f32> = us
+        .iter()
+        .zip(ys)
+        .map(|(&u, &y)| (y - eval(&first, u - mid)).abs())
+        .collect();
+    let mut sorted = residuals.clone();
+    sorted.sort_by(f32::total_cmp);
+    let limit = (3.0 * sorted.get(n / 2).copied().unwrap_or(0.0)).max(0.3);
+    let inliers: Vec<bool> = residuals.iter().map(|&r| r <= limit).collect();
+    let coeffs = if inliers.iter().filter(|&&i| i).count() > degree {
+        fit_polynomial(us, ys, mid, degree, &inliers)
+    } else {
+        first
+    };
+    move |u: f32| eval(&coeffs, u - mid)
+}
+
+fn eval(c: &[f32; 3], t: f32) -> f32 {
+    c[0] + t * (c[1] + t * c[2])
+}
+
+/// Least squares for y = c0 + c1 t + c2 t^2 (t = u - mid) over the points `use_point` keeps,
+/// up to `degree`.
+fn fit_polynomial(us: &[f32], ys: &[f32], mid: f32, degree: usize, use_point: &[bool]) -> [f32; 3] {
+    let k = degree + 1;
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for ((&u, &y), _) in us.iter().zip(ys).zip(use_point).filter(|(_, keep)| **keep) {
+        let t = (u - mid) as f64;
+        let powers = [1.0, t, t * t];
+        for r in 0..k {
+            b[r] += powers[r] * y as f64;
+            for c in 0..k {
+                a[r][c] += powers[r] * powers[c];
+            }
+        }
+    }
+    // Gaussian elimination with partial pivoting on the k x k system.
+    let mut x = [0.0f64; 3];
+    for col in 0..k {
+        let pivot = (col..k)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        if a[pivot][col].abs() < 1e-12 {
+            return [ys.first().copied().unwrap_or(0.0), 0.0, 0.0];
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for r in col + 1..k {
+            let f = a[r][col] / a[col][col];
+            for c in col..k {
+                a[r][c] -= f * a[col][c];
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    for r in (0..k).rev() {
+        let s: f64 = (r + 1..k).map(|c| a[r][c] * x[c]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    [x[0] as f32, x[1] as f32, x[2] as f32]
 }
 
 fn wider(best: Option<(f32, f32)>, run: (f32, f32)) -> Option<(f32, f32)> {
@@ -291,6 +385,58 @@ mod tests {
         let left = lanes_from_drivable(&road(7.0, true), TrafficSide::Left, &LaneParams::default());
         let away = left.iter().find(|l| l.last().unwrap().y < l[0].y).unwrap();
         assert!(away[0].x < 1.0, "left-hand traffic keeps away on the left");
+    }
+
+    #[test]
+    fn the_fit_follows_a_bend_and_ignores_a_run_cut_short() {
+        // A road edge bending as 0.01 u^2, one slice's run cut 2 m short (a parked car).
+        let us: Vec<f32> = (0..15).map(|i| i as f32 * 2.0).collect();
+        let mut ys: Vec<f32> = us.iter().map(|&u| 3.0 + 0.01 * u * u).collect();
+        ys[6] -= 2.0;
+        let fit = robust_fit(&us, &ys);
+        for &u in &us {
+            assert!(
+                (fit(u) - (3.0 + 0.01 * u * u)).abs() < 0.05,
+                "{u}: {}",
+                fit(u)
+            );
+        }
+        // Two points: a line through them; one: a constant.
+        let line = robust_fit(&[0.0, 4.0], &[1.0, 3.0]);
+        assert!((line(2.0) - 2.0).abs() < 1e-4);
+        assert!((robust_fit(&[5.0], &[7.0])(9.0) - 7.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn lanes_run_straight_along_a_road_with_a_ragged_edge() {
+        // A 7 m road whose left edge the label map frays by up to a metre, slice by slice.
+        let mut g = road(7.0, true);
+        for j in 0..g.size.y {
+            for i in 0..g.size.x {
+                let c = g.center(i, j);
+                // Slices frayed at irregular intervals (a moving average does not cancel it).
+                let slice = (c.y / 2.0).floor() as i32;
+                let fray = if (slice * 7).rem_euclid(5) < 2 {
+                    1.0
+                } else {
+                    0.0
+                };
+                if c.x - 1.0 < -3.5 + fray {
+                    g.cells[(j * g.size.x + i) as usize] &= !DRIVABLE;
+                }
+            }
+        }
+        let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
+        assert_eq!(lanes.len(), 2, "{lanes:?}");
+        for lane in &lanes {
+            let xs: Vec<f32> = lane.iter().map(|p| p.x).collect();
+            let (lo, hi) = xs
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            assert!(hi - lo < 0.2, "a lane weaves {:.2} m: {xs:?}", hi - lo);
+        }
     }
 
     #[test]
