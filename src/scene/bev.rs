@@ -17,6 +17,8 @@ pub const CROSSWALK: u8 = 4;
 pub const OBSTACLE: u8 = 8;
 /// The cell projects inside the photo (it is seen).
 pub const VISIBLE: u8 = 16;
+/// The photo shows the cell's ground itself, not something standing in front of it.
+pub const GROUND_SEEN: u8 = 32;
 
 /// Walkable ground narrower than this is not walked on, metres (see
 /// [`BevGrid::remove_thin_walkways`]).
@@ -251,6 +253,9 @@ fn seen_flags(scene: &Scene, frame: &GroundFrame, world: Vec3) -> Option<u8> {
     let cell_depth = frame.to_camera(world).z;
     // Ground is seen where the photo's depth reaches the cell (or is unknown).
     let seen = photo_depth <= 0.0 || photo_depth >= cell_depth - (0.5 + 0.03 * cell_depth);
+    if seen {
+        flags |= GROUND_SEEN;
+    }
     if label.is_walkable() && seen {
         flags |= WALKABLE;
     }

@@ -4,7 +4,7 @@
 
 use glam::Vec2;
 
-use super::bev::{BevGrid, DRIVABLE, OBSTACLE, VISIBLE};
+use super::bev::{BevGrid, DRIVABLE, GROUND_SEEN, OBSTACLE, VISIBLE};
 
 /// Which side of the road traffic keeps to.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -87,14 +87,15 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
         }
     }
     // What splits a slice's road: ground seen and not drivable (a sidewalk, a median, a
-    // building). Ground hidden behind a parked car, or the car itself, does not: the road goes
-    // on under it.
+    // building's foot). Ground hidden behind a parked car, a person or a cyclist, or the
+    // car itself, does not: the road goes on under it (Cityscapes' road, cut by the ground
+    // behind the people crossing it, was found 4.1 m wide: one lane).
     let mut walls: Vec<Vec<f32>> = vec![Vec::new(); n_slices];
     for j in 0..bev.size.y {
         for i in 0..bev.size.x {
             let f = bev.cells[(j * bev.size.x + i) as usize];
             let c = bev.center(i, j);
-            if f & VISIBLE != 0
+            if f & GROUND_SEEN != 0
                 && f & (DRIVABLE | OBSTACLE) == 0
                 && c.length() <= p.reach
                 && let Some(s) = slice_of(c)
@@ -134,6 +135,10 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
     widths.sort_by(f32::total_cmp);
     let width = widths[widths.len() / 2];
     let n_lanes = ((width / p.lane_width).round() as usize).clamp(1, 6);
+    tracing::debug!(
+        "road {width:.1} m wide (median of {} slices' widest runs): {n_lanes} lanes",
+        widths.len()
+    );
     // One road: the slices that continue each other (each run overlapping the last kept one,
     // at most two slices missing), from the full-width slice nearest the camera outwards. Patches of drivable label elsewhere (a far parking lot, a
     // mislabelled pavement) start no lanes of their own.
@@ -356,6 +361,7 @@ mod tests {
                 let across = if along_z { c.x - 1.0 } else { c.y + 20.0 };
                 let k = (j * g.size.x + i) as usize;
                 g.cells[k] = VISIBLE
+                    | GROUND_SEEN
                     | if across.abs() < 0.5 * width {
                         DRIVABLE
                     } else {
@@ -437,6 +443,33 @@ mod tests {
                 });
             assert!(hi - lo < 0.2, "a lane weaves {:.2} m: {xs:?}", hi - lo);
         }
+    }
+
+    #[test]
+    fn ground_hidden_behind_people_does_not_split_the_road_but_a_median_does() {
+        // A 7 m road (x from -2.5 to 4.5) with people standing in it every 6 m: behind
+        // each, a streak of ground 4.5 m long the photo does not show (in view, not seen).
+        let mut g = road(7.0, true);
+        for j in 0..g.size.y {
+            for i in 0..g.size.x {
+                let c = g.center(i, j);
+                if (c.x - 1.0).abs() < 0.6 && c.y.rem_euclid(6.0) < 4.5 {
+                    g.cells[(j * g.size.x + i) as usize] = VISIBLE;
+                }
+            }
+        }
+        let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
+        assert_eq!(lanes.len(), 2, "{lanes:?}");
+        // A median strip, seen and not road: the road left of it, 4 m wide, is one lane.
+        for j in 0..g.size.y {
+            for i in 0..g.size.x {
+                if (g.center(i, j).x - 2.2).abs() < 0.6 {
+                    g.cells[(j * g.size.x + i) as usize] = VISIBLE | GROUND_SEEN;
+                }
+            }
+        }
+        let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
+        assert_eq!(lanes.len(), 1, "{lanes:?}");
     }
 
     #[test]
