@@ -1,7 +1,7 @@
 //! The built-in cars: low-poly bodies of real proportions (hatchback, sedan, van, taxi), each a
-//! side profile extruded across its width with the top drawn in (tumblehome), a glass
-//! greenhouse under a painted roof, wheel arches, bumpers, lights, mirrors and four wheels whose clip
-//! `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
+//! side profile extruded across its width with the top drawn in (tumblehome) and wheel arches
+//! cut out of its sides, a glass greenhouse under a painted roof, bumpers, lights, mirrors and
+//! four wheels whose clip `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
 //! The body colour is the material `paint`, so each spawned car can be given its own (a taxi's
 //! is `livery`: it keeps its yellow); the
