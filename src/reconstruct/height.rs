@@ -42,9 +42,9 @@ pub struct Standing {
 }
 
 impl Standing {
-    /// The camera height this object alone gives with the horizon `shift` px lower.
-    pub fn height_alone(&self, shift: f32) -> f32 {
-        class_height(self.class).0 * (self.foot - self.horizon - shift) / (self.foot - self.top)
+    /// The camera height this object alone gives under the horizon it was measured against.
+    pub fn height_alone(&self) -> f32 {
+        class_height(self.class).0 * (self.foot - self.horizon) / (self.foot - self.top)
     }
 }
 
@@ -182,8 +182,8 @@ mod tests {
         }
     }
 
-    /// `truth` camera height; the plane the estimator is given (level, its horizon at the
-    /// image centre, or `tilt` px lower).
+    /// The plane the estimator is given: level (its horizon at the image centre), or its
+    /// horizon `tilt` px lower.
     fn given(tilt: f32, k: &Intrinsics) -> GroundPlane {
         shift_horizon(&GroundPlane::from_pose(1.0, 0.0, 0.0), k, tilt)
     }
@@ -215,7 +215,7 @@ mod tests {
         let k = Intrinsics::centred(1242, 375, 720.0);
         let dets = vec![boxed(&k, 1.65, -4.0, 30.0, 1.5, Class::Car)];
         let objects = standing(&dets, &k, &given(20.0, &k), (1242, 375));
-        let alone = objects[0].height_alone(0.0);
+        let alone = objects[0].height_alone();
         assert!((0.7..0.9).contains(&alone), "{alone}");
         let e = viewpoint(&objects, 0.04 * 375.0).unwrap();
         assert!((1.3..1.7).contains(&e.height), "{e:?}");

@@ -498,7 +498,7 @@ fn ground_plane(
                 e.height,
                 objects
                     .iter()
-                    .map(|o| format!("{:.2}", o.height_alone(0.0)))
+                    .map(|o| format!("{:.2}", o.height_alone()))
                     .collect::<Vec<_>>()
                     .join(", ")
             ),

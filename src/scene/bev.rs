@@ -15,7 +15,8 @@ pub const WALKABLE: u8 = 1;
 pub const DRIVABLE: u8 = 2;
 pub const CROSSWALK: u8 = 4;
 pub const OBSTACLE: u8 = 8;
-/// The cell projects inside the photo (it is seen).
+/// The cell projects inside the photo (it is in view; its ground may be hidden behind
+/// something standing in front of it).
 pub const VISIBLE: u8 = 16;
 /// The photo shows the cell's ground itself, not something standing in front of it.
 pub const GROUND_SEEN: u8 = 32;

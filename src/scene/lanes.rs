@@ -104,29 +104,39 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
             }
         }
     }
-    // Each slice's widest run of drivable cells (gaps over two cells with seen, undrivable
-    // ground in them split runs).
-    let runs: Vec<Option<(f32, f32)>> = across
+    // Each slice's runs of drivable cells (gaps over two cells with seen, undrivable ground
+    // in them split runs), padded by half a cell each side.
+    let runs: Vec<Vec<(f32, f32)>> = across
         .iter_mut()
         .zip(&walls)
         .map(|(w, blocks)| {
             w.sort_by(f32::total_cmp);
-            let mut best: Option<(f32, f32)> = None;
-            let mut start = *w.first()?;
+            let mut out = Vec::new();
+            let Some(&first) = w.first() else {
+                return out;
+            };
+            let mut start = first;
             for pair in w.windows(2) {
                 let blocked = || blocks.iter().any(|&b| b > pair[0] && b < pair[1]);
                 if pair[1] - pair[0] > 2.0 * bev.cell && blocked() {
-                    best = wider(best, (start, pair[0]));
+                    out.push((start - 0.5 * bev.cell, pair[0] + 0.5 * bev.cell));
                     start = pair[1];
                 }
             }
-            wider(best, (start, *w.last()?))
+            out.push((start - 0.5 * bev.cell, w[w.len() - 1] + 0.5 * bev.cell));
+            out
         })
         .collect();
-    let mut widths: Vec<f32> = runs
-        .iter()
-        .flatten()
-        .map(|r| r.1 - r.0 + bev.cell)
+    let span = |r: &(f32, f32)| r.1 - r.0;
+    let widest = |s: usize| {
+        runs[s]
+            .iter()
+            .copied()
+            .max_by(|a, b| span(a).total_cmp(&span(b)))
+    };
+    let mut widths: Vec<f32> = (0..n_slices)
+        .filter_map(widest)
+        .map(|r| span(&r))
         .filter(|&w| w > 2.5)
         .collect();
     if widths.is_empty() {
@@ -139,39 +149,43 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
         "road {width:.1} m wide (median of {} slices' widest runs): {n_lanes} lanes",
         widths.len()
     );
-    // One road: the slices that continue each other (each run overlapping the last kept one,
-    // at most two slices missing), from the full-width slice nearest the camera outwards. Patches of drivable label elsewhere (a far parking lot, a
-    // mislabelled pavement) start no lanes of their own.
-    let full = |s: usize| {
-        runs[s]
-            .map(|(lo, hi)| (lo - 0.5 * bev.cell, hi + 0.5 * bev.cell))
-            .filter(|r| r.1 - r.0 >= 0.6 * width)
-    };
+    // One road: from the full-width slice nearest the camera outwards, in each slice the
+    // widest full run that overlaps the one kept in the last (at most two slices missing).
+    // Patches of drivable label elsewhere (a far parking lot, a mislabelled pavement) start no
+    // lanes of their own, and of a road split by a median the same side is followed (the
+    // widest run alone could flip from side to side).
+    let is_full = |r: &(f32, f32)| span(r) >= 0.6 * width;
     let centre_of = |s: usize| mean + axis * (u_min + (s as f32 + 0.5) * p.slice);
     let Some(seed) = (0..n_slices)
-        .filter(|&s| full(s).is_some())
+        .filter(|&s| widest(s).is_some_and(|r| is_full(&r)))
         .min_by(|&a, &b| centre_of(a).length().total_cmp(&centre_of(b).length()))
     else {
         return Vec::new();
     };
-    let mut kept = vec![false; n_slices];
-    kept[seed] = true;
+    // Overlapping by a third of the narrower run (an oblique road's runs drift).
+    let overlap = |r: (f32, f32), l: (f32, f32)| {
+        r.1.min(l.1) - r.0.max(l.0) >= (r.1 - r.0).min(l.1 - l.0) / 3.0
+    };
+    let mut chosen: Vec<Option<(f32, f32)>> = vec![None; n_slices];
+    chosen[seed] = widest(seed);
     for step in [1isize, -1] {
         let (mut last, mut missing) = (seed, 0);
         let mut s = seed as isize + step;
         while s >= 0 && (s as usize) < n_slices && missing <= 2 {
             let here = s as usize;
-            // Overlapping by a third of the narrower run (an oblique road's runs drift).
-            let overlap = |r: (f32, f32), l: (f32, f32)| {
-                r.1.min(l.1) - r.0.max(l.0) >= (r.1 - r.0).min(l.1 - l.0) / 3.0
-            };
-            match (full(here), full(last)) {
-                (Some(r), Some(l)) if overlap(r, l) => {
-                    kept[here] = true;
+            let prev = chosen[last].expect("a kept slice has its run");
+            let next = runs[here]
+                .iter()
+                .copied()
+                .filter(|r| is_full(r) && overlap(*r, prev))
+                .max_by(|a, b| span(a).total_cmp(&span(b)));
+            match next {
+                Some(r) => {
+                    chosen[here] = Some(r);
                     last = here;
                     missing = 0;
                 }
-                _ => missing += 1,
+                None => missing += 1,
             }
             s += step;
         }
@@ -180,8 +194,7 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
     // edge moves with the label map's ragged border, a person or a parked car in the road,
     // and lanes through the runs' own centres weaved a metre or more from slice to slice.
     let kept_runs: Vec<(f32, (f32, f32))> = (0..n_slices)
-        .filter(|&s| kept[s])
-        .filter_map(|s| full(s).map(|r| (u_min + (s as f32 + 0.5) * p.slice, r)))
+        .filter_map(|s| chosen[s].map(|r| (u_min + (s as f32 + 0.5) * p.slice, r)))
         .collect();
     let us: Vec<f32> = kept_runs.iter().map(|k| k.0).collect();
     let lo_edge = robust_fit(&us, &kept_runs.iter().map(|k| k.1.0).collect::<Vec<_>>());
@@ -313,10 +326,11 @@ fn fit_polynomial(us: &[f32], ys: &[f32], mid: f32, degree: usize, use_point: &[
         }
         a.swap(col, pivot);
         b.swap(col, pivot);
+        let pivot_row = a[col];
         for r in col + 1..k {
-            let f = a[r][col] / a[col][col];
-            for c in col..k {
-                a[r][c] -= f * a[col][c];
+            let f = a[r][col] / pivot_row[col];
+            for (x, p) in a[r].iter_mut().zip(pivot_row).take(k).skip(col) {
+                *x -= f * p;
             }
             b[r] -= f * b[col];
         }
@@ -326,13 +340,6 @@ fn fit_polynomial(us: &[f32], ys: &[f32], mid: f32, degree: usize, use_point: &[
         x[r] = (b[r] - s) / a[r][r];
     }
     [x[0] as f32, x[1] as f32, x[2] as f32]
-}
-
-fn wider(best: Option<(f32, f32)>, run: (f32, f32)) -> Option<(f32, f32)> {
-    match best {
-        Some(b) if b.1 - b.0 >= run.1 - run.0 => Some(b),
-        _ => Some(run),
-    }
 }
 
 /// A three-point moving average that keeps the ends.
@@ -470,6 +477,20 @@ mod tests {
         }
         let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
         assert_eq!(lanes.len(), 1, "{lanes:?}");
+        // A median in the middle: two halves alike to a few millimetres; one of them is
+        // followed all along, not one slice's widest then the other's.
+        let mut g = road(7.0, true);
+        for j in 0..g.size.y {
+            for i in 0..g.size.x {
+                if (g.center(i, j).x - 1.0).abs() < 0.6 {
+                    g.cells[(j * g.size.x + i) as usize] = VISIBLE | GROUND_SEEN;
+                }
+            }
+        }
+        let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
+        assert_eq!(lanes.len(), 1, "{lanes:?}");
+        let length: f32 = lanes[0].windows(2).map(|w| w[0].distance(w[1])).sum();
+        assert!(length > 40.0, "{length} m");
     }
 
     #[test]

@@ -7,7 +7,8 @@
 //!    degrees, a quarter of the panorama's width across.
 //! 3. The shared ground: world up from each side face's vanishing points, turned into the
 //!    panorama's frame and averaged (else a level camera); the camera height from the people
-//!    and cars the detector finds on every side face (the median), else the option or default.
+//!    and cars the detector finds on every side face (one estimate from them all, see
+//!    [`height::viewpoint`]), else the option or default.
 //! 4. Each side face reconstructed with that plane ([`ReconstructOptions::ground_plane`]);
 //!    then one sun for all: the median of the faces' estimates turned into the panorama's frame,
 //!    diffuse if most faces see no ground shadow.
