@@ -144,25 +144,23 @@ impl Arch {
 /// Where a vertical line at `z` crosses a convex profile: its lowest and highest y.
 fn span_at(profile: &[[f32; 2]], z: f32) -> Option<(f32, f32)> {
     let n = profile.len();
-    let mut span: Option<(f32, f32)> = None;
+    let mut ys = Vec::new();
     for i in 0..n {
         let (p, q) = (profile[i], profile[(i + 1) % n]);
         let (lo, hi) = order(p[0], q[0]);
         if z < lo || z > hi {
             continue;
         }
-        let y = if hi - lo < 1e-6 {
+        if hi - lo < 1e-6 {
             // A vertical edge: both its ends.
-            for y in [p[1], q[1]] {
-                span = Some(span.map_or((y, y), |(a, b)| (a.min(y), b.max(y))));
-            }
-            continue;
+            ys.extend([p[1], q[1]]);
         } else {
-            p[1] + (q[1] - p[1]) * (z - p[0]) / (q[0] - p[0])
-        };
-        span = Some(span.map_or((y, y), |(a, b)| (a.min(y), b.max(y))));
+            ys.push(p[1] + (q[1] - p[1]) * (z - p[0]) / (q[0] - p[0]));
+        }
     }
-    span
+    let lo = ys.iter().copied().reduce(f32::min)?;
+    let hi = ys.iter().copied().reduce(f32::max)?;
+    Some((lo, hi))
 }
 
 /// Extrude a convex side profile (points (z, y), in order) across `x` in [-w/2, w/2], the
