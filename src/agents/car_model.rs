@@ -274,6 +274,8 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32, arche
 
 /// Segments of a wheel arch's curve.
 const ARCH_STEPS: usize = 10;
+/// Spokes of a wheel's rim.
+const SPOKES: usize = 5;
 
 /// How far from a corner of the body's side profile its rounding starts, metres (at most a
 /// quarter of either edge): the bonnet, boot and bumpers' corners, cut twice.
@@ -534,13 +536,46 @@ pub fn build(s: &CarShape) -> Vec<u8> {
             0,
         );
     }
-    let mut hub_mesh = MeshData::default();
-    let hr = 0.55 * r;
-    hub_mesh.add_box([-tw - 0.01, -hr, -0.05], [tw + 0.01, hr, 0.05], 0);
-    hub_mesh.add_box([-tw - 0.01, -0.05, -hr], [tw + 0.01, 0.05, hr], 0);
+    // On each face a silver rim with five dark slots between its spokes (they show the wheel
+    // turning; a cross read as an X painted on the tyre).
+    let (mut hub_mesh, mut slot_mesh) = (MeshData::default(), MeshData::default());
+    let rim = 0.62 * r;
+    for face in [1.0f32, -1.0] {
+        let x = face * (tw + 0.005);
+        let n = [face, 0.0, 0.0];
+        for i in 0..SIDES {
+            let a0 = TAU * i as f32 / SIDES as f32;
+            let a1 = TAU * (i + 1) as f32 / SIDES as f32;
+            let p = |a: f32, rr: f32| [x, rr * a.cos(), rr * a.sin()];
+            add_facing(
+                &mut hub_mesh,
+                [[x, 0.0, 0.0], p(a0, rim), p(a1, rim), p(a1, rim)],
+                n,
+            );
+        }
+        let x = face * (tw + 0.008);
+        for i in 0..SPOKES {
+            // A slot: a wedge between two spokes, from the hub's cap to near the rim's edge.
+            let mid = TAU * (i as f32 + 0.5) / SPOKES as f32;
+            let half = 0.32 * TAU / SPOKES as f32;
+            let p = |a: f32, rr: f32| [x, rr * a.cos(), rr * a.sin()];
+            let (inner, outer) = (0.28 * rim, 0.86 * rim);
+            add_facing(
+                &mut slot_mesh,
+                [
+                    p(mid - half, inner),
+                    p(mid - half, outer),
+                    p(mid + half, outer),
+                    p(mid + half, inner),
+                ],
+                n,
+            );
+        }
+    }
     let wheel_prims = vec![
         tyre_mesh.primitive(&mut b, tyre, false),
         hub_mesh.primitive(&mut b, hub, false),
+        slot_mesh.primitive(&mut b, tyre, false),
     ];
     b.meshes
         .push(json!({ "name": "Wheel", "primitives": wheel_prims }));
