@@ -452,41 +452,35 @@ mod tests {
         }
     }
 
+    /// Set the cells whose centres `at` picks to `flags`.
+    fn mark(g: &mut BevGrid, flags: u8, at: impl Fn(Vec2) -> bool) {
+        for j in 0..g.size.y {
+            for i in 0..g.size.x {
+                if at(g.center(i, j)) {
+                    g.cells[(j * g.size.x + i) as usize] = flags;
+                }
+            }
+        }
+    }
+
     #[test]
     fn ground_hidden_behind_people_does_not_split_the_road_but_a_median_does() {
         // A 7 m road (x from -2.5 to 4.5) with people standing in it every 6 m: behind
         // each, a streak of ground 4.5 m long the photo does not show (in view, not seen).
         let mut g = road(7.0, true);
-        for j in 0..g.size.y {
-            for i in 0..g.size.x {
-                let c = g.center(i, j);
-                if (c.x - 1.0).abs() < 0.6 && c.y.rem_euclid(6.0) < 4.5 {
-                    g.cells[(j * g.size.x + i) as usize] = VISIBLE;
-                }
-            }
-        }
+        mark(&mut g, VISIBLE, |c| {
+            (c.x - 1.0).abs() < 0.6 && c.y.rem_euclid(6.0) < 4.5
+        });
         let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
         assert_eq!(lanes.len(), 2, "{lanes:?}");
         // A median strip, seen and not road: the road left of it, 4 m wide, is one lane.
-        for j in 0..g.size.y {
-            for i in 0..g.size.x {
-                if (g.center(i, j).x - 2.2).abs() < 0.6 {
-                    g.cells[(j * g.size.x + i) as usize] = VISIBLE | GROUND_SEEN;
-                }
-            }
-        }
+        mark(&mut g, VISIBLE | GROUND_SEEN, |c| (c.x - 2.2).abs() < 0.6);
         let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
         assert_eq!(lanes.len(), 1, "{lanes:?}");
         // A median in the middle: two halves alike to a few millimetres; one of them is
         // followed all along, not one slice's widest then the other's.
         let mut g = road(7.0, true);
-        for j in 0..g.size.y {
-            for i in 0..g.size.x {
-                if (g.center(i, j).x - 1.0).abs() < 0.6 {
-                    g.cells[(j * g.size.x + i) as usize] = VISIBLE | GROUND_SEEN;
-                }
-            }
-        }
+        mark(&mut g, VISIBLE | GROUND_SEEN, |c| (c.x - 1.0).abs() < 0.6);
         let lanes = lanes_from_drivable(&g, TrafficSide::Right, &LaneParams::default());
         assert_eq!(lanes.len(), 1, "{lanes:?}");
         let length: f32 = lanes[0].windows(2).map(|w| w[0].distance(w[1])).sum();
