@@ -300,46 +300,30 @@ fn eval(c: &[f32; 3], t: f32) -> f32 {
 }
 
 /// Least squares for y = c0 + c1 t + c2 t^2 (t = u - mid) over the points `use_point` keeps,
-/// up to `degree`.
+/// up to `degree` (the normal equations, as [`crate::reconstruct::plane::least_squares`]).
 fn fit_polynomial(us: &[f32], ys: &[f32], mid: f32, degree: usize, use_point: &[bool]) -> [f32; 3] {
-    let k = degree + 1;
-    let mut a = [[0.0f64; 3]; 3];
-    let mut b = [0.0f64; 3];
+    use glam::{DMat3, DVec3};
+    let (mut ata, mut atb) = (DMat3::ZERO, DVec3::ZERO);
     for ((&u, &y), _) in us.iter().zip(ys).zip(use_point).filter(|(_, keep)| **keep) {
         let t = (u - mid) as f64;
-        let powers = [1.0, t, t * t];
-        for r in 0..k {
-            b[r] += powers[r] * y as f64;
-            for c in 0..k {
-                a[r][c] += powers[r] * powers[c];
-            }
-        }
+        let p = DVec3::select(
+            glam::BVec3::new(true, degree >= 1, degree >= 2),
+            DVec3::new(1.0, t, t * t),
+            DVec3::ZERO,
+        );
+        ata += DMat3::from_cols(p * p.x, p * p.y, p * p.z);
+        atb += p * y as f64;
     }
-    // Gaussian elimination with partial pivoting on the k x k system.
-    let mut x = [0.0f64; 3];
-    for col in 0..k {
-        let pivot = (col..k)
-            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-            .unwrap_or(col);
-        if a[pivot][col].abs() < 1e-12 {
-            return [ys.first().copied().unwrap_or(0.0), 0.0, 0.0];
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        let pivot_row = a[col];
-        for r in col + 1..k {
-            let f = a[r][col] / pivot_row[col];
-            for (x, p) in a[r].iter_mut().zip(pivot_row).take(k).skip(col) {
-                *x -= f * p;
-            }
-            b[r] -= f * b[col];
-        }
+    // The powers left out solve to zero.
+    for d in degree + 1..3 {
+        ata.col_mut(d)[d] = 1.0;
     }
-    for r in (0..k).rev() {
-        let s: f64 = (r + 1..k).map(|c| a[r][c] * x[c]).sum();
-        x[r] = (b[r] - s) / a[r][r];
+    let scale = (ata.x_axis.x + ata.y_axis.y + ata.z_axis.z) / 3.0;
+    if ata.determinant().abs() <= 1e-12 * scale.powi(3) {
+        return [ys.first().copied().unwrap_or(0.0), 0.0, 0.0];
     }
-    [x[0] as f32, x[1] as f32, x[2] as f32]
+    let c = ata.inverse() * atb;
+    [c.x as f32, c.y as f32, c.z as f32]
 }
 
 /// A three-point moving average that keeps the ends.
