@@ -453,7 +453,10 @@ fn ground_plane(
         _ => 0.0,
     };
     let objects = height::standing(&learned.detections, k, &camera.unit_plane, (w, h));
-    let estimate = height::viewpoint(&objects, horizon_sigma);
+    // The search only where nothing else gives the ground.
+    let estimate = (opts.ground_plane.is_none() && fit.is_none() && opts.camera_height.is_none())
+        .then(|| height::viewpoint(&objects, horizon_sigma))
+        .flatten();
     let (plane, height_note, plane_note) = match (
         opts.ground_plane,
         &fit,
