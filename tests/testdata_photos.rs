@@ -121,6 +121,74 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
     }
 }
 
+/// People walk into each photo from outside it and out of it again, where its walkable ground
+/// leaves the frame at a side: of the people who arrive after the start, at least one in eight
+/// first stands where no part of them shows (before, every one appeared from nothing a step
+/// inside the photo), and of those who leave, one in eight is out of view when they go (the
+/// rest come and go at origins inside the view: a door, the far end of a sidewalk).
+#[test]
+fn people_walk_into_the_photo_from_outside_it() {
+    use std::collections::HashMap;
+    use streetlife::scene::Rig;
+    use streetlife::simulate::ground::{ground_from_scene, photo_shows};
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    use streetlife::simulate::walk_in::person_in_view;
+    // KITTI 100's sidewalk leaves the frame at its bottom only: a person there still shows.
+    let at_the_sides = ["cityscapes", "kitti_0000000050", "havana", "berlin"];
+    for photo in photos() {
+        let name = photo.file_name().unwrap().to_string_lossy().to_string();
+        let scene = reconstruct(&photo, &ReconstructOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        let settings = SimSettings {
+            pedestrians: 12,
+            cars: 0,
+            ..Default::default()
+        };
+        let ground = ground_from_scene(&scene, &settings);
+        let rig = Rig::single(Arc::new(scene));
+        let visible = photo_shows(&rig);
+        let mut runner = SimRunner::new(ground, settings, 11, 10.0);
+        let people = |runner: &mut SimRunner| -> HashMap<u64, Vec2> {
+            let agents = runner.agents();
+            agents
+                .iter()
+                .filter(|a| a.kind == AgentKind::Pedestrian)
+                .map(|a| (a.id, a.position))
+                .collect()
+        };
+        let mut last = people(&mut runner);
+        let (mut entered, mut entered_unseen, mut left, mut left_unseen) = (0, 0, 0, 0);
+        for _ in 0..600 {
+            runner.step();
+            let now = people(&mut runner);
+            for (id, &p) in &now {
+                if !last.contains_key(id) {
+                    entered += 1;
+                    entered_unseen += usize::from(!person_in_view(p, &visible));
+                }
+            }
+            for (id, &p) in &last {
+                if !now.contains_key(id) {
+                    left += 1;
+                    left_unseen += usize::from(!person_in_view(p, &visible));
+                }
+            }
+            last = now;
+        }
+        eprintln!(
+            "{name}: {entered_unseen} of {entered} entered out of view, {left_unseen} of {left} \
+             left out of view"
+        );
+        if at_the_sides.iter().any(|n| name.contains(n)) {
+            assert!(
+                entered >= 10 && 8 * entered_unseen >= entered && 8 * left_unseen >= left,
+                "{name}: {entered_unseen} of {entered} people entered out of view, \
+                 {left_unseen} of {left} left out of view"
+            );
+        }
+    }
+}
+
 /// The first `frames` frames of `scene` recorded headless at 10 fps with `pedestrians` people
 /// and no cars.
 fn record(

@@ -9,6 +9,7 @@ use super::components::SimSettings;
 use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
+use super::walk_in::{WALK_OUT_OF_FRAME, out_of_view, person_in_view, walk_out_of_frame};
 use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 use crate::scene::{Rig, RigView, Scene};
@@ -38,12 +39,16 @@ const CAR_TOP: f32 = 2.2;
 const CAMERA_CLEARANCE: f32 = 2.5;
 /// The length of a lane's end whose direction it is carried on in, metres.
 const END_SPAN: f32 = 10.0;
-/// New cars do not appear in view nearer the camera than this, metres (farther, a car
-/// appearing is small).
+/// The start-up places no car in view nearer the camera than this on a lane that starts in
+/// view, metres (nearer, in the camera's own lane, it would stand big before the camera).
 pub const NEAR_ENTRY: f32 = 15.0;
+/// New cars do not appear in view nearer the camera than this, metres: farther, a car
+/// appearing is a few dozen pixels tall (at 15 m, ~100 px at 720p, a car popping up in the
+/// camera's own lane caught the eye).
+pub const FAR_ENTRY: f32 = 40.0;
 
 /// Whether a point of a single photo's rig world (y up) shows in the photo.
-fn photo_shows(rig: &Rig) -> impl Fn(Vec3) -> bool + '_ {
+pub fn photo_shows(rig: &Rig) -> impl Fn(Vec3) -> bool + '_ {
     let (view, scene) = (&rig.views[0], rig.primary());
     let (k, frame) = (scene.meta.intrinsics, scene.frame());
     let (w, h) = (scene.width() as f32, scene.height() as f32);
@@ -64,18 +69,18 @@ pub fn car_in_view(at: Vec2, along: Vec2, visible: &dyn Fn(Vec3) -> bool) -> boo
         })
 }
 
-/// Where along `path` new cars start: its beginning where a car there is out of view or at
-/// least [`NEAR_ENTRY`] from the camera, else the first point that far (a car appearing there
-/// is small), if the lane runs on for a car's spacing after it.
-pub fn entry_of(path: &Path2, visible: &dyn Fn(Vec3) -> bool) -> Option<f32> {
+/// Where along `path` a car may first be placed: its beginning where a car there is out of view
+/// or at least `near` from the camera, else the first point that far, if the lane runs on for
+/// a car's spacing after it.
+pub fn entry_of(path: &Path2, visible: &dyn Fn(Vec3) -> bool, near: f32) -> Option<f32> {
     let (start, along) = path.at(0.0);
-    if start.length() >= NEAR_ENTRY || !car_in_view(start, along, visible) {
+    if start.length() >= near || !car_in_view(start, along, visible) {
         return Some(0.0);
     }
     let len = path.length();
     let mut s = 0.0;
     while s + super::spawn::CAR_SPACING < len {
-        if path.at(s).0.length() >= NEAR_ENTRY {
+        if path.at(s).0.length() >= near {
             return Some(s);
         }
         s += 1.0;
@@ -153,11 +158,15 @@ pub struct Lane {
     pub path: Path2,
     pub speed_limit: f32,
     pub crossings: Vec<Crossing>,
-    /// Where along it new cars start, and past which the start-up places its cars (arc
-    /// length), if anywhere: its beginning, unless a car would pop up there in plain view near
-    /// the camera (the lane the camera itself stands in, which cannot be carried on behind
-    /// it); then the first point [`NEAR_ENTRY`] away.
+    /// Past where the start-up places its cars (arc length), if anywhere: its beginning,
+    /// unless a car would stand there in plain view near the camera (the lane the camera
+    /// itself stands in, which cannot be carried on behind it); then the first point
+    /// [`NEAR_ENTRY`] away.
     pub entry: Option<f32>,
+    /// Where new cars enter it, if anywhere: its beginning where a car there is out of view
+    /// (or far), else the first point [`FAR_ENTRY`] away: in the camera's own lane, cars
+    /// ahead drive off and new ones appear only far down the road, as behind a stopped car.
+    pub inflow: Option<f32>,
 }
 
 /// Where a lane runs over crosswalk `light` (arc lengths).
@@ -236,6 +245,7 @@ impl Ground {
                     speed_limit,
                     crossings,
                     entry: Some(0.0),
+                    inflow: Some(0.0),
                 }
             })
             .collect();
@@ -311,7 +321,7 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     };
     let mut bev = BevGrid::from_rig(rig, config);
     let in_world = |v: &RigView, p: Vec3| v.xz_to_world(to_sim(&v.scene.frame(), p));
-    let pool: Vec<_> = rig
+    let mut pool: Vec<_> = rig
         .views
         .iter()
         .flat_map(|v| v.scene.meta.od_pool.iter().map(|&p| in_world(v, p)))
@@ -362,6 +372,29 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             })
             .collect()
     };
+    // A photo's lanes and sidewalks run on out of its view, and new cars start only where they
+    // are not seen appearing (a panorama sees all round: its lanes end at the BEV grid's edge,
+    // 60 m away).
+    let shows = (!rig.is_panorama()).then(|| photo_shows(rig));
+    if let Some(visible) = &shows {
+        let added = walk_out_of_frame(&mut bev, visible, WALK_OUT_OF_FRAME);
+        let hidden = |pool: &[Vec2]| {
+            pool.iter()
+                .filter(|&&p| !person_in_view(p, visible))
+                .count()
+        };
+        let before = hidden(&pool);
+        for p in &mut pool {
+            // Out of view wherever the goal's crowd cell and its arrival radius put a person.
+            let margin = params.goal_radius + CROWD_CELL * std::f32::consts::FRAC_1_SQRT_2;
+            *p = out_of_view(*p, &bev, visible, WALK_OUT_OF_FRAME, margin);
+        }
+        tracing::debug!(
+            "walkable ground carried on out of the frame: {added} cells; origins out of view: {before} -> {} of {}",
+            hidden(&pool),
+            pool.len()
+        );
+    }
     // People walk within reach of their origins and destinations; beyond 60 m the BEV grid is
     // too coarse in the photo to walk on.
     let reach = pool
@@ -370,9 +403,6 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         .fold(0.0, f32::max)
         .min(MAX_REACH)
         + 2.0;
-    // A photo's lanes run on out of its view, and new cars start only where they are not seen
-    // appearing (a panorama sees all round: its lanes end at the BEV grid's edge, 60 m away).
-    let shows = (!rig.is_panorama()).then(|| photo_shows(rig));
     // Road, or ground the photo does not show.
     let road = |p: Vec2| {
         let f = bev.flags_at(p);
@@ -401,12 +431,14 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let mut ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
     if let Some(visible) = &shows {
         for lane in &mut ground.lanes {
-            lane.entry = entry_of(&lane.path, visible);
+            lane.entry = entry_of(&lane.path, visible, NEAR_ENTRY);
+            lane.inflow = entry_of(&lane.path, visible, FAR_ENTRY);
             tracing::debug!(
-                "lane from {} ({:.0} m long): new cars at {:?} m",
+                "lane from {} ({:.0} m long): cars from {:?} m at start, new cars at {:?} m",
                 lane.path.at(0.0).0,
                 lane.path.length(),
-                lane.entry
+                lane.entry,
+                lane.inflow
             );
         }
     }
@@ -500,10 +532,12 @@ mod tests {
 
     #[test]
     fn new_cars_start_out_of_view_or_far_from_the_camera() {
-        // The camera's own lane, from 4 m ahead: cars start 15 m away.
-        let own = Path2::new(vec![Vec2::new(0.5, -4.0), Vec2::new(0.5, -50.0)]);
-        let s = entry_of(&own, &cone).unwrap();
-        assert!((own.at(s).0.length() - NEAR_ENTRY).abs() < 1.0, "{s}");
+        // The camera's own lane, from 4 m ahead: cars placed 15 m away, new ones 40 m away.
+        let own = Path2::new(vec![Vec2::new(0.5, -4.0), Vec2::new(0.5, -70.0)]);
+        for near in [NEAR_ENTRY, FAR_ENTRY] {
+            let s = entry_of(&own, &cone, near).unwrap();
+            assert!((own.at(s).0.length() - near).abs() < 1.0, "{s}");
+        }
         // A lane carried on out of view: at its beginning.
         let side = extend_out_of_view(
             &[Vec2::new(3.0, -6.0), Vec2::new(3.0, -50.0)],
@@ -511,9 +545,9 @@ mod tests {
             &|_| true,
             Vec2::ZERO,
         );
-        assert_eq!(entry_of(&Path2::new(side), &cone), Some(0.0));
+        assert_eq!(entry_of(&Path2::new(side), &cone, FAR_ENTRY), Some(0.0));
         // Too short past 15 m for a car's spacing: none.
         let short = Path2::new(vec![Vec2::new(0.5, -4.0), Vec2::new(0.5, -20.0)]);
-        assert_eq!(entry_of(&short, &cone), None);
+        assert_eq!(entry_of(&short, &cone, NEAR_ENTRY), None);
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Pure logic lives in plain modules: [`eikonal`] (fast marching), [`crowd`] (continuum
 //! crowds), [`traffic`] (car following, crosswalk rule), [`lights`] (signal controller),
-//! [`movers`] (paths, turning). [`plugin`] wires the systems of [`spawn`], [`pedestrians`] and
+//! [`movers`] (paths, turning), [`walk_in`] (ground carried on out of the photo's frame). [`plugin`] wires the systems of [`spawn`], [`pedestrians`] and
 //! [`cars`] into `FixedUpdate`; [`ground`] builds the [`Ground`] resource from a scene;
 //! [`runner`] steps the simulation alone (no rendering) and writes traces.
 
@@ -18,6 +18,7 @@ pub mod plugin;
 pub mod runner;
 pub mod spawn;
 pub mod traffic;
+pub mod walk_in;
 
 pub use components::{
     AgentId, Born, Car, CrowdFields, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng,

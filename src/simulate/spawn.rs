@@ -157,7 +157,7 @@ pub fn spawn_agents(
         }
     }
     let entries: Vec<(usize, f32)> = (ground.lanes.iter().enumerate())
-        .filter_map(|(i, l)| l.entry.map(|s| (i, s)))
+        .filter_map(|(i, l)| l.inflow.map(|s| (i, s)))
         .collect();
     if !entries.is_empty()
         && cars.iter().count() < settings.cars
