@@ -132,6 +132,64 @@ fn a_lone_walker_in_a_corridor_goes_straight_at_free_speed() {
     );
 }
 
+/// Where the photo's edges hide the corridor's ends, people come in only there, stand a while
+/// at a goal in view (they do not vanish on the spot), then walk on out of view and go.
+#[test]
+fn people_come_from_out_of_view_stand_at_a_goal_in_view_and_walk_on_out() {
+    let mut g = ground(
+        40.0,
+        4.0,
+        |p| p.y > 0.0 && p.y < 4.0,
+        &[
+            Vec2::new(1.0, 2.0),
+            Vec2::new(20.0, 2.0),
+            Vec2::new(39.0, 2.0),
+        ],
+        vec![],
+        vec![],
+    );
+    g.hidden = vec![true, false, true];
+    let (ends, middle) = ([g.goals[0], g.goals[2]], g.goals[1]);
+    let settings = SimSettings {
+        pedestrians: 6,
+        cars: 0,
+        spawn_rate: 2.0,
+        ..Default::default()
+    };
+    let mut r = SimRunner::new(g, settings, 3, RATE);
+    // Each person's first and last place, and how long they stood within 0.5 m of the middle.
+    let mut seen: std::collections::HashMap<u64, (Vec2, Vec2, f32)> = Default::default();
+    let at_start: Vec<u64> = r.agents().iter().map(|a| a.id).collect();
+    for _ in 0..(90.0 * RATE) as usize {
+        r.step();
+        for a in r.agents() {
+            let e = seen.entry(a.id).or_insert((a.position, a.position, 0.0));
+            e.1 = a.position;
+            if a.position.distance(middle) < 0.6 && a.velocity.length() < 0.05 {
+                e.2 += 1.0 / RATE as f32;
+            }
+        }
+    }
+    let now: Vec<u64> = r.agents().iter().map(|a| a.id).collect();
+    let near_an_end = |p: Vec2| ends.iter().any(|e| e.distance(p) < 1.0);
+    let mut stood = 0;
+    for (id, &(first, last, standing)) in &seen {
+        if !at_start.contains(id) {
+            assert!(near_an_end(first), "person {id} appeared at {first}");
+        }
+        if !now.contains(id) {
+            assert!(near_an_end(last), "person {id} vanished at {last}");
+        }
+        if standing >= 1.5 {
+            assert!(standing < 8.5, "person {id} stood {standing} s");
+            stood += 1;
+        }
+    }
+    let gone = seen.keys().filter(|id| !now.contains(id)).count();
+    assert!(gone >= 10, "only {gone} people came and went in 90 s");
+    assert!(stood >= 3, "only {stood} people stood at the middle goal");
+}
+
 #[test]
 fn two_groups_crossing_head_on_pass_without_overlap() {
     let g = corridor(30.0, 5.0);

@@ -189,6 +189,51 @@ fn people_walk_into_the_photo_from_outside_it() {
     }
 }
 
+/// A square whose paving reads as road, with no sidewalk anywhere: the Dresden panorama's
+/// cobbled square read as one flat photo (its label map calls it all road, and none of its
+/// walkable specks takes two origins) had nobody on it. People now walk on its ground away
+/// from the lanes, and cars still drive their lanes.
+#[test]
+fn a_square_paved_like_road_gets_people_away_from_its_lanes() {
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::plaza::LANE_CLEARANCE;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let hdr = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/panoramas/dresden_square_1k.hdr");
+    let scene = reconstruct(&hdr, &ReconstructOptions::default()).unwrap();
+    let settings = SimSettings {
+        pedestrians: 10,
+        cars: 2,
+        ..Default::default()
+    };
+    let ground = ground_from_scene(&scene, &settings);
+    assert!(!ground.trips.is_empty(), "nowhere to walk");
+    assert!(!ground.lanes.is_empty(), "the square's road lost its lanes");
+    let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
+    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
+    let mut most = 0;
+    for _ in 0..100 {
+        runner.step();
+        let people: Vec<_> = (runner.agents().into_iter())
+            .filter(|a| a.kind == AgentKind::Pedestrian)
+            .collect();
+        most = most.max(people.len());
+        for p in &people {
+            // Off the lanes (a crowd cell's half diagonal of slack).
+            let nearest = lanes
+                .iter()
+                .map(|l| l.project(p.position).1)
+                .fold(f32::INFINITY, f32::min);
+            assert!(
+                nearest > LANE_CLEARANCE - 0.4,
+                "a person {nearest:.2} m from a lane at {}",
+                p.position
+            );
+        }
+    }
+    assert_eq!(most, 10, "the crowd asked for is there");
+}
+
 /// The first `frames` frames of `scene` recorded headless at 10 fps with `pedestrians` people
 /// and no cars.
 fn record(

@@ -86,7 +86,7 @@ pub fn inputs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 
 /// Whether an image is a 360-degree panorama: an .hdr, or twice as wide as high with its left
 /// and right edges meeting (street photos are often 2:1 too: Cityscapes' are).
-fn is_panorama(p: &Path) -> bool {
+pub fn is_panorama(p: &Path) -> bool {
     if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("hdr")) {
         return true;
     }

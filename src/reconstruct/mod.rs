@@ -84,7 +84,7 @@ const HORIZON_SIGMA_VERTICAL_FOCAL: f32 = 0.015;
 const HORIZON_SIGMA_LEVEL: f32 = 0.08;
 
 /// Origins and destinations farther than this are not used: people there are a few pixels tall.
-const MAX_OD_DISTANCE: f32 = 35.0;
+pub const MAX_OD_DISTANCE: f32 = 35.0;
 
 /// Ground farther than this is left unlabelled (its cells are tiny and its depth unreliable).
 const MAX_GROUND_DEPTH: f32 = 150.0;

@@ -22,6 +22,14 @@ pub struct Pedestrian {
     pub height: f32,
 }
 
+/// A person standing a while at a goal inside the photo (a shop window, a meeting point)
+/// before walking on out of it: seconds left, and the goal they walk on to.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct Dwelling {
+    pub left: f32,
+    pub next: usize,
+}
+
 /// A car on a lane.
 #[derive(Component, Clone, Debug)]
 pub struct Car {

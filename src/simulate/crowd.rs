@@ -210,7 +210,8 @@ impl CrowdMap {
         }
     }
 
-    /// The centre of the walkable cell nearest `p` within `radius` metres.
+    /// The centre of the walkable cell nearest `p` within `radius` metres, off the crosswalks
+    /// (a goal there would have people stand or vanish on the road).
     pub fn snap(&self, p: Vec2, radius: f32) -> Option<Vec2> {
         let r = (radius / self.grid.cell).ceil() as i64;
         let c = ((p - self.grid.origin) / self.grid.cell).floor();
@@ -223,7 +224,11 @@ impl CrowdMap {
                 let k = self.grid.index(i as u32, j as u32);
                 let q = self.grid.center_of(k);
                 let d = q.distance(p);
-                if self.walkable[k] && d <= radius && best.is_none_or(|b| d < b.0) {
+                if self.walkable[k]
+                    && self.crossing[k].is_none()
+                    && d <= radius
+                    && best.is_none_or(|b| d < b.0)
+                {
                     best = Some((d, q));
                 }
             }

@@ -9,7 +9,9 @@ use super::components::SimSettings;
 use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
+use super::plaza::{LANE_CLEARANCE, MIN_WALKABLE_AREA, open_plaza};
 use super::walk_in::{WALK_OUT_OF_FRAME, out_of_view, person_in_view, walk_out_of_frame};
+use crate::reconstruct::MAX_OD_DISTANCE;
 use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 use crate::scene::{Rig, RigView, Scene};
@@ -185,6 +187,10 @@ pub struct Ground {
     pub goals: Vec<Vec2>,
     /// (origin, destination) goal indices joined by walkable ground.
     pub trips: Vec<(usize, usize)>,
+    /// Goals where a person is wholly out of the photo's view (past its frame's edge), where
+    /// people come from and go to; the others are stops on their way where their ground has
+    /// such a goal. None in a panorama (it sees all round) or a hand-made ground.
+    pub hidden: Vec<bool>,
     /// Each goal's field on the empty ground, for placing people along their way at start-up.
     pub static_potentials: Vec<Vec<f32>>,
     pub lanes: Vec<Lane>,
@@ -249,11 +255,13 @@ impl Ground {
                 }
             })
             .collect();
+        let hidden = vec![false; goals.len()];
         Self {
             bev,
             crowd,
             goals,
             trips,
+            hidden,
             static_potentials,
             lanes,
             crosswalks,
@@ -262,6 +270,21 @@ impl Ground {
 }
 
 impl Ground {
+    /// Trips from goal `g` to a goal out of view.
+    pub fn exits_from(&self, g: usize) -> impl Iterator<Item = usize> + '_ {
+        self.trips
+            .iter()
+            .filter(move |&&(o, d)| o == g && self.hidden[d])
+            .map(|&(_, d)| d)
+    }
+
+    /// Whether people come from and go to goal `g` (appear and vanish there): where it is out
+    /// of view, or its ground has no goal out of view to walk to (people then come and go in
+    /// view, as there is nowhere else); else it is a stop on their way.
+    pub fn comes_and_goes(&self, g: usize) -> bool {
+        self.hidden[g] || self.exits_from(g).next().is_none()
+    }
+
     /// A hand-made ground (tests, benchmarks, scripted scenes): `grid` walkable where
     /// `walkable` says, crosswalk cells where a polygon of `crosswalks` contains them.
     pub fn from_mask(
@@ -376,8 +399,54 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     // are not seen appearing (a panorama sees all round: its lanes end at the BEV grid's edge,
     // 60 m away).
     let shows = (!rig.is_panorama()).then(|| photo_shows(rig));
+    // Road, or ground the photo does not show.
+    let road = |p: Vec2| {
+        let f = bev.flags_at(p);
+        f & VISIBLE == 0 || f & (DRIVABLE | CROSSWALK) != 0
+    };
+    let lanes: Vec<(Vec<Vec2>, f32)> = match &shows {
+        Some(visible) => lanes
+            .into_iter()
+            .map(|(l, v)| {
+                let carried = extend_out_of_view(&l, visible, &road, Vec2::ZERO);
+                if carried.len() > l.len() {
+                    tracing::debug!(
+                        "lane from {} to {} carried on: from {} to {}",
+                        l[0],
+                        l[l.len() - 1],
+                        carried[0],
+                        carried[carried.len() - 1]
+                    );
+                }
+                (carried, v)
+            })
+            .collect(),
+        None => lanes,
+    };
+    let paths: Vec<Path2> = (lanes.iter())
+        .filter(|(l, _)| l.len() >= 2)
+        .map(|(l, _)| Path2::new(l.clone()))
+        .collect();
+    let near_lane = |p: Vec2| paths.iter().any(|l| l.project(p).1 <= LANE_CLEARANCE);
+    // A square paved like a road, with no sidewalk (or none with two origins on it, nowhere to
+    // walk): people walk on it away from the lanes, between origins and destinations of their
+    // own where the scene has none.
+    let nowhere = pool.iter().filter(|&&p| bev.has(p, WALKABLE)).count() < 2;
+    if drivable && (nowhere || bev.area(WALKABLE) < MIN_WALKABLE_AREA) {
+        let opened = open_plaza(&mut bev, &near_lane);
+        if opened > 0 {
+            if nowhere {
+                pool = crate::scene::od_pool::od_pool(&bev, 12, MAX_OD_DISTANCE);
+            }
+            tracing::info!(
+                "no sidewalk: people walk on the road's ground away from its lanes ({:.0} m2)",
+                opened as f32 * bev.cell * bev.cell
+            );
+        }
+    }
     if let Some(visible) = &shows {
-        let added = walk_out_of_frame(&mut bev, visible, WALK_OUT_OF_FRAME);
+        // Not onto a lane carried on out of view: its cars would stop there for people.
+        let added = walk_out_of_frame(&mut bev, visible, &near_lane, WALK_OUT_OF_FRAME);
         let hidden = |pool: &[Vec2]| {
             pool.iter()
                 .filter(|&&p| !person_in_view(p, visible))
@@ -403,33 +472,14 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         .fold(0.0, f32::max)
         .min(MAX_REACH)
         + 2.0;
-    // Road, or ground the photo does not show.
-    let road = |p: Vec2| {
-        let f = bev.flags_at(p);
-        f & VISIBLE == 0 || f & (DRIVABLE | CROSSWALK) != 0
-    };
-    let lanes: Vec<(Vec<Vec2>, f32)> = match &shows {
-        Some(visible) => lanes
-            .into_iter()
-            .map(|(l, v)| {
-                let carried = extend_out_of_view(&l, visible, &road, Vec2::ZERO);
-                if carried.len() > l.len() {
-                    tracing::debug!(
-                        "lane from {} to {} carried on: from {} to {}",
-                        l[0],
-                        l[l.len() - 1],
-                        carried[0],
-                        carried[carried.len() - 1]
-                    );
-                }
-                (carried, v)
-            })
-            .collect(),
-        None => lanes,
-    };
     let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
     let mut ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
     if let Some(visible) = &shows {
+        ground.hidden = ground
+            .goals
+            .iter()
+            .map(|&g| !person_in_view(g, visible))
+            .collect();
         for lane in &mut ground.lanes {
             lane.entry = entry_of(&lane.path, visible, NEAR_ENTRY);
             lane.inflow = entry_of(&lane.path, visible, FAR_ENTRY);

@@ -2,7 +2,8 @@
 //!
 //! Pure logic lives in plain modules: [`eikonal`] (fast marching), [`crowd`] (continuum
 //! crowds), [`traffic`] (car following, crosswalk rule), [`lights`] (signal controller),
-//! [`movers`] (paths, turning), [`walk_in`] (ground carried on out of the photo's frame). [`plugin`] wires the systems of [`spawn`], [`pedestrians`] and
+//! [`movers`] (paths, turning), [`walk_in`] (ground carried on out of the photo's frame), [`plaza`] (a square paved like a
+//! road). [`plugin`] wires the systems of [`spawn`], [`pedestrians`] and
 //! [`cars`] into `FixedUpdate`; [`ground`] builds the [`Ground`] resource from a scene;
 //! [`runner`] steps the simulation alone (no rendering) and writes traces.
 
@@ -14,6 +15,7 @@ pub mod ground;
 pub mod lights;
 pub mod movers;
 pub mod pedestrians;
+pub mod plaza;
 pub mod plugin;
 pub mod runner;
 pub mod spawn;
@@ -21,8 +23,8 @@ pub mod traffic;
 pub mod walk_in;
 
 pub use components::{
-    AgentId, Born, Car, CrowdFields, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng,
-    SimSettings, TrafficLights,
+    AgentId, Born, Car, CrowdFields, Dwelling, Look, Motion, Pedestrian, PreviousMotion, SimClock,
+    SimRng, SimSettings, TrafficLights,
 };
 pub use ground::Ground;
 

@@ -2,7 +2,9 @@
 
 use bevy::prelude::*;
 
-use super::components::{CrowdFields, Motion, Pedestrian, SimClock, SimSettings, TrafficLights};
+use super::components::{
+    CrowdFields, Dwelling, Motion, Pedestrian, SimClock, SimSettings, TrafficLights,
+};
 use super::crowd::{
     Buckets, Neighbour, potentials, separate, splat_density, steer, step_within, unit_cost,
 };
@@ -95,12 +97,12 @@ pub fn steer_pedestrians(
     fields: Res<CrowdFields>,
     lights: Res<TrafficLights>,
     time: Res<Time>,
-    mut pedestrians: Query<(&Pedestrian, &mut Motion)>,
+    mut pedestrians: Query<(&Pedestrian, &mut Motion, Has<Dwelling>)>,
 ) {
     let dt = time.delta_secs();
     let others: Vec<Neighbour> = pedestrians
         .iter()
-        .map(|(_, m)| Neighbour {
+        .map(|(_, m, _)| Neighbour {
             position: m.position,
             velocity: m.velocity,
         })
@@ -108,7 +110,11 @@ pub fn steer_pedestrians(
     let points: Vec<Vec2> = others.iter().map(|n| n.position).collect();
     let buckets = Buckets::new(&points, settings.crowd.avoid_distance);
     let walk = |c: u16| lights.walk(c);
-    for (i, (p, mut m)) in pedestrians.iter_mut().enumerate() {
+    for (i, (p, mut m, dwelling)) in pedestrians.iter_mut().enumerate() {
+        if dwelling {
+            m.velocity = Vec2::ZERO;
+            continue;
+        }
         let phi = p.field.and_then(|g| fields.potentials.get(g)?.as_ref());
         m.velocity = match phi {
             Some(phi) if fields.density.len() == ground.crowd.grid.len() => steer(

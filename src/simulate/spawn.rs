@@ -4,8 +4,8 @@ use bevy::prelude::*;
 use rand::Rng;
 
 use super::components::{
-    AgentId, Born, Car, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng, SimSettings,
-    TrafficLights,
+    AgentId, Born, Car, Dwelling, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng,
+    SimSettings, TrafficLights,
 };
 use super::eikonal::descent_direction;
 use super::ground::Ground;
@@ -139,11 +139,16 @@ pub fn spawn_agents(
     clock.since_pedestrian_spawn += dt;
     clock.since_car_spawn += dt;
     let rng = &mut rng.0;
-    if !ground.trips.is_empty()
+    // People come into the photo from out of view, where their ground leaves it.
+    let arrivals: Vec<(usize, usize)> = (ground.trips.iter())
+        .filter(|t| ground.comes_and_goes(t.0))
+        .copied()
+        .collect();
+    if !arrivals.is_empty()
         && pedestrians.iter().count() < settings.pedestrians
         && clock.since_pedestrian_spawn * settings.spawn_rate >= 1.0
     {
-        let trip = ground.trips[rng.random_range(0..ground.trips.len())];
+        let trip = arrivals[rng.random_range(0..arrivals.len())];
         let origin = ground.goals[trip.0];
         let reach = 1.5 * ground.crowd.grid.cell;
         let free = pedestrians.iter().all(|m| {
@@ -319,17 +324,42 @@ fn car_bundle(
     )
 }
 
-/// Remove people at their goal and cars past the end of their lane.
+/// People at their goal: gone where people come and go ([`Ground::comes_and_goes`]), else
+/// standing there a while ([`Dwelling`], 2-8 s) and then walking on out of view; cars past the
+/// end of their lane: gone.
 pub fn despawn_arrived(
     mut commands: Commands,
     ground: Res<Ground>,
     settings: Res<SimSettings>,
-    pedestrians: Query<(Entity, &Pedestrian, &Motion)>,
+    time: Res<Time>,
+    mut rng: ResMut<SimRng>,
+    mut pedestrians: Query<(Entity, &mut Pedestrian, &Motion, Option<&mut Dwelling>)>,
     cars: Query<(Entity, &Car)>,
 ) {
-    for (e, p, m) in &pedestrians {
-        if m.position.distance(p.goal) < settings.crowd.goal_radius {
+    let dt = time.delta_secs();
+    for (e, mut p, m, dwelling) in &mut pedestrians {
+        if let Some(mut d) = dwelling {
+            d.left -= dt;
+            if d.left <= 0.0 {
+                p.goal = ground.goals[d.next];
+                p.field = Some(d.next);
+                commands.entity(e).remove::<Dwelling>();
+            }
+            continue;
+        }
+        if m.position.distance(p.goal) >= settings.crowd.goal_radius {
+            continue;
+        }
+        let exits: Vec<usize> = match p.field {
+            Some(g) if !ground.comes_and_goes(g) => ground.exits_from(g).collect(),
+            _ => Vec::new(),
+        };
+        if exits.is_empty() {
             commands.entity(e).despawn();
+        } else {
+            let next = exits[rng.0.random_range(0..exits.len())];
+            let left = rng.0.random_range(2.0..8.0);
+            commands.entity(e).insert(Dwelling { left, next });
         }
     }
     for (e, c) in &cars {

@@ -43,10 +43,12 @@ fn near_view(at: Vec2, visible: &dyn Fn(Vec3) -> bool, margin: f32) -> bool {
 
 /// `bev`'s walkable ground carried on out of the photo's frame: every cell outside the frame
 /// (`visible` false for its ground point) within `distance` of walkable ground the photo shows,
-/// along cells outside the frame, becomes walkable. Returns how many cells were added.
+/// along cells outside the frame and not `blocked` (a lane carried on out of view), becomes
+/// walkable. Returns how many cells were added.
 pub fn walk_out_of_frame(
     bev: &mut BevGrid,
     visible: &dyn Fn(Vec3) -> bool,
+    blocked: &dyn Fn(Vec2) -> bool,
     distance: f32,
 ) -> usize {
     let (nx, nz) = (bev.size.x as usize, bev.size.y as usize);
@@ -76,8 +78,8 @@ pub fn walk_out_of_frame(
                 continue;
             }
             let c = bev.center((n % nx) as u32, (n / nx) as u32);
-            if visible(Vec3::new(c.x, 0.0, c.y)) {
-                // In the frame but not seen: hidden behind something.
+            if visible(Vec3::new(c.x, 0.0, c.y)) || blocked(c) {
+                // In the frame but not seen (hidden behind something), or a lane.
                 continue;
             }
             depth[n] = depth[k] + 1;
@@ -160,7 +162,9 @@ mod tests {
         // A sidewalk along the right, x 4..8: the cone's right edge cuts it from 6.7 m to
         // 13.3 m ahead.
         let mut g = seen(|c| (4.0..8.0).contains(&c.x), |_| false);
-        let added = walk_out_of_frame(&mut g, &cone, WALK_OUT_OF_FRAME);
+        // A lane carried on out of view beside it, at x = 1.
+        let lane = |c: Vec2| (c.x - 1.0).abs() < 2.5;
+        let added = walk_out_of_frame(&mut g, &cone, &lane, WALK_OUT_OF_FRAME);
         assert!(added > 0);
         // Outside the cone, beside the sidewalk's seen part: walkable now.
         let beyond = Vec2::new(6.0, -8.0);
@@ -169,6 +173,12 @@ mod tests {
         // Not farther than WALK_OUT_OF_FRAME from the seen ground, nor onto the road's side.
         assert!(!g.has(Vec2::new(6.0, -1.0), WALKABLE), "too far out");
         assert!(!g.has(Vec2::new(-6.0, -8.0), WALKABLE), "not from the road");
+        // Out of the frame and near enough, but on the lane; and beside it.
+        assert!(
+            !g.has(Vec2::new(3.375, -5.0), WALKABLE),
+            "not onto the lane"
+        );
+        assert!(g.has(Vec2::new(4.5, -5.5), WALKABLE), "beside the lane");
         // An origin a step inside the edge, where a person shows, goes out of view; one in
         // the middle of the picture stays.
         let at_edge = Vec2::new(6.0, -11.0);
@@ -190,7 +200,7 @@ mod tests {
         // A wall's shadow zone in the middle of the view: not seen, but inside the frame.
         let hidden = |c: Vec2| (-2.0..2.0).contains(&c.x) && (-20.0..-15.0).contains(&c.y);
         let mut g = seen(|_| true, hidden);
-        walk_out_of_frame(&mut g, &cone, WALK_OUT_OF_FRAME);
+        walk_out_of_frame(&mut g, &cone, &|_| false, WALK_OUT_OF_FRAME);
         assert!(!g.has(Vec2::new(0.0, -17.0), WALKABLE));
     }
 }
