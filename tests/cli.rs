@@ -296,6 +296,31 @@ fn panoramas_reconstruct_into_faces_and_bad_ones_are_refused() {
 }
 
 /// A GLB's JSON and binary chunks (the format's two chunks, as `streetlife assets` writes them).
+/// A panorama image given to `simulate` (as to `view` and `record`) is reconstructed as a
+/// panorama, saying so (it was read as one flat photo 360 degrees wide); a 2:1 street photo
+/// whose sides do not meet is still a photo.
+#[test]
+fn a_panorama_image_is_simulated_as_a_panorama_and_a_wide_photo_as_a_photo() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
+    let run = |input: &Path| {
+        streetlife(
+            &[
+                "simulate",
+                input.to_str().unwrap(),
+                "--seconds",
+                "0.5",
+                "--no-detector",
+            ],
+            tmp.path(),
+        )
+    };
+    let (ok, msg) = run(&data.join("panoramas/dresden_square_1k.hdr"));
+    assert!(ok && msg.contains("as a 360-degree panorama"), "{msg}");
+    let (ok, msg) = run(&data.join("photos/cityscapes_mmseg_demo.png"));
+    assert!(ok && !msg.contains("panorama"), "{msg}");
+}
+
 fn glb_chunks(glb: &[u8]) -> (serde_json::Value, Vec<u8>) {
     streetlife::agents::glb::split(glb).expect("a two-chunk GLB")
 }
