@@ -2,10 +2,10 @@
 //!
 //! Pure logic lives in plain modules: [`eikonal`] (fast marching), [`crowd`] (continuum
 //! crowds), [`traffic`] (car following, crosswalk rule), [`lights`] (signal controller),
-//! [`movers`] (paths, turning), [`walk_in`] (ground carried on out of the photo's frame), [`plaza`] (a square paved like a
-//! road). [`plugin`] wires the systems of [`spawn`], [`pedestrians`] and
-//! [`cars`] into `FixedUpdate`; [`ground`] builds the [`Ground`] resource from a scene;
-//! [`runner`] steps the simulation alone (no rendering) and writes traces.
+//! [`movers`] (paths, turning), [`walk_in`] (ground carried on out of the photo's frame),
+//! [`plaza`] (a square paved like a road). [`plugin`] wires the systems of [`spawn`],
+//! [`pedestrians`] and [`cars`] into `FixedUpdate`; [`ground`] builds the [`Ground`] resource
+//! from a scene; [`runner`] steps the simulation alone (no rendering) and writes traces.
 
 pub mod cars;
 pub mod components;
