@@ -137,6 +137,20 @@ pub fn extend_out_of_view(
     out
 }
 
+/// `lane` without the points at either end that lie on ground the photo shows as sidewalk
+/// (`sidewalk`): a lane fit to a road that widens into a junction can run its last metres over
+/// the kerb's corner, and its cars drove over it. At least two points are kept.
+pub fn trim_off_road(lane: &[Vec2], sidewalk: &dyn Fn(Vec2) -> bool) -> Vec<Vec2> {
+    let (mut a, mut b) = (0, lane.len());
+    while b - a > 2 && sidewalk(lane[a]) {
+        a += 1;
+    }
+    while b - a > 2 && sidewalk(lane[b - 1]) {
+        b -= 1;
+    }
+    lane[a..b].to_vec()
+}
+
 /// The way out past a lane's end, given its points from that end: along its first
 /// [`END_SPAN`] (a lane's points near the camera are the least sure, and its first segment
 /// alone can be turned far off its line).
@@ -408,6 +422,10 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         Some(visible) => lanes
             .into_iter()
             .map(|(l, v)| {
+                let l = trim_off_road(&l, &|p| {
+                    let f = bev.flags_at(p);
+                    f & VISIBLE != 0 && f & WALKABLE != 0 && f & (DRIVABLE | CROSSWALK) == 0
+                });
                 let carried = extend_out_of_view(&l, visible, &road, Vec2::ZERO);
                 if carried.len() > l.len() {
                     tracing::debug!(
@@ -578,6 +596,20 @@ mod tests {
             extend_out_of_view(&behind, &cone, &|_| true, Vec2::ZERO),
             behind.to_vec()
         );
+    }
+
+    #[test]
+    fn a_lane_end_over_the_kerb_is_trimmed() {
+        // A lane from 3 m to 40 m ahead whose near two points are over a sidewalk corner.
+        let lane: Vec<Vec2> = (0..=10)
+            .map(|i| Vec2::new(4.0, -3.0 - 3.7 * i as f32))
+            .collect();
+        let corner = |p: Vec2| p.y > -8.0;
+        let trimmed = trim_off_road(&lane, &corner);
+        assert_eq!(trimmed, lane[2..].to_vec());
+        // All over the sidewalk: two points stay (the caller keeps the lane).
+        assert_eq!(trim_off_road(&lane, &|_| true).len(), 2);
+        assert_eq!(trim_off_road(&lane, &|_| false), lane);
     }
 
     #[test]
