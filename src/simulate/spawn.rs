@@ -139,15 +139,22 @@ pub fn spawn_agents(
     clock.since_pedestrian_spawn += dt;
     clock.since_car_spawn += dt;
     let rng = &mut rng.0;
-    // People come into the photo from out of view, where their ground leaves it.
-    let arrivals: Vec<(usize, usize)> = (ground.trips.iter())
-        .filter(|t| ground.comes_and_goes(t.0))
-        .copied()
-        .collect();
-    if !arrivals.is_empty()
-        && pedestrians.iter().count() < settings.pedestrians
-        && clock.since_pedestrian_spawn * settings.spawn_rate >= 1.0
-    {
+    let due = pedestrians.iter().count() < settings.pedestrians
+        && clock.since_pedestrian_spawn * settings.spawn_rate >= 1.0;
+    // People come into the photo from out of view, where their ground leaves it (the trips
+    // sorted out only when someone is due, and each goal once).
+    let arrivals: Vec<(usize, usize)> = if due {
+        let comes: Vec<bool> = (0..ground.goals.len())
+            .map(|g| ground.comes_and_goes(g))
+            .collect();
+        (ground.trips.iter())
+            .filter(|t| comes[t.0])
+            .copied()
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if !arrivals.is_empty() {
         let trip = arrivals[rng.random_range(0..arrivals.len())];
         let origin = ground.goals[trip.0];
         let reach = 1.5 * ground.crowd.grid.cell;
