@@ -190,6 +190,90 @@ fn people_come_from_out_of_view_stand_at_a_goal_in_view_and_walk_on_out() {
     assert!(stood >= 3, "only {stood} people stood at the middle goal");
 }
 
+/// A photo's sidewalk that never leaves its view (no goal out of view): people stand at each
+/// goal they reach and walk on to another, 2 to 5 stops, before vanishing at one (the paper's
+/// people vanished at the first, in plain view, a few seconds after they came); a hand-made
+/// ground that does not linger keeps that.
+#[test]
+fn where_no_way_leads_out_of_view_people_stay_for_a_few_stops() {
+    let corridor = || {
+        ground(
+            24.0,
+            4.0,
+            |p| p.y > 0.0 && p.y < 4.0,
+            &[
+                Vec2::new(1.0, 2.0),
+                Vec2::new(12.0, 2.0),
+                Vec2::new(23.0, 2.0),
+            ],
+            vec![],
+            vec![],
+        )
+    };
+    let settings = SimSettings {
+        pedestrians: 4,
+        cars: 0,
+        spawn_rate: 2.0,
+        ..Default::default()
+    };
+    // Each person's life (first, last seen) and the goals they stood at, in order.
+    let run = |g: Ground| {
+        let goals = g.goals.clone();
+        let mut r = SimRunner::new(g, settings.clone(), 7, RATE);
+        let mut seen: std::collections::HashMap<u64, (f32, f32, Vec<usize>, f32)> =
+            Default::default();
+        for _ in 0..(120.0 * RATE) as usize {
+            r.step();
+            let t = r.time();
+            for a in r.agents() {
+                let e = seen.entry(a.id).or_insert((t, t, Vec::new(), 0.0));
+                e.1 = t;
+                let at = goals.iter().position(|g| g.distance(a.position) < 0.8);
+                if let (Some(k), true) = (at, a.velocity.length() < 0.05) {
+                    e.3 += 1.0 / RATE as f32;
+                    if e.3 >= 1.5 && e.2.last() != Some(&k) {
+                        e.2.push(k);
+                    }
+                } else {
+                    e.3 = 0.0;
+                }
+            }
+        }
+        let end = r.time();
+        (seen, end)
+    };
+    let mut lingering = corridor();
+    lingering.linger = true;
+    let (seen, end) = run(lingering);
+    let done: Vec<_> = seen.values().filter(|v| v.0 > 0.0 && v.1 < end).collect();
+    assert!(done.len() >= 4, "only {} people came and went", done.len());
+    for (first, last, stops, _) in &done {
+        assert!(
+            (2..=5).contains(&stops.len()),
+            "a person from {first} s to {last} s stood at {stops:?}"
+        );
+        assert!(
+            stops.windows(2).all(|w| w[0] != w[1]),
+            "stood twice running at one goal: {stops:?}"
+        );
+    }
+    let life = |s: &[&(f32, f32, Vec<usize>, f32)]| {
+        s.iter().map(|v| v.1 - v.0).sum::<f32>() / s.len() as f32
+    };
+    let (paper, end) = run(corridor());
+    let paper: Vec<_> = paper.values().filter(|v| v.0 > 0.0 && v.1 < end).collect();
+    assert!(
+        paper.iter().all(|v| v.2.is_empty()),
+        "a hand-made ground's people stood at a goal"
+    );
+    assert!(
+        life(&done) > 2.0 * life(&paper),
+        "lingering people stay {:.0} s, the paper's {:.0} s",
+        life(&done),
+        life(&paper)
+    );
+}
+
 #[test]
 fn two_groups_crossing_head_on_pass_without_overlap() {
     let g = corridor(30.0, 5.0);

@@ -125,7 +125,8 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
 /// leaves the frame at a side: of the people who arrive after the start, at least one in eight
 /// first stands where no part of them shows (before, every one appeared from nothing a step
 /// inside the photo), and of those who leave, one in eight is out of view when they go (the
-/// rest come and go at origins inside the view: a door, the far end of a sidewalk).
+/// rest come and go at origins inside the view: a door, the far end of a sidewalk). On every
+/// photo the crowd stays near the size asked for, and few people vanish in plain view.
 #[test]
 fn people_walk_into_the_photo_from_outside_it() {
     use std::collections::HashMap;
@@ -158,9 +159,11 @@ fn people_walk_into_the_photo_from_outside_it() {
         };
         let mut last = people(&mut runner);
         let (mut entered, mut entered_unseen, mut left, mut left_unseen) = (0, 0, 0, 0);
+        let mut crowd = 0;
         for _ in 0..600 {
             runner.step();
             let now = people(&mut runner);
+            crowd += now.len();
             for (id, &p) in &now {
                 if !last.contains_key(id) {
                     entered += 1;
@@ -175,9 +178,18 @@ fn people_walk_into_the_photo_from_outside_it() {
             }
             last = now;
         }
+        let crowd = crowd as f32 / 600.0;
         eprintln!(
             "{name}: {entered_unseen} of {entered} entered out of view, {left_unseen} of {left} \
-             left out of view"
+             left out of view; {crowd:.1} people on average"
+        );
+        // Where the ground has no way out of view people stay a few stops rather than vanish
+        // at the first (Havana's specks of sidewalk kept 1-3 of 16 people, KITTI 100 70 came
+        // and went in view in the minute).
+        assert!(
+            crowd >= 10.0 && left - left_unseen <= 20,
+            "{name}: {crowd:.1} people of 12 on average, {} vanished in view",
+            left - left_unseen
         );
         if at_the_sides.iter().any(|n| name.contains(n)) {
             assert!(

@@ -23,12 +23,20 @@ pub struct Pedestrian {
 }
 
 /// A person standing a while at a goal inside the photo (a shop window, a meeting point)
-/// before walking on out of it: seconds left, and the goal they walk on to.
+/// before walking on out of it, or on to another stop ([`Stops`]): seconds left, and the goal
+/// they walk on to.
 #[derive(Component, Clone, Copy, Debug)]
 pub struct Dwelling {
     pub left: f32,
     pub next: usize,
 }
+
+/// Stops a person still makes on ground with no goal out of view before vanishing at one
+/// ([`Ground::linger`](super::ground::Ground::linger)): standing a while at each goal reached
+/// and walking on to another, as people do on a square, rather than vanishing in plain view at
+/// the first.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct Stops(pub u8);
 
 /// A car on a lane.
 #[derive(Component, Clone, Debug)]

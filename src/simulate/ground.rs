@@ -205,6 +205,11 @@ pub struct Ground {
     /// people come from and go to; the others are stops on their way where their ground has
     /// such a goal. None in a panorama (it sees all round) or a hand-made ground.
     pub hidden: Vec<bool>,
+    /// Whether people whose ground has no goal out of view stay on it for a few stops
+    /// ([`Stops`](super::components::Stops)) rather than vanish at the first goal they reach:
+    /// a photo's or a panorama's ground, where a person vanishing is seen. Hand-made grounds
+    /// keep the paper's people, who appear and vanish at their origins and destinations.
+    pub linger: bool,
     /// Each goal's field on the empty ground, for placing people along their way at start-up.
     pub static_potentials: Vec<Vec<f32>>,
     pub lanes: Vec<Lane>,
@@ -276,6 +281,7 @@ impl Ground {
             goals,
             trips,
             hidden,
+            linger: false,
             static_potentials,
             lanes,
             crosswalks,
@@ -289,6 +295,15 @@ impl Ground {
         self.trips
             .iter()
             .filter(move |&&(o, d)| o == g && self.hidden[d])
+            .map(|&(_, d)| d)
+    }
+
+    /// Where a person lingering at goal `g` walks on to: its trips' other ends (all in view:
+    /// a lingering person's ground has no goal out of view).
+    pub fn stops_from(&self, g: usize) -> impl Iterator<Item = usize> + '_ {
+        self.trips
+            .iter()
+            .filter(move |&&(o, d)| o == g && d != g)
             .map(|&(_, d)| d)
     }
 
@@ -492,6 +507,7 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         + 2.0;
     let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
     let mut ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
+    ground.linger = true;
     if let Some(visible) = &shows {
         ground.hidden = ground
             .goals

@@ -24,7 +24,7 @@ pub mod walk_in;
 
 pub use components::{
     AgentId, Born, Car, CrowdFields, Dwelling, Look, Motion, Pedestrian, PreviousMotion, SimClock,
-    SimRng, SimSettings, TrafficLights,
+    SimRng, SimSettings, Stops, TrafficLights,
 };
 pub use ground::Ground;
 

@@ -5,11 +5,17 @@ use rand::Rng;
 
 use super::components::{
     AgentId, Born, Car, Dwelling, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng,
-    SimSettings, TrafficLights,
+    SimSettings, Stops, TrafficLights,
 };
 use super::eikonal::descent_direction;
 use super::ground::Ground;
 use super::lights::TrafficLight;
+
+/// The stops a person makes on ground with no goal out of view ([`Stops`]), at least and at
+/// most: with 2-8 s at each, they stay 15-60 s on a sidewalk's few metres.
+const STOPS: (u8, u8) = (2, 5);
+/// Seconds a person stands at a stop, at least and at most.
+const DWELL: (f32, f32) = (2.0, 8.0);
 
 /// Least distance between cars spawned on the same lane, metres.
 pub(crate) const CAR_SPACING: f32 = 14.0;
@@ -232,8 +238,10 @@ fn pedestrian_bundle(
     let shirt = shirts[rng.random_range(0..shirts.len())];
     let pant = pants[rng.random_range(0..pants.len())];
     let scale = rng.random_range(0.92..1.08);
+    let stops = Stops(rng.random_range(STOPS.0..=STOPS.1));
     (
         walker(ground, start, goal, speed, scale),
+        stops,
         Look {
             tint: [shirt, pant],
             scale,
@@ -332,19 +340,27 @@ fn car_bundle(
 }
 
 /// People at their goal: gone where people come and go ([`Ground::comes_and_goes`]), else
-/// standing there a while ([`Dwelling`], 2-8 s) and then walking on out of view; cars past the
-/// end of their lane: gone.
+/// standing there a while ([`Dwelling`], 2-8 s) and then walking on out of view. On ground
+/// with no goal out of view, where the ground lingers ([`Ground::linger`]), a person with
+/// [`Stops`] left stands and walks on to another of its goals instead of vanishing. Cars past
+/// the end of their lane: gone.
 pub fn despawn_arrived(
     mut commands: Commands,
     ground: Res<Ground>,
     settings: Res<SimSettings>,
     time: Res<Time>,
     mut rng: ResMut<SimRng>,
-    mut pedestrians: Query<(Entity, &mut Pedestrian, &Motion, Option<&mut Dwelling>)>,
+    mut pedestrians: Query<(
+        Entity,
+        &mut Pedestrian,
+        &Motion,
+        Option<&mut Dwelling>,
+        Option<&mut Stops>,
+    )>,
     cars: Query<(Entity, &Car)>,
 ) {
     let dt = time.delta_secs();
-    for (e, mut p, m, dwelling) in &mut pedestrians {
+    for (e, mut p, m, dwelling, stops) in &mut pedestrians {
         if let Some(mut d) = dwelling {
             d.left -= dt;
             if d.left <= 0.0 {
@@ -357,15 +373,19 @@ pub fn despawn_arrived(
         if m.position.distance(p.goal) >= settings.crowd.goal_radius {
             continue;
         }
-        let exits: Vec<usize> = match p.field {
-            Some(g) if !ground.comes_and_goes(g) => ground.exits_from(g).collect(),
+        let next: Vec<usize> = match (p.field, stops) {
+            (Some(g), _) if !ground.comes_and_goes(g) => ground.exits_from(g).collect(),
+            (Some(g), Some(mut stops)) if ground.linger && !ground.hidden[g] && stops.0 > 0 => {
+                stops.0 -= 1;
+                ground.stops_from(g).collect()
+            }
             _ => Vec::new(),
         };
-        if exits.is_empty() {
+        if next.is_empty() {
             commands.entity(e).despawn();
         } else {
-            let next = exits[rng.0.random_range(0..exits.len())];
-            let left = rng.0.random_range(2.0..8.0);
+            let next = next[rng.0.random_range(0..next.len())];
+            let left = rng.0.random_range(DWELL.0..DWELL.1);
             commands.entity(e).insert(Dwelling { left, next });
         }
     }
