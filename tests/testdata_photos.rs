@@ -600,3 +600,53 @@ fn tram_rails_and_stripes_of_shade_are_not_crosswalks() {
         );
     }
 }
+
+/// KITTI 100's tram runs on a bed of stones right of the kerb, which the label map calls road:
+/// a lane was laid over it and vans drove on the stones beside the camera. Now the stones are
+/// gravel, not road (`reconstruct::gravel`), and no car's centre within 30 m of the camera
+/// comes right of the kerb, marked by eye in the photo (pixels (655, 200) to (830, 375)).
+#[test]
+fn cars_keep_off_the_track_bed_beside_kittis_road() {
+    use streetlife::scene::geometry::world_to_pixel;
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/kitti_0000000100.png");
+    let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
+    let settings = SimSettings {
+        pedestrians: 0,
+        cars: 4,
+        car_rate: 1.0,
+        ..Default::default()
+    };
+    let ground = ground_from_scene(&scene, &settings);
+    assert!(!ground.lanes.is_empty(), "KITTI 100's road has no lanes");
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let kerb_x = |y: f32| 655.0 + (y - 200.0) * (830.0 - 655.0) / 175.0;
+    let mut runner = SimRunner::new(ground, settings, 3, 10.0);
+    let (mut near, mut over) = (0, Vec::new());
+    for _ in 0..600 {
+        runner.step();
+        for a in runner.agents() {
+            if a.kind != AgentKind::Car || a.position.length() > 30.0 {
+                continue;
+            }
+            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
+            let Some(px) = world_to_pixel(&k, &frame, at) else {
+                continue;
+            };
+            if px.y >= 200.0 && px.y < 375.0 && px.x >= 0.0 {
+                near += 1;
+                if px.x > kerb_x(px.y) {
+                    over.push((runner.time(), px));
+                }
+            }
+        }
+    }
+    assert!(near > 50, "only {near} car samples near the camera in view");
+    assert!(
+        over.is_empty(),
+        "cars on the track bed: {:?}",
+        &over[..over.len().min(5)]
+    );
+}

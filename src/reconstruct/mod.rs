@@ -15,7 +15,7 @@
 //!    and a camera height from people and cars, the option or a default.
 //! 6. [`clean_plate`] ([`inpaint`], LaMa): people and vehicles cut out (boxes + 10%) and
 //!    filled, with `--remove-objects`.
-//! 7. [`regions`] ([`regions`](mod@regions), [`free_space`], [`road`], [`crosswalks`],
+//! 7. [`regions`] ([`regions`](mod@regions), [`gravel`], [`free_space`], [`road`], [`crosswalks`],
 //!    [`walls`]): walkable, drivable, crosswalks, walls and obstacles, and the depth of every
 //!    pixel (ground on the plane, standing things at their ground contact, walls on fitted
 //!    vertical planes).
@@ -33,6 +33,7 @@ pub mod debug;
 pub mod eval;
 pub mod focal_vp;
 pub mod free_space;
+pub mod gravel;
 pub mod hdr;
 pub mod height;
 pub mod inpaint;
@@ -603,8 +604,17 @@ fn regions(
     let segmentation = labels.segmentation.as_ref();
     let (mut map, mut depth, mut regions_note) = match segmentation {
         Some(seg) => {
-            let (l, d) = regions::from_semantics(seg, k, plane, MAX_GROUND_DEPTH, keep_objects);
-            (l, d, format!("label map ({})", labels.note))
+            let (mut l, d) = regions::from_semantics(seg, k, plane, MAX_GROUND_DEPTH, keep_objects);
+            // The label map has no class for a track bed's stones: it calls them road.
+            let n = gravel::apply(img, &mut l, k, plane);
+            let gravel = if n > 0 {
+                format!(
+                    "; {n} pixels of gravel labelled road are not drivable (rough against the road at their distance)"
+                )
+            } else {
+                String::new()
+            };
+            (l, d, format!("label map ({}){gravel}", labels.note))
         }
         None => {
             let (mut l, d) = regions::ground_below_horizon(w, h, k, plane, MAX_GROUND_DEPTH);

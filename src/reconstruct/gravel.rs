@@ -1,0 +1,307 @@
+//! Gravel that the label map calls road: a tram's track bed beside the street (KITTI's), a
+//! railway's ballast. The street segmentation is trained on CamVid, which has no rail or
+//! terrain class, so it labels the ballast road, lanes were laid over it and cars drove on the
+//! stones beside the kerb. Gravel is rough where asphalt is smooth:
+//!
+//! 1. [`roughness`]: each pixel's luminance less its 3x3 blur, averaged over a small window and
+//!    divided by the window's mean luminance (a texture's contrast, not its brightness), then
+//!    averaged again over a wider window (a surface, not a stone).
+//! 2. Against the road at the same distance: the drivable pixels binned by their distance on
+//!    the ground plane (10% bins); a pixel is rough where its roughness is over
+//!    [`ROUGH_RATIO`] times its bin's median. Asphalt's own grain and the way distance packs
+//!    more of it into a pixel cancel out, and a road all of cobbles is not rough against itself.
+//! 3. Only wide patches: painted lines, kerb edges, manhole covers and arrows are rough but
+//!    narrow. The rough pixels are opened (eroded, then dilated, by a square), and patches
+//!    under [`MIN_PATCH`] of the drivable pixels dropped.
+//! 4. [`apply`]: what is left stops being drivable (unknown: neither walked on nor driven; its
+//!    depth stays on the ground plane).
+//!
+//! Window sizes are for a photo 1242 pixels wide (KITTI's) and scale with the width.
+
+use std::collections::{HashMap, VecDeque};
+
+use glam::Vec2;
+use image::{GrayImage, RgbImage};
+
+use crate::scene::{GroundPlane, Intrinsics, Label};
+
+/// Roughness over its distance's median of drivable pixels above which a pixel is gravel:
+/// asphalt's rough pixels reach 1.2-1.6 times the median, ballast 2-3 times.
+pub const ROUGH_RATIO: f32 = 2.0;
+/// The least share of the drivable pixels a patch of gravel covers.
+pub const MIN_PATCH: f32 = 0.02;
+/// Window radii at 1242 pixels wide: the texture's, the surface's, the opening's.
+const GRAIN_RADIUS: f32 = 4.0;
+const SURFACE_RADIUS: f32 = 10.0;
+const OPENING_RADIUS: f32 = 8.0;
+const REFERENCE_WIDTH: f32 = 1242.0;
+/// Distance bins grow by this ratio; a bin with fewer drivable pixels decides nothing.
+const BIN_RATIO: f32 = 1.1;
+const MIN_BIN_PIXELS: usize = 50;
+
+/// The mean of `v` (w x h, row-major) over the (2r+1)^2 square about each pixel, the square
+/// cut at the image's edges.
+fn box_mean(v: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+    // Summed-area table with a zero row and column in front.
+    let mut sat = vec![0.0f64; (w + 1) * (h + 1)];
+    for y in 0..h {
+        let mut row = 0.0f64;
+        for x in 0..w {
+            row += v[y * w + x] as f64;
+            sat[(y + 1) * (w + 1) + x + 1] = sat[y * (w + 1) + x + 1] + row;
+        }
+    }
+    let mut out = vec![0.0f32; w * h];
+    for y in 0..h {
+        let (y0, y1) = (y.saturating_sub(r), (y + r + 1).min(h));
+        for x in 0..w {
+            let (x0, x1) = (x.saturating_sub(r), (x + r + 1).min(w));
+            let s = sat[y1 * (w + 1) + x1] - sat[y0 * (w + 1) + x1] - sat[y1 * (w + 1) + x0]
+                + sat[y0 * (w + 1) + x0];
+            out[y * w + x] = (s / ((y1 - y0) * (x1 - x0)) as f64) as f32;
+        }
+    }
+    out
+}
+
+/// The radius `r` (at 1242 pixels wide) at an image `w` wide, at least `least`.
+fn scaled(r: f32, w: usize, least: usize) -> usize {
+    ((r * w as f32 / REFERENCE_WIDTH).round() as usize).max(least)
+}
+
+/// Each pixel's surface roughness (step 1), row-major.
+pub fn roughness(img: &RgbImage) -> Vec<f32> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let lum: Vec<f32> = img.pixels().map(super::road::luminance).collect();
+    let at = |x: isize, y: isize| {
+        let (x, y) = (x.clamp(0, w as isize - 1), y.clamp(0, h as isize - 1));
+        lum[y as usize * w + x as usize]
+    };
+    let mut detail = vec![0.0f32; w * h];
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            // The binomial 3x3 blur: weights 1 2 1 in each direction, over 16.
+            let mut blur = 0.0;
+            for (dy, wy) in [(-1, 1.0), (0, 2.0), (1, 1.0)] {
+                for (dx, wx) in [(-1, 1.0), (0, 2.0), (1, 1.0)] {
+                    blur += wy * wx * at(x + dx, y + dy);
+                }
+            }
+            detail[y as usize * w + x as usize] = (at(x, y) - blur / 16.0).abs();
+        }
+    }
+    let r = scaled(GRAIN_RADIUS, w, 1);
+    let grain = box_mean(&detail, w, h, r);
+    let mean = box_mean(&lum, w, h, r);
+    let contrast: Vec<f32> = grain
+        .iter()
+        .zip(&mean)
+        .map(|(g, m)| g / m.max(0.05))
+        .collect();
+    box_mean(&contrast, w, h, scaled(SURFACE_RADIUS, w, 2))
+}
+
+/// Which pixels labelled `of` are gravel (steps 2 and 3), row-major, against the drivable
+/// pixels at their distance; `labels` at `img`'s size.
+pub fn gravel_mask(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    of: Label,
+) -> Vec<bool> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if labels.dimensions() != img.dimensions() {
+        return vec![false; w * h];
+    }
+    let rough = roughness(img);
+    let bin_of = |x: usize, y: usize| {
+        let z = plane.depth_at(k, Vec2::new(x as f32, y as f32))?;
+        (z > 0.0).then(|| (z.ln() / BIN_RATIO.ln()).floor() as i32)
+    };
+    let is = |x: usize, y: usize, l: Label| labels.get_pixel(x as u32, y as u32)[0] == l.id();
+    let mut bins: HashMap<i32, Vec<f32>> = HashMap::new();
+    let mut count = 0usize;
+    for y in 0..h {
+        for x in 0..w {
+            if is(x, y, Label::Drivable)
+                && let Some(b) = bin_of(x, y)
+            {
+                bins.entry(b).or_default().push(rough[y * w + x]);
+            }
+            count += usize::from(is(x, y, of));
+        }
+    }
+    let medians: HashMap<i32, f32> = bins
+        .into_iter()
+        .filter(|(_, v)| v.len() >= MIN_BIN_PIXELS)
+        .map(|(b, mut v)| {
+            let mid = v.len() / 2;
+            let (_, m, _) = v.select_nth_unstable_by(mid, f32::total_cmp);
+            (b, *m)
+        })
+        .collect();
+    let mut mask = vec![0.0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let median = bin_of(x, y).and_then(|b| medians.get(&b));
+            if is(x, y, of) && median.is_some_and(|&m| rough[y * w + x] > ROUGH_RATIO * m) {
+                mask[y * w + x] = 1.0;
+            }
+        }
+    }
+    // Opening: a pixel stays where a whole square about some pixel near it is rough.
+    let r = scaled(OPENING_RADIUS, w, 2);
+    let eroded: Vec<f32> = box_mean(&mask, w, h, r)
+        .into_iter()
+        .map(|m| if m > 0.999 { 1.0 } else { 0.0 })
+        .collect();
+    let dilated = box_mean(&eroded, w, h, r);
+    let opened: Vec<bool> = (0..w * h)
+        .map(|i| mask[i] > 0.0 && dilated[i] > 0.0)
+        .collect();
+    // Patches by 4-connectivity, the small ones dropped.
+    let least = (MIN_PATCH * count as f32).max(1.0) as usize;
+    let mut keep = vec![false; w * h];
+    let mut seen = vec![false; w * h];
+    for start in 0..w * h {
+        if !opened[start] || seen[start] {
+            continue;
+        }
+        let mut patch = Vec::new();
+        let mut queue = VecDeque::from([start]);
+        seen[start] = true;
+        while let Some(i) = queue.pop_front() {
+            patch.push(i);
+            let (x, y) = (i % w, i / w);
+            let around = [
+                (x > 0).then(|| i - 1),
+                (x + 1 < w).then(|| i + 1),
+                (y > 0).then(|| i - w),
+                (y + 1 < h).then(|| i + w),
+            ];
+            for j in around.into_iter().flatten() {
+                if opened[j] && !seen[j] {
+                    seen[j] = true;
+                    queue.push_back(j);
+                }
+            }
+        }
+        if patch.len() >= least {
+            for i in patch {
+                keep[i] = true;
+            }
+        }
+    }
+    keep
+}
+
+/// Gravel stops being drivable (step 4): the pixels relabelled. (Sidewalk-labelled gravel,
+/// tested the same way against the road, was left: its patches came out as blocks, and
+/// paving beside bicycles and a promenade's edge went with them.)
+pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &GroundPlane) -> usize {
+    let mask = gravel_mask(img, labels, k, plane, Label::Drivable);
+    let w = img.width() as usize;
+    let mut n = 0;
+    for (i, &gravel) in mask.iter().enumerate() {
+        if gravel {
+            labels.put_pixel(
+                (i % w) as u32,
+                (i / w) as u32,
+                image::Luma([Label::Unknown.id()]),
+            );
+            n += 1;
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A camera 1.6 m above a level ground looking along it (60 degree field of view).
+    fn view(w: u32, h: u32) -> (Intrinsics, GroundPlane) {
+        let f = 0.5 * w as f32 / (30f32.to_radians()).tan();
+        let k = Intrinsics {
+            fx: f,
+            fy: f,
+            cx: 0.5 * w as f32,
+            cy: 0.5 * h as f32,
+        };
+        (k, GroundPlane::from_pose(1.6, 0.0, 0.0))
+    }
+
+    /// A hash in [0, 1) of a pixel, for a texture with no pattern.
+    fn noise(x: u32, y: u32) -> f32 {
+        let mut v = x.wrapping_mul(374_761_393) ^ y.wrapping_mul(668_265_263);
+        v = (v ^ (v >> 13)).wrapping_mul(1_274_126_177);
+        (v ^ (v >> 16)) as f32 / u32::MAX as f32
+    }
+
+    /// Below the horizon: asphalt with a painted line, and on the right a bed of stones (its
+    /// grain coarser and stronger); all labelled drivable.
+    fn street(w: u32, h: u32) -> (RgbImage, GrayImage) {
+        let mut img = RgbImage::new(w, h);
+        let mut labels = GrayImage::new(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let ground = y > h / 2 + 4;
+                let stones = x > w * 2 / 3;
+                // A painted line 5 px wide with soft edges (as a lens draws it), on asphalt
+                // with a fine grain.
+                let paint = (3.5 - (x as f32 - (w / 3) as f32).abs()).clamp(0.0, 1.0);
+                let asphalt = 85.0 + 12.0 * noise(x, y);
+                let v = if !ground {
+                    200.0
+                } else if stones {
+                    50.0 + 140.0 * noise(x / 3, y / 3)
+                } else {
+                    asphalt + paint * (200.0 - asphalt)
+                };
+                img.put_pixel(x, y, image::Rgb([v as u8; 3]));
+                let label = if ground { Label::Drivable } else { Label::Sky };
+                labels.put_pixel(x, y, image::Luma([label.id()]));
+            }
+        }
+        (img, labels)
+    }
+
+    #[test]
+    fn a_bed_of_stones_beside_the_asphalt_stops_being_road_and_a_painted_line_does_not() {
+        let (w, h) = (480, 240);
+        let (img, mut labels) = street(w, h);
+        let (k, plane) = view(w, h);
+        let n = apply(&img, &mut labels, &k, &plane);
+        assert!(n > 0, "no gravel found");
+        let share = |x0: u32, x1: u32, label: Label| {
+            let (mut hit, mut all) = (0, 0);
+            for y in h / 2 + 20..h {
+                for x in x0..x1 {
+                    all += 1;
+                    hit += usize::from(labels.get_pixel(x, y)[0] == label.id());
+                }
+            }
+            hit as f32 / all as f32
+        };
+        // Inside the stones (clear of the border the windows blur), on the line, on asphalt.
+        assert!(share(w * 2 / 3 + 20, w, Label::Unknown) > 0.9);
+        assert!(share(w / 3 - 3, w / 3 + 3, Label::Drivable) > 0.99);
+        assert!(share(20, w / 3 - 20, Label::Drivable) > 0.99);
+    }
+
+    #[test]
+    fn a_road_all_of_one_rough_paving_stays_road() {
+        // Cobbles everywhere: rough, but not against the road at the same distance.
+        let (w, h) = (480, 240);
+        let (mut img, mut labels) = street(w, h);
+        for y in h / 2 + 5..h {
+            for x in 0..w {
+                let v = 60.0 + 120.0 * noise(x / 2, y / 2);
+                img.put_pixel(x, y, image::Rgb([v as u8; 3]));
+            }
+        }
+        let (k, plane) = view(w, h);
+        assert_eq!(apply(&img, &mut labels, &k, &plane), 0);
+    }
+}
