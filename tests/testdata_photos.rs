@@ -33,7 +33,7 @@ fn photos() -> Vec<PathBuf> {
 /// cars drive on it, in their lanes.
 #[test]
 fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
-    use streetlife::scene::bev::{CROSSWALK, DRIVABLE, OBSTACLE, VISIBLE, WALKABLE};
+    use streetlife::scene::bev::{CROSSWALK, DRIVABLE, GROUND_SEEN, OBSTACLE, VISIBLE, WALKABLE};
     use streetlife::simulate::ground::{MIN_DRIVABLE_AREA, ground_from_scene};
     use streetlife::simulate::runner::{AgentKind, SimRunner};
     // The photos whose road the label map must find (Berlin's is a plaza).
@@ -96,9 +96,10 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
             for c in &cars {
                 let lane = &lanes[c.lane.unwrap()];
                 let on_lane = lane.at(c.s.unwrap()).0.distance(c.position) < 0.5;
-                // On the road, or out of sight (behind a parked car, beyond the view).
+                // On the road, or out of sight (beyond the view, or where the photo shows
+                // something nearer than the ground: behind a parked car).
                 let f = bev.flags_at(c.position);
-                let hidden = f & VISIBLE == 0 || f & OBSTACLE != 0;
+                let hidden = f & VISIBLE == 0 || f & OBSTACLE != 0 || f & GROUND_SEEN == 0;
                 assert!(
                     on_lane && (hidden || near(c.position, DRIVABLE | CROSSWALK)),
                     "{name}: step {step}: a car at {} off its lane or the road ({f:#b}), {:.1} m \
