@@ -84,40 +84,6 @@ pub fn inputs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(found)
 }
 
-/// Whether an image is a 360-degree panorama: an .hdr, or twice as wide as high with its left
-/// and right edges meeting (street photos are often 2:1 too: Cityscapes' are).
-pub fn is_panorama(p: &Path) -> bool {
-    if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("hdr")) {
-        return true;
-    }
-    if !image::image_dimensions(p).is_ok_and(|(w, h)| w == 2 * h) {
-        return false;
-    }
-    image::open(p).is_ok_and(|img| wraps_around(&img.to_rgb8()))
-}
-
-/// The seam between the last and the first column is no worse than neighbouring columns
-/// usually differ: an equirectangular image goes on across it.
-pub fn wraps_around(img: &image::RgbImage) -> bool {
-    let (w, h) = img.dimensions();
-    if w < 4 {
-        return false;
-    }
-    let diff = |a: u32, b: u32| -> f32 {
-        (0..h)
-            .map(|y| {
-                let (p, q) = (img.get_pixel(a, y), img.get_pixel(b, y));
-                (0..3)
-                    .map(|c| (p[c] as f32 - q[c] as f32).abs())
-                    .sum::<f32>()
-            })
-            .sum::<f32>()
-            / h as f32
-    };
-    let neighbours = (diff(0, 1) + diff(w - 2, w - 1) + diff(w / 2, w / 2 + 1)) / 3.0;
-    diff(w - 1, 0) <= 2.0 * neighbours + 3.0
-}
-
 /// An estimator's description cut to its gist (the full one is in report.json).
 fn gist(v: &str) -> String {
     let end = [v.find(": "), v.find(" (")]
@@ -274,7 +240,7 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
         .map(|(p, n)| Entry {
             name: n.clone(),
             input: p.clone(),
-            panorama: p.is_file() && is_panorama(p),
+            panorama: p.is_file() && super::input::is_panorama(p),
             result: String::new(),
             error: None,
             report: done(&opts.out.join(n)),
@@ -505,15 +471,7 @@ mod tests {
     }
 
     #[test]
-    fn a_panorama_wraps_around_and_a_street_photo_does_not() {
-        // A smooth horizontal ramp that comes back to its start (cosine), and one that does not.
-        let pano = image::RgbImage::from_fn(64, 32, |x, _| {
-            let v = 128.0 + 100.0 * (std::f32::consts::TAU * x as f32 / 64.0).cos();
-            image::Rgb([v as u8; 3])
-        });
-        let street = image::RgbImage::from_fn(64, 32, |x, _| image::Rgb([(x * 4) as u8; 3]));
-        assert!(wraps_around(&pano));
-        assert!(!wraps_around(&street));
+    fn an_estimators_gist_is_its_name() {
         assert_eq!(gist("classical: darker ground (x)"), "classical");
         assert_eq!(
             gist("streetlife-camvid (/models/a.onnx, 0.1 s)"),

@@ -30,7 +30,7 @@ pub fn resolve(input: Option<&Path>, reconstruct_opts: &ReconstructOptions) -> a
             Ok(rig)
         }
         Some(p) if p.is_dir() => single(io::load(p)?),
-        Some(p) if p.is_file() && super::batch::is_panorama(p) => {
+        Some(p) if p.is_file() && is_panorama(p) => {
             tracing::info!(
                 "reconstructing {} as a 360-degree panorama (an .hdr, or 2:1 with its left and right edges meeting; for a flat photo, reconstruct it into a folder without --panorama and give that)",
                 p.display()
@@ -47,5 +47,56 @@ pub fn resolve(input: Option<&Path>, reconstruct_opts: &ReconstructOptions) -> a
             )
         }
         Some(p) => anyhow::bail!("{}: no such scene folder or photo", p.display()),
+    }
+}
+
+/// Whether an image is a 360-degree panorama: an .hdr, or twice as wide as high with its left
+/// and right edges meeting (street photos are often 2:1 too: Cityscapes' are).
+pub fn is_panorama(p: &Path) -> bool {
+    if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("hdr")) {
+        return true;
+    }
+    if !image::image_dimensions(p).is_ok_and(|(w, h)| w == 2 * h) {
+        return false;
+    }
+    image::open(p).is_ok_and(|img| wraps_around(&img.to_rgb8()))
+}
+
+/// The seam between the last and the first column is no worse than neighbouring columns
+/// usually differ: an equirectangular image goes on across it.
+pub fn wraps_around(img: &image::RgbImage) -> bool {
+    let (w, h) = img.dimensions();
+    if w < 4 {
+        return false;
+    }
+    let diff = |a: u32, b: u32| -> f32 {
+        (0..h)
+            .map(|y| {
+                let (p, q) = (img.get_pixel(a, y), img.get_pixel(b, y));
+                (0..3)
+                    .map(|c| (p[c] as f32 - q[c] as f32).abs())
+                    .sum::<f32>()
+            })
+            .sum::<f32>()
+            / h as f32
+    };
+    let neighbours = (diff(0, 1) + diff(w - 2, w - 1) + diff(w / 2, w / 2 + 1)) / 3.0;
+    diff(w - 1, 0) <= 2.0 * neighbours + 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panorama_wraps_around_and_a_street_photo_does_not() {
+        // A smooth horizontal ramp that comes back to its start (cosine), and one that does not.
+        let pano = image::RgbImage::from_fn(64, 32, |x, _| {
+            let v = 128.0 + 100.0 * (std::f32::consts::TAU * x as f32 / 64.0).cos();
+            image::Rgb([v as u8; 3])
+        });
+        let street = image::RgbImage::from_fn(64, 32, |x, _| image::Rgb([(x * 4) as u8; 3]));
+        assert!(wraps_around(&pano));
+        assert!(!wraps_around(&street));
     }
 }
