@@ -88,12 +88,18 @@ fn min_distance(steps: &[Vec<(u64, Vec2)>]) -> f32 {
 
 /// A corridor `length` x `width` metres along x with a goal 1 m in from each end.
 fn corridor(length: f32, width: f32) -> Ground {
+    corridor_with_goals(length, width, &[1.0, length - 1.0])
+}
+
+/// A corridor `length` x `width` metres along x with goals on its axis at these x.
+fn corridor_with_goals(length: f32, width: f32, xs: &[f32]) -> Ground {
     let mid = 0.5 * width;
+    let goals: Vec<Vec2> = xs.iter().map(|&x| Vec2::new(x, mid)).collect();
     ground(
         length,
         width,
         |p| p.y > 0.0 && p.y < width,
-        &[Vec2::new(1.0, mid), Vec2::new(length - 1.0, mid)],
+        &goals,
         vec![],
         vec![],
     )
@@ -136,18 +142,7 @@ fn a_lone_walker_in_a_corridor_goes_straight_at_free_speed() {
 /// at a goal in view (they do not vanish on the spot), then walk on out of view and go.
 #[test]
 fn people_come_from_out_of_view_stand_at_a_goal_in_view_and_walk_on_out() {
-    let mut g = ground(
-        40.0,
-        4.0,
-        |p| p.y > 0.0 && p.y < 4.0,
-        &[
-            Vec2::new(1.0, 2.0),
-            Vec2::new(20.0, 2.0),
-            Vec2::new(39.0, 2.0),
-        ],
-        vec![],
-        vec![],
-    );
+    let mut g = corridor_with_goals(40.0, 4.0, &[1.0, 20.0, 39.0]);
     g.hidden = vec![true, false, true];
     let (ends, middle) = ([g.goals[0], g.goals[2]], g.goals[1]);
     let settings = SimSettings {
@@ -196,20 +191,7 @@ fn people_come_from_out_of_view_stand_at_a_goal_in_view_and_walk_on_out() {
 /// ground that does not linger keeps that.
 #[test]
 fn where_no_way_leads_out_of_view_people_stay_for_a_few_stops() {
-    let corridor = || {
-        ground(
-            24.0,
-            4.0,
-            |p| p.y > 0.0 && p.y < 4.0,
-            &[
-                Vec2::new(1.0, 2.0),
-                Vec2::new(12.0, 2.0),
-                Vec2::new(23.0, 2.0),
-            ],
-            vec![],
-            vec![],
-        )
-    };
+    let corridor = || corridor_with_goals(24.0, 4.0, &[1.0, 12.0, 23.0]);
     let settings = SimSettings {
         pedestrians: 4,
         cars: 0,

@@ -21,7 +21,7 @@
 //!
 //! Window sizes are for a photo 1242 pixels wide (KITTI's) and scale with the width.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 
 use glam::Vec2;
 use image::{GrayImage, RgbImage};
@@ -111,35 +111,34 @@ pub fn busy_share(busy: &[bool], w: usize, h: usize) -> Vec<f32> {
     box_mean(&v, w, h, scaled(SURFACE_RADIUS, w, 2))
 }
 
-/// Which pixels labelled `of` are gravel (steps 2 and 3), row-major, against the drivable
-/// pixels at their distance; `labels` at `img`'s size.
+/// Which drivable pixels are gravel (steps 2 to 4), row-major; `labels` at `img`'s size.
 pub fn gravel_mask(
     img: &RgbImage,
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
-    of: Label,
 ) -> Vec<bool> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     if labels.dimensions() != img.dimensions() {
         return vec![false; w * h];
     }
     let detail = detail(img);
-    let bin_of = |x: usize, y: usize| {
-        let z = plane.depth_at(k, Vec2::new(x as f32, y as f32))?;
-        (z > 0.0).then(|| (z.ln() / BIN_RATIO.ln()).floor() as i32)
-    };
-    let is = |x: usize, y: usize, l: Label| labels.get_pixel(x as u32, y as u32)[0] == l.id();
+    // Each pixel's distance bin on the ground plane (none at or above the horizon).
+    let bin: Vec<Option<i32>> = (0..w * h)
+        .map(|i| {
+            let z = plane.depth_at(k, Vec2::new((i % w) as f32, (i / w) as f32))?;
+            (z > 0.0).then(|| (z.ln() / BIN_RATIO.ln()).floor() as i32)
+        })
+        .collect();
+    let drivable: Vec<bool> = labels
+        .as_raw()
+        .iter()
+        .map(|&l| l == Label::Drivable.id())
+        .collect();
     let mut bins: HashMap<i32, Vec<f32>> = HashMap::new();
-    let mut count = 0usize;
-    for y in 0..h {
-        for x in 0..w {
-            if is(x, y, Label::Drivable)
-                && let Some(b) = bin_of(x, y)
-            {
-                bins.entry(b).or_default().push(detail[y * w + x]);
-            }
-            count += usize::from(is(x, y, of));
+    for i in (0..w * h).filter(|&i| drivable[i]) {
+        if let Some(b) = bin[i] {
+            bins.entry(b).or_default().push(detail[i]);
         }
     }
     let medians: HashMap<i32, f32> = bins
@@ -151,20 +150,15 @@ pub fn gravel_mask(
             (b, *m)
         })
         .collect();
-    let mut busy = vec![false; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let median = bin_of(x, y).and_then(|b| medians.get(&b));
-            busy[y * w + x] =
-                median.is_some_and(|&m| detail[y * w + x] > (BUSY_RATIO * m).max(BUSY_FLOOR));
-        }
-    }
+    let busy: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let median = bin[i].and_then(|b| medians.get(&b));
+            median.is_some_and(|&m| detail[i] > (BUSY_RATIO * m).max(BUSY_FLOOR))
+        })
+        .collect();
     let share = busy_share(&busy, w, h);
     let mask: Vec<f32> = (0..w * h)
-        .map(|i| {
-            let rough = is(i % w, i / w, of) && share[i] > ROUGH_SHARE;
-            f32::from(u8::from(rough))
-        })
+        .map(|i| f32::from(u8::from(drivable[i] && share[i] > ROUGH_SHARE)))
         .collect();
     // Opening: a pixel stays where a whole square about some pixel near it is rough.
     let r = scaled(OPENING_RADIUS, w, 2);
@@ -173,50 +167,26 @@ pub fn gravel_mask(
         .map(|m| if m > 0.999 { 1.0 } else { 0.0 })
         .collect();
     let dilated = box_mean(&eroded, w, h, r);
-    let opened: Vec<bool> = (0..w * h)
-        .map(|i| mask[i] > 0.0 && dilated[i] > 0.0)
-        .collect();
-    // Patches by 4-connectivity, the small ones dropped.
+    let opened = |i: usize| mask[i] > 0.0 && dilated[i] > 0.0;
+    // Patches, the small ones dropped.
+    let count = drivable.iter().filter(|&&d| d).count();
     let least = (MIN_PATCH * count as f32).max(1.0) as usize;
     let mut keep = vec![false; w * h];
-    let mut seen = vec![false; w * h];
-    for start in 0..w * h {
-        if !opened[start] || seen[start] {
-            continue;
-        }
-        let mut patch = Vec::new();
-        let mut queue = VecDeque::from([start]);
-        seen[start] = true;
-        while let Some(i) = queue.pop_front() {
-            patch.push(i);
-            let (x, y) = (i % w, i / w);
-            let around = [
-                (x > 0).then(|| i - 1),
-                (x + 1 < w).then(|| i + 1),
-                (y > 0).then(|| i - w),
-                (y + 1 < h).then(|| i + w),
-            ];
-            for j in around.into_iter().flatten() {
-                if opened[j] && !seen[j] {
-                    seen[j] = true;
-                    queue.push_back(j);
-                }
-            }
-        }
+    crate::scene::parts::for_each_part(w as u32, h as u32, opened, |patch| {
         if patch.len() >= least {
-            for i in patch {
-                keep[i] = true;
+            for &i in patch {
+                keep[i as usize] = true;
             }
         }
-    }
+    });
     keep
 }
 
-/// Gravel stops being drivable (step 4): the pixels relabelled. (Sidewalk-labelled gravel,
+/// Gravel stops being drivable (step 5): the pixels relabelled. (Sidewalk-labelled gravel,
 /// tested the same way against the road, was left: its patches came out as blocks, and
 /// paving beside bicycles and a promenade's edge went with them.)
 pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &GroundPlane) -> usize {
-    let mask = gravel_mask(img, labels, k, plane, Label::Drivable);
+    let mask = gravel_mask(img, labels, k, plane);
     let w = img.width() as usize;
     let mut n = 0;
     for (i, &gravel) in mask.iter().enumerate() {

@@ -486,9 +486,9 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
                 .count()
         };
         let before = hidden(&pool);
+        // Out of view wherever the goal's crowd cell and its arrival radius put a person.
+        let margin = params.goal_radius + CROWD_CELL * std::f32::consts::FRAC_1_SQRT_2;
         for p in &mut pool {
-            // Out of view wherever the goal's crowd cell and its arrival radius put a person.
-            let margin = params.goal_radius + CROWD_CELL * std::f32::consts::FRAC_1_SQRT_2;
             *p = out_of_view(*p, &bev, visible, WALK_OUT_OF_FRAME, margin);
         }
         tracing::debug!(
