@@ -116,6 +116,9 @@ enum Command {
         /// White light and grey shadows instead of the colours measured in the photo.
         #[arg(long)]
         no_light_colour: bool,
+        /// Glossy paint and glass reflect a uniform grey instead of the photo.
+        #[arg(long)]
+        no_reflections: bool,
         #[command(flatten)]
         agents: AgentArgs,
         #[command(flatten)]
@@ -630,6 +633,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             aa,
             no_contact_shadows,
             no_light_colour,
+            no_reflections,
             size,
             out,
             force,
@@ -657,6 +661,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     aa,
                     contact_shadows: !no_contact_shadows,
                     light_colour: !no_light_colour,
+                    reflections: !no_reflections,
                     ..Default::default()
                 },
             };

@@ -360,6 +360,63 @@ fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
     );
 }
 
+/// Glossy agents reflect the photo: a level mirror on the ground 8 m ahead reflects the view
+/// 11 degrees above the horizon, which the photo shows as sky; it renders the sky's colour,
+/// not the uniform grey of the ambient light.
+#[test]
+fn a_mirror_on_the_ground_shows_the_photos_sky() {
+    let _lock = render_lock();
+    let mut scene = flat_scene(320, 240, 150);
+    let sky = [110u8, 150, 215];
+    for (x, y, p) in scene.clean_plate.enumerate_pixels_mut() {
+        if scene.depth.get_pixel(x, y)[0] <= 0.0 {
+            *p = Rgb(sky);
+        }
+    }
+    let frame = scene.frame();
+    let k = scene.meta.intrinsics;
+    let mut app = empty_app(scene, 1);
+    {
+        let world = app.app.world_mut();
+        let mesh = world
+            .resource_mut::<Assets<Mesh>>()
+            .add(Plane3d::default().mesh().size(1.6, 1.6));
+        let material = world
+            .resource_mut::<Assets<StandardMaterial>>()
+            .add(StandardMaterial {
+                base_color: Color::WHITE,
+                metallic: 1.0,
+                perceptual_roughness: 0.0,
+                ..default()
+            });
+        world.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            Transform::from_xyz(AT.x, 0.03, AT.y),
+        ));
+    }
+    app.warm_up().unwrap();
+    set_agent_shadows(&mut app, false);
+    let img = app.render_frames(1).unwrap().remove(0).image;
+    let p = world_to_pixel(&k, &frame, Vec3::new(AT.x, 0.03, AT.y)).unwrap();
+    let mut mean = [0.0f32; 3];
+    for dy in -2..=2 {
+        for dx in -2..=2 {
+            let q = img.get_pixel((p.x as i32 + dx) as u32, (p.y as i32 + dy) as u32);
+            for c in 0..3 {
+                mean[c] += q[c] as f32 / 25.0;
+            }
+        }
+    }
+    eprintln!("mirror {mean:?}, sky {sky:?}");
+    for c in 0..3 {
+        assert!(
+            (mean[c] - sky[c] as f32).abs() <= 14.0,
+            "the mirror renders {mean:?}, the photo's sky is {sky:?}"
+        );
+    }
+}
+
 /// The backdrop is shaded in full only on the screen tiles the agents' shadows can reach: with a
 /// low sun from behind, a person behind the camera casting a long shadow forward, and a wall
 /// catching the shadow of a person in front, the frame is the one the full shader gives

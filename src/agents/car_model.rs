@@ -1,6 +1,7 @@
 //! The built-in cars: low-poly bodies of real proportions (hatchback, sedan, van, taxi), each a
-//! side profile extruded across its width with the top drawn in (tumblehome) and wheel arches
-//! cut out of its sides, a glass greenhouse under a painted roof, bumpers, lights, mirrors and
+//! side profile extruded across its width, its sides bulged (drawn in at the sill and at the
+//! shoulder, smooth-shaded, so they shade and reflect in a gradient) and wheel arches cut out
+//! of them, a glass greenhouse under a painted roof, bumpers, lights, mirrors and
 //! four wheels whose clip `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
 //! The body colour is the material `paint`, so each spawned car can be given its own (a taxi's
@@ -163,58 +164,202 @@ fn span_at(profile: &[[f32; 2]], z: f32) -> Option<(f32, f32)> {
     Some((lo, hi))
 }
 
-/// Extrude a convex side profile (points (z, y), in order) across `x` in [-w/2, w/2], the
-/// top drawn in by `tumble` (metres at the highest point), its sides cut by `arches`. Flat
-/// sides; the band around the profile is smooth across gentle joints.
-fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32, arches: &[Arch]) {
+/// A body's cross-section: its half width by height. The sides bulge out at `widest` (a
+/// fraction of the height) and are drawn in by `tuck` at the bottom and `tumble` at the top
+/// (metres), so they catch the light and the photo's horizon in a gradient as a car's do.
+#[derive(Clone, Copy, Debug)]
+struct Section {
+    half_width: f32,
+    y_lo: f32,
+    y_hi: f32,
+    widest: f32,
+    tuck: f32,
+    tumble: f32,
+}
+
+impl Section {
+    fn t(&self, y: f32) -> f32 {
+        ((y - self.y_lo) / (self.y_hi - self.y_lo).max(1e-6)).clamp(0.0, 1.0)
+    }
+
+    /// Half width at height `y`.
+    fn half(&self, y: f32) -> f32 {
+        let t = self.t(y);
+        if t < self.widest {
+            self.half_width - self.tuck * ((self.widest - t) / self.widest).powi(2)
+        } else {
+            self.half_width - self.tumble * ((t - self.widest) / (1.0 - self.widest)).powi(2)
+        }
+    }
+
+    /// d half / d y at `y`.
+    fn slope(&self, y: f32) -> f32 {
+        let (t, dt) = (self.t(y), 1.0 / (self.y_hi - self.y_lo).max(1e-6));
+        if t < self.widest {
+            2.0 * self.tuck * (self.widest - t) / (self.widest * self.widest) * dt
+        } else {
+            -2.0 * self.tumble * (t - self.widest) / ((1.0 - self.widest).powi(2)) * dt
+        }
+    }
+
+    /// The outward normal of the side `side` (+1 or -1 in x) at height `y`.
+    fn normal(&self, y: f32, side: f32) -> [f32; 3] {
+        let (nx, ny) = (side, -self.slope(y));
+        let len = (nx * nx + ny * ny).sqrt();
+        [nx / len, ny / len, 0.0]
+    }
+}
+
+/// Rows a side's strip is cut into, bottom to top, so its bulge is curved.
+const SIDE_ROWS: usize = 5;
+
+/// A body's corners seen from above: quarter circles of `radius` where the sides turn into the
+/// front (at z = `front`) and the rear (z = `rear`).
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    front: f32,
+    rear: f32,
+    radius: f32,
+}
+
+/// Steps of a plan corner's quarter circle.
+const CORNER_STEPS: usize = 4;
+
+impl Plan {
+    #[cfg(test)]
+    const SQUARE: Plan = Plan {
+        front: 0.0,
+        rear: 0.0,
+        radius: 0.0,
+    };
+
+    /// How far into a corner `z` is (0 at its start, `radius` at the end), with the end's
+    /// sign: + toward the front, - toward the rear.
+    fn into_corner(&self, z: f32) -> (f32, f32) {
+        if self.radius <= 0.0 {
+            return (0.0, 1.0);
+        }
+        let f = z - (self.front - self.radius);
+        let r = (self.rear + self.radius) - z;
+        if f > 0.0 {
+            (f.min(self.radius), 1.0)
+        } else if r > 0.0 {
+            (r.min(self.radius), -1.0)
+        } else {
+            (0.0, 1.0)
+        }
+    }
+
+    /// How far the sides are drawn in at `z`.
+    fn inset(&self, z: f32) -> f32 {
+        let (u, _) = self.into_corner(z);
+        if u <= 0.0 {
+            return 0.0;
+        }
+        self.radius - (self.radius * self.radius - u * u).max(0.0).sqrt()
+    }
+
+    /// A side's outward normal `n` (facing +-x) turned toward the end at `z`.
+    fn turn(&self, n: [f32; 3], z: f32) -> [f32; 3] {
+        let (u, end) = self.into_corner(z);
+        if u <= 0.0 {
+            return n;
+        }
+        let sin = (u / self.radius).min(1.0);
+        let cos = (1.0 - sin * sin).max(0.0).sqrt();
+        let v = [n[0] * cos, n[1], end * n[0].abs() * sin];
+        let len = dot(v, v).sqrt().max(1e-6);
+        v.map(|c| c / len)
+    }
+
+    /// Where the corners' quarter circles are sampled.
+    fn samples(&self) -> Vec<f32> {
+        if self.radius <= 0.0 {
+            return vec![];
+        }
+        (0..=CORNER_STEPS)
+            .flat_map(|k| {
+                let u = self.radius
+                    * (std::f32::consts::FRAC_PI_2 * k as f32 / CORNER_STEPS as f32).sin();
+                [self.front - self.radius + u, self.rear + self.radius - u]
+            })
+            .collect()
+    }
+}
+
+/// Extrude a convex side profile (points (z, y), in order) across the width `w`, its cross
+/// section bulged and drawn in as `Section` says (`tuck`, `tumble`, metres), its corners
+/// rounded in plan as `plan` says, its sides cut by `arches`. The band around the profile is
+/// smooth across gentle joints.
+fn extrude(
+    mesh: &mut MeshData,
+    profile: &[[f32; 2]],
+    w: f32,
+    (tuck, tumble): (f32, f32),
+    plan: Plan,
+    arches: &[Arch],
+) -> Section {
     let y_lo = profile.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
     let y_hi = profile
         .iter()
         .map(|p| p[1])
         .fold(f32::NEG_INFINITY, f32::max);
-    let half = |y: f32| 0.5 * w - tumble * ((y - y_lo) / (y_hi - y_lo)).powi(2);
-    let at = |p: [f32; 2], side: f32| [side * half(p[1]), p[1], p[0]];
+    let section = Section {
+        half_width: 0.5 * w,
+        y_lo,
+        y_hi,
+        widest: if tuck > 0.0 { 0.45 } else { 1e-3 },
+        tuck,
+        tumble,
+    };
+    let at = |p: [f32; 2], side: f32| [side * (section.half(p[1]) - plan.inset(p[0])), p[1], p[0]];
     let n_points = profile.len();
-    if arches.is_empty() {
-        for side in [1.0f32, -1.0] {
-            for i in 1..n_points - 1 {
-                let (a, b, c) = (
-                    at(profile[0], side),
-                    at(profile[i], side),
-                    at(profile[i + 1], side),
-                );
-                add_facing(mesh, [a, b, c, c], [side, 0.0, 0.0]);
-            }
-        }
-    } else {
-        // Vertical strips from the profile's bottom (or an arch's top) to its top, at the
-        // profile's corners and along each arch.
-        let mut zs: Vec<f32> = profile.iter().map(|p| p[0]).collect();
-        for a in arches {
-            zs.extend(
-                (0..=ARCH_STEPS).map(|i| a.z - a.r + 2.0 * a.r * i as f32 / ARCH_STEPS as f32),
-            );
-        }
-        zs.sort_by(f32::total_cmp);
-        zs.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
-        let column = |z: f32| {
-            span_at(profile, z).map(|(lo, hi)| {
-                let cut = arches.iter().filter_map(|a| a.top(z)).fold(lo, f32::max);
-                (cut.min(hi), hi)
-            })
+    let (z_min, z_max) = profile
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |m, p| {
+            (m.0.min(p[0]), m.1.max(p[0]))
+        });
+    // Vertical strips from the profile's bottom (or an arch's top) to its top, at the profile's
+    // corners, along each arch and round the plan's corners, each cut into rows.
+    let mut zs: Vec<f32> = profile.iter().map(|p| p[0]).collect();
+    zs.extend(
+        plan.samples()
+            .into_iter()
+            .filter(|z| *z > z_min && *z < z_max),
+    );
+    for a in arches {
+        zs.extend((0..=ARCH_STEPS).map(|i| a.z - a.r + 2.0 * a.r * i as f32 / ARCH_STEPS as f32));
+    }
+    zs.sort_by(f32::total_cmp);
+    zs.dedup_by(|a, b| (*a - *b).abs() < 1e-4);
+    let column = |z: f32| {
+        span_at(profile, z).map(|(lo, hi)| {
+            let cut = arches.iter().filter_map(|a| a.top(z)).fold(lo, f32::max);
+            (cut.min(hi), hi)
+        })
+    };
+    for pair in zs.windows(2) {
+        let (Some((lo0, hi0)), Some((lo1, hi1))) = (column(pair[0]), column(pair[1])) else {
+            continue;
         };
-        for pair in zs.windows(2) {
-            let (Some((lo0, hi0)), Some((lo1, hi1))) = (column(pair[0]), column(pair[1])) else {
-                continue;
-            };
-            for side in [1.0f32, -1.0] {
-                let q = [
-                    at([pair[0], lo0], side),
-                    at([pair[1], lo1], side),
-                    at([pair[1], hi1], side),
-                    at([pair[0], hi0], side),
+        for side in [1.0f32, -1.0] {
+            for r in 0..SIDE_ROWS {
+                let (f0, f1) = (
+                    r as f32 / SIDE_ROWS as f32,
+                    (r + 1) as f32 / SIDE_ROWS as f32,
+                );
+                let y = |lo: f32, hi: f32, f: f32| lo + (hi - lo) * f;
+                let ys = [
+                    y(lo0, hi0, f0),
+                    y(lo1, hi1, f0),
+                    y(lo1, hi1, f1),
+                    y(lo0, hi0, f1),
                 ];
-                add_facing(mesh, q, [side, 0.0, 0.0]);
+                let zq = [pair[0], pair[1], pair[1], pair[0]];
+                let q: [[f32; 3]; 4] = std::array::from_fn(|i| at([zq[i], ys[i]], side));
+                let n: [[f32; 3]; 4] =
+                    std::array::from_fn(|i| plan.turn(section.normal(ys[i], side), zq[i]));
+                add_facing_smooth(mesh, q, n, [side, 0.0, 0.0]);
             }
         }
     }
@@ -262,15 +407,44 @@ fn extrude(mesh: &mut MeshData, profile: &[[f32; 2]], w: f32, tumble: f32, arche
     for i in 0..n_points {
         let (p, q) = (profile[i], profile[(i + 1) % n_points]);
         let flat = [0.0, normals[i][1], normals[i][0]];
-        let quad = [at(p, -1.0), at(p, 1.0), at(q, 1.0), at(q, -1.0)];
         let (np, nq) = (corner(i, true), corner(i, false));
-        if dot(cross(sub(quad[1], quad[0]), sub(quad[2], quad[0])), flat) >= 0.0 {
-            mesh.add_quad_smooth(quad, [np, np, nq, nq], 0);
-        } else {
-            mesh.add_quad_smooth([quad[0], quad[3], quad[2], quad[1]], [np, nq, nq, np], 0);
+        // Cut where the side strips are, so the band's edge follows the sides' top and bottom.
+        let mut ts = vec![0.0f32, 1.0];
+        if (q[0] - p[0]).abs() > 1e-6 {
+            ts.extend(
+                zs.iter()
+                    .map(|z| (z - p[0]) / (q[0] - p[0]))
+                    .filter(|t| *t > 1e-4 && *t < 1.0 - 1e-4),
+            );
+        }
+        ts.sort_by(f32::total_cmp);
+        let point = |t: f32| [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t];
+        let normal = |t: f32| {
+            let v: [f32; 3] = std::array::from_fn(|c| np[c] + (nq[c] - np[c]) * t);
+            let len = dot(v, v).sqrt().max(1e-6);
+            v.map(|c| c / len)
+        };
+        for pair in ts.windows(2) {
+            let (a, b) = (point(pair[0]), point(pair[1]));
+            let quad = [at(a, -1.0), at(a, 1.0), at(b, 1.0), at(b, -1.0)];
+            let (na, nb) = (normal(pair[0]), normal(pair[1]));
+            if dot(cross(sub(quad[1], quad[0]), sub(quad[2], quad[0])), flat) >= 0.0 {
+                mesh.add_quad_smooth(quad, [na, na, nb, nb], 0);
+            } else {
+                mesh.add_quad_smooth([quad[0], quad[3], quad[2], quad[1]], [na, nb, nb, na], 0);
+            }
         }
     }
+    section
 }
+
+/// How far the body's sides are drawn in at the sill and at the shoulder (the belt line),
+/// metres; the shoulder no more than the greenhouse is inset (5 cm), or the glass would stand
+/// proud of it.
+const BODY_TUCK: f32 = 0.08;
+const BODY_TUMBLE: f32 = 0.05;
+/// Radius of the body's corners seen from above, metres.
+const PLAN_CORNER: f32 = 0.24;
 
 /// Segments of a wheel arch's curve.
 const ARCH_STEPS: usize = 10;
@@ -324,10 +498,11 @@ const SMOOTH_DEG: f32 = 40.0;
 /// The gap between a tyre and its arch, metres.
 const ARCH_GAP: f32 = 0.05;
 
-/// The inside of a wheel arch, across the body (`half` its half width): the arch's curve
-/// above the body's `bottom`, facing in, so that the arch shows a dark well, not the car's
-/// far side.
-fn arch_liner(mesh: &mut MeshData, a: &Arch, half: f32, bottom: f32) {
+/// The inside of a wheel arch, across the body (just inside its `section`'s sides): the arch's
+/// curve above the body's `bottom`, facing in, so that the arch shows a dark well, not the
+/// car's far side.
+fn arch_liner(mesh: &mut MeshData, a: &Arch, section: &Section, bottom: f32) {
+    let half = |y: f32| section.half(y) - 0.01;
     let point = |t: f32| [a.z + a.r * t.cos(), a.y + a.r * t.sin()];
     // The arch's angles above the bottom: from where it leaves the bottom to where it returns.
     let t0 = ((bottom - a.y) / a.r).clamp(-1.0, 1.0).asin();
@@ -340,12 +515,25 @@ fn arch_liner(mesh: &mut MeshData, a: &Arch, half: f32, bottom: f32) {
         add_facing(
             mesh,
             [
-                [-half, p[1], p[0]],
-                [half, p[1], p[0]],
-                [half, q[1], q[0]],
-                [-half, q[1], q[0]],
+                [-half(p[1]), p[1], p[0]],
+                [half(p[1]), p[1], p[0]],
+                [half(q[1]), q[1], q[0]],
+                [-half(q[1]), q[1], q[0]],
             ],
             [0.0, -mid.sin(), -mid.cos()],
+        );
+    }
+}
+
+/// A quad with its own vertex normals, wound counter-clockwise as seen from where `n` points.
+fn add_facing_smooth(mesh: &mut MeshData, q: [[f32; 3]; 4], normals: [[f32; 3]; 4], n: [f32; 3]) {
+    if dot(cross(sub(q[1], q[0]), sub(q[2], q[0])), n) >= 0.0 {
+        mesh.add_quad_smooth(q, normals, 0);
+    } else {
+        mesh.add_quad_smooth(
+            [q[0], q[3], q[2], q[1]],
+            [normals[0], normals[3], normals[2], normals[1]],
+            0,
         );
     }
 }
@@ -380,8 +568,9 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     let paint = b.material(if s.sign { "livery" } else { "paint" }, s.paint, 0.3, 0.4);
     let glass = b.material("glass", [0.03, 0.045, 0.06], 0.08, 0.6);
     let trim = b.material("trim", [0.025, 0.025, 0.025], 0.7, 0.0);
-    let lights = b.material("lights", [0.9, 0.88, 0.8], 0.25, 0.0);
-    let tail = b.material("taillights", [0.5, 0.02, 0.015], 0.3, 0.0);
+    // Lamps behind clear glass: a silvered reflector that shows the surroundings.
+    let lights = b.material("lights", [0.62, 0.63, 0.65], 0.12, 0.9);
+    let tail = b.material("taillights", [0.5, 0.02, 0.015], 0.15, 0.0);
     let tyre = b.material("tyre", [0.02, 0.02, 0.02], 0.9, 0.0);
     let hub = b.material("hub", [0.5, 0.5, 0.52], 0.4, 0.8);
     let sign_mat = b.material("sign", [0.9, 0.85, 0.6], 0.4, 0.0);
@@ -410,16 +599,22 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         y: s.wheel_radius,
         r: s.wheel_radius + ARCH_GAP,
     });
-    extrude(
+    let plan = Plan {
+        front: hl,
+        rear: -hl,
+        radius: PLAN_CORNER,
+    };
+    let section = extrude(
         &mut parts[i_paint].1,
         &rounded(&body, BODY_ROUNDING),
         w,
-        0.04,
+        (BODY_TUCK, BODY_TUMBLE),
+        plan,
         &arches,
     );
     let body_bottom = body.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
     for a in &arches {
-        arch_liner(&mut parts[i_trim].1, a, 0.5 * w - 0.01, body_bottom);
+        arch_liner(&mut parts[i_trim].1, a, &section, body_bottom);
     }
     // Greenhouse: from the belt to the roof, narrower by the tumblehome.
     let roof = s.height - 0.05;
@@ -435,7 +630,8 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         &mut parts[i_glass].1,
         &rounded_where(&greenhouse, GLASS_ROUNDING, |i| i == 1 || i == 2),
         w - 0.1,
-        0.12,
+        (0.0, 0.12),
+        plan,
         &[],
     );
     // Roof panel and pillars in paint; the panel over the glass's flat top only (its rounded
@@ -459,8 +655,8 @@ pub fn build(s: &CarShape) -> Vec<u8> {
             .1
             .add_box([x0, s.belt, mid - 0.05], [x1, roof, mid + 0.05], 0);
     }
-    // Bumpers, sills, wheel arches' shadows, lights, mirrors.
-    let bw = 0.5 * w + 0.02;
+    // Bumpers across the flat of the front and rear, ending in the plan's rounded corners.
+    let bw = 0.5 * w - 0.5 * PLAN_CORNER;
     let bumper_top = 0.25 * s.belt + 0.2;
     parts[i_trim]
         .1
@@ -468,14 +664,17 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     parts[i_trim]
         .1
         .add_box([-bw, 0.18, -hl - 0.04], [bw, bumper_top, -hl + 0.08], 0);
+    // The sills: a black rocker along each side between the wheels, just proud of the tuck.
+    let sill = 0.5 * w - 0.04;
     parts[i_trim].1.add_box(
-        [-bw + 0.01, 0.2, -axle + s.wheel_radius + 0.05],
-        [bw - 0.01, 0.3, axle - s.wheel_radius - 0.05],
+        [-sill, 0.2, -axle + s.wheel_radius + 0.05],
+        [sill, 0.3, axle - s.wheel_radius - 0.05],
         0,
     );
     let light_y = 0.7 * s.belt;
     for side in [1.0f32, -1.0] {
-        let (x0, x1) = order(side * (0.5 * w - 0.32), side * (0.5 * w - 0.06));
+        let outer = 0.5 * w - PLAN_CORNER - 0.02;
+        let (x0, x1) = order(side * (outer - 0.26), side * outer);
         parts[i_lights].1.add_box(
             [x0, light_y - 0.06, hl - 0.01],
             [x1, light_y + 0.06, hl + 0.015],
@@ -487,7 +686,7 @@ pub fn build(s: &CarShape) -> Vec<u8> {
             0,
         );
         let mx = side * (0.5 * w + 0.08);
-        let (m0, m1) = order(side * (0.5 * w - 0.02), mx);
+        let (m0, m1) = order(side * (section.half(s.belt) - 0.02), mx);
         let mz = hl - g[0] * l - 0.1;
         parts[i_trim].1.add_box(
             [m0, s.belt + 0.02, mz - 0.06],
@@ -673,6 +872,79 @@ mod tests {
     }
 
     #[test]
+    fn sides_bulge_and_corners_round_without_gaps_between_band_and_sides() {
+        let body = rounded(&[[2.0, 0.2], [2.0, 0.9], [-2.0, 0.9], [-2.0, 0.2]], 0.1);
+        let plan = Plan {
+            front: 2.0,
+            rear: -2.0,
+            radius: 0.25,
+        };
+        let mut mesh = MeshData::default();
+        let section = extrude(&mut mesh, &body, 1.8, (0.08, 0.05), plan, &[]);
+        let vertices: Vec<([f32; 3], [f32; 3])> = mesh
+            .positions
+            .chunks(3)
+            .zip(mesh.normals.chunks(3))
+            .map(|(p, n)| ([p[0], p[1], p[2]], [n[0], n[1], n[2]]))
+            .collect();
+        let widest_at = |z: f32, within: f32| {
+            vertices
+                .iter()
+                .filter(|(p, _)| (p[2] - z).abs() <= within)
+                .map(|(p, _)| p[0].abs())
+                .fold(0.0f32, f32::max)
+        };
+        // Full width mid-body, a corner's radius narrower at the front and rear faces.
+        let mid = widest_at(0.0, 1.76);
+        assert!((mid - 0.9).abs() < 0.01, "{mid}");
+        for end in [2.0, -2.0] {
+            let w = widest_at(end, 1e-4);
+            assert!((w - (0.9 - 0.25)).abs() < 0.01, "{end}: {w}");
+        }
+        // Mid-body, a side's normals look down below its widest line and up above it.
+        let side_normals = |lo: f32, hi: f32| {
+            vertices
+                .iter()
+                .filter(|(p, n)| p[2].abs() < 1.76 && n[0] > 0.7 && p[1] > lo && p[1] < hi)
+                .map(|(_, n)| n[1])
+                .collect::<Vec<_>>()
+        };
+        let (low, high) = (side_normals(0.2, 0.4), side_normals(0.7, 0.9));
+        assert!(!low.is_empty() && low.iter().all(|&ny| ny < 0.0), "{low:?}");
+        assert!(
+            !high.is_empty() && high.iter().all(|&ny| ny > 0.0),
+            "{high:?}"
+        );
+        assert!(section.half(0.2) < section.half(0.5) && section.half(0.9) < section.half(0.5));
+        // In the corners the sides turn toward the end they round into.
+        assert!(
+            vertices
+                .iter()
+                .filter(|(p, n)| p[2] > 1.95 && n[0] > 0.2 && n[1].abs() < 0.5)
+                .all(|(_, n)| n[2] > 0.5)
+        );
+        // Every vertex of the band over the top and bottom has a side vertex where it is, so
+        // no gap opens between them round the corners.
+        let is_side = |n: &[f32; 3]| n[1].abs() < 0.9 && (n[0].abs() > 0.2 || n[2].abs() > 0.2);
+        let mut checked = 0;
+        for (p, n) in vertices.iter().filter(|(_, n)| n[1].abs() > 0.95) {
+            let edge = (p[0].abs() - (section.half(p[1]) - plan.inset(p[2]))).abs() < 1e-4;
+            if !edge {
+                continue;
+            }
+            checked += 1;
+            assert!(
+                vertices
+                    .iter()
+                    .any(|(q, m)| is_side(m) && dot(sub(*p, *q), sub(*p, *q)) < 1e-8),
+                "a band vertex at {p:?} ({n:?}) has no side vertex beside it"
+            );
+        }
+        // Round both corners of the top and of the bottom, on both sides.
+        assert!(checked >= 4 * 2 * CORNER_STEPS, "{checked}");
+    }
+
+    #[test]
     fn wheel_arches_open_the_sides_over_the_wheels_and_are_lined() {
         let body = [[0.0, 0.2], [0.0, 1.0], [4.0, 1.0], [4.0, 0.2]];
         let arch = Arch {
@@ -681,7 +953,7 @@ mod tests {
             r: 0.4,
         };
         let mut mesh = MeshData::default();
-        extrude(&mut mesh, &body, 1.8, 0.0, &[arch]);
+        let section = extrude(&mut mesh, &body, 1.8, (0.0, 0.0), Plan::SQUARE, &[arch]);
         // Open over the wheel's centre and under the arch's top (0.7 m); closed above it,
         // beside it and between the wheels.
         assert!(!side_covers(&mesh, 1.0, 0.3));
@@ -692,11 +964,11 @@ mod tests {
         assert!(side_covers(&mesh, 2.5, 0.3));
         // Without arches the side is whole.
         let mut plain = MeshData::default();
-        extrude(&mut plain, &body, 1.8, 0.0, &[]);
+        extrude(&mut plain, &body, 1.8, (0.0, 0.0), Plan::SQUARE, &[]);
         assert!(side_covers(&plain, 1.0, 0.3));
         // The liner faces into the arch: at its top, down.
         let mut liner = MeshData::default();
-        arch_liner(&mut liner, &arch, 0.9, 0.2);
+        arch_liner(&mut liner, &arch, &section, 0.2);
         let top = liner
             .normals
             .chunks(3)

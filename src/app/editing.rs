@@ -1079,6 +1079,7 @@ pub fn follow_edits(
     mut meshes: ResMut<Assets<Mesh>>,
     mut standard: ResMut<Assets<StandardMaterial>>,
     mut tiles: Query<&mut crate::render::tiles::AgentTiles>,
+    reflections: Option<Res<crate::render::environment::Reflections>>,
 ) {
     use crate::render::{backdrop, lighting, occluder};
     let scene = &state.editor.scene;
@@ -1118,7 +1119,15 @@ pub fn follow_edits(
         light.illuminance = lighting::illuminance(sun.intensity);
         light.shadow_maps_enabled = directional;
     }
-    commands.insert_resource(lighting::ambient(&sun));
+    match reflections.as_deref() {
+        // The sky's light is the environment map's diffuse part.
+        Some(r) => {
+            if let Some(mut img) = images.get_mut(&r.diffuse) {
+                img.data = crate::render::environment::diffuse_cubemap(&sun).data;
+            }
+        }
+        None => commands.insert_resource(lighting::ambient(&sun)),
+    }
     for h in &backdrops {
         if let Some(mut m) = materials.get_mut(&h.0) {
             m.set_flag(backdrop::FLAG_SHADOWS, directional);

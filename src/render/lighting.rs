@@ -14,6 +14,12 @@ fn exposure() -> f32 {
     2f32.powf(-EV100) / 1.2
 }
 
+/// Light of a linear photo value 1 in Bevy's units: what undoes the camera's exposure (an
+/// emissive or reflected radiance of `v * photo_units()` renders as the photo's value `v`).
+pub fn photo_units() -> f32 {
+    1.0 / exposure()
+}
+
 /// Bevy's diffuse term carries 1/pi: illuminance that gives a white surface facing the light
 /// a value of `intensity`.
 pub fn illuminance(intensity: f32) -> f32 {

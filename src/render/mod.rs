@@ -46,6 +46,7 @@ pub(crate) use full_screen_material;
 pub mod agents;
 pub mod backdrop;
 pub mod edge_aa;
+pub mod environment;
 pub mod lighting;
 pub mod look;
 pub mod occluder;

@@ -5,7 +5,8 @@
 //! 2. `Startup`: for each view of the [`SceneRig`] (one for a photo, six for a panorama), a photo
 //!    camera (projection from the view's intrinsics, pose from its ground plane turned into the
 //!    rig's world, no tonemapping so the photo's pixels come through unchanged) and its backdrop
-//!    on a render layer of its own ([`backdrop_layer`]); the sun and the ambient light; each
+//!    on a render layer of its own ([`backdrop_layer`]), and the photo as what agents reflect
+//!    ([`super::environment`]); the sun and the ambient light; each
 //!    view's shadow occluder ([`occluder`], also a resource); load the agent models
 //!    ([`agents::load_models`]).
 //! 3. `Update`, in [`CompositeSystems::Attach`]: give new agents their models.
@@ -76,6 +77,8 @@ pub struct RenderOptions {
     pub contact_shadows: bool,
     /// The light's colour from the photo (else white light and grey shadows).
     pub light_colour: bool,
+    /// Glossy agents reflect the photo ([`super::environment`]; else a uniform grey).
+    pub reflections: bool,
     /// Shade the backdrop in full only where the agents can reach ([`super::tiles`]); off, the
     /// whole screen is shaded in full every frame (the same picture, slower: to check the tiles).
     pub agent_tiles: bool,
@@ -87,6 +90,7 @@ impl Default for RenderOptions {
             aa: AntiAliasing::default(),
             contact_shadows: true,
             light_colour: true,
+            reflections: true,
             agent_tiles: true,
         }
     }
@@ -179,6 +183,12 @@ fn setup(
         OutputTarget::Images(t) => t.iter().cloned().map(Some).collect(),
     };
     let primary = rig.primary();
+    // One map for every view: they share one up, and the map depends on elevation only.
+    let environment = options
+        .reflections
+        .then(|| super::environment::ElevationProfile::from_rig(rig))
+        .flatten()
+        .map(|p| super::environment::environment_light(&p, &sun, &mut images));
     let directional = primary.meta.sun.kind == crate::scene::LightKind::Directional;
     for (i, (view, target)) in rig.views.iter().zip(targets).enumerate() {
         let s = &view.scene;
@@ -202,6 +212,9 @@ fn setup(
             },
             RenderLayers::from_layers(&[0, backdrop_layer(i)]),
         ));
+        if let Some((env, _)) = &environment {
+            camera.insert(env.clone());
+        }
         if let Some((handle, size)) = target {
             projection.output_size = size.as_vec2();
             camera.insert(RenderTarget::Image(handle.into()));
@@ -273,7 +286,13 @@ fn setup(
         occluder::spawn(&mut commands, sheet, turn, &mut meshes, &mut standard);
     }
     commands.insert_resource(occluder::ShadowOccluder(sheets));
-    commands.insert_resource(lighting::ambient(&sun));
+    match environment {
+        Some((_, reflections)) => {
+            commands.insert_resource(super::environment::no_ambient());
+            commands.insert_resource(reflections);
+        }
+        None => commands.insert_resource(lighting::ambient(&sun)),
+    }
 }
 
 /// Keep each backdrop's photo-to-output mapping equal to its camera's (windows resize).
