@@ -565,7 +565,9 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
 pub fn build(s: &CarShape) -> Vec<u8> {
     let mut b = GlbBuilder::default();
     // A taxi keeps its livery; other cars' `paint` is tinted per car by the renderer.
-    let paint = b.material(if s.sign { "livery" } else { "paint" }, s.paint, 0.3, 0.4);
+    // Paint: a satin base coat under a glossy clear coat, which mirrors the photo's horizon.
+    let paint = b.material(if s.sign { "livery" } else { "paint" }, s.paint, 0.45, 0.1);
+    b.clearcoat(paint, 1.0, 0.06);
     let glass = b.material("glass", [0.03, 0.045, 0.06], 0.08, 0.6);
     let trim = b.material("trim", [0.025, 0.025, 0.025], 0.7, 0.0);
     // Lamps behind clear glass: a silvered reflector that shows the surroundings.

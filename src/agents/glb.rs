@@ -13,6 +13,8 @@ pub struct GlbBuilder {
     pub nodes: Vec<Value>,
     pub skins: Vec<Value>,
     pub animations: Vec<Value>,
+    /// glTF extensions the document uses (`extensionsUsed`).
+    pub extensions_used: Vec<&'static str>,
 }
 
 const ARRAY_BUFFER: u32 = 34962;
@@ -87,6 +89,20 @@ impl GlbBuilder {
         self.materials.len() - 1
     }
 
+    /// Give `material` a clear coat (KHR_materials_clearcoat): a glossy layer over its base, as
+    /// car paint has.
+    pub fn clearcoat(&mut self, material: usize, factor: f32, roughness: f32) {
+        self.materials[material]["extensions"] = json!({
+            "KHR_materials_clearcoat": {
+                "clearcoatFactor": factor,
+                "clearcoatRoughnessFactor": roughness
+            }
+        });
+        if !self.extensions_used.contains(&"KHR_materials_clearcoat") {
+            self.extensions_used.push("KHR_materials_clearcoat");
+        }
+    }
+
     pub fn node(&mut self, node: Value) -> usize {
         self.nodes.push(node);
         self.nodes.len() - 1
@@ -110,6 +126,9 @@ impl GlbBuilder {
         }
         if !self.animations.is_empty() {
             doc["animations"] = json!(self.animations);
+        }
+        if !self.extensions_used.is_empty() {
+            doc["extensionsUsed"] = json!(self.extensions_used);
         }
         pack(&doc, &self.bin)
     }
