@@ -1,7 +1,9 @@
 //! Reconstruction time per stage (`cargo bench --bench reconstruct`): a 1024-px photo and a
 //! 12-megapixel one (4032x3024, the Berlin photo scaled up and saved as JPEG, so decoding
 //! counts too), and the latter again with the detected people and vehicles removed
-//! (PatchMatch). The photos are read from ../shared/testdata.
+//! (PatchMatch); then the compositor's environment map from the 1024-px photo's clean plate
+//! (`STREETLIFE_BENCH_ONLY=environment` for that alone). The photos are read from
+//! ../shared/testdata.
 
 use std::path::Path;
 use std::time::Instant;
@@ -33,8 +35,38 @@ fn run(label: &str, path: &Path, remove_objects: bool) {
     }
 }
 
+/// The environment map (elevation profile and mipped cube map) built from a photo's scene.
+fn environment(path: &Path) {
+    use streetlife::render::environment::{ElevationProfile, specular_cubemap};
+    let (scene, _) = reconstruct_diagnosed(path, &ReconstructOptions::default()).expect("scene");
+    let mut ms: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = Instant::now();
+            let p = ElevationProfile::from_photos([(
+                &scene.clean_plate,
+                scene.meta.intrinsics,
+                scene.frame(),
+            )])
+            .expect("a profile");
+            std::hint::black_box(specular_cubemap(&p));
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    println!(
+        "environment map ({}x{}): {:.2} ms (median of 7)",
+        scene.width(),
+        scene.height(),
+        ms[3]
+    );
+}
+
 fn main() {
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/photos");
+    if std::env::var("STREETLIFE_BENCH_ONLY").is_ok_and(|v| v == "environment") {
+        environment(&shared.join("cityscapes_mmseg_demo.png"));
+        return;
+    }
     run(
         "1024x512 (cityscapes_mmseg_demo.png)",
         &shared.join("cityscapes_mmseg_demo.png"),
@@ -53,4 +85,5 @@ fn main() {
         &path,
         true,
     );
+    environment(&shared.join("cityscapes_mmseg_demo.png"));
 }

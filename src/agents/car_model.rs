@@ -235,7 +235,7 @@ impl Plan {
 
     /// How far into a corner `z` is (0 at its start, `radius` at the end), with the end's
     /// sign: + toward the front, - toward the rear.
-    fn into_corner(&self, z: f32) -> (f32, f32) {
+    fn depth_in_corner(&self, z: f32) -> (f32, f32) {
         if self.radius <= 0.0 {
             return (0.0, 1.0);
         }
@@ -252,7 +252,7 @@ impl Plan {
 
     /// How far the sides are drawn in at `z`.
     fn inset(&self, z: f32) -> f32 {
-        let (u, _) = self.into_corner(z);
+        let (u, _) = self.depth_in_corner(z);
         if u <= 0.0 {
             return 0.0;
         }
@@ -261,7 +261,7 @@ impl Plan {
 
     /// A side's outward normal `n` (facing +-x) turned toward the end at `z`.
     fn turn(&self, n: [f32; 3], z: f32) -> [f32; 3] {
-        let (u, end) = self.into_corner(z);
+        let (u, end) = self.depth_in_corner(z);
         if u <= 0.0 {
             return n;
         }
