@@ -651,3 +651,58 @@ fn cars_keep_off_the_track_bed_beside_kittis_road() {
         &over[..over.len().min(5)]
     );
 }
+
+/// KITTI 100's near tram track (its two rails marked by eye in the photo: the left from pixel
+/// (775, 240) to (1020, 375), the right from (865, 240) to (1242, 355)) is labelled sidewalk by
+/// the label map, which has no rail class, and people walked along it. Now a track's rails, a
+/// gauge apart, take its bed out of the walkable ground (`reconstruct::rails`): in a minute of
+/// a crowd of twelve, no one stands between those rails.
+#[test]
+fn people_keep_off_the_tram_track_beside_kittis_road() {
+    use streetlife::scene::geometry::world_to_pixel;
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/kitti_0000000100.png");
+    let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
+    let settings = SimSettings {
+        pedestrians: 12,
+        cars: 0,
+        ..Default::default()
+    };
+    let ground = ground_from_scene(&scene, &settings);
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    // The rails, extended up the photo to row 215 along their lines.
+    let rail =
+        |(x0, y0): (f32, f32), (x1, y1): (f32, f32), y: f32| x0 + (y - y0) * (x1 - x0) / (y1 - y0);
+    let left = |y: f32| rail((775.0, 240.0), (1020.0, 375.0), y);
+    let right = |y: f32| rail((865.0, 240.0), (1242.0, 355.0), y);
+    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
+    let (mut seen, mut on_track) = (0, Vec::new());
+    for _ in 0..600 {
+        runner.step();
+        for a in runner.agents() {
+            if a.kind != AgentKind::Pedestrian {
+                continue;
+            }
+            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
+            let Some(px) = world_to_pixel(&k, &frame, at) else {
+                continue;
+            };
+            if px.x < 0.0 || px.x >= 1242.0 || px.y < 0.0 || px.y >= 375.0 {
+                continue;
+            }
+            seen += 1;
+            if px.y >= 215.0 && px.x > left(px.y) && px.x < right(px.y) {
+                on_track.push((runner.time(), px));
+            }
+        }
+    }
+    assert!(seen > 500, "only {seen} samples of people in view");
+    assert!(
+        on_track.is_empty(),
+        "{} samples of people between the rails, e.g. {:?}",
+        on_track.len(),
+        &on_track[..on_track.len().min(5)]
+    );
+}

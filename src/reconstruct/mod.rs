@@ -43,6 +43,7 @@ pub mod options;
 pub mod panorama;
 pub mod photo;
 pub mod plane;
+pub mod rails;
 pub mod regions;
 pub mod road;
 pub mod segments;
@@ -614,7 +615,20 @@ fn regions(
             } else {
                 String::new()
             };
-            (l, d, format!("label map ({}){gravel}", labels.note))
+            // Nor for rails: it calls a track bed's rails and sleepers sidewalk.
+            let n = if std::env::var("NO_RAILS").is_ok() {
+                0
+            } else {
+                rails::apply(img, &mut l, k, plane)
+            };
+            let rails = if n > 0 {
+                format!(
+                    "; {n} pixels of a track bed labelled sidewalk are not walkable (rails a gauge apart)"
+                )
+            } else {
+                String::new()
+            };
+            (l, d, format!("label map ({}){gravel}{rails}", labels.note))
         }
         None => {
             let (mut l, d) = regions::ground_below_horizon(w, h, k, plane, MAX_GROUND_DEPTH);
