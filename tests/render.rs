@@ -281,6 +281,45 @@ fn contact_shadows_darken_the_ground_at_the_feet_only() {
     assert!((f - plate_luma).abs() < 0.005, "3 m away untouched: {f}");
 }
 
+/// How far above the ground the test slab lies, metres.
+const SLAB_LIFT: f32 = 0.03;
+
+/// One frame of `scene` with a level 1.6 m slab of `material` at [`AT`], agents' shadows off.
+fn render_with_slab(scene: &Scene, material: StandardMaterial) -> RgbaImage {
+    let mut app = empty_app(scene.clone(), 1);
+    {
+        let world = app.app.world_mut();
+        let mesh = world
+            .resource_mut::<Assets<Mesh>>()
+            .add(Plane3d::default().mesh().size(1.6, 1.6));
+        let material = world
+            .resource_mut::<Assets<StandardMaterial>>()
+            .add(material);
+        world.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            Transform::from_xyz(AT.x, SLAB_LIFT, AT.y),
+        ));
+    }
+    app.warm_up().unwrap();
+    set_agent_shadows(&mut app, false);
+    app.render_frames(1).unwrap().remove(0).image
+}
+
+/// The mean colour of the 5 x 5 pixels about `p`.
+fn mean_rgb(img: &RgbaImage, p: Vec2) -> [f32; 3] {
+    let mut mean = [0.0f32; 3];
+    for dy in -2..=2 {
+        for dx in -2..=2 {
+            let q = img.get_pixel((p.x as i32 + dx) as u32, (p.y as i32 + dy) as u32);
+            for (m, c) in mean.iter_mut().zip(q.0) {
+                *m += c as f32 / 25.0;
+            }
+        }
+    }
+    mean
+}
+
 /// The photo's light on a neutral grey surface: a level grey slab with the ground's own albedo
 /// (the photo's lit ground over its irradiance, I cos + A) renders as bright as the lit ground
 /// around it, and inside the photo's own shadow (the occluder's) as dark as the shadowed ground,
@@ -308,43 +347,19 @@ fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
     let shaded = shaded_around_at(&lit, shadowed_srgb);
     let k = lit.meta.intrinsics;
     let slab_pixel = |scene: &Scene| -> (f32, f32) {
-        let mut app = empty_app(scene.clone(), 1);
-        {
-            let world = app.app.world_mut();
-            let mesh = world
-                .resource_mut::<Assets<Mesh>>()
-                .add(Plane3d::default().mesh().size(1.6, 1.6));
-            let material = world
-                .resource_mut::<Assets<StandardMaterial>>()
-                .add(StandardMaterial {
-                    base_color: Color::linear_rgb(albedo, albedo, albedo),
-                    perceptual_roughness: 1.0,
-                    reflectance: 0.0,
-                    ..default()
-                });
-            world.spawn((
-                Mesh3d(mesh),
-                MeshMaterial3d(material),
-                Transform::from_xyz(AT.x, 0.03, AT.y),
-            ));
-        }
-        app.warm_up().unwrap();
-        set_agent_shadows(&mut app, false);
-        let img = app.render_frames(1).unwrap().remove(0).image;
-        let centre = world_to_pixel(&k, &frame, Vec3::new(AT.x, 0.03, AT.y)).unwrap();
+        let img = render_with_slab(
+            scene,
+            StandardMaterial {
+                base_color: Color::linear_rgb(albedo, albedo, albedo),
+                perceptual_roughness: 1.0,
+                reflectance: 0.0,
+                ..default()
+            },
+        );
+        let centre = world_to_pixel(&k, &frame, Vec3::new(AT.x, SLAB_LIFT, AT.y)).unwrap();
         let beside = world_to_pixel(&k, &frame, Vec3::new(AT.x + 1.6, 0.0, AT.y)).unwrap();
-        let mean = |p: Vec2| {
-            let (mut s, mut n) = (0.0, 0.0);
-            for dy in -2..=2 {
-                for dx in -2..=2 {
-                    let q = img.get_pixel((p.x as i32 + dx) as u32, (p.y as i32 + dy) as u32);
-                    s += (0..3).map(|c| q[c] as f32).sum::<f32>() / 3.0;
-                    n += 1.0;
-                }
-            }
-            s / n
-        };
-        (mean(centre), mean(beside))
+        let grey = |p: Vec2| mean_rgb(&img, p).iter().sum::<f32>() / 3.0;
+        (grey(centre), grey(beside))
     };
     let (in_sun, ground) = slab_pixel(&lit);
     eprintln!("in the sun: slab {in_sun:.1}, ground {ground:.1} (photo 150)");
@@ -373,41 +388,18 @@ fn a_mirror_on_the_ground_shows_the_photos_sky() {
             *p = Rgb(sky);
         }
     }
-    let frame = scene.frame();
-    let k = scene.meta.intrinsics;
-    let mut app = empty_app(scene, 1);
-    {
-        let world = app.app.world_mut();
-        let mesh = world
-            .resource_mut::<Assets<Mesh>>()
-            .add(Plane3d::default().mesh().size(1.6, 1.6));
-        let material = world
-            .resource_mut::<Assets<StandardMaterial>>()
-            .add(StandardMaterial {
-                base_color: Color::WHITE,
-                metallic: 1.0,
-                perceptual_roughness: 0.0,
-                ..default()
-            });
-        world.spawn((
-            Mesh3d(mesh),
-            MeshMaterial3d(material),
-            Transform::from_xyz(AT.x, 0.03, AT.y),
-        ));
-    }
-    app.warm_up().unwrap();
-    set_agent_shadows(&mut app, false);
-    let img = app.render_frames(1).unwrap().remove(0).image;
-    let p = world_to_pixel(&k, &frame, Vec3::new(AT.x, 0.03, AT.y)).unwrap();
-    let mut mean = [0.0f32; 3];
-    for dy in -2..=2 {
-        for dx in -2..=2 {
-            let q = img.get_pixel((p.x as i32 + dx) as u32, (p.y as i32 + dy) as u32);
-            for c in 0..3 {
-                mean[c] += q[c] as f32 / 25.0;
-            }
-        }
-    }
+    let (frame, k) = (scene.frame(), scene.meta.intrinsics);
+    let img = render_with_slab(
+        &scene,
+        StandardMaterial {
+            base_color: Color::WHITE,
+            metallic: 1.0,
+            perceptual_roughness: 0.0,
+            ..default()
+        },
+    );
+    let p = world_to_pixel(&k, &frame, Vec3::new(AT.x, SLAB_LIFT, AT.y)).unwrap();
+    let mean = mean_rgb(&img, p);
     eprintln!("mirror {mean:?}, sky {sky:?}");
     for c in 0..3 {
         assert!(

@@ -200,7 +200,11 @@ pub fn specular_cubemap(profile: &ElevationProfile) -> Image {
             }
         }
     }
-    let mut image = cube(FACE, vec![0; (FACE * FACE * 6 * 8) as usize]);
+    let mut image = cube(
+        FACE,
+        vec![0; (FACE * FACE * 6 * 8) as usize],
+        RenderAssetUsages::RENDER_WORLD,
+    );
     image.data = Some(data);
     image.texture_descriptor.mip_level_count = levels;
     image
@@ -221,6 +225,8 @@ pub fn diffuse_cubemap(sun: &Sun) -> Image {
             .into_iter()
             .flat_map(|v| half::f16::from_f32(v).to_le_bytes())
             .collect(),
+        // Kept in the main world too: the editor rewrites it when the sun changes.
+        RenderAssetUsages::default(),
     )
 }
 
@@ -238,7 +244,7 @@ pub fn no_ambient() -> GlobalAmbientLight {
     }
 }
 
-fn cube(side: u32, data: Vec<u8>) -> Image {
+fn cube(side: u32, data: Vec<u8>, usage: RenderAssetUsages) -> Image {
     Image {
         texture_view_descriptor: Some(TextureViewDescriptor {
             dimension: Some(TextureViewDimension::Cube),
@@ -253,7 +259,7 @@ fn cube(side: u32, data: Vec<u8>) -> Image {
             TextureDimension::D2,
             data,
             TextureFormat::Rgba16Float,
-            RenderAssetUsages::RENDER_WORLD,
+            usage,
         )
     }
 }
