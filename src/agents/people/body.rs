@@ -296,7 +296,9 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     let mut material_of = std::collections::BTreeMap::new();
     let mut triangles = [0usize; 2];
     for (lod, scale) in [(0usize, 1.0f32), (1, LOD1_SCALE)] {
-        let mut primitives = Vec::new();
+        // The kept triangles by material: pieces of one material (the two eyes, trousers and
+        // a skirt) become one primitive, one draw fewer each on the CPU renderer.
+        let mut by_material: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
         for (part, quads, budget) in &pieces {
             let budget = (*budget as f32 * scale) as usize;
             // The far level drops what is too small to see (the eyes).
@@ -327,15 +329,21 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
                 }
                 m
             });
-            primitives.push(primitive(
-                &mut b,
-                &kept,
-                &positions,
-                &all_normals,
-                &influences,
-                material,
-            ));
+            by_material.entry(material).or_default().extend(&kept);
         }
+        let primitives: Vec<_> = by_material
+            .iter()
+            .map(|(&material, kept)| {
+                primitive(
+                    &mut b,
+                    kept,
+                    &positions,
+                    &all_normals,
+                    &influences,
+                    material,
+                )
+            })
+            .collect();
         let name = if lod == 0 {
             p.name.to_string()
         } else {
