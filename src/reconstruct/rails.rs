@@ -23,6 +23,7 @@
 use glam::Vec2;
 use image::{GrayImage, RgbImage};
 
+use crate::scene::bev::to_sim;
 use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
 
 /// The distance between a track's two lines of edge, metres: standard gauge (1.435 m between
@@ -73,12 +74,6 @@ impl Track {
     }
 }
 
-fn luminance(img: &RgbImage) -> Vec<f32> {
-    img.pixels()
-        .map(|p| (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) / 255.0)
-        .collect()
-}
-
 /// Tracks in the photo, strongest first.
 pub fn find_tracks(
     img: &RgbImage,
@@ -90,7 +85,7 @@ pub fn find_tracks(
     if w < 3 || h < 3 {
         return vec![];
     }
-    let lum = luminance(img);
+    let lum: Vec<f32> = img.pixels().map(super::road::luminance).collect();
     let frame = GroundFrame::new(plane);
     let n_theta = (2.0 * MAX_TURN) as usize + 1;
     let n_rho = (2.0 * RHO_RANGE / RHO_BIN) as usize;
@@ -123,10 +118,7 @@ pub fn find_tracks(
             ) else {
                 continue;
             };
-            let flat = |v: glam::Vec3| {
-                let g = frame.to_world(v);
-                Vec2::new(g.x, g.z)
-            };
+            let flat = |v| to_sim(&frame, v);
             let g = flat(p);
             if g.length() > MAX_DISTANCE {
                 continue;
@@ -207,35 +199,39 @@ pub fn find_tracks(
             }
         }
     }
+    if tracks.is_empty() {
+        return vec![];
+    }
     tracks.sort_by(|a, b| b.0.total_cmp(&a.0));
-    // A track's bed is stones between its rails; a pavement's slabs are smooth.
+    tracks.truncate(MAX_CANDIDATES);
+    // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
+    // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
     let detail = super::gravel::detail(img);
+    let bed: Vec<(Vec2, bool)> = super::road::ground_points(labels, k, plane, 2, |l| {
+        matches!(l, Label::Walkable | Label::Unknown)
+    })
+    .into_iter()
+    .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
+    .map(|(x, y, g)| {
+        (
+            g,
+            detail[y as usize * w + x as usize] > super::gravel::BUSY_FLOOR,
+        )
+    })
+    .collect();
     let bed_is_rough = |t: &Track| {
         let across = t.across();
         let (lo, hi) = (t.rails.0 + BED_INSET, t.rails.1 - BED_INSET);
         let (mut busy, mut all) = (0usize, 0usize);
-        for y in (0..h).step_by(2) {
-            for x in (0..w).step_by(2) {
-                let label = Label::from_id(labels.get_pixel(x as u32, y as u32)[0]);
-                if !matches!(label, Some(Label::Walkable | Label::Unknown)) {
-                    continue;
-                }
-                let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                    continue;
-                };
-                let g = frame.to_world(p);
-                let g = Vec2::new(g.x, g.z);
-                let rho = g.dot(across);
-                if rho > lo && rho < hi && g.length() < MAX_DISTANCE {
-                    all += 1;
-                    busy += usize::from(detail[y * w + x] > super::gravel::BUSY_FLOOR);
-                }
+        for (g, b) in &bed {
+            let rho = g.dot(across);
+            if rho > lo && rho < hi {
+                all += 1;
+                busy += usize::from(*b);
             }
         }
         all >= 50 && busy as f32 >= BED_BUSY * all as f32
     };
-    // Only the strongest candidates are looked at (each look is a pass over the photo).
-    tracks.truncate(MAX_CANDIDATES);
     tracks.retain(|(_, t)| bed_is_rough(t));
     // The strongest, then others of about its direction that do not overlap it (a line at a
     // neighbouring angle is the same rails again).
@@ -279,22 +275,13 @@ pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &Gro
             _ => merged.push(b),
         }
     }
-    let frame = GroundFrame::new(plane);
+    let walkable = super::road::ground_points(labels, k, plane, 1, |l| l == Label::Walkable);
     let mut n = 0;
-    for y in 0..labels.height() {
-        for x in 0..labels.width() {
-            if labels.get_pixel(x, y)[0] != Label::Walkable.id() {
-                continue;
-            }
-            let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
-                continue;
-            };
-            let g = frame.to_world(p);
-            let rho = Vec2::new(g.x, g.z).dot(across);
-            if merged.iter().any(|b| rho >= b.0 && rho <= b.1) {
-                labels.put_pixel(x, y, image::Luma([Label::Unknown.id()]));
-                n += 1;
-            }
+    for (x, y, g) in walkable {
+        let rho = g.dot(across);
+        if merged.iter().any(|b| rho >= b.0 && rho <= b.1) {
+            labels.put_pixel(x, y, image::Luma([Label::Unknown.id()]));
+            n += 1;
         }
     }
     n

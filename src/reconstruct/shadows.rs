@@ -48,7 +48,8 @@ pub struct PhotoShadows {
     pub ground: Vec3,
 }
 
-fn linear(c: u8) -> f32 {
+/// An sRGB byte as linear light, 0..1.
+pub fn linear(c: u8) -> f32 {
     let c = c as f32 / 255.0;
     if c <= 0.04045 {
         c / 12.92

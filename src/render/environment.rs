@@ -22,6 +22,7 @@ use bevy::render::render_resource::{
 };
 use image::RgbImage;
 
+use crate::reconstruct::shadows::linear;
 use crate::scene::{GroundFrame, Intrinsics, Rig, Sun};
 
 /// Elevation bins from straight down to straight up.
@@ -44,15 +45,6 @@ fn bin_centre(i: usize) -> f32 {
     -std::f32::consts::FRAC_PI_2 + (i as f32 + 0.5) * bin_width()
 }
 
-fn srgb_to_linear(c: u8) -> f32 {
-    let c = c as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 impl ElevationProfile {
     /// From the clean plates of a rig's views (a photo, a panorama's faces), which share one up.
     pub fn from_rig(rig: &Rig) -> Option<Self> {
@@ -70,7 +62,7 @@ impl ElevationProfile {
     pub fn from_photos<'a>(
         photos: impl IntoIterator<Item = (&'a RgbImage, Intrinsics, GroundFrame)>,
     ) -> Option<Self> {
-        let lut: Vec<f32> = (0..=255u8).map(srgb_to_linear).collect();
+        let lut: Vec<f32> = (0..=255u8).map(linear).collect();
         let mut sum = vec![Vec3::ZERO; BINS];
         let mut count = vec![0u32; BINS];
         for (plate, k, frame) in photos {
@@ -300,8 +292,8 @@ mod tests {
     #[test]
     fn the_sky_is_above_the_horizon_and_the_road_below() {
         let p = horizon_profile([200, 220, 250], [60, 60, 60]);
-        let sky = Vec3::new(200.0, 220.0, 250.0).map(|c| srgb_to_linear(c as u8));
-        let road = Vec3::splat(srgb_to_linear(60));
+        let sky = Vec3::new(200.0, 220.0, 250.0).map(|c| linear(c as u8));
+        let road = Vec3::splat(linear(60));
         // Within the photo, and beyond it up to the zenith and down to the nadir.
         for e in [5.0f32, 20.0, 60.0, 89.0] {
             assert!(
@@ -335,7 +327,7 @@ mod tests {
             let at = (face * per_face + if last { per_face - 1 } else { 0 }) * 8;
             half::f16::from_le_bytes([data[at], data[at + 1]]).to_f32()
         };
-        let (sky, road) = (srgb_to_linear(230), srgb_to_linear(40));
+        let (sky, road) = (linear(230), linear(40));
         assert!(
             (red(2, false) - sky).abs() < 0.01,
             "up face {}",
