@@ -247,6 +247,49 @@ fn a_square_paved_like_road_gets_people_away_from_its_lanes() {
     assert_eq!(most, 10, "the crowd asked for is there");
 }
 
+/// The same square seen as the 360-degree panorama it is: all round the camera its cobbles read
+/// as road, and lanes were laid across it while its people kept to the sidewalk patches at its
+/// edges, 13-35 m away (nobody larger than a few pixels). Now it is a square: no cars, and
+/// people walk across it, near the camera too.
+#[test]
+fn people_walk_across_the_panoramas_square_and_no_cars_cross_it() {
+    use streetlife::reconstruct::panorama::{reconstruct_panorama, rig::from_panorama};
+    use streetlife::simulate::ground::ground_from_rig;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let hdr = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/panoramas/dresden_square_1k.hdr");
+    let rig =
+        from_panorama(reconstruct_panorama(&hdr, &ReconstructOptions::default()).unwrap()).unwrap();
+    let settings = SimSettings {
+        pedestrians: 16,
+        cars: 4,
+        ..Default::default()
+    };
+    let ground = ground_from_rig(&rig, &settings);
+    assert!(
+        ground.lanes.is_empty(),
+        "{} lanes across the square",
+        ground.lanes.len()
+    );
+    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
+    let (mut near, mut cars) = (0usize, 0usize);
+    for _ in 0..600 {
+        runner.step();
+        for a in runner.agents() {
+            match a.kind {
+                AgentKind::Pedestrian => near += usize::from(a.position.length() < 12.0),
+                _ => cars += 1,
+            }
+        }
+    }
+    assert_eq!(cars, 0, "cars on the square");
+    // 16 people for 60 s: 9,600 samples; before, none came within 13 m.
+    assert!(
+        near >= 500,
+        "{near} samples of people within 12 m of the camera"
+    );
+}
+
 /// The first `frames` frames of `scene` recorded headless at 10 fps with `pedestrians` people
 /// and no cars.
 fn record(

@@ -25,7 +25,24 @@ pub(crate) fn segment(
     else {
         let note = match opts.segmentation {
             ModelChoice::Off => "none: --no-segmentation",
-            _ => "none: no segmentation model in the models folders (streetlife models list)",
+            _ => {
+                // Said once a process (a batch reconstructs many photos): without a model the
+                // regions are the classical ones, which confuse road and sidewalk.
+                static SAID: std::sync::Once = std::sync::Once::new();
+                SAID.call_once(|| {
+                    let searched: Vec<String> = crate::infer::manifest::model_dirs()
+                        .iter()
+                        .map(|d| d.display().to_string())
+                        .collect();
+                    tracing::warn!(
+                        "no segmentation model found (searched {}): road and sidewalk come from \
+                         the classical regions, which confuse them; `streetlife models list` \
+                         says how to get one, or set STREETLIFE_MODELS to its folder",
+                        searched.join(", ")
+                    );
+                });
+                "none: no segmentation model in the models folders (streetlife models list)"
+            }
         };
         return Ok((None, note.into()));
     };

@@ -9,7 +9,10 @@ use super::components::SimSettings;
 use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
-use super::plaza::{LANE_CLEARANCE, MIN_WALKABLE_AREA, open_plaza};
+use super::plaza::{
+    LANE_CLEARANCE, MIN_WALKABLE_AREA, SQUARE_DRIVABLE, SQUARE_RADIUS, open_plaza, square_pool,
+    square_share,
+};
 use super::walk_in::{WALK_OUT_OF_FRAME, out_of_view, person_in_view, walk_out_of_frame};
 use crate::reconstruct::MAX_OD_DISTANCE;
 use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
@@ -378,13 +381,33 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         .iter()
         .flat_map(|v| v.scene.meta.od_pool.iter().map(|&p| in_world(v, p)))
         .collect();
-    let drivable = bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
+    // A square paved like road all round the camera is walked on, not driven across.
+    let square = square_share(&bev);
+    let on_square = square.is_some_and(|s| s >= SQUARE_DRIVABLE);
+    if let Some(share) = square {
+        tracing::debug!(
+            "road: {:.0}% of the ground seen within {SQUARE_RADIUS} m",
+            100.0 * share
+        );
+    }
+    let drivable = !on_square && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
+    if on_square {
+        tracing::info!(
+            "the camera stands on a square paved like road ({:.0}% of the ground seen within \
+             {SQUARE_RADIUS} m is road): pedestrians only, on all of it",
+            100.0 * square.unwrap_or(1.0)
+        );
+    }
     if !drivable {
         for c in &mut bev.cells {
             if *c & DRIVABLE != 0 {
                 *c |= WALKABLE;
             }
         }
+    }
+    if on_square {
+        // Origins and destinations across the square, not only on its sidewalk patches.
+        pool = square_pool(&mut bev, 12);
     }
     let crosswalks: Vec<Vec<Vec2>> = if drivable {
         rig.views
