@@ -322,9 +322,14 @@ fn choice(path: &Option<PathBuf>, off: bool) -> reconstruct::ModelChoice {
 
 #[derive(Args, Clone)]
 struct SimArgs {
-    /// Crowd size: pedestrians kept in the scene.
+    /// Crowd size: pedestrians kept in the scene (at most one per --space-per-person of the
+    /// photo's walkable ground).
     #[arg(long, default_value_t = 12)]
     pedestrians: usize,
+    /// Walkable ground each person has at least, square metres (8: a busy sidewalk; 0: no
+    /// limit, the whole crowd on however little sidewalk).
+    #[arg(long, default_value_t = 8.0)]
+    space_per_person: f32,
     /// Number of cars kept in the scene (where it has lanes).
     #[arg(long, default_value_t = 3)]
     cars: usize,
@@ -362,8 +367,15 @@ impl SimArgs {
                 self.car_rate
             );
         }
+        if !(self.space_per_person.is_finite() && self.space_per_person >= 0.0) {
+            bail!(
+                "--space-per-person {}: must be a number of square metres, 0 or more",
+                self.space_per_person
+            );
+        }
         let mut s = SimSettings {
             pedestrians: self.pedestrians,
+            space_per_person: self.space_per_person,
             cars: self.cars,
             spawn_rate: self.spawn_rate,
             car_rate: self.car_rate,

@@ -256,6 +256,38 @@ fn where_no_way_leads_out_of_view_people_stay_for_a_few_stops() {
     );
 }
 
+/// A short sidewalk with few goals and many people (Havana's, KITTI's): at most two stand at
+/// a goal at once, the others walk on past it (packed groups of five and six stood there).
+#[test]
+fn no_more_than_two_people_stand_at_a_goal_at_once() {
+    let mut g = corridor_with_goals(16.0, 4.0, &[1.0, 8.0, 15.0]);
+    g.linger = true;
+    let goals = g.goals.clone();
+    let settings = SimSettings {
+        pedestrians: 12,
+        cars: 0,
+        spawn_rate: 4.0,
+        ..Default::default()
+    };
+    let mut r = SimRunner::new(g, settings, 5, RATE);
+    let (mut most, mut stood) = (0, 0);
+    for _ in 0..(90.0 * RATE) as usize {
+        r.step();
+        let agents = r.agents();
+        for goal in &goals {
+            let standing = agents
+                .iter()
+                .filter(|a| a.position.distance(*goal) < 1.0 && a.velocity.length() < 0.05)
+                .count();
+            most = most.max(standing);
+            stood += standing;
+        }
+    }
+    assert!(most <= 2, "{most} people stood at one goal at once");
+    let seconds = stood as f64 / RATE;
+    assert!(seconds > 30.0, "people stood {seconds:.0} s in all");
+}
+
 #[test]
 fn two_groups_crossing_head_on_pass_without_overlap() {
     let g = corridor(30.0, 5.0);

@@ -60,6 +60,14 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
         }
         let bev = ground.bev.clone();
         let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
+        // The crowd asked for, or as many as the sidewalk holds (8 m2 each).
+        let crowd = settings.pedestrians.min(ground.room);
+        assert!(
+            ground.room as f32 >= ground.walkable_area() / 10.0,
+            "{name}: {} people on {:.0} m2",
+            ground.room,
+            ground.walkable_area()
+        );
         let mut runner = SimRunner::new(ground, settings, 7, 30.0);
         let (mut most_people, mut most_cars) = (0, 0);
         for step in 0..150 {
@@ -112,7 +120,7 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
         }
         if walkable_m2 >= 10.0 {
             assert_eq!(
-                most_people, 8,
+                most_people, crowd,
                 "{name}: {walkable_m2:.0} m2 of walkable ground"
             );
         }
@@ -147,6 +155,7 @@ fn people_walk_into_the_photo_from_outside_it() {
             ..Default::default()
         };
         let ground = ground_from_scene(&scene, &settings);
+        let asked = settings.pedestrians.min(ground.room) as f32;
         let rig = Rig::single(Arc::new(scene));
         let visible = photo_shows(&rig);
         let mut runner = SimRunner::new(ground, settings, 11, 10.0);
@@ -188,13 +197,15 @@ fn people_walk_into_the_photo_from_outside_it() {
         // at the first (Havana's specks of sidewalk kept 1-3 of 16 people, KITTI 100 70 came
         // and went in view in the minute).
         assert!(
-            crowd >= 10.0 && left - left_unseen <= 20,
-            "{name}: {crowd:.1} people of 12 on average, {} vanished in view",
+            crowd >= 0.83 * asked && left - left_unseen <= 20,
+            "{name}: {crowd:.1} people of {asked} on average, {} vanished in view",
             left - left_unseen
         );
         if at_the_sides.iter().any(|n| name.contains(n)) {
             assert!(
-                entered >= 10 && 8 * entered_unseen >= entered && 8 * left_unseen >= left,
+                entered as f32 >= 0.8 * asked
+                    && 8 * entered_unseen >= entered
+                    && 8 * left_unseen >= left,
                 "{name}: {entered_unseen} of {entered} people entered out of view, \
                  {left_unseen} of {left} left out of view"
             );
@@ -223,6 +234,7 @@ fn a_square_paved_like_road_gets_people_away_from_its_lanes() {
     assert!(!ground.trips.is_empty(), "nowhere to walk");
     assert!(!ground.lanes.is_empty(), "the square's road lost its lanes");
     let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
+    let crowd = settings.pedestrians.min(ground.room);
     let mut runner = SimRunner::new(ground, settings, 5, 10.0);
     let mut most = 0;
     for _ in 0..100 {
@@ -244,7 +256,14 @@ fn a_square_paved_like_road_gets_people_away_from_its_lanes() {
             );
         }
     }
-    assert_eq!(most, 10, "the crowd asked for is there");
+    assert!(
+        crowd >= 5,
+        "room for {crowd} people on the square's road away from its lanes"
+    );
+    assert_eq!(
+        most, crowd,
+        "the crowd asked for, or the square's room, is there"
+    );
 }
 
 /// The same square seen as the 360-degree panorama it is: all round the camera its cobbles read

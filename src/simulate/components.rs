@@ -90,8 +90,15 @@ pub struct Look {
 /// What the user asks of the simulation (CLI and egui).
 #[derive(Resource, Clone, Debug)]
 pub struct SimSettings {
-    /// Crowd size the spawner keeps up to.
+    /// Crowd size the spawner keeps up to (at most the ground's [`Ground::room`]).
+    ///
+    /// [`Ground::room`]: super::ground::Ground::room
     pub pedestrians: usize,
+    /// Walkable ground each person has at least on a photo's or a panorama's ground, square
+    /// metres (0: no limit). 8 is a busy sidewalk (about 0.12 people a square metre); packed
+    /// tighter, a short sidewalk's crowd stood and walked in a queue (KITTI 50: 16 people on
+    /// 38 m2).
+    pub space_per_person: f32,
     pub cars: usize,
     /// New pedestrians per second while below the crowd size.
     pub spawn_rate: f32,
@@ -115,6 +122,7 @@ impl Default for SimSettings {
     fn default() -> Self {
         Self {
             pedestrians: 12,
+            space_per_person: 8.0,
             cars: 3,
             spawn_rate: 1.25,
             car_rate: 0.4,

@@ -218,6 +218,9 @@ pub struct Ground {
     pub lanes: Vec<Lane>,
     /// Crosswalk polygons; each has a traffic light.
     pub crosswalks: Vec<Vec<Vec2>>,
+    /// The most people its walkable ground holds at once
+    /// ([`SimSettings::space_per_person`] each); unlimited on a hand-made ground.
+    pub room: usize,
 }
 
 impl Ground {
@@ -288,7 +291,28 @@ impl Ground {
             static_potentials,
             lanes,
             crosswalks,
+            room: usize::MAX,
         }
+    }
+
+    /// The walkable ground people can reach from their goals, square metres.
+    pub fn walkable_area(&self) -> f32 {
+        let cells = (0..self.crowd.grid.len())
+            .filter(|&k| {
+                self.crowd.walkable[k] && self.static_potentials.iter().any(|p| p[k].is_finite())
+            })
+            .count();
+        cells as f32 * self.crowd.grid.cell * self.crowd.grid.cell
+    }
+}
+
+/// How many people `area` square metres of walkable ground hold at `space_per_person` each (at
+/// least one; unlimited where `space_per_person` is not positive).
+pub fn room_for(area: f32, space_per_person: f32) -> usize {
+    if space_per_person > 0.0 {
+        ((area / space_per_person).round() as usize).max(1)
+    } else {
+        usize::MAX
     }
 }
 
@@ -531,6 +555,17 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
     let mut ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
     ground.linger = true;
+    let area = ground.walkable_area();
+    ground.room = room_for(area, settings.space_per_person);
+    if ground.room < settings.pedestrians {
+        tracing::info!(
+            "{area:.0} m2 of walkable ground holds {} people at {} m2 each ({} asked for; \
+             --space-per-person sets the space)",
+            ground.room,
+            settings.space_per_person,
+            settings.pedestrians
+        );
+    }
     if let Some(visible) = &shows {
         ground.hidden = ground
             .goals

@@ -16,6 +16,10 @@ use super::lights::TrafficLight;
 const STOPS: (u8, u8) = (2, 5);
 /// Seconds a person stands at a stop, at least and at most.
 const DWELL: (f32, f32) = (2.0, 8.0);
+/// The most people standing at one goal at once (two meet there); one more who arrives walks
+/// on at once. Without it the few goals of a short sidewalk held packed groups of five and six
+/// (Havana's, KITTI's), which read as a queue rather than a street.
+pub const STANDING_AT_A_GOAL: usize = 2;
 
 /// Least distance between cars spawned on the same lane, metres.
 pub(crate) const CAR_SPACING: f32 = 14.0;
@@ -46,9 +50,10 @@ pub fn populate(
     let rng = &mut rng.0;
     let mut placed: Vec<Vec2> = Vec::new();
     if !ground.trips.is_empty() {
-        let attempts = settings.pedestrians * 30;
+        let crowd = settings.pedestrians.min(ground.room);
+        let attempts = crowd * 30;
         for attempt in 0..attempts {
-            if placed.len() >= settings.pedestrians {
+            if placed.len() >= crowd {
                 break;
             }
             // Room for one and a half people around each at first; a crowded scene (many
@@ -145,7 +150,7 @@ pub fn spawn_agents(
     clock.since_pedestrian_spawn += dt;
     clock.since_car_spawn += dt;
     let rng = &mut rng.0;
-    let due = pedestrians.iter().count() < settings.pedestrians
+    let due = pedestrians.iter().count() < settings.pedestrians.min(ground.room)
         && clock.since_pedestrian_spawn * settings.spawn_rate >= 1.0;
     // People come into the photo from out of view, where their ground leaves it (the trips
     // sorted out only when someone is due, and each goal once).
@@ -360,6 +365,12 @@ pub fn despawn_arrived(
     cars: Query<(Entity, &Car)>,
 ) {
     let dt = time.delta_secs();
+    let mut standing = vec![0usize; ground.goals.len()];
+    for (_, p, _, dwelling, _) in &pedestrians {
+        if let (Some(g), Some(_)) = (p.field, dwelling) {
+            standing[g] += 1;
+        }
+    }
     for (e, mut p, m, dwelling, stops) in &mut pedestrians {
         if let Some(mut d) = dwelling {
             d.left -= dt;
@@ -383,10 +394,19 @@ pub fn despawn_arrived(
         };
         if next.is_empty() {
             commands.entity(e).despawn();
-        } else {
-            let next = next[rng.0.random_range(0..next.len())];
-            let left = rng.0.random_range(DWELL.0..DWELL.1);
-            commands.entity(e).insert(Dwelling { left, next });
+            continue;
+        }
+        let next = next[rng.0.random_range(0..next.len())];
+        match p.field {
+            Some(g) if standing[g] < STANDING_AT_A_GOAL => {
+                standing[g] += 1;
+                let left = rng.0.random_range(DWELL.0..DWELL.1);
+                commands.entity(e).insert(Dwelling { left, next });
+            }
+            _ => {
+                p.goal = ground.goals[next];
+                p.field = Some(next);
+            }
         }
     }
     for (e, c) in &cars {
