@@ -129,7 +129,7 @@ mod tests {
             }
         };
         let share = square_share(&grid(all_round, patches)).unwrap();
-        assert!(share >= SQUARE_DRIVABLE && share < 1.0, "{share}");
+        assert!((SQUARE_DRIVABLE..1.0).contains(&share), "{share}");
         assert_eq!(square_share(&grid(all_round, road)), Some(1.0));
         // A panorama in the middle of a 20 m road (kerbs at x = -10 and 10): a street.
         let street = |c: Vec2| if c.x.abs() < 10.0 { DRIVABLE } else { WALKABLE };
