@@ -89,6 +89,12 @@ pub fn panel(
                 time.set_relative_speed(state.speed);
             }
             ui.add(egui::Slider::new(&mut settings.pedestrians, 0..=300).text("crowd size"));
+            if ground.room < settings.pedestrians {
+                ui.label(format!(
+                    "the sidewalks hold {} ({} m2 each)",
+                    ground.room, settings.space_per_person
+                ));
+            }
             ui.add(
                 egui::Slider::new(&mut settings.spawn_rate, 0.1..=10.0)
                     .text("arrivals / s")
