@@ -714,11 +714,14 @@ fn cars_keep_off_the_track_bed_beside_kittis_road() {
     );
 }
 
-/// KITTI 100's near tram track (its two rails marked by eye in the photo: the left from pixel
-/// (775, 240) to (1020, 375), the right from (865, 240) to (1242, 355)) is labelled sidewalk by
-/// the label map, which has no rail class, and people walked along it. Now a track's rails, a
-/// gauge apart, take its bed out of the walkable ground (`reconstruct::rails`): in a minute of
-/// a crowd of twelve, no one stands between those rails.
+/// KITTI 100's two tram tracks (their rails marked by eye in the photo: the near track's left
+/// from pixel (775, 240) to (1020, 375), its right from (865, 240) to (1242, 355); the far
+/// track's from (905, 228) to (1242, 312) and from (955, 225) to (1242, 275)) are labelled
+/// sidewalk by the label map, which has no rail class, and people walked along them. Now a
+/// track's rails, a gauge apart, take its bed out of the walkable ground (`reconstruct::rails`),
+/// and a second track beside it whose far rail lies in the grass too: in a minute of a crowd
+/// of twelve (no limit to the crowd's room, so that the little ground left is crowded), no
+/// one stands between either track's rails.
 #[test]
 fn people_keep_off_the_tram_track_beside_kittis_road() {
     use streetlife::scene::geometry::world_to_pixel;
@@ -729,6 +732,7 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
     let settings = SimSettings {
         pedestrians: 12,
+        space_per_person: 0.0,
         cars: 0,
         ..Default::default()
     };
@@ -739,6 +743,8 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
         |(x0, y0): (f32, f32), (x1, y1): (f32, f32), y: f32| x0 + (y - y0) * (x1 - x0) / (y1 - y0);
     let left = |y: f32| rail((775.0, 240.0), (1020.0, 375.0), y);
     let right = |y: f32| rail((865.0, 240.0), (1242.0, 355.0), y);
+    let far_left = |y: f32| rail((905.0, 228.0), (1242.0, 312.0), y);
+    let far_right = |y: f32| rail((955.0, 225.0), (1242.0, 275.0), y);
     let mut runner = SimRunner::new(ground, settings, 5, 10.0);
     let (mut seen, mut on_track) = (0, Vec::new());
     for _ in 0..600 {
@@ -755,7 +761,9 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
                 continue;
             }
             seen += 1;
-            if px.y >= 215.0 && px.x > left(px.y) && px.x < right(px.y) {
+            let near = px.y >= 215.0 && px.x > left(px.y) && px.x < right(px.y);
+            let far = px.y >= 215.0 && px.x > far_left(px.y) && px.x < far_right(px.y);
+            if near || far {
                 on_track.push((runner.time(), px));
             }
         }

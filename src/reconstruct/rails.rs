@@ -16,7 +16,11 @@
 //!    joints repeat at every slab) and stones between them (over [`BED_BUSY`] of the ground
 //!    between busy, as `gravel` tells ballast from asphalt), strongest pair first, at most
 //!    [`MAX_TRACKS`].
-//! 4. [`apply`]: walkable pixels whose ground point is within [`BED_MARGIN`] of a track's
+//! 4. Neighbours: a rail's line parallel to a found track, within [`TRACK_SPACING`] of its
+//!    nearer rail with stones between, is the near rail of a second track whose far rail the
+//!    edges miss (KITTI 100's lies in grass the label map calls vegetation); that track is
+//!    taken to be as wide as the found one, and its bed must be stones too.
+//! 5. [`apply`]: walkable pixels whose ground point is within [`BED_MARGIN`] of a track's
 //!    rails (the sleepers' ends and the ballast's shoulders), and between the rails of two
 //!    tracks side by side, stop being walkable (unknown).
 
@@ -43,8 +47,10 @@ pub const MIN_LINE: f32 = 8.0;
 pub const BED_MARGIN: f32 = 0.7;
 /// Tracks side by side this close (between their nearest rails, metres) share one bed.
 pub const TRACK_SPACING: f32 = 3.0;
-/// At most this many tracks.
+/// At most this many tracks found by their two rails (each may have a neighbour beside it).
 pub const MAX_TRACKS: usize = 2;
+/// The least gap between a track's rail and a neighbouring track's nearer rail, metres.
+pub const NEIGHBOUR_GAP: f32 = 1.0;
 /// The least share of busy pixels (gravel's test: detail over its floor) between a track's
 /// rails, a quarter metre in from each (KITTI's beds: ballast, over half; slabs and asphalt,
 /// rendered or photographed: a few percent).
@@ -166,7 +172,10 @@ pub fn find_tracks(
         (GAUGE.0 / RHO_BIN).round() as usize,
         (GAUGE.1 / RHO_BIN).round() as usize,
     );
-    let mut tracks: Vec<(f32, Track)> = Vec::new();
+    let mut tracks: Vec<(f32, usize, Track)> = Vec::new();
+    // Each direction's lines a rail's length: (offset, metres of edge).
+    let mut rails_at: Vec<Vec<(f32, f32)>> = vec![Vec::new(); n_theta];
+    let rho = |r: usize| r as f32 * RHO_BIN - RHO_RANGE + 0.5 * RHO_BIN;
     for (t, &along) in thetas.iter().enumerate() {
         let line: Vec<f32> = (0..n_rho).map(|r| smooth(t, r)).collect();
         let peak = |r: usize| {
@@ -176,6 +185,10 @@ pub fn find_tracks(
                 && line[r] >= line[r - 1]
                 && line[r] >= line[r + 1]
         };
+        rails_at[t] = (0..n_rho)
+            .filter(|&r| peak(r))
+            .map(|r| (rho(r), line[r]))
+            .collect();
         for a in (0..n_rho).filter(|&r| peak(r)) {
             for b in (a + g_lo..=(a + g_hi).min(n_rho - 2)).filter(|&r| peak(r)) {
                 let strength = line[a].min(line[b]);
@@ -188,9 +201,9 @@ pub fn find_tracks(
                 if between >= 0.5 * strength {
                     continue;
                 }
-                let rho = |r: usize| r as f32 * RHO_BIN - RHO_RANGE + 0.5 * RHO_BIN;
                 tracks.push((
                     strength,
+                    t,
                     Track {
                         along,
                         rails: (rho(a), rho(b)),
@@ -232,23 +245,60 @@ pub fn find_tracks(
         }
         all >= 50 && busy as f32 >= BED_BUSY * all as f32
     };
-    tracks.retain(|(_, t)| bed_is_rough(t));
+    tracks.retain(|(_, _, t)| bed_is_rough(t));
     // The strongest, then others of about its direction that do not overlap it (a line at a
     // neighbouring angle is the same rails again).
-    let mut found: Vec<Track> = Vec::new();
-    for (_, t) in tracks {
+    let clear_of = |found: &[(usize, Track)], t: &Track| {
+        found.iter().all(|(_, f)| {
+            f.along.dot(t.along) > 5f32.to_radians().cos()
+                && (t.rails.0 > f.rails.1 + 0.5 || t.rails.1 < f.rails.0 - 0.5)
+        })
+    };
+    let mut found: Vec<(usize, Track)> = Vec::new();
+    for (_, theta, t) in tracks {
         if found.len() >= MAX_TRACKS {
             break;
         }
-        let clear = found.iter().all(|f| {
-            f.along.dot(t.along) > 5f32.to_radians().cos()
-                && (t.rails.0 > f.rails.1 + 0.5 || t.rails.1 < f.rails.0 - 0.5)
-        });
-        if clear {
-            found.push(t);
+        if clear_of(&found, &t) {
+            found.push((theta, t));
         }
     }
-    found
+    // A second track beside each, where only its near rail shows: the strongest such line on
+    // each side.
+    let mut beside: Vec<(usize, Track)> = Vec::new();
+    for &(theta, f) in &found {
+        let gauge = f.rails.1 - f.rails.0;
+        for side in [1.0f32, -1.0] {
+            let near_rail = if side > 0.0 { f.rails.1 } else { f.rails.0 };
+            let mut best: Option<(f32, Track)> = None;
+            for t in theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1) {
+                for &(r, strength) in &rails_at[t] {
+                    let gap = side * (r - near_rail);
+                    if !(NEIGHBOUR_GAP..=TRACK_SPACING).contains(&gap)
+                        || best.is_some_and(|(s, _)| s >= strength)
+                    {
+                        continue;
+                    }
+                    let track = |a: f32, b: f32| Track {
+                        along: f.along,
+                        rails: (a.min(b), a.max(b)),
+                    };
+                    let implied = track(r, r + side * gauge);
+                    let gap_bed = track(near_rail, r);
+                    let all: Vec<(usize, Track)> = found.iter().chain(&beside).copied().collect();
+                    if bed_is_rough(&gap_bed) && bed_is_rough(&implied) && clear_of(&all, &implied)
+                    {
+                        best = Some((strength, implied));
+                    }
+                }
+            }
+            if let Some((_, t)) = best {
+                beside.push((theta, t));
+            }
+        }
+    }
+    found.extend(beside);
+    found.into_iter().map(|(_, t)| t).collect()
 }
 
 /// Mark the track beds' walkable pixels unknown; how many changed.
@@ -328,6 +378,93 @@ mod tests {
             .project(frame.to_camera(glam::Vec3::new(x, 0.0, z)))
             .unwrap();
         labels.get_pixel(px.x as u32, px.y as u32)[0]
+    }
+
+    /// The ground x of each pixel (across the view), where the pixel sees the ground.
+    fn relabel(
+        labels: &mut GrayImage,
+        k: &Intrinsics,
+        plane: &GroundPlane,
+        f: impl Fn(f32) -> Option<Label>,
+    ) {
+        let frame = GroundFrame::new(plane);
+        for y in 0..labels.height() {
+            for x in 0..labels.width() {
+                let Some(p) = plane.intersect(k, Vec2::new(x as f32, y as f32)) else {
+                    continue;
+                };
+                if let Some(l) = f(frame.to_world(p).x) {
+                    labels.put_pixel(x, y, image::Luma([l.id()]));
+                }
+            }
+        }
+    }
+
+    fn stone(x: f32, z: f32) -> f32 {
+        let (i, j) = ((x / 0.06).floor() as i64, (z / 0.06).floor() as i64);
+        let hash = (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).rem_euclid(1000);
+        0.25 + 0.4 * hash as f32 / 1000.0
+    }
+
+    #[test]
+    fn a_second_track_whose_far_rail_lies_in_the_grass_is_a_track_too() {
+        // The near track's rails at x = -0.5 and 1.0, a second track's at 3.0 and 4.5, all on
+        // stones from -1.2 to 5.2; the label map calls the ground past 4.0 grass (an
+        // obstacle), so the second track's far rail casts no walkable edge.
+        let rail = |x: f32| {
+            [-0.5f32, 1.0, 3.0, 4.5]
+                .iter()
+                .any(|r| (x - r).abs() < 0.035)
+        };
+        let (img, mut labels, k, plane) = pavement(|x, z| {
+            if rail(x) {
+                0.85
+            } else if (-1.2..5.2).contains(&x) {
+                stone(x, z)
+            } else {
+                0.45
+            }
+        });
+        relabel(&mut labels, &k, &plane, |x| {
+            (x > 4.0).then_some(Label::Obstacle)
+        });
+        let tracks = find_tracks(&img, &labels, &k, &plane);
+        assert_eq!(tracks.len(), 2, "{tracks:?}");
+        let (a, b) = tracks[1].rails;
+        assert!(
+            (a - 3.0).abs() < 0.15 && (b - 4.5).abs() < 0.2,
+            "{tracks:?}"
+        );
+        apply(&img, &mut labels, &k, &plane);
+        for z in [-8.0, -14.0] {
+            for x in [0.25, 2.0, 3.5] {
+                assert_eq!(
+                    label_at(&labels, &k, &plane, x, z),
+                    Label::Unknown.id(),
+                    "({x}, {z})"
+                );
+            }
+            assert_eq!(label_at(&labels, &k, &plane, -2.0, z), Label::Walkable.id());
+        }
+        // Beside a track on smooth paving, a painted line 2 m from its rail is no track.
+        let (img, mut labels, k, plane) = pavement(|x, z| {
+            if rail(x) && x < 2.0 || (x - 3.0).abs() < 0.05 {
+                0.85
+            } else if (-1.2..1.7).contains(&x) {
+                stone(x, z)
+            } else {
+                0.45
+            }
+        });
+        assert_eq!(find_tracks(&img, &labels, &k, &plane).len(), 1);
+        apply(&img, &mut labels, &k, &plane);
+        for x in [2.5, 3.5] {
+            assert_eq!(
+                label_at(&labels, &k, &plane, x, -8.0),
+                Label::Walkable.id(),
+                "{x}"
+            );
+        }
     }
 
     #[test]
