@@ -271,8 +271,9 @@ pub fn find_tracks(
         for side in [1.0f32, -1.0] {
             let near_rail = if side > 0.0 { f.rails.1 } else { f.rails.0 };
             let mut best: Option<(f32, Track)> = None;
-            for t in theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1) {
-                for &(r, strength) in &rails_at[t] {
+            let nearby = &rails_at[theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1)];
+            for lines in nearby {
+                for &(r, strength) in lines {
                     let gap = side * (r - near_rail);
                     if !(NEIGHBOUR_GAP..=TRACK_SPACING).contains(&gap)
                         || best.is_some_and(|(s, _)| s >= strength)
