@@ -1080,6 +1080,7 @@ pub fn follow_edits(
     mut standard: ResMut<Assets<StandardMaterial>>,
     mut tiles: Query<&mut crate::render::tiles::AgentTiles>,
     reflections: Option<Res<crate::render::environment::Reflections>>,
+    mut environments: Query<&mut bevy::light::EnvironmentMapLight, With<PhotoCamera>>,
 ) {
     use crate::render::{backdrop, lighting, occluder};
     let scene = &state.editor.scene;
@@ -1108,6 +1109,19 @@ pub fn follow_edits(
         }
         for mut t in &mut tiles {
             t.nearest = crate::render::tiles::nearest_surface(&scene.depth);
+        }
+        // What the agents reflect is the photo by elevation, which the plane's tilt moves.
+        if reflections.is_some()
+            && let Some(profile) = crate::render::environment::ElevationProfile::from_photos([(
+                &scene.clean_plate,
+                scene.meta.intrinsics,
+                frame,
+            )])
+        {
+            let specular = images.add(crate::render::environment::specular_cubemap(&profile));
+            for mut env in &mut environments {
+                env.specular_map = specular.clone();
+            }
         }
     }
     // The sun (its direction in the world follows the ground frame too) and the occluder its
