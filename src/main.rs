@@ -93,8 +93,9 @@ enum Command {
         /// Frames per second.
         #[arg(long, default_value_t = 30)]
         fps: u32,
-        /// Output size WxH (default: the photo's size; the photo is scaled to cover it). A
-        /// panorama folder records 360-degree equirectangular frames: WxH must be 2:1.
+        /// Output size WxH (default: the photo's size; the photo is scaled to cover it, and a
+        /// different aspect crops it where it shows least of the ground people and cars are
+        /// on). A panorama folder records 360-degree equirectangular frames: WxH must be 2:1.
         #[arg(long)]
         size: Option<String>,
         /// Output folder (default: out/record-<time>).

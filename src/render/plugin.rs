@@ -194,6 +194,7 @@ fn setup(
         let s = &view.scene;
         let photo_size = UVec2::new(s.width(), s.height());
         let mut projection = PhotoProjection::new(s.meta.intrinsics, photo_size);
+        projection.interest = super::projection::Interest::from_scene(s);
         let mut camera = commands.spawn((
             PhotoCamera,
             ViewIndex(i),

@@ -1,7 +1,8 @@
 //! The camera whose projection is the photo's intrinsics.
 //!
 //! The output image (window or recording) may differ in size and aspect from the photo: the
-//! photo is scaled to cover it and centred ([`ViewMapping`]), and the projection uses the
+//! photo is scaled to cover it ([`ViewMapping`]) and cropped where it holds least of the ground
+//! agents stand on ([`Interest`]; centred where that is even), and the projection uses the
 //! intrinsics of that scaled, cropped photo, so a ground point lands on the output pixel where
 //! the backdrop shows it.
 
@@ -27,10 +28,22 @@ pub struct ViewMapping {
 impl ViewMapping {
     /// Scale the photo to cover an output of `out` pixels, centred.
     pub fn cover(photo: UVec2, out: Vec2) -> Self {
+        Self::cover_keeping(photo, out, &Interest::default())
+    }
+
+    /// Scale the photo to cover an output of `out` pixels, the crop keeping as much of
+    /// `interest` as it can (centred among crops that keep nearly as much).
+    pub fn cover_keeping(photo: UVec2, out: Vec2, interest: &Interest) -> Self {
         let p = photo.as_vec2();
         let scale = (out.x / p.x).max(out.y / p.y);
-        // Pixel edges: photo [-0.5, w - 0.5] maps onto output centred.
-        let offset = 0.5 * (out - p * scale) + Vec2::splat(0.5 * scale - 0.5);
+        // The part of the photo the output shows, in photo pixels, and where it starts.
+        let shown = out / scale;
+        let start = Vec2::new(
+            interest.best_start(&interest.cols, p.x, shown.x),
+            interest.best_start(&interest.rows, p.y, shown.y),
+        );
+        // Pixel edges: photo [-0.5, w - 0.5] maps onto output [-0.5, out - 0.5], less the crop.
+        let offset = Vec2::splat(0.5 * scale - 0.5) - start * scale;
         Self { scale, offset }
     }
 
@@ -47,6 +60,82 @@ impl ViewMapping {
             cx: c.x,
             cy: c.y,
         }
+    }
+}
+
+/// What of a photo its output should keep when cropped: each column's and each row's weight
+/// (the ground agents stand on), as running sums. Empty: every part alike (a centred crop).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Interest {
+    /// `cols[i]`: the weight of columns `0..i` (one more entry than columns).
+    pub cols: std::sync::Arc<[f32]>,
+    pub rows: std::sync::Arc<[f32]>,
+}
+
+/// A crop keeping this share of the most it could keep is as good, and the centred one is
+/// taken among those (so a photo with ground all across is cropped evenly).
+const KEEP_SHARE: f32 = 0.97;
+
+impl Interest {
+    /// The photo's ground where agents go: walkable ground and crosswalks count one, road a
+    /// quarter (a crop that keeps the sidewalks keeps the people, and the road's pixels, near
+    /// and wide, outnumber them; Berlin's 4:3 photo at 16:9, centred, kept its steps and cut
+    /// off the square in front of them, with everyone on it).
+    pub fn from_scene(scene: &crate::scene::Scene) -> Self {
+        use crate::scene::Label;
+        let (w, h) = (scene.width() as usize, scene.height() as usize);
+        let (mut cols, mut rows) = (vec![0.0f32; w], vec![0.0f32; h]);
+        for (y, row) in rows.iter_mut().enumerate() {
+            for (x, col) in cols.iter_mut().enumerate() {
+                let weight = match scene.label_at(x as u32, y as u32) {
+                    Label::Walkable | Label::Crosswalk => 1.0,
+                    Label::Drivable => 0.25,
+                    _ => 0.0,
+                };
+                *row += weight;
+                *col += weight;
+            }
+        }
+        let running = |v: Vec<f32>| -> std::sync::Arc<[f32]> {
+            std::iter::once(0.0)
+                .chain(v.into_iter().scan(0.0f32, |acc, x| {
+                    *acc += x;
+                    Some(*acc)
+                }))
+                .collect()
+        };
+        Self {
+            cols: running(cols),
+            rows: running(rows),
+        }
+    }
+
+    /// Where a window `shown` pixels long over a photo side `len` long starts: centred, or
+    /// where it keeps the most of `sums` (running sums over that side).
+    fn best_start(&self, sums: &[f32], len: f32, shown: f32) -> f32 {
+        let slack = (len - shown).max(0.0);
+        let centred = 0.5 * slack;
+        let n = sums.len();
+        if slack < 1.0 || n < 2 || (n - 1) as f32 != len || sums[n - 1] <= 0.0 {
+            return centred;
+        }
+        // The running sum at a fractional pixel edge.
+        let at = |t: f32| {
+            let t = t.clamp(0.0, (n - 1) as f32);
+            let i = (t.floor() as usize).min(n - 2);
+            sums[i] + (sums[i + 1] - sums[i]) * (t - i as f32)
+        };
+        let kept = |s: f32| at(s + shown) - at(s);
+        let starts: Vec<f32> = (0..=slack.floor() as usize)
+            .map(|s| s as f32)
+            .chain([centred, slack])
+            .collect();
+        let best = starts.iter().map(|&s| kept(s)).fold(0.0f32, f32::max);
+        starts
+            .into_iter()
+            .filter(|&s| kept(s) >= KEEP_SHARE * best)
+            .min_by(|a, b| (a - centred).abs().total_cmp(&(b - centred).abs()))
+            .unwrap_or(centred)
     }
 }
 
@@ -74,6 +163,8 @@ pub struct PhotoProjection {
     pub photo_size: UVec2,
     /// Current output size (the viewport), updated by Bevy.
     pub output_size: Vec2,
+    /// What a crop to another aspect keeps.
+    pub interest: Interest,
 }
 
 impl PhotoProjection {
@@ -82,11 +173,12 @@ impl PhotoProjection {
             photo_intrinsics: k,
             photo_size,
             output_size: photo_size.as_vec2(),
+            interest: Interest::default(),
         }
     }
 
     pub fn mapping(&self) -> ViewMapping {
-        ViewMapping::cover(self.photo_size, self.output_size)
+        ViewMapping::cover_keeping(self.photo_size, self.output_size, &self.interest)
     }
 
     pub fn output_intrinsics(&self) -> Intrinsics {
@@ -187,6 +279,54 @@ mod tests {
         );
         let same = ViewMapping::cover(UVec2::new(100, 50), Vec2::new(100.0, 50.0));
         assert!((same.scale - 1.0).abs() < 1e-6 && same.offset.length() < 1e-6);
+    }
+
+    /// Running sums of `weights`.
+    fn sums(weights: impl Iterator<Item = f32>) -> std::sync::Arc<[f32]> {
+        std::iter::once(0.0)
+            .chain(weights.scan(0.0, |a, w| {
+                *a += w;
+                Some(*a)
+            }))
+            .collect()
+    }
+
+    #[test]
+    fn a_crop_keeps_the_ground_and_is_centred_where_the_ground_is_even() {
+        // A 4:3 photo, 400x300, whose ground is its bottom 60 rows, shown at 16:9 (400x225):
+        // 75 rows go, all from the top.
+        let (photo, out) = (UVec2::new(400, 300), Vec2::new(400.0, 225.0));
+        let bottom = Interest {
+            cols: sums((0..400).map(|_| 60.0)),
+            rows: sums((0..300).map(|y| if y >= 240 { 400.0 } else { 0.0 })),
+        };
+        let m = ViewMapping::cover_keeping(photo, out, &bottom);
+        assert!((m.scale - 1.0).abs() < 1e-6);
+        // The ground kept but for a row or two (a crop within 3% of the best is as good, and
+        // the nearer the centre the better).
+        let last = m.apply(Vec2::new(0.0, 299.5));
+        assert!(
+            (224.5..=226.5).contains(&last.y),
+            "the bottom edge at {last}"
+        );
+        // Ground on every row: centred, as with no interest at all.
+        let even = Interest {
+            cols: sums((0..400).map(|_| 300.0)),
+            rows: sums((0..300).map(|_| 400.0)),
+        };
+        for i in [&even, &Interest::default()] {
+            let c = ViewMapping::cover_keeping(photo, out, i);
+            assert_eq!(c, ViewMapping::cover(photo, out));
+            assert!((c.apply(Vec2::new(0.0, 37.5)).y).abs() < 1e-3);
+        }
+        // A wide photo's ground at its right: the crop keeps the right (1000x300 at 400x300).
+        let right = Interest {
+            cols: sums((0..1000).map(|x| if x >= 700 { 300.0 } else { 10.0 })),
+            rows: sums((0..300).map(|_| 1000.0)),
+        };
+        let m = ViewMapping::cover_keeping(UVec2::new(1000, 300), Vec2::new(400.0, 300.0), &right);
+        let edge = m.apply(Vec2::new(999.5, 0.0)).x;
+        assert!((399.5..410.0).contains(&edge), "the right edge at {edge}");
     }
 
     #[test]
