@@ -401,6 +401,7 @@ mod tests {
         }
     }
 
+    /// A bed of 6 cm stones: a shade in 0.25..0.65 per stone.
     fn stone(x: f32, z: f32) -> f32 {
         let (i, j) = ((x / 0.06).floor() as i64, (z / 0.06).floor() as i64);
         let hash = (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).rem_euclid(1000);
@@ -474,11 +475,6 @@ mod tests {
         // the camera (its forward is -z in the ground frame) on a bed of 6 cm stones, a
         // smooth pavement beside it.
         let rail = |x: f32| (x + 0.5).abs() < 0.035 || (x - 1.0).abs() < 0.035;
-        let stone = |x: f32, z: f32| {
-            let (i, j) = ((x / 0.06).floor() as i64, (z / 0.06).floor() as i64);
-            let hash = (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).rem_euclid(1000);
-            0.25 + 0.4 * hash as f32 / 1000.0
-        };
         let (img, mut labels, k, plane) = pavement(|x, z| {
             if rail(x) {
                 0.85

@@ -29,7 +29,8 @@ pub const SQUARE_DRIVABLE: f32 = 0.85;
 /// is road, where the scene shows at least [`SQUARE_SEEN`] of that disc's ground; else `None`.
 /// A square paved with cobbles or setts reads as road to the label map all round (Dresden's
 /// Theaterplatz: lanes were laid across it and its people kept to the patches at its edges,
-/// 25-35 m away); a street never does, so over [`SQUARE_DRIVABLE`] the scene is a square.
+/// 10-35 m away, most over 25); a street never does, so over [`SQUARE_DRIVABLE`] the scene
+/// is a square.
 pub fn square_share(bev: &BevGrid) -> Option<f32> {
     let (mut disc, mut seen, mut road) = (0usize, 0usize, 0usize);
     for j in 0..bev.size.y {
