@@ -171,12 +171,31 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     let sk = &skeleton;
     let waist = 0.5 * (sk.rest[idx("pelvis")].y + sk.rest[idx("spine_01")].y);
     let ankle = 0.5 * (sk.rest[idx("foot_l")].y + sk.rest[idx("foot_r")].y);
+    let neck = sk.rest[idx("neck_01")];
+    // The neckline, cut by height so that it follows the neck's rings of quads: by the bones'
+    // weights it zigzagged across them, a saw-toothed collar close up. A crew neck within
+    // 9 cm of the neck's axis: 1.5 cm over the neck's base behind, 4 cm under it in front (+z
+    // is forward); the shoulders beyond stay shirt.
+    let scale = p.height / 1.75;
+    let neckline = |at: Vec3| {
+        let front = ((at.z - neck.z) / (0.05 * scale)).clamp(0.0, 1.0);
+        neck.y + (0.015 - 0.055 * front) * scale
+    };
     let part_of_vertex = |i: usize| -> Part {
         let bone = influences[i]
             .first()
             .map_or("pelvis", |b| names[b.0 as usize].as_str());
         let y = v[i].y;
         let base = bone.trim_end_matches("_l").trim_end_matches("_r");
+        if matches!(base, "neck_01" | "spine_03" | "clavicle")
+            && (v[i].x - neck.x).hypot(v[i].z - neck.z) < 0.09 * scale
+        {
+            return if y < neckline(v[i]) {
+                Part::Shirt
+            } else {
+                Part::Skin
+            };
+        }
         match base {
             "head" | "neck_01" | "hand" => Part::Skin,
             b if ["index", "middle", "ring", "pinky", "thumb"]
