@@ -616,11 +616,7 @@ fn regions(
                 String::new()
             };
             // Nor for rails: it calls a track bed's rails and sleepers sidewalk.
-            let n = if std::env::var("NO_RAILS").is_ok() {
-                0
-            } else {
-                rails::apply(img, &mut l, k, plane)
-            };
+            let n = rails::apply(img, &mut l, k, plane);
             let rails = if n > 0 {
                 format!(
                     "; {n} pixels of a track bed labelled sidewalk are not walkable (rails a gauge apart)"

@@ -268,10 +268,15 @@ pub fn find_tracks(
     let mut beside: Vec<(usize, Track)> = Vec::new();
     for &(theta, f) in &found {
         let gauge = f.rails.1 - f.rails.0;
+        let track = |a: f32, b: f32| Track {
+            along: f.along,
+            rails: (a.min(b), a.max(b)),
+        };
+        let nearby = &rails_at[theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1)];
         for side in [1.0f32, -1.0] {
             let near_rail = if side > 0.0 { f.rails.1 } else { f.rails.0 };
+            let taken: Vec<(usize, Track)> = found.iter().chain(&beside).copied().collect();
             let mut best: Option<(f32, Track)> = None;
-            let nearby = &rails_at[theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1)];
             for lines in nearby {
                 for &(r, strength) in lines {
                     let gap = side * (r - near_rail);
@@ -280,14 +285,10 @@ pub fn find_tracks(
                     {
                         continue;
                     }
-                    let track = |a: f32, b: f32| Track {
-                        along: f.along,
-                        rails: (a.min(b), a.max(b)),
-                    };
                     let implied = track(r, r + side * gauge);
-                    let gap_bed = track(near_rail, r);
-                    let all: Vec<(usize, Track)> = found.iter().chain(&beside).copied().collect();
-                    if bed_is_rough(&gap_bed) && bed_is_rough(&implied) && clear_of(&all, &implied)
+                    if bed_is_rough(&track(near_rail, r))
+                        && bed_is_rough(&implied)
+                        && clear_of(&taken, &implied)
                     {
                         best = Some((strength, implied));
                     }

@@ -126,13 +126,13 @@ impl Interest {
             sums[i] + (sums[i + 1] - sums[i]) * (t - i as f32)
         };
         let kept = |s: f32| at(s + shown) - at(s);
-        let starts: Vec<f32> = (0..=slack.floor() as usize)
-            .map(|s| s as f32)
-            .chain([centred, slack])
-            .collect();
-        let best = starts.iter().map(|&s| kept(s)).fold(0.0f32, f32::max);
-        starts
-            .into_iter()
+        let starts = || {
+            (0..=slack.floor() as usize)
+                .map(|s| s as f32)
+                .chain([centred, slack])
+        };
+        let best = starts().map(kept).fold(0.0f32, f32::max);
+        starts()
             .filter(|&s| kept(s) >= KEEP_SHARE * best)
             .min_by(|a, b| (a - centred).abs().total_cmp(&(b - centred).abs()))
             .unwrap_or(centred)

@@ -176,10 +176,10 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     // weights it zigzagged across them, a saw-toothed collar close up. A crew neck within
     // 9 cm of the neck's axis: 1.5 cm over the neck's base behind, 4 cm under it in front (+z
     // is forward); the shoulders beyond stay shirt.
-    let scale = p.height / 1.75;
+    let body_scale = p.height / 1.75;
     let neckline = |at: Vec3| {
-        let front = ((at.z - neck.z) / (0.05 * scale)).clamp(0.0, 1.0);
-        neck.y + (0.015 - 0.055 * front) * scale
+        let front = ((at.z - neck.z) / (0.05 * body_scale)).clamp(0.0, 1.0);
+        neck.y + (0.015 - 0.055 * front) * body_scale
     };
     let part_of_vertex = |i: usize| -> Part {
         let bone = influences[i]
@@ -188,7 +188,7 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
         let y = v[i].y;
         let base = bone.trim_end_matches("_l").trim_end_matches("_r");
         if matches!(base, "neck_01" | "spine_03" | "clavicle")
-            && (v[i].x - neck.x).hypot(v[i].z - neck.z) < 0.09 * scale
+            && (v[i].x - neck.x).hypot(v[i].z - neck.z) < 0.09 * body_scale
         {
             return if y < neckline(v[i]) {
                 Part::Shirt
