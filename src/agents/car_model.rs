@@ -1,7 +1,8 @@
 //! The built-in cars: low-poly bodies of real proportions (hatchback, sedan, van, taxi), each a
 //! side profile extruded across its width, its sides bulged (drawn in at the sill and at the
 //! shoulder, smooth-shaded, so they shade and reflect in a gradient) and wheel arches cut out
-//! of them, a glass greenhouse under a painted roof, bumpers, lights, mirrors and
+//! of them, a glass greenhouse under a painted roof, body-coloured bumpers, a grille, number
+//! plates, lights, mirrors and
 //! four wheels whose clip `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
 //! The body colour is the material `paint`, so each spawned car can be given its own (a taxi's
@@ -576,23 +577,25 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     let tyre = b.material("tyre", [0.02, 0.02, 0.02], 0.9, 0.0);
     let hub = b.material("hub", [0.5, 0.5, 0.52], 0.4, 0.8);
     let sign_mat = b.material("sign", [0.9, 0.85, 0.6], 0.4, 0.0);
+    let plate_mat = b.material("plate", [0.72, 0.72, 0.68], 0.45, 0.0);
 
     let (l, w, hl) = (s.length, s.width, 0.5 * s.length);
     // Profiles are z from the front; the model's front is +Z.
     let to_model = |f: [f32; 2], y_scale: f32| [hl - f[0] * l, f[1] * y_scale];
-    let mut parts: Vec<(usize, MeshData)> = [paint, glass, trim, lights, tail, sign_mat]
+    let mut parts: Vec<(usize, MeshData)> = [paint, glass, trim, lights, tail, sign_mat, plate_mat]
         .iter()
         .map(|&m| (m, MeshData::default()))
         .collect();
     let body: Vec<[f32; 2]> = s.body.iter().map(|&f| to_model(f, s.belt)).collect();
     let idx = |m: usize| parts.iter().position(|(x, _)| *x == m).expect("material");
-    let (i_paint, i_glass, i_trim, i_lights, i_tail, i_sign) = (
+    let (i_paint, i_glass, i_trim, i_lights, i_tail, i_sign, i_plate) = (
         idx(paint),
         idx(glass),
         idx(trim),
         idx(lights),
         idx(tail),
         idx(sign_mat),
+        idx(plate_mat),
     );
     // Wheel arches over the wheels, a few centimetres clear of the tyres, lined in black.
     let axle = 0.5 * s.wheelbase;
@@ -657,21 +660,56 @@ pub fn build(s: &CarShape) -> Vec<u8> {
             .1
             .add_box([x0, s.belt, mid - 0.05], [x1, roof, mid + 0.05], 0);
     }
-    // Bumpers across the flat of the front and rear, ending in the plan's rounded corners.
+    // Bumpers across the flat of the front and rear, ending in the plan's rounded corners:
+    // body-coloured, as a car's are (black ones read as a plinth), a black air intake low in
+    // the front one and a black diffuser under the rear one.
     let bw = 0.5 * w - 0.5 * PLAN_CORNER;
     let bumper_top = 0.25 * s.belt + 0.2;
-    parts[i_trim]
-        .1
-        .add_box([-bw, 0.18, hl - 0.08], [bw, bumper_top, hl + 0.04], 0);
-    parts[i_trim]
-        .1
-        .add_box([-bw, 0.18, -hl - 0.04], [bw, bumper_top, -hl + 0.08], 0);
-    // The sills: a black rocker along each side between the wheels, just proud of the tuck.
-    let sill = 0.5 * w - 0.04;
-    parts[i_trim].1.add_box(
-        [-sill, 0.2, -axle + s.wheel_radius + 0.05],
-        [sill, 0.3, axle - s.wheel_radius - 0.05],
+    parts[i_paint].1.add_box(
+        [-bw, 0.2, hl - 0.08],
+        [bw, bumper_top, hl + BUMPER_PROUD],
         0,
+    );
+    parts[i_paint].1.add_box(
+        [-bw, 0.2, -hl - BUMPER_PROUD],
+        [bw, bumper_top, -hl + 0.08],
+        0,
+    );
+    parts[i_trim].1.add_box(
+        [-0.7 * bw, 0.21, hl],
+        [0.7 * bw, 0.3, hl + BUMPER_PROUD + 0.01],
+        0,
+    );
+    parts[i_trim].1.add_box(
+        [-0.85 * bw, 0.17, -hl - BUMPER_PROUD - 0.01],
+        [0.85 * bw, 0.24, -hl + 0.07],
+        0,
+    );
+    // The shut lines over them, dark (the bumpers' top ledges caught the sky as a bright,
+    // broken seam).
+    for z in [hl + BUMPER_PROUD, -hl - BUMPER_PROUD] {
+        let (z0, z1) = order(z + 0.002 * z.signum(), -0.06 * z.signum() + z);
+        parts[i_trim].1.add_box(
+            [-bw, bumper_top - 0.005, z0],
+            [bw, bumper_top + 0.012, z1],
+            0,
+        );
+    }
+    // Number plates: on the front bumper, and on the rear between the lamps.
+    let plate_y = 0.5 * (0.3 + bumper_top);
+    plate(
+        &mut parts,
+        (i_plate, i_trim),
+        plate_y,
+        hl + BUMPER_PROUD,
+        1.0,
+    );
+    plate(
+        &mut parts,
+        (i_plate, i_trim),
+        bumper_top + 0.09,
+        -hl - 0.01,
+        -1.0,
     );
     let light_y = 0.7 * s.belt;
     for side in [1.0f32, -1.0] {
@@ -696,6 +734,13 @@ pub fn build(s: &CarShape) -> Vec<u8> {
             0,
         );
     }
+    // The grille between the headlamps.
+    let grille = 0.5 * w - PLAN_CORNER - 0.32;
+    parts[i_trim].1.add_box(
+        [-grille, light_y - 0.08, hl - 0.01],
+        [grille, light_y + 0.04, hl + 0.012],
+        0,
+    );
     if s.sign {
         let z = 0.5 * (rz0 + rz1);
         parts[i_sign].1.add_box(
@@ -818,6 +863,40 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     b.finish(&[root], "streetlife car generator")
 }
 
+/// How far the bumpers stand out of the body's front and rear (their top ledge catches the
+/// sky: more reads as a bright seam).
+const BUMPER_PROUD: f32 = 0.02;
+
+/// A number plate (520 x 110 mm, a European one) centred at height `y` on the face at `z`
+/// facing `facing` (+1 the front, -1 the rear): a pale plate with seven dark characters in
+/// three groups (`AB CD 123`), as wide and tall as a plate's, so that far off they read as a
+/// dark band on white.
+fn plate(
+    parts: &mut [(usize, MeshData)],
+    (i_plate, i_ink): (usize, usize),
+    y: f32,
+    z: f32,
+    facing: f32,
+) {
+    let (hw, hh) = (0.26, 0.055);
+    let (z0, z1) = order(z, z + facing * 0.012);
+    parts[i_plate]
+        .1
+        .add_box([-hw, y - hh, z0], [hw, y + hh, z1], 0);
+    let (c0, c1) = order(z + facing * 0.012, z + facing * 0.016);
+    let (char_w, pitch, group_gap) = (0.045, 0.056, 0.03);
+    let mut x = -0.5 * (7.0 * pitch + 2.0 * group_gap) + 0.5 * (pitch - char_w);
+    for k in 0..7 {
+        if k == 2 || k == 4 {
+            x += group_gap;
+        }
+        parts[i_ink]
+            .1
+            .add_box([x, y - 0.037, c0], [x + char_w, y + 0.037, c1], 0);
+        x += pitch;
+    }
+}
+
 fn order(a: f32, b: f32) -> (f32, f32) {
     (a.min(b), a.max(b))
 }
@@ -825,6 +904,49 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_number_plate_is_pale_with_dark_characters_in_three_groups() {
+        let mut parts = vec![(0, MeshData::default()), (1, MeshData::default())];
+        plate(&mut parts, (0, 1), 0.4, 2.0, 1.0);
+        // The plate's extent, and the characters' boxes, seen from the front (x ranges).
+        let extent = |m: &MeshData| {
+            let xs: Vec<f32> = m.positions.chunks(3).map(|p| p[0]).collect();
+            let ys: Vec<f32> = m.positions.chunks(3).map(|p| p[1]).collect();
+            let zs: Vec<f32> = m.positions.chunks(3).map(|p| p[2]).collect();
+            let range = |v: &[f32]| {
+                (
+                    v.iter().copied().fold(f32::INFINITY, f32::min),
+                    v.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+                )
+            };
+            (range(&xs), range(&ys), range(&zs))
+        };
+        let ((x0, x1), (y0, y1), (_, plate_front)) = extent(&parts[0].1);
+        assert!(((x1 - x0) - 0.52).abs() < 1e-4 && ((y1 - y0) - 0.11).abs() < 1e-4);
+        let ink = &parts[1].1;
+        // Seven boxes of 24 corners each, all in front of the plate and inside its border.
+        assert_eq!(ink.positions.len() / 3, 7 * 24);
+        let ((ix0, ix1), (iy0, iy1), (iz0, _)) = extent(ink);
+        assert!(iz0 >= plate_front - 1e-6, "ink behind the plate");
+        assert!(ix0 > x0 + 0.02 && ix1 < x1 - 0.02 && iy0 > y0 + 0.01 && iy1 < y1 - 0.01);
+        // Centred, and in groups: the gaps between boxes are of two sizes, the wide ones two.
+        assert!((ix0 + ix1).abs() < 1e-4);
+        let mut starts: Vec<f32> = ink.positions.chunks(3).map(|p| p[0]).collect();
+        starts.sort_by(f32::total_cmp);
+        starts.dedup_by(|a, b| (*a - *b).abs() < 1e-5);
+        let gaps: Vec<f32> = starts
+            .chunks(2)
+            .collect::<Vec<_>>()
+            .windows(2)
+            .map(|w| w[1][0] - w[0][1])
+            .collect();
+        assert_eq!(gaps.len(), 6);
+        assert_eq!(gaps.iter().filter(|&&g| g > 0.02).count(), 2, "{gaps:?}");
+        // Dark enough to read: the characters cover most of the band they sit in.
+        let inked: f32 = starts.chunks(2).map(|c| c[1] - c[0]).sum();
+        assert!(inked / (ix1 - ix0) > 0.7, "{inked}");
+    }
 
     #[test]
     fn rounding_cuts_each_corner_within_its_edges_and_keeps_the_profile_convex() {
