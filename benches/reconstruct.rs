@@ -35,19 +35,20 @@ fn run(label: &str, path: &Path, remove_objects: bool) {
     }
 }
 
-/// The environment map (elevation profile and mipped cube map) built from a photo's scene.
+/// The environment map (the surroundings and the mipped cube map) built from a photo's scene.
 fn environment(path: &Path) {
-    use streetlife::render::environment::{ElevationProfile, specular_cubemap};
+    use streetlife::render::environment::{Surroundings, specular_cubemap};
     let (scene, _) = reconstruct_diagnosed(path, &ReconstructOptions::default()).expect("scene");
     let mut ms: Vec<f64> = (0..7)
         .map(|_| {
             let t = Instant::now();
-            let p = ElevationProfile::from_photos([(
+            let p = Surroundings::from_photos([(
                 &scene.clean_plate,
                 scene.meta.intrinsics,
                 scene.frame(),
+                glam::Mat3::IDENTITY,
             )])
-            .expect("a profile");
+            .expect("surroundings");
             std::hint::black_box(specular_cubemap(&p));
             t.elapsed().as_secs_f64() * 1e3
         })

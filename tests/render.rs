@@ -409,6 +409,43 @@ fn a_mirror_on_the_ground_shows_the_photos_sky() {
     }
 }
 
+/// The reflections keep the photo's directions: with the sky red left of the view's centre and
+/// blue right of it, a level mirror's left half (which reflects the view a few degrees left of
+/// straight ahead) renders red and its right half blue.
+#[test]
+fn a_mirror_reflects_the_left_of_the_photo_on_its_left() {
+    let _lock = render_lock();
+    let mut scene = flat_scene(320, 240, 150);
+    let (red, blue) = ([200u8, 60, 50], [50, 80, 210]);
+    let cx = scene.meta.intrinsics.cx;
+    for (x, y, p) in scene.clean_plate.enumerate_pixels_mut() {
+        if scene.depth.get_pixel(x, y)[0] <= 0.0 {
+            *p = Rgb(if (x as f32) < cx { red } else { blue });
+        }
+    }
+    let (frame, k) = (scene.frame(), scene.meta.intrinsics);
+    let img = render_with_slab(
+        &scene,
+        StandardMaterial {
+            base_color: Color::WHITE,
+            metallic: 1.0,
+            perceptual_roughness: 0.0,
+            ..default()
+        },
+    );
+    let at = |dx: f32| world_to_pixel(&k, &frame, Vec3::new(AT.x + dx, SLAB_LIFT, AT.y)).unwrap();
+    let (left, right) = (mean_rgb(&img, at(-0.5)), mean_rgb(&img, at(0.5)));
+    eprintln!("mirror left {left:?}, right {right:?}");
+    for (seen, sky) in [(left, red), (right, blue)] {
+        for c in 0..3 {
+            assert!(
+                (seen[c] - sky[c] as f32).abs() <= 20.0,
+                "the mirror's halves render {left:?} and {right:?}, the sky is {red:?} | {blue:?}"
+            );
+        }
+    }
+}
+
 /// The backdrop is shaded in full only on the screen tiles the agents' shadows can reach: with a
 /// low sun from behind, a person behind the camera casting a long shadow forward, and a wall
 /// catching the shadow of a person in front, the frame is the one the full shader gives

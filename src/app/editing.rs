@@ -1110,15 +1110,16 @@ pub fn follow_edits(
         for mut t in &mut tiles {
             t.nearest = crate::render::tiles::nearest_surface(&scene.depth);
         }
-        // What the agents reflect is the photo by elevation, which the plane's tilt moves.
+        // What the agents reflect is the photo seen from the camera, which the plane's tilt turns.
         if reflections.is_some()
-            && let Some(profile) = crate::render::environment::ElevationProfile::from_photos([(
+            && let Some(surroundings) = crate::render::environment::Surroundings::from_photos([(
                 &scene.clean_plate,
                 scene.meta.intrinsics,
                 frame,
+                Mat3::IDENTITY,
             )])
         {
-            let specular = images.add(crate::render::environment::specular_cubemap(&profile));
+            let specular = images.add(crate::render::environment::specular_cubemap(&surroundings));
             for mut env in &mut environments {
                 env.specular_map = specular.clone();
             }

@@ -183,10 +183,10 @@ fn setup(
         OutputTarget::Images(t) => t.iter().cloned().map(Some).collect(),
     };
     let primary = rig.primary();
-    // One map for every view: they share one up, and the map depends on elevation only.
+    // One map for every view: it is the rig's world seen from the camera.
     let environment = options
         .reflections
-        .then(|| super::environment::ElevationProfile::from_rig(rig))
+        .then(|| super::environment::Surroundings::from_rig(rig))
         .flatten()
         .map(|p| super::environment::environment_light(&p, &sun, &mut images));
     let directional = primary.meta.sun.kind == crate::scene::LightKind::Directional;
