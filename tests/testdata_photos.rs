@@ -776,3 +776,69 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
         &on_track[..on_track.len().min(5)]
     );
 }
+
+/// KITTI 100's walkable ground within 35 m of the camera is a traffic island of 8 m2, room for
+/// one person; its footpaths lie 35-60 m off (along the wall, across the road). The crowd asked
+/// for walks out there: over a minute a dozen people or more are seen, nearly all of their
+/// steps on ground the label map calls walkable.
+#[test]
+fn kittis_crowd_walks_out_to_its_far_footpaths_when_the_near_ground_is_an_island() {
+    use std::collections::HashSet;
+    use streetlife::scene::Label;
+    use streetlife::scene::geometry::world_to_pixel;
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/kitti_0000000100.png");
+    let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
+    let settings = SimSettings {
+        pedestrians: 16,
+        cars: 0,
+        ..Default::default()
+    };
+    let ground = ground_from_scene(&scene, &settings);
+    assert!(ground.room >= 8, "room for {} people", ground.room);
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
+    let (mut people, mut steps, mut on_walkable) = (HashSet::new(), 0, 0);
+    for _ in 0..1800 {
+        runner.step();
+        for a in runner.agents() {
+            if a.kind != AgentKind::Pedestrian {
+                continue;
+            }
+            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
+            let Some(px) = world_to_pixel(&k, &frame, at) else {
+                continue;
+            };
+            if px.x < 0.0
+                || px.y < 0.0
+                || px.x >= scene.width() as f32
+                || px.y >= scene.height() as f32
+            {
+                continue;
+            }
+            people.insert(a.id);
+            steps += 1;
+            if scene.label_at(px.x as u32, px.y as u32) == Label::Walkable {
+                on_walkable += 1;
+            }
+        }
+    }
+    let share = on_walkable as f32 / steps.max(1) as f32;
+    eprintln!(
+        "{} people seen, {steps} samples, {:.0}% on walkable ground",
+        people.len(),
+        100.0 * share
+    );
+    assert!(
+        people.len() >= 12,
+        "only {} people seen in a minute",
+        people.len()
+    );
+    assert!(
+        share >= 0.8,
+        "{:.0}% of their steps on walkable ground",
+        100.0 * share
+    );
+}

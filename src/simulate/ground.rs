@@ -527,36 +527,61 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     if let Some(visible) = &shows {
         // Not onto a lane carried on out of view: its cars would stop there for people.
         let added = walk_out_of_frame(&mut bev, visible, &near_lane, WALK_OUT_OF_FRAME);
-        let hidden = |pool: &[Vec2]| {
-            pool.iter()
-                .filter(|&&p| !person_in_view(p, visible))
-                .count()
-        };
-        let before = hidden(&pool);
-        // Out of view wherever the goal's crowd cell and its arrival radius put a person.
-        let margin = params.goal_radius + CROWD_CELL * std::f32::consts::FRAC_1_SQRT_2;
-        for p in &mut pool {
-            *p = out_of_view(*p, &bev, visible, WALK_OUT_OF_FRAME, margin);
-        }
-        tracing::debug!(
-            "walkable ground carried on out of the frame: {added} cells; origins out of view: {before} -> {} of {}",
-            hidden(&pool),
-            pool.len()
-        );
+        tracing::debug!("walkable ground carried on out of the frame: {added} cells");
     }
-    // People walk within reach of their origins and destinations; beyond 60 m the BEV grid is
-    // too coarse in the photo to walk on.
-    let reach = pool
-        .iter()
-        .map(|p| p.length())
-        .fold(0.0, f32::max)
-        .min(MAX_REACH)
-        + 2.0;
-    let crowd = CrowdMap::from_bev(&bev, CROWD_CELL, reach, &crosswalks, params);
-    let mut ground = Ground::new(bev, crowd, &pool, lanes, crosswalks, params);
-    ground.linger = true;
+    // The ground walked between a pool's origins and destinations, and the room it leaves.
+    let walk_between = |mut pool: Vec<Vec2>, bev: &BevGrid, lanes| {
+        if let Some(visible) = &shows {
+            let hidden = |pool: &[Vec2]| {
+                pool.iter()
+                    .filter(|&&p| !person_in_view(p, visible))
+                    .count()
+            };
+            let before = hidden(&pool);
+            // Out of view wherever the goal's crowd cell and its arrival radius put a person.
+            let margin = params.goal_radius + CROWD_CELL * std::f32::consts::FRAC_1_SQRT_2;
+            for p in &mut pool {
+                *p = out_of_view(*p, bev, visible, WALK_OUT_OF_FRAME, margin);
+            }
+            tracing::debug!(
+                "origins out of view: {before} -> {} of {}",
+                hidden(&pool),
+                pool.len()
+            );
+        }
+        // People walk within reach of their origins and destinations; beyond 60 m the BEV
+        // grid is too coarse in the photo to walk on.
+        let reach = pool
+            .iter()
+            .map(|p| p.length())
+            .fold(0.0, f32::max)
+            .min(MAX_REACH)
+            + 2.0;
+        let crowd = CrowdMap::from_bev(bev, CROWD_CELL, reach, &crosswalks, params);
+        let mut ground = Ground::new(bev.clone(), crowd, &pool, lanes, crosswalks.clone(), params);
+        ground.linger = true;
+        ground.room = room_for(ground.walkable_area(), settings.space_per_person);
+        ground
+    };
+    let mut ground = walk_between(pool, &bev, lanes.clone());
+    // Too little ground near the camera for the crowd asked (KITTI 100: a traffic island, its
+    // footpath 48 m off): origins and destinations out to the farthest walkable ground.
+    if ground.room < settings.pedestrians && !on_square {
+        let wide = crate::scene::od_pool::od_pool(&bev, 12, MAX_REACH);
+        if wide.iter().any(|p| p.length() > MAX_OD_DISTANCE) {
+            let farther = walk_between(wide, &bev, lanes);
+            if farther.room > ground.room {
+                tracing::info!(
+                    "little walkable ground within {MAX_OD_DISTANCE} m: people walk out to \
+                     {MAX_REACH} m ({} people's room instead of {})",
+                    farther.room,
+                    ground.room
+                );
+                ground = farther;
+            }
+        }
+    }
     let area = ground.walkable_area();
-    ground.room = room_for(area, settings.space_per_person);
     if ground.room < settings.pedestrians {
         tracing::info!(
             "{area:.0} m2 of walkable ground holds {} people at {} m2 each ({} asked for; \
