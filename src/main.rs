@@ -687,7 +687,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let report = record::record(cfg, &opts)?;
             println!(
-                "wrote {} frames to {}{} in {:.1} s ({:.1} frames/s)",
+                "wrote {} frames to {}{} in {:.1} s ({:.1} frames/s){}",
                 report.frames,
                 out.display(),
                 report
@@ -695,7 +695,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .as_ref()
                     .map_or(String::new(), |p| format!(" and {}", p.display())),
                 report.seconds_wall,
-                report.frames as f64 / report.seconds_wall
+                report.frames as f64 / report.seconds_wall,
+                report
+                    .room
+                    .filter(|&r| r < report.pedestrians_asked)
+                    .map_or(String::new(), |r| format!(
+                        "; the walkable ground holds {r} of the {} people asked for \
+                         (--space-per-person sets the space)",
+                        report.pedestrians_asked
+                    ))
             );
         }
         Command::Simulate {

@@ -491,6 +491,13 @@ fn batch_records_a_folder_resumably_and_reports_each_photo() {
             r["most_pedestrians"].as_u64().unwrap() >= 1,
             "{name}: nobody"
         );
+        // The crowd's cap is reported: never more people than asked or than the room.
+        assert_eq!(r["pedestrians_asked"], 5, "{name}");
+        let most = r["most_pedestrians"].as_u64().unwrap();
+        assert!(
+            most <= 5 && r["room"].as_u64().is_none_or(|room| most <= room),
+            "{r}"
+        );
         assert!(
             r["provenance"]["estimators"]["segmentation"].is_string(),
             "{name}"

@@ -352,9 +352,10 @@ mod tests {
             .zip(&crate::agents::car_model::SHAPES)
         {
             let size = a.max - a.min;
-            // Bumpers stand 4 cm proud at each end, mirrors 8 cm at each side.
+            // The front plate's characters stand 3.6 cm proud, the rear diffuser 3 cm; mirrors
+            // 8 cm at each side.
             assert!(
-                (size.z - shape.length - 0.08).abs() < 0.01,
+                (size.z - shape.length - 0.066).abs() < 0.005,
                 "{}: {size}",
                 shape.name
             );

@@ -33,6 +33,9 @@ pub struct RecordReport {
     /// The most pedestrians and cars on the ground at once.
     pub most_pedestrians: usize,
     pub most_cars: usize,
+    /// The crowd asked for, and the most its walkable ground holds (`None`: no limit).
+    pub pedestrians_asked: usize,
+    pub room: Option<usize>,
     /// Where the scene came from and the estimator of each of its parts.
     pub provenance: crate::scene::Provenance,
 }
@@ -62,7 +65,14 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
     };
 
     let provenance = cfg.rig.primary().meta.provenance.clone();
+    let pedestrians_asked = cfg.settings.pedestrians;
     let mut app = HeadlessApp::new(cfg, FRAMES_IN_FLIGHT);
+    let room = app
+        .app
+        .world()
+        .get_resource::<crate::simulate::Ground>()
+        .map(|g| g.room)
+        .filter(|&r| r != usize::MAX);
     let (mut most_pedestrians, mut most_cars) = (0, 0);
     let frames = app.frames().clone();
     let dir = staging.path().to_path_buf();
@@ -133,6 +143,8 @@ pub fn record(cfg: HeadlessConfig, opts: &RecordOptions) -> anyhow::Result<Recor
         seconds_wall: started.elapsed().as_secs_f64(),
         most_pedestrians,
         most_cars,
+        pedestrians_asked,
+        room,
         provenance,
     };
     let json = serde_json::to_vec_pretty(&report).expect("the report serialises");

@@ -563,13 +563,17 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         ground.room = room_for(ground.walkable_area(), settings.space_per_person);
         ground
     };
-    let mut ground = walk_between(pool, &bev, lanes.clone());
+    let mut ground = walk_between(pool.clone(), &bev, lanes.clone());
     // Too little ground near the camera for the crowd asked (KITTI 100: a traffic island, its
-    // footpath 48 m off): origins and destinations out to the farthest walkable ground.
+    // footpath 48 m off): more origins and destinations, out to the farthest walkable ground
+    // (the near ones kept, with their ways in and out of view).
     if ground.room < settings.pedestrians && !on_square {
-        let wide = crate::scene::od_pool::od_pool(&bev, 12, MAX_REACH);
-        if wide.iter().any(|p| p.length() > MAX_OD_DISTANCE) {
-            let farther = walk_between(wide, &bev, lanes);
+        let far: Vec<Vec2> = crate::scene::od_pool::od_pool(&bev, 12, MAX_REACH)
+            .into_iter()
+            .filter(|p| p.length() > MAX_OD_DISTANCE)
+            .collect();
+        if !far.is_empty() {
+            let farther = walk_between([pool, far].concat(), &bev, lanes);
             if farther.room > ground.room {
                 tracing::info!(
                     "little walkable ground within {MAX_OD_DISTANCE} m: people walk out to \
