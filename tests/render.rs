@@ -375,6 +375,16 @@ fn a_grey_slab_is_as_bright_as_the_ground_in_sun_and_in_shadow() {
     );
 }
 
+/// A perfect mirror.
+fn mirror() -> StandardMaterial {
+    StandardMaterial {
+        base_color: Color::WHITE,
+        metallic: 1.0,
+        perceptual_roughness: 0.0,
+        ..default()
+    }
+}
+
 /// Glossy agents reflect the photo: a level mirror on the ground 8 m ahead reflects the view
 /// 11 degrees above the horizon, which the photo shows as sky; it renders the sky's colour,
 /// not the uniform grey of the ambient light.
@@ -389,15 +399,7 @@ fn a_mirror_on_the_ground_shows_the_photos_sky() {
         }
     }
     let (frame, k) = (scene.frame(), scene.meta.intrinsics);
-    let img = render_with_slab(
-        &scene,
-        StandardMaterial {
-            base_color: Color::WHITE,
-            metallic: 1.0,
-            perceptual_roughness: 0.0,
-            ..default()
-        },
-    );
+    let img = render_with_slab(&scene, mirror());
     let p = world_to_pixel(&k, &frame, Vec3::new(AT.x, SLAB_LIFT, AT.y)).unwrap();
     let mean = mean_rgb(&img, p);
     eprintln!("mirror {mean:?}, sky {sky:?}");
@@ -424,15 +426,7 @@ fn a_mirror_reflects_the_left_of_the_photo_on_its_left() {
         }
     }
     let (frame, k) = (scene.frame(), scene.meta.intrinsics);
-    let img = render_with_slab(
-        &scene,
-        StandardMaterial {
-            base_color: Color::WHITE,
-            metallic: 1.0,
-            perceptual_roughness: 0.0,
-            ..default()
-        },
-    );
+    let img = render_with_slab(&scene, mirror());
     let at = |dx: f32| world_to_pixel(&k, &frame, Vec3::new(AT.x + dx, SLAB_LIFT, AT.y)).unwrap();
     let (left, right) = (mean_rgb(&img, at(-0.5)), mean_rgb(&img, at(0.5)));
     eprintln!("mirror left {left:?}, right {right:?}");
