@@ -95,12 +95,13 @@ impl Lookup {
         })
     }
 
-    /// The pixel (continuous) that looks along world direction `d`, if the photo shows it.
-    fn pixel(&self, d: Vec3) -> Option<Vec2> {
+    /// The pixel (continuous) that looks along world direction `d`, if the photo shows it, and
+    /// how squarely (the direction's component along the optical axis).
+    fn pixel(&self, d: Vec3) -> Option<(Vec2, f32)> {
         let c = self.camera_from_world * d;
         let p = self.k.project(c)?;
         let inside = |v: f32, n: u32| (-0.5..=n as f32 - 0.5).contains(&v);
-        (inside(p.x, self.width) && inside(p.y, self.height)).then_some(p)
+        (inside(p.x, self.width) && inside(p.y, self.height)).then_some((p, c.z))
     }
 
     /// The pixel for `d` held to the photo: behind the camera mirrored to the front, then out
@@ -125,15 +126,29 @@ impl Lookup {
 
     /// Bilinear colour at a pixel (clamped to the plate).
     fn colour(&self, p: Vec2) -> Vec3 {
-        let (w, h) = (self.width as i64, self.height as i64);
-        let (x0, y0) = (p.x.floor(), p.y.floor());
-        let (fx, fy) = (p.x - x0, p.y - y0);
-        let at = |x: i64, y: i64| self.plate[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
-        let (x, y) = (x0 as i64, y0 as i64);
-        let top = at(x, y).lerp(at(x + 1, y), fx);
-        let bottom = at(x, y + 1).lerp(at(x + 1, y + 1), fx);
-        top.lerp(bottom, fy)
+        bilinear(&self.plate, self.width as usize, p, false)
     }
+}
+
+/// Bilinear sample of a row-major grid `width` texels wide at texel coordinates `p` (texel
+/// centres at whole numbers): rows clamp at the ends, columns wrap round where `wrap` (an
+/// azimuth) and clamp otherwise.
+fn bilinear(texels: &[Vec3], width: usize, p: Vec2, wrap: bool) -> Vec3 {
+    let (w, h) = (width as i64, (texels.len() / width) as i64);
+    let (x0, y0) = (p.x.floor(), p.y.floor());
+    let (fx, fy) = (p.x - x0, p.y - y0);
+    let at = |x: i64, y: i64| {
+        let x = if wrap {
+            x.rem_euclid(w)
+        } else {
+            x.clamp(0, w - 1)
+        };
+        texels[(y.clamp(0, h - 1) * w + x) as usize]
+    };
+    let (x, y) = (x0 as i64, y0 as i64);
+    let top = at(x, y).lerp(at(x + 1, y), fx);
+    let bottom = at(x, y + 1).lerp(at(x + 1, y + 1), fx);
+    top.lerp(bottom, fy)
 }
 
 impl Surroundings {
@@ -167,7 +182,7 @@ impl Surroundings {
                 let d = direction(e, (col as f32 + 0.5) * texel);
                 let seen = views
                     .iter()
-                    .filter_map(|v| v.pixel(d).map(|p| (v, p, (v.camera_from_world * d).z)))
+                    .filter_map(|v| v.pixel(d).map(|(p, square)| (v, p, square)))
                     .max_by(|a, b| a.2.total_cmp(&b.2));
                 texels.push(match seen {
                     Some((v, p, _)) => v.colour(p),
@@ -188,16 +203,9 @@ impl Surroundings {
         let e = d.y.clamp(-1.0, 1.0).asin();
         let a = d.x.atan2(-d.z).rem_euclid(TAU);
         let (w, h) = (self.width as f32, self.height as f32);
-        let fx = a / TAU * w - 0.5;
-        let fy = ((FRAC_PI_2 - e) / PI * h - 0.5).clamp(0.0, h - 1.0);
-        let (x0, y0) = (fx.floor(), fy.floor());
-        let (tx, ty) = (fx - x0, fy - y0);
-        let col = |x: f32| (x as i64).rem_euclid(self.width as i64) as usize;
-        let row = |y: f32| (y as usize).min(self.height - 1);
-        let px = |x: f32, y: f32| self.texels[row(y) * self.width + col(x)];
-        let top = px(x0, y0).lerp(px(x0 + 1.0, y0), tx);
-        let bottom = px(x0, y0 + 1.0).lerp(px(x0 + 1.0, y0 + 1.0), tx);
-        top.lerp(bottom, ty)
+        let x = a / TAU * w - 0.5;
+        let y = ((FRAC_PI_2 - e) / PI * h - 0.5).clamp(0.0, h - 1.0);
+        bilinear(&self.texels, self.width, Vec2::new(x, y), true)
     }
 
     /// Halved in each direction (each texel the mean of four).
