@@ -273,6 +273,10 @@ struct ReconstructArgs {
     /// plazas whose far paving differs from the near, where the boundary ends the ground early.
     #[arg(long)]
     no_free_space: bool,
+    /// Take the horizon from the photo's lines even where the photo's EXIF records the phone's
+    /// accelerometer (Mapillary uploads do), e.g. for a photo taken while walking.
+    #[arg(long)]
+    no_accelerometer: bool,
     /// Sun azimuth, degrees clockwise from the view direction (default: from the EXIF
     /// position, time and heading, else 135).
     #[arg(long)]
@@ -306,6 +310,8 @@ impl ReconstructArgs {
             sun_azimuth_deg: self.sun_azimuth,
             sun_elevation_deg: self.sun_elevation,
             capture: None,
+            gravity: None,
+            read_gravity: !self.no_accelerometer,
             traffic_side: side,
             max_side: self.max_side,
             ground_plane: None,

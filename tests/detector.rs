@@ -203,3 +203,43 @@ fn the_camera_height_from_kittis_cars_is_near_the_rigs() {
         assert!((h - 1.65).abs() < 0.5, "{frame}: {h:.2} m ({note})");
     }
 }
+
+/// The Berlin photo was taken with an iPhone whose accelerometer Mapillary recorded: the camera
+/// looks 12.4 degrees up, where the facade's vertical lines say 15.5. Under that horizon five
+/// of the seven people standing say 1.5-1.7 m and two on the terrace by the steps about 0.6;
+/// the camera comes out at eye height, not at the 1.05 m the vanishing points' horizon gave.
+#[test]
+fn the_berlin_camera_is_at_eye_height_under_its_phones_horizon() {
+    use streetlife::reconstruct::{DetectorChoice, ReconstructOptions, reconstruct};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
+    let opts = ReconstructOptions {
+        detector: DetectorChoice::Path(model()),
+        ..Default::default()
+    };
+    let scene = reconstruct(&path, &opts).unwrap();
+    let horizon = &scene.meta.provenance.estimators["horizon"];
+    assert!(
+        horizon.starts_with("the phone's accelerometer"),
+        "{horizon}"
+    );
+    let up = scene.meta.ground_plane.up();
+    let pitch = (-up.z).asin().to_degrees();
+    assert!((pitch + 12.4).abs() < 1.0, "pitch {pitch} ({horizon})");
+    let note = &scene.meta.provenance.estimators["camera_height"];
+    let h = scene.meta.ground_plane.camera_height();
+    assert!((1.45..1.8).contains(&h), "{h:.2} m ({note})");
+    // Without the reading, the horizon is the vanishing points' again.
+    let lines = reconstruct(
+        &path,
+        &ReconstructOptions {
+            read_gravity: false,
+            max_side: 1024,
+            detector: DetectorChoice::Off,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let horizon = &lines.meta.provenance.estimators["horizon"];
+    assert!(horizon.starts_with("vanishing points"), "{horizon}");
+}

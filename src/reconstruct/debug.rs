@@ -84,11 +84,12 @@ fn horizon(scene: &Scene, diag: &Diagnostics) -> RgbImage {
         line(&mut img, s.a, s.b, [170, 170, 170], 1);
     }
     if let Some(up) = &diag.camera_up {
-        let (vp, colour) = match &up.source {
-            UpSource::Vertical(vp) => (vp, [40, 230, 60]),
-            UpSource::Horizon(vp) => (vp, [255, 150, 0]),
+        let (inliers, colour): (&[usize], _) = match &up.source {
+            UpSource::Vertical(vp) => (&vp.inliers, [40, 230, 60]),
+            UpSource::Horizon(vp) => (&vp.inliers, [255, 150, 0]),
+            UpSource::Accelerometer { .. } => (&[], [0, 0, 0]),
         };
-        for &i in &vp.inliers {
+        for &i in inliers {
             let s = diag.segments[i];
             line(&mut img, s.a, s.b, colour, thick);
         }

@@ -8,9 +8,12 @@
 //! paper, the camera height and the horizon are estimated together, with priors on both: the
 //! height a street camera is held or mounted at, the horizon within its source's error, the
 //! classes' heights. Objects at different distances pin the horizon; one far object moves the
-//! estimate only part of the way from the prior. Each object's term is a Student-t, so a
-//! person sitting or cut off by a hedge does not drag the rest. Boxes cut by the image's
-//! edges, or whose foot is not below the horizon, say nothing.
+//! estimate only part of the way from the prior. Each object's term is a Student-t mixed with
+//! a uniform outlier (share [`OUTLIER_SHARE`]), so a person sitting, cut off by a hedge or
+//! standing on steps costs at most a fixed amount and does not drag the rest: with a Student-t
+//! alone, two people on Berlin's raised terrace, their feet just below the horizon, pulled it
+//! 83 px up and the camera to 2.1 m against five people on the square who agree on 1.6. Boxes
+//! cut by the image's edges, or whose foot is not below the horizon, say nothing.
 
 use crate::infer::detector::{Class, Detection};
 use crate::scene::{GroundPlane, Intrinsics};
@@ -30,6 +33,11 @@ const BOX_REL_SIGMA: f32 = 0.05;
 const BOX_PX_SIGMA: f32 = 1.5;
 /// The Student-t's degrees of freedom for each object's term.
 const NU: f32 = 4.0;
+/// The t density's normalisation for `NU` = 4: Gamma(5/2) / (sqrt(4 pi) Gamma(2)).
+const T_NORM: f32 = 0.375;
+/// Share of objects that are not standing on the ground at their class's height (sitting,
+/// raised, a child, a box that is not a whole object), spread evenly over the heights searched.
+pub const OUTLIER_SHARE: f32 = 0.2;
 
 /// One upright object's measurement.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,6 +124,7 @@ pub fn viewpoint(objects: &[Standing], horizon_sigma: f32) -> Option<Viewpoint> 
         vec![0.0]
     };
     let (lo, hi, steps) = (0.4f32.ln(), 8.0f32.ln(), 750);
+    let outlier = OUTLIER_SHARE / (hi - lo);
     let mut best = (f32::INFINITY, PRIOR_HEIGHT.ln(), 0.0);
     let mut centres = vec![0.0; terms.len()];
     for &shift in &shifts {
@@ -134,7 +143,8 @@ pub fn viewpoint(objects: &[Standing], horizon_sigma: f32) -> Option<Viewpoint> 
             let mut c = shift_cost + 0.5 * ((ln_y - PRIOR_HEIGHT.ln()) / PRIOR_LN_SIGMA).powi(2);
             for (&centre, &(_, sigma, _)) in centres.iter().zip(&terms) {
                 let z = (ln_y - centre) / sigma;
-                c += 0.5 * (NU + 1.0) * (z * z / NU).ln_1p();
+                let t = T_NORM / sigma * (-0.5 * (NU + 1.0) * (z * z / NU).ln_1p()).exp();
+                c -= ((1.0 - OUTLIER_SHARE) * t + outlier).ln();
             }
             if c < best.0 {
                 best = (c, ln_y, shift);
@@ -255,6 +265,28 @@ mod tests {
         let objects = standing(&dets, &k, &given(0.0, &k), (1280, 720));
         let e = viewpoint(&objects, 0.0).unwrap();
         assert!((e.height - 1.8).abs() < 0.12, "{e:?}");
+    }
+
+    #[test]
+    fn people_on_a_raised_terrace_near_the_horizon_do_not_move_it() {
+        // As on the Berlin photo: five people on the square 11-16 m from a camera 1.6 m up,
+        // and two on a terrace 1.1 m higher, 21 m off, whose feet are just below the horizon
+        // (alone they say 0.5 m). The horizon is known to a degree (the phone's accelerometer).
+        let k = Intrinsics::centred(2048, 1536, 2070.0);
+        let mut dets: Vec<Detection> = [(-3.0, 11.0), (-1.0, 12.5), (2.0, 13.0), (4.0, 14.0)]
+            .iter()
+            .chain(&[(5.0, 16.0)])
+            .map(|&(x, z)| boxed(&k, 1.6, x, z, 1.7, Class::Person))
+            .collect();
+        for x in [-8.0, -6.0] {
+            dets.push(boxed(&k, 1.6 - 1.1, x, 21.0, 1.7, Class::Person));
+        }
+        let objects = standing(&dets, &k, &given(0.0, &k), (2048, 1536));
+        assert_eq!(objects.len(), 7);
+        let sigma = 2070.0 * 1f32.to_radians().tan();
+        let e = viewpoint(&objects, sigma).unwrap();
+        assert!((e.height - 1.6).abs() < 0.1, "{e:?}");
+        assert!(e.horizon_shift.abs() < 0.5 * sigma, "{e:?}");
     }
 
     #[test]

@@ -34,11 +34,13 @@ pub mod eval;
 pub mod focal_vp;
 pub mod free_space;
 pub mod gravel;
+pub mod gravity;
 pub mod hdr;
 pub mod height;
 pub mod inpaint;
 pub mod learned;
 pub mod light_colour;
+pub mod mapillary;
 pub mod options;
 pub mod panorama;
 pub mod photo;
@@ -80,7 +82,8 @@ pub const DEFAULT_CAMERA_HEIGHT: f32 = 1.6;
 /// The horizon's error, one sigma, as a share of the image's height: from the photo's vanishing
 /// lines (3.5-5% on the KITTI and Cityscapes photos: a focal length guessed, a street's lines
 /// on a bend or a slope), from the vertical vanishing point with a focal length given (which
-/// then fixes the horizon well), and from a level camera assumed (Havana: 7%).
+/// then fixes the horizon well), and from a level camera assumed (Havana: 7%). From a phone's
+/// accelerometer it is [`gravity::PITCH_SIGMA_DEG`] through the focal length.
 const HORIZON_SIGMA_LINES: f32 = 0.04;
 const HORIZON_SIGMA_VERTICAL_FOCAL: f32 = 0.015;
 const HORIZON_SIGMA_LEVEL: f32 = 0.08;
@@ -134,6 +137,9 @@ pub fn reconstruct_diagnosed(
     let mut opts = opts.clone();
     if opts.capture.is_none() {
         opts.capture = p.exif.as_ref().and_then(sun::capture_from_exif);
+    }
+    if opts.gravity.is_none() && opts.read_gravity {
+        opts.gravity = p.exif.as_ref().and_then(gravity::DeviceGravity::from_exif);
     }
     run(p.image, focal, &opts, &path.display().to_string())
 }
@@ -354,7 +360,27 @@ fn camera_pose(
     let camera_up = if opts.horizon_y.is_some() || shared {
         None
     } else {
-        vanishing::camera_up(&k, &segments, &vanishing::VanishingParams::default())
+        let lines = vanishing::camera_up(&k, &segments, &vanishing::VanishingParams::default());
+        match &opts.gravity {
+            // A photo found upside down was not upright as the phone held it: its reading
+            // would put the sky below.
+            Some(g) if !photo.turned => match g.camera_up(lines.as_ref().map(|u| u.up)) {
+                Ok(up) => Some(vanishing::CameraUp {
+                    up,
+                    source: vanishing::UpSource::Accelerometer {
+                        vanishing: lines.as_ref().map(|u| u.pitch_roll_deg()),
+                    },
+                }),
+                Err(why) => {
+                    tracing::warn!(
+                        "{}: the phone's accelerometer is not used: {why}; the horizon comes from the photo's lines",
+                        photo.source
+                    );
+                    lines
+                }
+            },
+            _ => lines,
+        }
     };
     let (unit_plane, horizon_note) = match (opts.ground_plane, &opts.horizon_y, &camera_up) {
         (Some(p), _, _) => (
@@ -445,6 +471,11 @@ fn ground_plane(
     // The horizon may move with the camera height only where it came from the photo's lines or
     // a level camera assumed, not where it was given (or shared by a panorama's faces).
     let horizon_sigma = match (opts.horizon_y, opts.ground_plane, &camera.camera_up) {
+        (None, None, Some(up))
+            if matches!(up.source, vanishing::UpSource::Accelerometer { .. }) =>
+        {
+            k.fy * gravity::PITCH_SIGMA_DEG.to_radians().tan()
+        }
         (None, None, Some(up))
             if camera.focal_given && matches!(up.source, vanishing::UpSource::Vertical(_)) =>
         {

@@ -70,6 +70,11 @@ pub struct ReconstructOptions {
     pub sun_elevation_deg: Option<f32>,
     /// Where and when the photo was taken (read from its EXIF by [`reconstruct`]).
     pub capture: Option<sun::Capture>,
+    /// The phone's accelerometer at capture (read from its EXIF by [`reconstruct`]): the
+    /// camera's pitch and roll, where the photo does not give the horizon.
+    pub gravity: Option<super::gravity::DeviceGravity>,
+    /// Whether [`reconstruct`] reads `gravity` from the EXIF (`--no-accelerometer` turns it off).
+    pub read_gravity: bool,
     /// Which side of the road traffic keeps to, for the lanes written into the scene.
     pub traffic_side: crate::scene::lanes::TrafficSide,
     /// Longer side of the working resolution.
@@ -95,6 +100,8 @@ impl Default for ReconstructOptions {
             sun_azimuth_deg: None,
             sun_elevation_deg: None,
             capture: None,
+            gravity: None,
+            read_gravity: true,
             traffic_side: crate::scene::lanes::TrafficSide::Right,
             max_side: 2048,
             ground_plane: None,

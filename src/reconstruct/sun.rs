@@ -4,7 +4,6 @@
 //! that, the options or a default ([`estimate`]).
 
 use glam::Vec3;
-use serde::Deserialize;
 
 use crate::scene::{LightKind, Sun};
 
@@ -72,27 +71,6 @@ fn ascii(f: &exif::Field) -> Option<String> {
     }
 }
 
-/// A Mapillary upload's JSON image description (position, capture time, heading, time zone).
-#[derive(Deserialize)]
-struct Mapillary {
-    #[serde(rename = "MAPCompassHeading")]
-    heading: Option<MapillaryHeading>,
-    #[serde(rename = "MAPCaptureTime")]
-    capture_time: Option<String>,
-    #[serde(rename = "MAPLocalTimeZone")]
-    time_zone: Option<String>,
-    #[serde(rename = "MAPLatitude")]
-    latitude: Option<String>,
-    #[serde(rename = "MAPLongitude")]
-    longitude: Option<String>,
-}
-
-#[derive(Deserialize)]
-struct MapillaryHeading {
-    #[serde(rename = "TrueHeading")]
-    true_heading: f64,
-}
-
 /// The capture from EXIF: GPS position (GPSLatitude/Longitude), time (GPSDateStamp +
 /// GPSTimeStamp in UTC, else DateTimeOriginal with OffsetTimeOriginal), heading
 /// (GPSImgDirection); missing parts from a Mapillary JSON ImageDescription. `None` unless all
@@ -106,9 +84,7 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
         let sign = field(r).and_then(ascii).is_some_and(|s| s.trim() == neg);
         Some(if sign { -deg } else { deg })
     };
-    let mapillary: Option<Mapillary> = field(Tag::ImageDescription)
-        .and_then(ascii)
-        .and_then(|s| serde_json::from_str(&s).ok());
+    let mapillary = super::mapillary::Description::from_exif(e);
     let latitude = dms(Tag::GPSLatitude, Tag::GPSLatitudeRef, "S")
         .or_else(|| mapillary.as_ref()?.latitude.as_ref()?.parse().ok())?;
     let longitude = dms(Tag::GPSLongitude, Tag::GPSLongitudeRef, "W")
@@ -143,13 +119,7 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
         // "2014_05_26_12_56_11_489", local time; "... offset 7200 ..." seconds ahead of UTC.
         let parts: Vec<&str> = m.capture_time.as_ref()?.split('_').collect();
         let n = |i: usize| parts.get(i).and_then(|s| s.parse::<u32>().ok());
-        let offset = m
-            .time_zone
-            .as_ref()
-            .and_then(|z| z.split("offset ").nth(1))
-            .and_then(|r| r.split_whitespace().next())
-            .and_then(|v| v.parse::<i64>().ok())
-            .unwrap_or(0);
+        let offset = m.utc_offset_s().unwrap_or(0);
         Some(unix_ms(
             (n(0)? as i64, n(1)?, n(2)?),
             (

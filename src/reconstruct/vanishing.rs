@@ -58,6 +58,8 @@ pub enum UpSource {
     Vertical(VanishingPoint),
     /// From a horizontal one, with zero roll.
     Horizon(VanishingPoint),
+    /// From the phone's accelerometer; the photo's own estimate, if any, as pitch and roll.
+    Accelerometer { vanishing: Option<(f32, f32)> },
 }
 
 /// World up in camera coordinates (unit, toward the image's top) and how it was found.
@@ -89,6 +91,12 @@ impl CameraUp {
                 "vanishing points: the street's, {} segments ({:.0} px), roll taken as 0; pitch {pitch:.1} deg",
                 vp.inliers.len(),
                 vp.support
+            ),
+            UpSource::Accelerometer { vanishing } => format!(
+                "the phone's accelerometer (EXIF): pitch {pitch:.1} deg, roll {roll:.1} deg{}",
+                vanishing.map_or(String::new(), |(p, r)| format!(
+                    " (the vanishing points said {p:.1} and {r:.1})"
+                ))
             ),
         }
     }
