@@ -1,7 +1,8 @@
 //! The built-in cars: low-poly bodies of real proportions (hatchback, sedan, van, taxi), each a
 //! side profile extruded across its width, its sides bulged (drawn in at the sill and at the
 //! shoulder, smooth-shaded, so they shade and reflect in a gradient) and wheel arches cut out
-//! of them, a glass greenhouse under a painted roof, body-coloured bumpers, a grille, number
+//! of them, a greenhouse whose windows are glass panes in painted frames (pillars, the roof's
+//! edge, the sill) under a painted roof, body-coloured bumpers, a grille, number
 //! plates, lights, mirrors and
 //! four wheels whose clip `Drive` turns them once per cycle. Facing +Z, wheels on y = 0.
 //!
@@ -296,7 +297,7 @@ fn extrude(
     mesh: &mut MeshData,
     profile: &[[f32; 2]],
     w: f32,
-    (tuck, tumble): (f32, f32),
+    tuck_tumble: (f32, f32),
     plan: Plan,
     arches: &[Arch],
 ) -> Section {
@@ -305,6 +306,20 @@ fn extrude(
         .iter()
         .map(|p| p[1])
         .fold(f32::NEG_INFINITY, f32::max);
+    extrude_over(mesh, profile, w, tuck_tumble, plan, arches, (y_lo, y_hi))
+}
+
+/// [`extrude`] with the cross-section's curve running over the heights `y_lo..y_hi` rather
+/// than the profile's own: a pane cut from a larger profile then follows that profile's sides.
+fn extrude_over(
+    mesh: &mut MeshData,
+    profile: &[[f32; 2]],
+    w: f32,
+    (tuck, tumble): (f32, f32),
+    plan: Plan,
+    arches: &[Arch],
+    (y_lo, y_hi): (f32, f32),
+) -> Section {
     let section = Section {
         half_width: 0.5 * w,
         y_lo,
@@ -621,26 +636,12 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     for a in &arches {
         arch_liner(&mut parts[i_trim].1, a, &section, body_bottom);
     }
-    // Greenhouse: from the belt to the roof, narrower by the tumblehome.
     let roof = s.height - 0.05;
     let g = s.glass;
-    let greenhouse = [
-        [hl - g[0] * l, s.belt],
-        [hl - g[1] * l, roof],
-        [hl - g[2] * l, roof],
-        [hl - g[3] * l, s.belt],
-    ];
-    // Its roof corners rounded (not the belt's: the glass would pull away from the body).
-    extrude(
-        &mut parts[i_glass].1,
-        &rounded_where(&greenhouse, GLASS_ROUNDING, |i| i == 1 || i == 2),
-        w - 0.1,
-        (0.0, 0.12),
-        plan,
-        &[],
-    );
-    // Roof panel and pillars in paint; the panel over the glass's flat top only (its rounded
-    // corners stay glass, not a slab's edge).
+    let (paint_mesh, glass_mesh) = two_parts(&mut parts, i_paint, i_glass);
+    greenhouse(paint_mesh, glass_mesh, s, plan);
+    // Roof panel in paint, over the greenhouse's flat top only (its rounded corners stay
+    // glass, not a slab's edge).
     let roof_cut = GLASS_ROUNDING.min(0.25 * (g[2] - g[1]) * l);
     let (rz0, rz1) = (
         hl - g[2] * l + roof_cut - 0.02,
@@ -652,14 +653,6 @@ pub fn build(s: &CarShape) -> Vec<u8> {
         [rw + 0.01, s.height, rz1],
         0,
     );
-    // The B pillars: painted strips down each side of the glass, midway along the roof.
-    let mid = 0.5 * (hl - g[1] * l + hl - g[2] * l);
-    for side in [1.0f32, -1.0] {
-        let (x0, x1) = order(side * (rw - 0.02), side * (0.5 * (w - 0.1) + 0.01));
-        parts[i_paint]
-            .1
-            .add_box([x0, s.belt, mid - 0.05], [x1, roof, mid + 0.05], 0);
-    }
     // Bumpers across the flat of the front and rear, ending in the plan's rounded corners:
     // body-coloured, as a car's are (black ones read as a plinth), a black air intake low in
     // the front one and a black diffuser under the rear one.
@@ -866,6 +859,167 @@ pub fn build(s: &CarShape) -> Vec<u8> {
 /// How far the bumpers stand out of the body's front and rear (their top ledge catches the
 /// sky: more reads as a bright seam).
 const BUMPER_PROUD: f32 = 0.02;
+
+/// Two of the parts' meshes at once.
+fn two_parts(
+    parts: &mut [(usize, MeshData)],
+    a: usize,
+    b: usize,
+) -> (&mut MeshData, &mut MeshData) {
+    assert_ne!(a, b);
+    if a < b {
+        let (x, y) = parts.split_at_mut(b);
+        (&mut x[a].1, &mut y[0].1)
+    } else {
+        let (x, y) = parts.split_at_mut(a);
+        (&mut y[0].1, &mut x[b].1)
+    }
+}
+
+/// The greenhouse's tumblehome: its sides drawn in by this much at the roof, metres.
+const GREENHOUSE_TUMBLE: f32 = 0.12;
+/// How far the glass stands proud of the painted greenhouse, metres.
+const PANE_PROUD: f32 = 0.008;
+/// Paint left round a side window: under it (the belt's trim), over it (the roof's edge), and
+/// at its front and rear (half a pillar), metres.
+const FRAME_BELT: f32 = 0.025;
+const FRAME_ROOF: f32 = 0.06;
+const FRAME_PILLAR: f32 = 0.045;
+/// The A and D pillars' width beside the windscreen and the rear window, metres.
+const SCREEN_PILLAR: f32 = 0.1;
+/// About how long a side window is; the greenhouse's length at the belt is split into as many.
+const SIDE_WINDOW_LENGTH: f32 = 1.2;
+
+/// The greenhouse from the belt to the roof: painted, narrower by the tumblehome, with glass
+/// panes standing proud of it in paint frames, as a car's windows are: the side windows
+/// between the pillars (two a side; a van's long sides three or four), the windscreen and the
+/// rear window between the A and D pillars. (An all-glass greenhouse read as a dark box.)
+fn greenhouse(paint: &mut MeshData, glass: &mut MeshData, s: &CarShape, plan: Plan) {
+    let (l, hl) = (s.length, 0.5 * s.length);
+    let roof = s.height - 0.05;
+    let g = s.glass;
+    let corners = [
+        [hl - g[0] * l, s.belt],
+        [hl - g[1] * l, roof],
+        [hl - g[2] * l, roof],
+        [hl - g[3] * l, s.belt],
+    ];
+    // Its roof corners rounded (not the belt's: the glass would pull away from the body).
+    let house = rounded_where(&corners, GLASS_ROUNDING, |i| i == 1 || i == 2);
+    let width = s.width - 0.1;
+    let curve = (0.0, GREENHOUSE_TUMBLE);
+    let heights = (s.belt, roof);
+    extrude(paint, &house, width, curve, plan, &[]);
+    // Side windows: the same sides 8 mm out, over pieces of the profile framed in paint.
+    let (front, rear) = (corners[0][0], corners[3][0]);
+    let (roof_front, roof_rear) = (corners[1][0], corners[2][0]);
+    let n = ((front - rear) / SIDE_WINDOW_LENGTH)
+        .round()
+        .clamp(2.0, 4.0) as usize;
+    let mut cuts: Vec<f32> = (1..n)
+        .map(|k| roof_front + (roof_rear - roof_front) * k as f32 / n as f32)
+        .collect();
+    cuts.insert(0, front + 1.0);
+    cuts.push(rear - 1.0);
+    for pair in cuts.windows(2) {
+        let piece = clip_z(&house, pair[1], pair[0]);
+        let pane = inset(&piece, |n| {
+            if n[1] < -0.7 {
+                FRAME_BELT
+            } else if n[1] > 0.7 {
+                FRAME_ROOF
+            } else {
+                FRAME_PILLAR
+            }
+        });
+        if pane.len() >= 3 {
+            extrude_over(
+                glass,
+                &pane,
+                width + 2.0 * PANE_PROUD,
+                curve,
+                plan,
+                &[],
+                heights,
+            );
+        }
+    }
+    // Windscreen and rear window: the whole profile 8 mm out, narrower by the pillars, so it
+    // shows only at the front and the rear (its top stays under the roof panel).
+    let screens = inset(&house, |_| -PANE_PROUD);
+    extrude_over(
+        glass,
+        &screens,
+        width - 2.0 * SCREEN_PILLAR,
+        curve,
+        plan,
+        &[],
+        heights,
+    );
+}
+
+/// A convex profile (points (z, y)) cut to `lo <= z <= hi`.
+fn clip_z(profile: &[[f32; 2]], lo: f32, hi: f32) -> Vec<[f32; 2]> {
+    let half = |poly: Vec<[f32; 2]>, keep: &dyn Fn(f32) -> f32| -> Vec<[f32; 2]> {
+        let n = poly.len();
+        let mut out = Vec::with_capacity(n + 2);
+        for i in 0..n {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            let (dp, dq) = (keep(p[0]), keep(q[0]));
+            if dp >= 0.0 {
+                out.push(p);
+            }
+            if (dp >= 0.0) != (dq >= 0.0) {
+                let t = dp / (dp - dq);
+                out.push([p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t]);
+            }
+        }
+        out.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5);
+        out
+    };
+    let above = half(profile.to_vec(), &|z| z - lo);
+    half(above, &|z| hi - z)
+}
+
+/// A convex profile with each edge moved in by `by(its outward normal)` metres (out where
+/// negative): each corner where its two edges' moved lines meet.
+fn inset(profile: &[[f32; 2]], by: impl Fn([f32; 2]) -> f32) -> Vec<[f32; 2]> {
+    let n = profile.len();
+    let centre = profile
+        .iter()
+        .fold([0.0, 0.0], |c, p| [c[0] + p[0], c[1] + p[1]])
+        .map(|v| v / n as f32);
+    // Each edge as a point on its moved line and its direction.
+    let lines: Vec<([f32; 2], [f32; 2])> = (0..n)
+        .map(|i| {
+            let (p, q) = (profile[i], profile[(i + 1) % n]);
+            let d = [q[0] - p[0], q[1] - p[1]];
+            let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+            let mut out = [d[1] / len, -d[0] / len];
+            let mid = [
+                0.5 * (p[0] + q[0]) - centre[0],
+                0.5 * (p[1] + q[1]) - centre[1],
+            ];
+            if out[0] * mid[0] + out[1] * mid[1] < 0.0 {
+                out = [-out[0], -out[1]];
+            }
+            let m = by(out);
+            ([p[0] - out[0] * m, p[1] - out[1] * m], d)
+        })
+        .collect();
+    (0..n)
+        .map(|i| {
+            let (a, da) = lines[(i + n - 1) % n];
+            let (b, db) = lines[i];
+            let det = da[0] * db[1] - da[1] * db[0];
+            if det.abs() < 1e-9 {
+                return b;
+            }
+            let t = ((b[0] - a[0]) * db[1] - (b[1] - a[1]) * db[0]) / det;
+            [a[0] + da[0] * t, a[1] + da[1] * t]
+        })
+        .collect()
+}
 
 /// A number plate (520 x 110 mm, a European one) centred at height `y` on the face at `z`
 /// facing `facing` (+1 the front, -1 the rear): a pale plate with seven dark characters in
@@ -1101,5 +1255,85 @@ mod tests {
             .unwrap();
         assert!(top.0[1] < -0.9, "{:?}", top.0);
         assert!(liner.positions.chunks(3).all(|p| p[1] >= 0.2 - 1e-4));
+    }
+
+    /// What a ray from `origin` along `dir` meets first: the index into `meshes`.
+    fn first_hit(meshes: &[&MeshData], origin: [f32; 3], dir: [f32; 3]) -> Option<usize> {
+        let mut best: Option<(f32, usize)> = None;
+        for (m, mesh) in meshes.iter().enumerate() {
+            let v = |i: u32| {
+                let i = i as usize * 3;
+                [
+                    mesh.positions[i],
+                    mesh.positions[i + 1],
+                    mesh.positions[i + 2],
+                ]
+            };
+            for t in mesh.indices.chunks(3) {
+                // Moller-Trumbore.
+                let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
+                let (e1, e2) = (sub(b, a), sub(c, a));
+                let p = cross(dir, e2);
+                let det = dot(e1, p);
+                if det.abs() < 1e-12 {
+                    continue;
+                }
+                let s = sub(origin, a);
+                let u = dot(s, p) / det;
+                let q = cross(s, e1);
+                let w = dot(dir, q) / det;
+                let d = dot(e2, q) / det;
+                if u >= 0.0 && w >= 0.0 && u + w <= 1.0 && d > 0.0 && best.is_none_or(|b| d < b.0) {
+                    best = Some((d, m));
+                }
+            }
+        }
+        best.map(|b| b.1)
+    }
+
+    #[test]
+    fn windows_are_glass_in_painted_frames() {
+        for s in &SHAPES {
+            let (mut paint, mut glass) = (MeshData::default(), MeshData::default());
+            let plan = Plan {
+                front: 0.5 * s.length,
+                rear: -0.5 * s.length,
+                radius: PLAN_CORNER,
+            };
+            greenhouse(&mut paint, &mut glass, s, plan);
+            let (l, hl, g) = (s.length, 0.5 * s.length, s.glass);
+            let roof = s.height - 0.05;
+            let mid_y = 0.5 * (s.belt + roof);
+            let (roof_front, roof_rear) = (hl - g[1] * l, hl - g[2] * l);
+            let hit = |o: [f32; 3], d: [f32; 3]| first_hit(&[&paint, &glass], o, d);
+            let from_side = |z: f32, y: f32| hit([5.0, y, z], [-1.0, 0.0, 0.0]);
+            let n = ((hl - g[0] * l - (hl - g[3] * l)) / SIDE_WINDOW_LENGTH)
+                .round()
+                .clamp(2.0, 4.0) as usize;
+            // Seen from the side: glass in the middle of each window, paint at each pillar
+            // between them, under the roof's edge and just over the belt.
+            for k in 0..n {
+                let z = roof_front + (roof_rear - roof_front) * (k as f32 + 0.5) / n as f32;
+                assert_eq!(from_side(z, mid_y), Some(1), "{}: window {k}", s.name);
+                assert_eq!(from_side(z, roof - 0.02), Some(0), "{}: header {k}", s.name);
+                assert_eq!(from_side(z, s.belt + 0.01), Some(0), "{}: sill {k}", s.name);
+            }
+            for k in 1..n {
+                let z = roof_front + (roof_rear - roof_front) * k as f32 / n as f32;
+                assert_eq!(from_side(z, mid_y), Some(0), "{}: pillar {k}", s.name);
+            }
+            // From the front and the rear: glass in the middle, paint at the A and D pillars
+            // beside it (half way up, where the screens' faces are drawn in by the plan's
+            // rounded corners as much as the paint is).
+            for (z, d, face) in [
+                (10.0, -1.0, hl - l * 0.5 * (g[0] + g[1])),
+                (-10.0, 1.0, hl - l * 0.5 * (g[2] + g[3])),
+            ] {
+                assert_eq!(hit([0.0, mid_y, z], [0.0, 0.0, d]), Some(1), "{}", s.name);
+                let half = 0.5 * (s.width - 0.1) - GREENHOUSE_TUMBLE * 0.25 - plan.inset(face);
+                let pillar = hit([half - 0.5 * SCREEN_PILLAR, mid_y, z], [0.0, 0.0, d]);
+                assert_eq!(pillar, Some(0), "{}: {z}", s.name);
+            }
+        }
     }
 }
