@@ -7,7 +7,9 @@
 //! which a facade's leaning columns, a lens's distortion or a focal length a few per cent off
 //! can move by tens of pixels (Berlin's vertical vanishing point puts the horizon 3 degrees
 //! below where the phone says it is). The reading is used when it is 1 g within
-//! [`MAX_G_ERROR`] (the phone was not swung) and the photo is upright as decoded.
+//! [`MAX_G_ERROR`] (the phone was not swung), the photo is upright as decoded, and it is the
+//! whole frame the phone took (a crop moves the image's centre off the optical axis, so the
+//! horizon the reading gives would be off by as much).
 //!
 //! Which way the axes point in the photo: its down is whichever of the phone's +-x, +-y
 //! carries the most of gravity (the photo is upright after its EXIF orientation), its right
@@ -43,6 +45,8 @@ pub struct DeviceGravity {
     pub reading: Vec3,
     pub sign: Sign,
     pub make: String,
+    /// The frame's size the EXIF records (PixelXDimension, PixelYDimension), if it does.
+    pub frame: Option<(u32, u32)>,
 }
 
 impl DeviceGravity {
@@ -58,11 +62,28 @@ impl DeviceGravity {
             reading: Vec3::new(v.x, v.y, v.z),
             sign,
             make,
+            frame: None,
         })
     }
 
     pub fn from_exif(e: &exif::Exif) -> Option<Self> {
-        Self::from_description(&mapillary::Description::from_exif(e)?)
+        let dimension = |t: exif::Tag| e.get_field(t, exif::In::PRIMARY)?.value.get_uint(0);
+        let frame =
+            dimension(exif::Tag::PixelXDimension).zip(dimension(exif::Tag::PixelYDimension));
+        Some(Self {
+            frame,
+            ..Self::from_description(&mapillary::Description::from_exif(e)?)?
+        })
+    }
+
+    /// Why a `w` x `h` photo is not the frame the reading was taken with, if it is not: its
+    /// shape differs from the recorded frame's (turned a quarter or not), so it was cropped.
+    pub fn cropped(&self, (w, h): (u32, u32)) -> Option<String> {
+        let (fw, fh) = self.frame.filter(|&(a, b)| a > 0 && b > 0)?;
+        let aspect = |a: u32, b: u32| a.max(b) as f32 / a.min(b) as f32;
+        ((aspect(w, h) / aspect(fw, fh) - 1.0).abs() > 0.01).then(|| {
+            format!("the photo ({w}x{h}) is a crop of the {fw}x{fh} frame the EXIF records")
+        })
     }
 
     /// World up in camera coordinates (x right, y down, z forward: unit, toward the image's
@@ -146,7 +167,23 @@ mod tests {
             reading: Vec3::new(x, y, z),
             sign: Sign::Gravity,
             make: "Apple".into(),
+            frame: Some((3264, 2448)),
         }
+    }
+
+    #[test]
+    fn a_crop_of_the_frame_is_told_from_a_resize() {
+        let g = apple(1.0, 0.0, 0.0);
+        assert_eq!(g.cropped((2048, 1536)), None);
+        assert_eq!(
+            g.cropped((1536, 2048)),
+            None,
+            "turned upright by the EXIF orientation"
+        );
+        let why = g.cropped((2048, 900)).unwrap();
+        assert!(why.contains("crop of the 3264x2448"), "{why}");
+        let unrecorded = DeviceGravity { frame: None, ..g };
+        assert_eq!(unrecorded.cropped((2048, 900)), None);
     }
 
     /// Pitch (positive looks down) and roll (positive: up tilts to the image's right), as

@@ -364,7 +364,10 @@ fn camera_pose(
         match &opts.gravity {
             // A photo found upside down was not upright as the phone held it: its reading
             // would put the sky below.
-            Some(g) if !photo.turned => match g.camera_up(lines.as_ref().map(|u| u.up)) {
+            Some(g) if !photo.turned => match g
+                .cropped(photo.original)
+                .map_or_else(|| g.camera_up(lines.as_ref().map(|u| u.up)), Err)
+            {
                 Ok(up) => Some(vanishing::CameraUp {
                     up,
                     source: vanishing::UpSource::Accelerometer {
