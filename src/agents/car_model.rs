@@ -640,8 +640,8 @@ pub fn build(s: &CarShape) -> Vec<u8> {
     let g = s.glass;
     let (paint_mesh, glass_mesh) = two_parts(&mut parts, i_paint, i_glass);
     greenhouse(paint_mesh, glass_mesh, s, plan);
-    // Roof panel in paint, over the greenhouse's flat top only (its rounded corners stay
-    // glass, not a slab's edge).
+    // Roof panel in paint, over the greenhouse's flat top only (not its rounded corners, where
+    // the windscreen's and the rear window's glass runs up into the roof).
     let roof_cut = GLASS_ROUNDING.min(0.25 * (g[2] - g[1]) * l);
     let (rz0, rz1) = (
         hl - g[2] * l + roof_cut - 0.02,
@@ -913,9 +913,7 @@ fn greenhouse(paint: &mut MeshData, glass: &mut MeshData, s: &CarShape, plan: Pl
     // Side windows: the same sides 8 mm out, over pieces of the profile framed in paint.
     let (front, rear) = (corners[0][0], corners[3][0]);
     let (roof_front, roof_rear) = (corners[1][0], corners[2][0]);
-    let n = ((front - rear) / SIDE_WINDOW_LENGTH)
-        .round()
-        .clamp(2.0, 4.0) as usize;
+    let n = side_windows(s);
     let mut cuts: Vec<f32> = (1..n)
         .map(|k| roof_front + (roof_rear - roof_front) * k as f32 / n as f32)
         .collect();
@@ -956,6 +954,15 @@ fn greenhouse(paint: &mut MeshData, glass: &mut MeshData, s: &CarShape, plan: Pl
         &[],
         heights,
     );
+}
+
+/// How many windows a side of `s` has: its greenhouse's length at the belt in
+/// [`SIDE_WINDOW_LENGTH`]s, two to four.
+fn side_windows(s: &CarShape) -> usize {
+    let g = s.glass;
+    ((g[3] - g[0]) * s.length / SIDE_WINDOW_LENGTH)
+        .round()
+        .clamp(2.0, 4.0) as usize
 }
 
 /// A convex profile (points (z, y)) cut to `lo <= z <= hi`.
@@ -1307,9 +1314,7 @@ mod tests {
             let (roof_front, roof_rear) = (hl - g[1] * l, hl - g[2] * l);
             let hit = |o: [f32; 3], d: [f32; 3]| first_hit(&[&paint, &glass], o, d);
             let from_side = |z: f32, y: f32| hit([5.0, y, z], [-1.0, 0.0, 0.0]);
-            let n = ((hl - g[0] * l - (hl - g[3] * l)) / SIDE_WINDOW_LENGTH)
-                .round()
-                .clamp(2.0, 4.0) as usize;
+            let n = side_windows(s);
             // Seen from the side: glass in the middle of each window, paint at each pillar
             // between them, under the roof's edge and just over the belt.
             for k in 0..n {

@@ -4,24 +4,21 @@
 
 use serde::Deserialize;
 
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Description {
-    #[serde(rename = "MAPCompassHeading")]
+    /// `MAPCompassHeading`.
     pub heading: Option<Heading>,
-    /// "2014_05_26_12_56_11_489": local time.
-    #[serde(rename = "MAPCaptureTime")]
+    /// `MAPCaptureTime`, "2014_05_26_12_56_11_489": local time.
     pub capture_time: Option<String>,
-    /// "Europe/Berlin (GMT+2) offset 7200 (Daylight)": seconds ahead of UTC after "offset".
-    #[serde(rename = "MAPLocalTimeZone")]
+    /// `MAPLocalTimeZone`, "Europe/Berlin (GMT+2) offset 7200 (Daylight)": seconds ahead of
+    /// UTC after "offset".
     pub time_zone: Option<String>,
-    #[serde(rename = "MAPLatitude")]
+    /// `MAPLatitude`, `MAPLongitude`: decimal degrees, as text.
     pub latitude: Option<String>,
-    #[serde(rename = "MAPLongitude")]
     pub longitude: Option<String>,
-    #[serde(rename = "MAPDeviceMake")]
+    /// `MAPDeviceMake`.
     pub device_make: Option<String>,
-    /// The accelerometer at capture, in g, in the phone's own axes.
-    #[serde(rename = "MAPAccelerometerVector")]
+    /// `MAPAccelerometerVector`: the accelerometer at capture, in g, in the phone's own axes.
     pub accelerometer: Option<Vector>,
 }
 
@@ -39,8 +36,26 @@ pub struct Vector {
 }
 
 impl Description {
+    /// A JSON object's fields, each on its own: one of an unexpected type is left out, not
+    /// the whole description. `None` if the text is not a JSON object.
     pub fn parse(json: &str) -> Option<Self> {
-        serde_json::from_str(json).ok()
+        let v: serde_json::Value = serde_json::from_str(json).ok()?;
+        let o = v.as_object()?;
+        fn field<T: serde::de::DeserializeOwned>(
+            o: &serde_json::Map<String, serde_json::Value>,
+            key: &str,
+        ) -> Option<T> {
+            serde_json::from_value(o.get(key)?.clone()).ok()
+        }
+        Some(Self {
+            heading: field(o, "MAPCompassHeading"),
+            capture_time: field(o, "MAPCaptureTime"),
+            time_zone: field(o, "MAPLocalTimeZone"),
+            latitude: field(o, "MAPLatitude"),
+            longitude: field(o, "MAPLongitude"),
+            device_make: field(o, "MAPDeviceMake"),
+            accelerometer: field(o, "MAPAccelerometerVector"),
+        })
     }
 
     /// The description in a photo's EXIF, if it carries one.
@@ -84,5 +99,10 @@ mod tests {
         assert_eq!(d.accelerometer.unwrap().z, 0.2143152);
         assert_eq!(d.capture_time, None);
         assert!(Description::parse("a plain caption").is_none());
+        // A field of another type is left out, the rest kept.
+        let d = Description::parse(r#"{"MAPAccelerometerVector":"0,0,1","MAPDeviceMake":"Apple"}"#)
+            .unwrap();
+        assert_eq!(d.accelerometer, None);
+        assert_eq!(d.device_make.as_deref(), Some("Apple"));
     }
 }
