@@ -844,3 +844,59 @@ fn kittis_crowd_walks_out_to_its_far_footpaths_when_the_near_ground_is_an_island
         100.0 * share
     );
 }
+
+/// The Berlin cathedral's steps are labelled pavement by the street model. Under the one
+/// ground plane a person on them stood 20-40 m away, at half the size of the real people beside
+/// them; over half the crowd's time in view was spent there. Found as steps (their edges
+/// repeating every 20 rows, metres apart on flat ground), they are not walked: nearly all of
+/// the crowd's time in view is on the square below the lowest step (row 1400 of 1536).
+#[test]
+fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
+    use streetlife::scene::geometry::world_to_pixel;
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
+    let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
+    let note = &scene.meta.provenance.estimators["regions"];
+    assert!(note.contains("pixels of steps"), "{note}");
+    let settings = SimSettings {
+        pedestrians: 16,
+        cars: 0,
+        ..Default::default()
+    };
+    let ground = ground_from_scene(&scene, &settings);
+    assert!(ground.room >= 16, "room for {} people", ground.room);
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let lowest_step = 1390.0 * scene.height() as f32 / 1536.0;
+    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
+    let (mut seen, mut on_steps) = (0, 0);
+    for _ in 0..1200 {
+        runner.step();
+        for a in runner.agents() {
+            if a.kind != AgentKind::Pedestrian {
+                continue;
+            }
+            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
+            let Some(px) = world_to_pixel(&k, &frame, at) else {
+                continue;
+            };
+            if px.x < 0.0 || px.x >= scene.width() as f32 || px.y >= scene.height() as f32 {
+                continue;
+            }
+            seen += 1;
+            on_steps += (px.y < lowest_step) as usize;
+        }
+    }
+    let share = on_steps as f32 / seen.max(1) as f32;
+    eprintln!(
+        "{seen} samples in view, {:.0}% above the lowest step",
+        100.0 * share
+    );
+    assert!(seen > 1000, "{seen}");
+    assert!(
+        share < 0.2,
+        "{:.0}% of the time in view on the steps",
+        100.0 * share
+    );
+}

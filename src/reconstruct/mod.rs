@@ -50,6 +50,7 @@ pub mod regions;
 pub mod road;
 pub mod segments;
 pub mod shadows;
+pub mod steps;
 pub mod sun;
 pub mod upright;
 pub mod vanishing;
@@ -658,7 +659,23 @@ fn regions(
             } else {
                 String::new()
             };
-            (l, d, format!("label map ({}){gravel}{rails}", labels.note))
+            // Nor for steps: it calls a flight of steps pavement, which the plane cannot hold.
+            let (n, flights) = steps::apply(img, &mut l, k, plane);
+            let steps = if n > 0 {
+                format!(
+                    "; {n} pixels of steps labelled sidewalk are not walkable ({} bands of edges repeating every {:.0} rows, {:.1} m apart on flat ground)",
+                    flights.len(),
+                    median_of(flights.iter().map(|f| f.period)),
+                    median_of(flights.iter().map(|f| f.flat_tread)),
+                )
+            } else {
+                String::new()
+            };
+            (
+                l,
+                d,
+                format!("label map ({}){gravel}{rails}{steps}", labels.note),
+            )
         }
         None => {
             let (mut l, d) = regions::ground_below_horizon(w, h, k, plane, MAX_GROUND_DEPTH);
@@ -750,6 +767,13 @@ fn regions(
         regions_note,
         depth_note,
     }
+}
+
+/// The median of some values (0 for none).
+fn median_of(values: impl Iterator<Item = f32>) -> f32 {
+    let mut v: Vec<f32> = values.collect();
+    v.sort_by(f32::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// Step 8: the photo's shadows and the sun.
