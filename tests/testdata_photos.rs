@@ -726,9 +726,8 @@ fn cars_keep_off_the_track_bed_beside_kittis_road() {
 /// one stands between either track's rails.
 #[test]
 fn people_keep_off_the_tram_track_beside_kittis_road() {
-    use streetlife::scene::geometry::world_to_pixel;
     use streetlife::simulate::ground::ground_from_scene;
-    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    use streetlife::simulate::runner::SimRunner;
     let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/photos/kitti_0000000100.png");
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
@@ -739,7 +738,6 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
         ..Default::default()
     };
     let ground = ground_from_scene(&scene, &settings);
-    let (k, frame) = (scene.meta.intrinsics, scene.frame());
     // The rails, extended up the photo to row 215 along their lines.
     let rail =
         |(x0, y0): (f32, f32), (x1, y1): (f32, f32), y: f32| x0 + (y - y0) * (x1 - x0) / (y1 - y0);
@@ -749,27 +747,14 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
     let far_right = |y: f32| rail((955.0, 225.0), (1242.0, 275.0), y);
     let mut runner = SimRunner::new(ground, settings, 5, 10.0);
     let (mut seen, mut on_track) = (0, Vec::new());
-    for _ in 0..600 {
-        runner.step();
-        for a in runner.agents() {
-            if a.kind != AgentKind::Pedestrian {
-                continue;
-            }
-            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
-            let Some(px) = world_to_pixel(&k, &frame, at) else {
-                continue;
-            };
-            if px.x < 0.0 || px.x >= 1242.0 || px.y < 0.0 || px.y >= 375.0 {
-                continue;
-            }
-            seen += 1;
-            let near = px.y >= 215.0 && px.x > left(px.y) && px.x < right(px.y);
-            let far = px.y >= 215.0 && px.x > far_left(px.y) && px.x < far_right(px.y);
-            if near || far {
-                on_track.push((runner.time(), px));
-            }
+    pedestrians_in_view(&mut runner, &scene, 600, |time, _, px| {
+        seen += 1;
+        let near = px.y >= 215.0 && px.x > left(px.y) && px.x < right(px.y);
+        let far = px.y >= 215.0 && px.x > far_left(px.y) && px.x < far_right(px.y);
+        if near || far {
+            on_track.push((time, px));
         }
-    }
+    });
     assert!(seen > 500, "only {seen} samples of people in view");
     assert!(
         on_track.is_empty(),
@@ -787,9 +772,8 @@ fn people_keep_off_the_tram_track_beside_kittis_road() {
 fn kittis_crowd_walks_out_to_its_far_footpaths_when_the_near_ground_is_an_island() {
     use std::collections::HashSet;
     use streetlife::scene::Label;
-    use streetlife::scene::geometry::world_to_pixel;
     use streetlife::simulate::ground::ground_from_scene;
-    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    use streetlife::simulate::runner::SimRunner;
     let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/photos/kitti_0000000100.png");
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
@@ -800,33 +784,15 @@ fn kittis_crowd_walks_out_to_its_far_footpaths_when_the_near_ground_is_an_island
     };
     let ground = ground_from_scene(&scene, &settings);
     assert!(ground.room >= 8, "room for {} people", ground.room);
-    let (k, frame) = (scene.meta.intrinsics, scene.frame());
     let mut runner = SimRunner::new(ground, settings, 5, 10.0);
     let (mut people, mut steps, mut on_walkable) = (HashSet::new(), 0, 0);
-    for _ in 0..1800 {
-        runner.step();
-        for a in runner.agents() {
-            if a.kind != AgentKind::Pedestrian {
-                continue;
-            }
-            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
-            let Some(px) = world_to_pixel(&k, &frame, at) else {
-                continue;
-            };
-            if px.x < 0.0
-                || px.y < 0.0
-                || px.x >= scene.width() as f32
-                || px.y >= scene.height() as f32
-            {
-                continue;
-            }
-            people.insert(a.id);
-            steps += 1;
-            if scene.label_at(px.x as u32, px.y as u32) == Label::Walkable {
-                on_walkable += 1;
-            }
+    pedestrians_in_view(&mut runner, &scene, 1800, |_, id, px| {
+        people.insert(id);
+        steps += 1;
+        if scene.label_at(px.x as u32, px.y as u32) == Label::Walkable {
+            on_walkable += 1;
         }
-    }
+    });
     let share = on_walkable as f32 / steps.max(1) as f32;
     eprintln!(
         "{} people seen, {steps} samples, {:.0}% on walkable ground",
@@ -852,9 +818,8 @@ fn kittis_crowd_walks_out_to_its_far_footpaths_when_the_near_ground_is_an_island
 /// the crowd's time in view is on the square below the lowest step (row 1400 of 1536).
 #[test]
 fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
-    use streetlife::scene::geometry::world_to_pixel;
     use streetlife::simulate::ground::ground_from_scene;
-    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    use streetlife::simulate::runner::SimRunner;
     let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
@@ -867,27 +832,13 @@ fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
     };
     let ground = ground_from_scene(&scene, &settings);
     assert!(ground.room >= 16, "room for {} people", ground.room);
-    let (k, frame) = (scene.meta.intrinsics, scene.frame());
     let lowest_step = 1390.0 * scene.height() as f32 / 1536.0;
     let mut runner = SimRunner::new(ground, settings, 5, 10.0);
     let (mut seen, mut on_steps) = (0, 0);
-    for _ in 0..1200 {
-        runner.step();
-        for a in runner.agents() {
-            if a.kind != AgentKind::Pedestrian {
-                continue;
-            }
-            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
-            let Some(px) = world_to_pixel(&k, &frame, at) else {
-                continue;
-            };
-            if px.x < 0.0 || px.x >= scene.width() as f32 || px.y >= scene.height() as f32 {
-                continue;
-            }
-            seen += 1;
-            on_steps += (px.y < lowest_step) as usize;
-        }
-    }
+    pedestrians_in_view(&mut runner, &scene, 1200, |_, _, px| {
+        seen += 1;
+        on_steps += (px.y < lowest_step) as usize;
+    });
     let share = on_steps as f32 / seen.max(1) as f32;
     eprintln!(
         "{seen} samples in view, {:.0}% above the lowest step",
@@ -899,4 +850,34 @@ fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
         "{:.0}% of the time in view on the steps",
         100.0 * share
     );
+}
+
+/// Run `runner` `steps` steps, calling `each(time, id, pixel)` for every pedestrian whose feet
+/// are in the photo's view.
+fn pedestrians_in_view(
+    runner: &mut streetlife::simulate::runner::SimRunner,
+    scene: &streetlife::scene::Scene,
+    steps: usize,
+    mut each: impl FnMut(f32, u64, Vec2),
+) {
+    use streetlife::scene::geometry::world_to_pixel;
+    use streetlife::simulate::runner::AgentKind;
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let (w, h) = (scene.width() as f32, scene.height() as f32);
+    for _ in 0..steps {
+        runner.step();
+        let time = runner.time();
+        for a in runner.agents() {
+            if a.kind != AgentKind::Pedestrian {
+                continue;
+            }
+            let at = bevy::math::Vec3::new(a.position.x, 0.0, a.position.y);
+            let Some(px) = world_to_pixel(&k, &frame, at) else {
+                continue;
+            };
+            if px.x >= 0.0 && px.y >= 0.0 && px.x < w && px.y < h {
+                each(time, a.id, px);
+            }
+        }
+    }
 }
