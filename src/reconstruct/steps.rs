@@ -19,7 +19,8 @@
 //! 3. Flights: runs of at least [`MIN_WINDOWS`] windows whose periods agree within
 //!    [`PERIOD_SPREAD`], and whose flat-equivalent tread is over [`MIN_FLAT_TREAD`] metres.
 //!    Then, in the other bands, any such window at the period the flights share (the same
-//!    staircase, where the label map leaves only its lowest steps walkable).
+//!    staircase, where the label map leaves only its lowest steps walkable); and a band between
+//!    two with flights takes the rows they share (a person or a blurred patch hid its repeats).
 //! 4. [`apply`]: the walkable pixels of a flight's windows stop being walkable (obstacle: the
 //!    flight then stands at its foot's depth, as steps rise from the ground in front of them).
 
@@ -157,15 +158,47 @@ pub fn find_flights(
         found[i] = !runs.is_empty();
         flights.extend(runs.into_iter().map(flight(*x0, *x1)));
     }
-    if !flights.is_empty() {
-        let period = median(flights.iter().map(|f| f.period).collect());
-        for (i, (x0, x1, windows)) in bands.iter().enumerate() {
-            if !found[i] {
-                let runs = flights_in(windows, half, 1, Some(period));
-                flights.extend(runs.into_iter().map(flight(*x0, *x1)));
+    if flights.is_empty() {
+        return flights;
+    }
+    let period = median(flights.iter().map(|f| f.period).collect());
+    for (i, (x0, x1, windows)) in bands.iter().enumerate() {
+        if !found[i] {
+            let runs = flights_in(windows, half, 1, Some(period));
+            found[i] = !runs.is_empty();
+            flights.extend(runs.into_iter().map(flight(*x0, *x1)));
+        }
+    }
+    // Gaps of one band between flights: the rows both neighbours' flights cover.
+    // A band's rows from its flights' top to their bottom, and their least flat tread.
+    let rows = |x0: u32| -> Option<(u32, u32, f32)> {
+        let mine: Vec<&Flight> = flights.iter().filter(|f| f.x0 == x0).collect();
+        Some((
+            mine.iter().map(|f| f.top).min()?,
+            mine.iter().map(|f| f.bottom).max()?,
+            mine.iter().map(|f| f.flat_tread).reduce(f32::min)?,
+        ))
+    };
+    let mut fills = Vec::new();
+    for i in 1..bands.len().saturating_sub(1) {
+        if found[i] || !found[i - 1] || !found[i + 1] {
+            continue;
+        }
+        if let (Some(a), Some(b)) = (rows(bands[i - 1].0), rows(bands[i + 1].0)) {
+            let (top, bottom) = (a.0.max(b.0), a.1.min(b.1));
+            if top < bottom {
+                fills.push(Flight {
+                    x0: bands[i].0,
+                    x1: bands[i].1,
+                    top,
+                    bottom,
+                    period,
+                    flat_tread: a.2.min(b.2),
+                });
             }
         }
     }
+    flights.extend(fills);
     flights
 }
 
@@ -315,9 +348,12 @@ mod tests {
     fn a_flight_of_steps_is_found_and_taken_out_of_the_walkable_ground() {
         let (k, plane, mut labels) = scene();
         // Steps from row 252 to 312, just below the horizon, every 8 rows: a lit tread over a
-        // shaded riser (on flat ground 8 rows there would be 2-8 m).
+        // shaded riser (on flat ground 8 rows there would be 2-8 m). In one band of columns
+        // (320-351) something plain hides them.
         let img = RgbImage::from_fn(640, 480, |x, y| {
-            let v = if (252..312).contains(&y) {
+            let v = if (252..312).contains(&y) && (320..352).contains(&x) {
+                150.0
+            } else if (252..312).contains(&y) {
                 if (y - 252) % 8 < 5 { 190.0 } else { 120.0 }
             } else {
                 150.0
@@ -339,6 +375,8 @@ mod tests {
             .filter(|&x| at(x, 285) == Label::Obstacle.id())
             .count();
         assert!(taken > 600, "{taken}");
+        // The hidden band is taken too, from its neighbours.
+        assert_eq!(at(336, 285), Label::Obstacle.id());
         assert!((0..640).all(|x| at(x, 460) == Label::Walkable.id()));
     }
 
