@@ -17,7 +17,9 @@
 //!    gives its period in rows, and that period carried onto the ground plane at the window's
 //!    centre gives the period in metres a flat ground would need (the flat-equivalent tread).
 //! 3. Flights: runs of at least [`MIN_WINDOWS`] windows whose periods agree within
-//!    [`PERIOD_SPREAD`], and whose flat-equivalent tread is over [`MIN_FLAT_TREAD`] metres.
+//!    [`PERIOD_SPREAD`], all but one of them with a flat-equivalent tread over
+//!    [`MIN_FLAT_TREAD`] metres (those are the steps; the lowest, nearest the camera, may come
+//!    out short enough for paving).
 //!    Then, in the other bands, any such window at the period the flights share (the same
 //!    staircase, where the label map leaves only its lowest steps walkable); and a band between
 //!    two with flights takes the rows they share (a person or a blurred patch hid its repeats).
@@ -129,7 +131,7 @@ pub fn find_flights(
                 if walk < MIN_WALKABLE || coherent < MIN_COHERENCE {
                     return None;
                 }
-                let (period, _) = dominant_period(&profile[rows], half as usize)?;
+                let period = dominant_period(&profile[rows], half as usize)?;
                 let flat_tread = flat_tread(k, plane, cx, v as f32, period)?;
                 Some(Window {
                     centre: v,
@@ -169,8 +171,8 @@ pub fn find_flights(
             flights.extend(runs.into_iter().map(flight(*x0, *x1)));
         }
     }
-    // Gaps of one band between flights: the rows both neighbours' flights cover.
-    // A band's rows from its flights' top to their bottom, and their least flat tread.
+    // Gaps of one band between flights take the rows both neighbours' flights cover: a band's
+    // rows from its flights' top to their bottom, and their least flat tread.
     let rows = |x0: u32| -> Option<(u32, u32, f32)> {
         let mine: Vec<&Flight> = flights.iter().filter(|f| f.x0 == x0).collect();
         Some((
@@ -202,9 +204,9 @@ pub fn find_flights(
     flights
 }
 
-/// The strongest autocorrelation peak of `profile` over lags [`MIN_LAG`]..`max_lag`: its lag
-/// and normalised correlation, if over [`MIN_CORRELATION`].
-fn dominant_period(profile: &[f32], max_lag: usize) -> Option<(f32, f32)> {
+/// The lag of the strongest autocorrelation peak of `profile` over lags [`MIN_LAG`]..`max_lag`,
+/// if its normalised correlation is over [`MIN_CORRELATION`].
+fn dominant_period(profile: &[f32], max_lag: usize) -> Option<f32> {
     let mean = profile.iter().sum::<f32>() / profile.len() as f32;
     let p: Vec<f32> = profile.iter().map(|v| v - mean).collect();
     let energy: f32 = p.iter().map(|v| v * v).sum();
@@ -222,7 +224,7 @@ fn dominant_period(profile: &[f32], max_lag: usize) -> Option<(f32, f32)> {
         .filter(|t| t[1].1 >= t[0].1 && t[1].1 >= t[2].1)
         .map(|t| t[1])
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
-    (c >= MIN_CORRELATION).then_some((lag as f32, c))
+    (c >= MIN_CORRELATION).then_some(lag as f32)
 }
 
 /// The ground length (metres) that `period` rows at row `v` of column `u` span on `plane`.
@@ -247,7 +249,7 @@ fn flights_in(
             i += 1;
             continue;
         };
-        // Extend while the period stays within the spread of the run's first.
+        // Extend while the period stays within the spread of the run's median.
         let mut run = vec![first];
         let mut j = i + 1;
         while let Some(Some(next)) = windows.get(j) {
@@ -266,10 +268,13 @@ fn flights_in(
         let at_period = |p: f32| {
             (median(run.iter().map(|w| w.period).collect()) - p).abs() <= PERIOD_SPREAD * p
         };
-        let enough = match period {
-            None => run.len() >= least && steps.len() + 1 >= least,
-            Some(p) => steps.len() >= least && at_period(p),
-        };
+        // Alone, all but one of the run's windows (its lowest, nearest the camera, may be
+        // short enough for paving); at a known period, `least` of them.
+        let enough = !steps.is_empty()
+            && match period {
+                None => run.len() >= least && steps.len() + 1 >= least,
+                Some(p) => steps.len() >= least && at_period(p),
+            };
         if enough {
             let step = half / 2;
             let top = steps
