@@ -112,6 +112,11 @@ pub fn busy_share(busy: &[bool], w: usize, h: usize) -> Vec<f32> {
 }
 
 /// Which drivable pixels are gravel (steps 2 to 4), row-major; `labels` at `img`'s size.
+///
+/// Only the rows from the first drivable one (less the windows' reach: a pixel's detail reads
+/// its mean's square, its busy share the squares about it) to the bottom are worked on, which
+/// gives the same mask: on a photo whose road is a strip at the bottom (Berlin's square: 34 of
+/// 1536 rows) that is most of the work saved.
 pub fn gravel_mask(
     img: &RgbImage,
     labels: &GrayImage,
@@ -122,6 +127,38 @@ pub fn gravel_mask(
     if labels.dimensions() != img.dimensions() {
         return vec![false; w * h];
     }
+    let drivable = Label::Drivable.id();
+    let Some(first) = labels
+        .rows()
+        .position(|row| row.into_iter().any(|p| p[0] == drivable))
+    else {
+        return vec![false; w * h];
+    };
+    let reach = scaled(SURFACE_RADIUS, w, 2) + scaled(MEAN_RADIUS, w, 1) + 2;
+    let y0 = first.saturating_sub(reach) as u32;
+    if y0 == 0 {
+        return gravel_mask_whole(img, labels, k, plane);
+    }
+    let rows = h as u32 - y0;
+    let img = image::imageops::crop_imm(img, 0, y0, w as u32, rows).to_image();
+    let labels = image::imageops::crop_imm(labels, 0, y0, w as u32, rows).to_image();
+    let k = Intrinsics {
+        cy: k.cy - y0 as f32,
+        ..*k
+    };
+    let mut mask = vec![false; y0 as usize * w];
+    mask.extend(gravel_mask_whole(&img, &labels, &k, plane));
+    mask
+}
+
+/// [`gravel_mask`] over the whole image.
+fn gravel_mask_whole(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> Vec<bool> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
     let detail = detail(img);
     // Each pixel's distance bin on the ground plane (none at or above the horizon).
     let bin: Vec<Option<i32>> = (0..w * h)
@@ -274,6 +311,19 @@ mod tests {
         assert!(share(w * 2 / 3 + 20, w, Label::Unknown) > 0.9);
         assert!(share(w / 3 - 3, w / 3 + 3, Label::Drivable) > 0.99);
         assert!(share(20, w / 3 - 20, Label::Drivable) > 0.99);
+    }
+
+    #[test]
+    fn the_mask_worked_on_the_road_rows_alone_is_the_whole_images() {
+        let (w, h) = (480, 240);
+        let (img, labels) = street(w, h);
+        let (k, plane) = view(w, h);
+        let mask = gravel_mask(&img, &labels, &k, &plane);
+        assert!(mask.iter().any(|&g| g));
+        assert_eq!(mask, gravel_mask_whole(&img, &labels, &k, &plane));
+        // (The crop is taken: the road starts below the top by more than the windows reach.)
+        let reach = scaled(SURFACE_RADIUS, w as usize, 2) + scaled(MEAN_RADIUS, w as usize, 1) + 2;
+        assert!((h / 2 + 5) as usize > reach);
     }
 
     #[test]
