@@ -660,17 +660,7 @@ fn regions(
                 String::new()
             };
             // Nor for steps: it calls a flight of steps pavement, which the plane cannot hold.
-            let (n, flights) = steps::apply(img, &mut l, k, plane);
-            let steps = if n > 0 {
-                format!(
-                    "; {n} pixels of steps labelled sidewalk are not walkable ({} bands of edges repeating every {:.0} rows, {:.1} m apart on flat ground)",
-                    flights.len(),
-                    median_of(flights.iter().map(|f| f.period)),
-                    median_of(flights.iter().map(|f| f.flat_tread)),
-                )
-            } else {
-                String::new()
-            };
+            let steps = steps::apply(img, &mut l, k, plane).describe();
             (
                 l,
                 d,
@@ -767,13 +757,6 @@ fn regions(
         regions_note,
         depth_note,
     }
-}
-
-/// The median of some values (0 for none).
-fn median_of(values: impl Iterator<Item = f32>) -> f32 {
-    let mut v: Vec<f32> = values.collect();
-    v.sort_by(f32::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// Step 8: the photo's shadows and the sun.

@@ -298,14 +298,32 @@ fn median(mut v: Vec<f32>) -> f32 {
     v[v.len() / 2]
 }
 
-/// Take the flights of steps out of the walkable ground (obstacle); returns the pixels changed
-/// and the flights.
-pub fn apply(
-    img: &RgbImage,
-    labels: &mut GrayImage,
-    k: &Intrinsics,
-    plane: &GroundPlane,
-) -> (usize, Vec<Flight>) {
+/// What [`apply`] took out of the walkable ground.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Taken {
+    pub pixels: usize,
+    pub flights: Vec<Flight>,
+}
+
+impl Taken {
+    /// For the regions' provenance: empty when nothing was taken, else "; N pixels of steps ...".
+    pub fn describe(&self) -> String {
+        if self.pixels == 0 {
+            return String::new();
+        }
+        let of = |f: fn(&Flight) -> f32| median(self.flights.iter().map(f).collect());
+        format!(
+            "; {} pixels of steps labelled sidewalk are not walkable ({} bands of edges repeating every {:.0} rows, {:.1} m apart on flat ground)",
+            self.pixels,
+            self.flights.len(),
+            of(|f| f.period),
+            of(|f| f.flat_tread),
+        )
+    }
+}
+
+/// Take the flights of steps out of the walkable ground (obstacle).
+pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &GroundPlane) -> Taken {
     let flights = find_flights(img, labels, k, plane);
     let mut n = 0;
     for f in &flights {
@@ -318,7 +336,7 @@ pub fn apply(
             }
         }
     }
-    (n, flights)
+    Taken { pixels: n, flights }
 }
 
 #[cfg(test)]
@@ -365,7 +383,7 @@ mod tests {
             } + noise(x, y, 20.0);
             Rgb([v as u8; 3])
         });
-        let (n, flights) = apply(&img, &mut labels, &k, &plane);
+        let Taken { pixels: n, flights } = apply(&img, &mut labels, &k, &plane);
         assert!(!flights.is_empty());
         for f in &flights {
             assert!((f.period - 8.0).abs() <= 1.0, "{f:?}");
@@ -395,11 +413,11 @@ mod tests {
             let v = if joint { 90.0 } else { 160.0 } + noise(x, y, 20.0);
             Rgb([v as u8; 3])
         });
-        let (n, flights) = apply(&img, &mut labels, &k, &plane);
-        assert_eq!((n, flights.len()), (0, 0), "{flights:?}");
+        let taken = apply(&img, &mut labels, &k, &plane);
+        assert_eq!((taken.pixels, taken.flights.len()), (0, 0), "{taken:?}");
+        assert_eq!(taken.describe(), "");
         // Nor is plain texture.
         let img = RgbImage::from_fn(640, 480, |x, y| Rgb([(100.0 + noise(x, y, 80.0)) as u8; 3]));
-        let (n, _) = apply(&img, &mut labels, &k, &plane);
-        assert_eq!(n, 0);
+        assert_eq!(apply(&img, &mut labels, &k, &plane).pixels, 0);
     }
 }

@@ -464,6 +464,16 @@ mod tests {
         Surroundings::from_photos([(&plate, k, frame, Mat3::IDENTITY)]).unwrap()
     }
 
+    /// Two views of one camera, turned 180 degrees apart about up: one all green (ahead), one
+    /// all grey (behind).
+    fn green_ahead_grey_behind() -> Surroundings {
+        let (mut a, k, frame) = street([0, 0, 0], [0, 0, 0], [0, 0, 0]);
+        a.pixels_mut().for_each(|p| *p = image::Rgb([40, 160, 40]));
+        let b = RgbImage::from_pixel(a.width(), a.height(), image::Rgb([128, 128, 128]));
+        let turned = Mat3::from_rotation_y(PI);
+        Surroundings::from_photos([(&a, k, frame, Mat3::IDENTITY), (&b, k, frame, turned)]).unwrap()
+    }
+
     fn lin(c: [u8; 3]) -> Vec3 {
         Vec3::new(linear(c[0]), linear(c[1]), linear(c[2]))
     }
@@ -495,14 +505,8 @@ mod tests {
 
     #[test]
     fn each_direction_takes_the_photo_that_sees_it() {
-        // Two views of one camera, turned 180 degrees apart about up: one all green, one all
-        // grey. Ahead is the first's green, behind the second's grey (not the first mirrored).
-        let (mut a, k, frame) = street([0, 0, 0], [0, 0, 0], [0, 0, 0]);
-        a.pixels_mut().for_each(|p| *p = image::Rgb([40, 160, 40]));
-        let b = RgbImage::from_pixel(a.width(), a.height(), image::Rgb([128, 128, 128]));
-        let turned = Mat3::from_rotation_y(PI);
-        let s = Surroundings::from_photos([(&a, k, frame, Mat3::IDENTITY), (&b, k, frame, turned)])
-            .unwrap();
+        // Ahead is the first view's green, behind the second's grey (not the first mirrored).
+        let s = green_ahead_grey_behind();
         assert!(close(s.at(Vec3::NEG_Z), lin([40, 160, 40])));
         assert!(
             close(s.at(Vec3::Z), lin([128, 128, 128])),
@@ -575,15 +579,7 @@ mod tests {
             "{left} {right}"
         );
         // Ahead at the +Z face, behind at the -Z face: a green photo ahead and a grey one behind.
-        let (mut a, k, frame) = street([0, 0, 0], [0, 0, 0], [0, 0, 0]);
-        a.pixels_mut().for_each(|p| *p = image::Rgb([40, 160, 40]));
-        let b = RgbImage::from_pixel(a.width(), a.height(), image::Rgb([128, 128, 128]));
-        let two = Surroundings::from_photos([
-            (&a, k, frame, Mat3::IDENTITY),
-            (&b, k, frame, Mat3::from_rotation_y(PI)),
-        ])
-        .unwrap();
-        let two = specular_cubemap(&two);
+        let two = specular_cubemap(&green_ahead_grey_behind());
         let two = two.data.as_ref().unwrap();
         let green = |face: usize| {
             let at = (face * per_face + (mid * FACE + mid) as usize) * 8;
