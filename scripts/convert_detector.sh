@@ -9,8 +9,8 @@
 # Nothing is written to OUT_DIR unless the conversion finishes: the model appears atomically.
 set -euo pipefail
 
-out_dir="${1:-${STREETLIFE_MODELS:-$HOME/.cache/streetlife/models}}"
-cache="${STREETLIFE_CACHE:-$HOME/.cache/streetlife}"
+out_dir="${1:-${STREETLIFE_MODELS:-${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}/models}}"
+cache="${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}"
 venv="$cache/convert-venv"
 model="$out_dir/ssd_mobilenet_v2_coco.onnx"
 

@@ -7,7 +7,7 @@
 # committed assets/people/*.glb are what the generator makes reads it. Nothing of it is
 # committed.
 set -euo pipefail
-dest="${STREETLIFE_MPFB2:-${STREETLIFE_CACHE:-$HOME/.cache/streetlife}/mpfb2}"
+dest="${STREETLIFE_MPFB2:-${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}/mpfb2}"
 if [ -f "$dest/3dobjs/base.obj" ] && [ -f "$dest/rigs/standard/weights.game_engine.json" ]; then
   exit 0
 fi

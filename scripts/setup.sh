@@ -8,7 +8,13 @@
 #   Installed with apt-get when missing (as root, or with sudo).
 # - ONNX Runtime for the learned estimators: the PyPI `onnxruntime` wheel ships the library.
 #   Used from python3 when it already imports it, else installed into
-#   $STREETLIFE_CACHE/ort-venv (default ~/.cache/streetlife/ort-venv).
+#   $STREETLIFE_CACHE/ort-venv (default ~/.cache/streetlife/ort-venv), where the binary finds
+#   it by itself (`streetlife models list` says which library it uses).
+# - Ray, for batches run on a cluster (scripts/ray_batch.sh) and their test, into
+#   $STREETLIFE_CACHE/ray-venv. Optional: where pip cannot install it, a note says so and the
+#   Ray test says it did not run.
+#
+# Run it (`bash scripts/setup.sh`) or source it (it then also exports ORT_DYLIB_PATH).
 
 packages=(
   mesa-vulkan-drivers libvulkan1
@@ -45,7 +51,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 if [ -z "${ORT_DYLIB_PATH:-}" ] && ! python3 -c "import onnxruntime" 2>/dev/null; then
-  venv="${STREETLIFE_CACHE:-$HOME/.cache/streetlife}/ort-venv"
+  venv="${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}/ort-venv"
   if ! "$venv/bin/python" -c "import onnxruntime" 2>/dev/null; then
     echo "installing onnxruntime (pip) into $venv"
     rm -rf "$venv"
@@ -60,3 +66,12 @@ if [ -z "${ORT_DYLIB_PATH:-}" ] && ! python3 -c "import onnxruntime" 2>/dev/null
   export ORT_DYLIB_PATH="$lib"
 fi
 
+ray_venv="${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}/ray-venv"
+if ! "$ray_venv/bin/python" -c "import ray" 2>/dev/null; then
+  echo "installing Ray (pip) into $ray_venv"
+  rm -rf "$ray_venv"
+  if ! { python3 -m venv "$ray_venv" && "$ray_venv/bin/pip" install --quiet "ray==2.61.0"; }; then
+    rm -rf "$ray_venv"
+    echo "note: pip could not install Ray: batches run on one machine only, and the Ray test will say it did not run" >&2
+  fi
+fi

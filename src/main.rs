@@ -62,7 +62,15 @@ enum Command {
         /// Close the window after this many seconds (for scripts and smoke tests).
         #[arg(long)]
         exit_after: Option<f32>,
-        /// With --exit-after: save a screenshot of the window (PNG) before closing.
+        /// Close the window once this file exists (for scripts that drive it; see --events).
+        #[arg(long)]
+        exit_when: Option<PathBuf>,
+        /// Write what the window has done to this file, a line each (ready, each key, button
+        /// and cursor move handled, each save, the screenshot), for scripts to wait on.
+        #[arg(long)]
+        events: Option<PathBuf>,
+        /// With --exit-after or --exit-when: save a screenshot of the window (PNG) before
+        /// closing.
         #[arg(long)]
         screenshot: Option<PathBuf>,
         /// Open with the bird's-eye-view overlay shown.
@@ -184,6 +192,15 @@ enum Command {
         /// Photos recorded at once (default: half the cores, each render uses several).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Record only the K-th of N shares of the folder (every N-th photo by name, from the
+        /// K-th), its report in OUT/shards/K-of-N.json: for running one batch on many
+        /// machines (scripts/ray_batch.sh).
+        #[arg(long, value_parser = parse_shard, conflicts_with = "merge_shards")]
+        shard: Option<streetlife::app::batch::Shard>,
+        /// Record nothing: merge the reports of a batch run as N shares into OUT's one report
+        /// and contact sheet.
+        #[arg(long, value_name = "N")]
+        merge_shards: Option<usize>,
         /// Options for every `streetlife record` (not -o or --force).
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         record_args: Vec<String>,
@@ -477,8 +494,9 @@ fn models(action: ModelsAction) -> anyhow::Result<()> {
                 };
                 println!("| {} | {task} | {} | {status} |", e.name, e.file);
             }
+            println!("\n{}", runtime_line());
             println!(
-                "\nsearched: {}",
+                "models searched for in: {}",
                 manifest::model_dirs()
                     .iter()
                     .map(|d| d.display().to_string())
@@ -494,6 +512,38 @@ fn models(action: ModelsAction) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The summary line's warning where models are present but ONNX Runtime is not.
+fn runtime_note() -> String {
+    use streetlife::infer::{manifest::Manifest, runtime};
+    runtime::missing_for_models(&Manifest::builtin())
+        .map(|w| format!("; WARNING: {w}"))
+        .unwrap_or_default()
+}
+
+/// Which ONNX Runtime library the models run on, and where it was looked for.
+fn runtime_line() -> String {
+    use streetlife::infer::runtime;
+    let looked = runtime::places()
+        .iter()
+        .map(|p| p.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    match runtime::find_library() {
+        Ok((path, place)) => match runtime::environment() {
+            Ok(_) => format!(
+                "ONNX Runtime: {} (from {place}; looked in {looked})",
+                path.display()
+            ),
+            Err(e) => e.to_string(),
+        },
+        Err(e) => e.to_string(),
+    }
+}
+
+fn parse_shard(s: &str) -> Result<streetlife::app::batch::Shard, String> {
+    streetlife::app::batch::Shard::parse(s).map_err(|e| e.to_string())
 }
 
 fn parse_look(s: &str) -> Result<streetlife::render::look::Look, String> {
@@ -574,7 +624,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("wrote overlays to {}/*/debug", out.display());
             }
             println!(
-                "wrote the panorama {} ({}x{}, faces {} px: {}; camera {:.2} m above the ground)",
+                "wrote the panorama {} ({}x{}, faces {} px: {}; camera {:.2} m above the ground){}",
                 out.display(),
                 pano.meta.width,
                 pano.meta.height,
@@ -585,7 +635,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .filter_map(|f| f.scene.clone())
                     .collect::<Vec<_>>()
                     .join(", "),
-                pano.meta.ground_plane.camera_height()
+                pano.meta.ground_plane.camera_height(),
+                runtime_note()
             );
         }
         Command::Reconstruct {
@@ -605,16 +656,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("wrote overlays to {}", out.join("debug").display());
             }
             println!(
-                "wrote {} ({}x{}, camera {:.2} m above the ground)",
+                "wrote {} ({}x{}, camera {:.2} m above the ground){}",
                 out.display(),
                 scene.width(),
                 scene.height(),
-                scene.meta.ground_plane.camera_height()
+                scene.meta.ground_plane.camera_height(),
+                runtime_note()
             );
         }
         Command::View {
             input,
             exit_after,
+            exit_when,
+            events,
             screenshot,
             bev,
             look,
@@ -626,6 +680,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let rig = input::resolve(input.as_deref(), &recon.options(agents.sim.traffic_side))?;
             let auto = view::AutoExit {
                 after_seconds: exit_after,
+                exit_when,
+                events,
                 screenshot,
                 bev,
                 field_goal,
@@ -761,18 +817,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             photos,
             out,
             jobs,
+            shard,
+            merge_shards,
             record_args,
         } => {
             use streetlife::app::batch;
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let summary = batch::run(&batch::BatchOptions {
-                photos,
-                out: out.clone(),
-                jobs: jobs.unwrap_or((cores / 2).max(1)),
-                record_args,
-                exe: std::env::current_exe().context("cannot find the streetlife executable")?,
-                progress: true,
-            })?;
+            let summary = match merge_shards {
+                Some(n) => batch::merge_shards(&photos, &out, n)?,
+                None => batch::run(&batch::BatchOptions {
+                    photos,
+                    out: out.clone(),
+                    jobs: jobs.unwrap_or((cores / 2).max(1)),
+                    shard,
+                    record_args,
+                    exe: std::env::current_exe()
+                        .context("cannot find the streetlife executable")?,
+                    progress: true,
+                })?,
+            };
+            let report = match shard {
+                Some(s) => s.report_path(&out),
+                None => out.join("report.md"),
+            };
             for e in summary.entries.iter().filter(|e| e.error.is_some()) {
                 eprintln!("{}: {}", e.name, e.error.as_deref().unwrap_or(""));
             }
@@ -789,14 +856,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     out.display()
                 );
             }
+            let sheet = match shard {
+                Some(_) => format!(
+                    "merge the shares with --merge-shards {}",
+                    shard.map_or(1, |s| s.n)
+                ),
+                None => format!("contact sheet {}", out.join("index.html").display()),
+            };
             println!(
-                "{} photos: {} recorded, {} already done, {} failed; report in {}, contact sheet {}",
+                "{} photos: {} recorded, {} already done, {} failed; report in {}, {sheet}",
                 summary.entries.len(),
                 summary.recorded,
                 summary.already_done,
                 summary.failed,
-                out.join("report.md").display(),
-                out.join("index.html").display()
+                report.display(),
             );
             if summary.failed > 0 {
                 anyhow::bail!(

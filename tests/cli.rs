@@ -656,3 +656,93 @@ fn a_full_disk_is_reported_per_photo_and_in_the_summary() {
     );
     assert!(out.join("cityscapes_mmseg_demo/record.json").is_file());
 }
+
+/// After the README's set-up, which installs ONNX Runtime into a virtual environment of its
+/// own when python3 has none, the binary finds it there: with `ORT_DYLIB_PATH` unset and a
+/// python3 on `PATH` that cannot import onnxruntime, reconstruct uses the segmentation model,
+/// and `models list` names the library and where it came from. Without the library, the
+/// summary line says the models did not run and what fixes it.
+#[test]
+fn the_set_ups_onnx_runtime_is_found_without_the_scripts_shell() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (lib, _) = streetlife::infer::runtime::find_library()
+        .expect("ONNX Runtime for the tests (scripts/test installs it)");
+    let tmp = tempfile::tempdir().unwrap();
+    // A cache laid out as scripts/setup.sh leaves it, holding the library the tests use.
+    let cache = tmp.path().join("cache");
+    let capi = cache.join("ort-venv/lib/python3.11/site-packages/onnxruntime/capi");
+    std::fs::create_dir_all(&capi).unwrap();
+    std::os::unix::fs::symlink(&lib, capi.join("libonnxruntime.so.1")).unwrap();
+    // python3 and python without onnxruntime, first on PATH.
+    let bin = tmp.path().join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    for py in ["python3", "python"] {
+        let p = bin.join(py);
+        std::fs::write(
+            &p,
+            "#!/bin/sh\necho \"ModuleNotFoundError: No module named 'onnxruntime'\" >&2\nexit 1\n",
+        )
+        .unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let photo = root.join("../shared/testdata/photos/kitti_0000000050.png");
+    let run = |cache: &Path, args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_streetlife"))
+            .args(args)
+            .current_dir(tmp.path())
+            .env_remove("ORT_DYLIB_PATH")
+            .env("STREETLIFE_CACHE", cache)
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).to_string(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let photo = photo.to_str().unwrap();
+    let (ok, stdout, stderr) = run(
+        &cache,
+        &["reconstruct", photo, "-o", "found", "--max-side", "640"],
+    );
+    assert!(ok, "{stderr}");
+    assert!(!stdout.contains("WARNING"), "{stdout}");
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(tmp.path().join("found/scene.json")).unwrap())
+            .unwrap();
+    let seg = meta["provenance"]["estimators"]["segmentation"]
+        .as_str()
+        .unwrap();
+    assert!(!seg.starts_with("none"), "the model ran: {seg}");
+    let (ok, stdout, stderr) = run(&cache, &["models", "list"]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("ONNX Runtime: ")
+            && stdout.contains("libonnxruntime.so.1")
+            && stdout.contains("the set-up's venv"),
+        "{stdout}"
+    );
+    // No library anywhere: the run still goes on (classical regions), and its summary line
+    // says that the models did not run and the command that fixes it.
+    let empty = tmp.path().join("empty-cache");
+    let (ok, stdout, stderr) = run(
+        &empty,
+        &["reconstruct", photo, "-o", "missing", "--max-side", "640"],
+    );
+    assert!(ok, "{stderr}");
+    let last = stdout.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("wrote ")
+            && last.contains("did not run")
+            && last.contains("bash scripts/setup.sh"),
+        "{stdout}"
+    );
+    let (_, stdout, _) = run(&empty, &["models", "list"]);
+    assert!(
+        stdout.contains("not found") && stdout.contains("ort-venv"),
+        "{stdout}"
+    );
+}

@@ -12,29 +12,15 @@ fn view_opens_a_window_with_the_panel() {
     );
     let tmp = tempfile::tempdir().unwrap();
     let shot = tmp.path().join("window.png");
-    let exe = env!("CARGO_BIN_EXE_streetlife");
-    let args = [
-        "view",
-        "--exit-after",
-        "12",
-        "--screenshot",
-        shot.to_str().unwrap(),
-        "--pedestrians",
-        "10",
-    ];
-    let out = if have_display {
-        Command::new(exe).args(args).output().unwrap()
-    } else {
-        Command::new("xvfb-run")
-            .args(["-a", "-s", "-screen 0 1600x1000x24", exe])
-            .args(args)
-            .output()
-            .unwrap()
-    };
-    assert!(
-        out.status.success(),
-        "view failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    // Drawn for a while (the panel's first frames) after it is ready, then closed.
+    in_window(
+        &format!(
+            r#""$0" view {DRIVEN} --screenshot "$1" --pedestrians 10 &
+pid=$!
+wait_for '^ready$'
+finish"#
+        ),
+        &[shot.to_str().unwrap()],
     );
     let img = image::open(&shot)
         .expect("the window's screenshot")
@@ -53,10 +39,11 @@ fn view_opens_a_window_with_the_panel() {
     assert!(dark > 5000, "no panel in the corner ({dark} dark pixels)");
 }
 
-/// The scene editor driven through real X input events (xdotool under Xvfb): a click on the
-/// panel's "paint labels" box turns the brush on, 1 picks "walkable", a drag across the road
-/// paints it, a click on the panel's "save" saves (the panel is anchored to the window's top
-/// right, so its widgets have fixed places in the 1280x720 window). The saved scene folder has
+/// The scene editor driven through real X input events (xdotool under Xvfb), each step waiting
+/// for the window to log the last one handled: a click on the panel's "paint labels" box
+/// turns the brush on, 1 picks "walkable", a drag across the road paints it, a click on the
+/// panel's "save" saves (the panel is anchored to the window's top right, so its widgets have
+/// fixed places in the 1280x720 window). The saved scene folder has
 /// the road walkable where the drag went and says a person edited it.
 #[test]
 fn the_editor_paints_and_saves_through_real_input() {
@@ -69,7 +56,6 @@ fn the_editor_paints_and_saves_through_real_input() {
     let tmp = tempfile::tempdir().unwrap();
     let saved = tmp.path().join("edited");
     let shot = tmp.path().join("editor.png");
-    let exe = env!("CARGO_BIN_EXE_streetlife");
     // The demo as the window shows it, to know what the road was.
     let demo = streetlife::demo::render(&streetlife::demo::DemoParams::default());
     let (y, xs) = (620u32, [140u32, 180, 220, 260, 300, 340, 380, 410]);
@@ -82,60 +68,43 @@ fn the_editor_paints_and_saves_through_real_input() {
     }
     let moves: String = xs[1..]
         .iter()
-        .map(|x| format!("xdotool mousemove --window \"$w\" {x} {y}; sleep 0.2; "))
+        .map(|x| {
+            format!("xdotool mousemove --window \"$w\" {x} {y}; wait_for '^cursor {x} {y}$'\n")
+        })
         .collect();
     let script = format!(
-        r#""$0" view --exit-after 18 --save-to "$1" --screenshot "$2" --pedestrians 4 &
+        r#""$0" view {DRIVEN} --save-to "$1" --screenshot "$2" --pedestrians 4 &
 pid=$!
+wait_for '^ready$'
 w=$(xdotool search --sync --name '^streetlife$' | head -1)
-sleep 6
 xdotool windowfocus --sync "$w"
-xdotool mousemove --window "$w" 944 81 click 1
-sleep 0.5
+xdotool mousemove --window "$w" 944 81
+wait_for '^cursor 944 81$'
+xdotool click 1
+wait_for '^release Left' 1
 xdotool key --window "$w" 1
-sleep 1
-xdotool mousemove --window "$w" {x0} {y} mousedown 1
-sleep 0.3
-{moves}
-xdotool mouseup 1
-sleep 1
-xdotool mousemove --window "$w" 1044 60 click 1
-wait $pid"#,
+wait_for '^key Digit1$'
+xdotool mousemove --window "$w" {x0} {y}
+wait_for '^cursor {x0} {y}$'
+xdotool mousedown 1
+wait_for '^press Left' 2
+{moves}xdotool mouseup 1
+wait_for '^release Left' 2
+xdotool mousemove --window "$w" 1044 60
+wait_for '^cursor 1044 60$'
+xdotool click 1
+wait_for '^saved 1 saved'
+finish"#,
         x0 = xs[0]
     );
-    let mut cmd = if std::env::var_os("DISPLAY").is_some() {
-        Command::new("sh")
-    } else {
-        let mut c = Command::new("xvfb-run");
-        c.args(["-a", "-s", "-screen 0 1600x1000x24", "sh"]);
-        c
-    };
-    let out = cmd
-        .args([
-            "-c",
-            &script,
-            exe,
-            saved.to_str().unwrap(),
-            shot.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "view failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = in_window(&script, &[saved.to_str().unwrap(), shot.to_str().unwrap()]);
     let scene = saved_scene(&saved, &out);
-    // Along the drag (the first few points may fall before the press is seen).
-    let painted = xs[3..]
+    // Along the whole drag: each move was handled before the next was made.
+    let painted = xs[1..]
         .iter()
         .filter(|&&x| scene.labels.get_pixel(x, y)[0] == Label::Walkable.id())
         .count();
-    assert!(
-        painted >= 4,
-        "only {painted} of {} points painted",
-        xs.len() - 3
-    );
+    assert_eq!(painted, xs.len() - 1, "points painted along the drag");
     // Away from the drag the road is still road.
     assert_eq!(scene.labels.get_pixel(300, 690)[0], Label::Drivable.id());
     assert_eq!(
@@ -154,9 +123,33 @@ fn saved_scene(dir: &std::path::Path, out: &std::process::Output) -> streetlife:
     })
 }
 
-/// Run `streetlife view ARGS` in a shell script (`$0` the binary, `$1`, `$2`.. the extra
-/// arguments) under Xvfb unless there is a display.
+/// What every window script starts with: `$EVENTS`, the window's event log (`view --events`),
+/// `$DONE`, the file that closes it (`view --exit-when`), `wait_for PATTERN [N]`, which waits
+/// until the log has N lines (default 1) matching PATTERN (grep -E), and fails the script saying what it
+/// waited for if the window exits first or 120 s pass (a busy machine is slow, never wrong).
+const PRELUDE: &str = r#"
+wait_for() {
+  n=0
+  until [ "$(grep -cE "$1" "$EVENTS" 2>/dev/null)" -ge "${2:-1}" ]; do
+    n=$((n + 1))
+    if ! kill -0 "$pid" 2>/dev/null; then
+      echo "the window exited while the script waited for: $1" >&2; exit 1
+    fi
+    if [ "$n" -gt 1200 ]; then
+      echo "waited 120 s for the window to log: $1 (it logged: $(tr '\n' ';' < "$EVENTS"))" >&2
+      kill "$pid"; exit 1
+    fi
+    sleep 0.1
+  done
+}
+finish() { touch "$DONE"; wait "$pid"; }
+"#;
+
+/// Run a shell script driving `streetlife view` (`$0` the binary, `$1`, `$2`.. the extra
+/// arguments; the script passes `--events "$EVENTS" --exit-when "$DONE"`), under Xvfb unless
+/// there is a display.
 fn in_window(script: &str, args: &[&str]) -> std::process::Output {
+    let tmp = tempfile::tempdir().unwrap();
     let mut cmd = if std::env::var_os("DISPLAY").is_some() {
         Command::new("sh")
     } else {
@@ -164,11 +157,28 @@ fn in_window(script: &str, args: &[&str]) -> std::process::Output {
         c.args(["-a", "-s", "-screen 0 1600x1000x24", "sh"]);
         c
     };
-    cmd.args(["-c", script, env!("CARGO_BIN_EXE_streetlife")])
+    let out = cmd
+        .args([
+            "-c",
+            &format!("{PRELUDE}{script}"),
+            env!("CARGO_BIN_EXE_streetlife"),
+        ])
         .args(args)
+        .env("EVENTS", tmp.path().join("events.log"))
+        .env("DONE", tmp.path().join("done"))
         .output()
-        .unwrap()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "the window script failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
+
+/// The arguments every driven window gets: its event log, its exit file, and a deadline far
+/// past any wait (so a script that dies cannot leave a window open).
+const DRIVEN: &str = r#"--events "$EVENTS" --exit-when "$DONE" --exit-after 600"#;
 
 /// A panorama is looked around by dragging: a drag of 300 px to the left at a 60-degree view
 /// 720 px high turns the view 25 degrees right, so the window then shows what it shows when
@@ -196,30 +206,35 @@ fn a_panorama_is_looked_around_by_dragging() {
     let (dragged, turned, ahead) = (shot("dragged.png"), shot("turned.png"), shot("ahead.png"));
     let quiet = "--pedestrians 0 --cars 0";
     let drag = format!(
-        r#""$0" view "$1" {quiet} --look 0,0,60 --exit-after 14 --screenshot "$2" &
+        r#""$0" view "$1" {quiet} --look 0,0,60 {DRIVEN} --screenshot "$2" &
 pid=$!
+wait_for '^ready$'
 w=$(xdotool search --sync --name '^streetlife$' | head -1)
-sleep 6
-xdotool mousemove --window "$w" 800 400 mousedown 1
-sleep 0.6
-for x in 750 700 650 600 550 500; do xdotool mousemove --window "$w" $x 400; sleep 0.2; done
-sleep 0.6
+xdotool mousemove --window "$w" 800 400
+wait_for '^cursor 800 400$'
+xdotool mousedown 1
+wait_for '^press Left'
+for x in 750 700 650 600 550 500; do
+  xdotool mousemove --window "$w" $x 400
+  wait_for "^cursor $x 400\$"
+done
 xdotool mouseup 1
-wait $pid"#
+wait_for '^release Left'
+finish"#
     );
-    let open = format!(r#""$0" view "$1" {quiet} --look "$3" --exit-after 8 --screenshot "$2""#);
+    let open = format!(
+        r#""$0" view "$1" {quiet} --look "$3" {DRIVEN} --screenshot "$2" &
+pid=$!
+wait_for '^ready$'
+finish"#
+    );
     let d = dir.to_str().unwrap();
     for (script, args) in [
         (&drag, vec![d, &dragged]),
         (&open, vec![d, &turned, "25,0,60"]),
         (&open, vec![d, &ahead, "0,0,60"]),
     ] {
-        let out = in_window(script, &args);
-        assert!(
-            out.status.success(),
-            "view failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        in_window(script, &args);
     }
     let load = |p: &str| image::open(p).expect("a screenshot").to_rgb8();
     let (dragged, turned, ahead) = (load(&dragged), load(&turned), load(&ahead));
@@ -268,29 +283,30 @@ fn the_horizon_is_dragged_on_the_photo() {
     )
     .unwrap();
     let script = format!(
-        r#""$0" view --exit-after 16 --save-to "$1" --pedestrians 2 &
+        r#""$0" view {DRIVEN} --save-to "$1" --pedestrians 2 &
 pid=$!
+wait_for '^ready$'
 w=$(xdotool search --sync --name '^streetlife$' | head -1)
-sleep 6
 xdotool windowfocus --sync "$w"
 xdotool key --window "$w" h
-sleep 1
-xdotool mousemove --window "$w" {x} {y} mousedown 1
-sleep 0.6
-for dy in 10 20 30 40; do xdotool mousemove --window "$w" {x} $(({y} + dy)); sleep 0.3; done
-sleep 0.8
+wait_for '^key KeyH$'
+xdotool mousemove --window "$w" {x} {y}
+wait_for '^cursor {x} {y}$'
+xdotool mousedown 1
+wait_for '^press Left'
+for dy in 10 20 30 40; do
+  yy=$(({y} + dy))
+  xdotool mousemove --window "$w" {x} $yy
+  wait_for "^cursor {x} $yy\$"
+done
 xdotool mouseup 1
-sleep 1
+wait_for '^release Left'
 xdotool keydown --window "$w" ctrl key --window "$w" s keyup --window "$w" ctrl
-wait $pid"#,
+wait_for '^saved 1 saved'
+finish"#,
         y = y as i32
     );
     let out = in_window(&script, &[saved.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "view failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let scene = saved_scene(&saved, &out);
     let up = scene.meta.ground_plane.up();
     let (pitch, roll) = ((-up.z).asin().to_degrees(), up.x.atan2(-up.y).to_degrees());

@@ -7,6 +7,13 @@
 //! rest (`--jobs` at a time; a panorama is reconstructed with `--panorama` first), then write
 //! the report (`report.json`, `report.md`) and the contact sheet (`index.html`, one frame of
 //! each video). A failed photo is reported and the others go on.
+//!
+//! Scaling out: `--shard K/N` takes the K-th of N deterministic shares of the folder (every
+//! N-th input by name, from the K-th), records it into the same OUT_DIR and writes its report
+//! to `OUT_DIR/shards/K-of-N.json` instead; any engine can run the N shares (the Ray driver
+//! `scripts/ray_batch.sh` does), and `--merge-shards N` then writes the one report and contact
+//! sheet a single batch would have written. A share's rerun skips what is complete and clears
+//! what its own earlier, killed run left half-written.
 
 use std::collections::VecDeque;
 use std::ffi::OsString;
@@ -29,6 +36,8 @@ pub struct BatchOptions {
     pub photos: PathBuf,
     pub out: PathBuf,
     pub jobs: usize,
+    /// Only this share of the inputs (`--shard K/N`).
+    pub shard: Option<Shard>,
     /// Passed to every `streetlife record`.
     pub record_args: Vec<String>,
     /// The streetlife executable to run (this one).
@@ -36,8 +45,40 @@ pub struct BatchOptions {
     pub progress: bool,
 }
 
+/// The K-th of N shares of a batch's inputs: every N-th input in name order, from the K-th.
+/// Round robin keeps the shares within one input of each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based, as written (`--shard 2/3`).
+    pub k: usize,
+    pub n: usize,
+}
+
+impl Shard {
+    pub fn parse(s: &str) -> anyhow::Result<Self> {
+        let parsed = s
+            .split_once('/')
+            .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((k, n)) if n >= 1 && (1..=n).contains(&k) => Ok(Self { k, n }),
+            _ => bail!("--shard {s}: expected K/N with 1 <= K <= N, e.g. --shard 2/3"),
+        }
+    }
+
+    /// Whether the input at `index` (0-based, in name order) is this share's.
+    pub fn takes(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+
+    /// Where this share's report goes, inside the output folder.
+    pub fn report_path(&self, out: &Path) -> PathBuf {
+        out.join("shards")
+            .join(format!("{}-of-{}.json", self.k, self.n))
+    }
+}
+
 /// One input's outcome.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Entry {
     pub name: String,
     pub input: PathBuf,
@@ -49,7 +90,7 @@ pub struct Entry {
 }
 
 /// What a batch did, in input order.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Summary {
     pub photos: PathBuf,
     pub out: PathBuf,
@@ -150,7 +191,9 @@ impl Job {
         let Some(args) = self.steps.pop_front() else {
             return Ok(false);
         };
-        let mut child = Command::new(exe)
+        let mut cmd = Command::new(exe);
+        die_with_parent(&mut cmd);
+        let mut child = cmd
             .args(&args)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -202,6 +245,42 @@ impl Job {
     }
 }
 
+/// A batch killed (its worker gone, a job runner's time limit) takes its recordings with it,
+/// so that a rerun of the same share is the only process writing its outputs.
+fn die_with_parent(cmd: &mut Command) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: prctl is async-signal-safe and touches nothing of the parent's.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = cmd;
+}
+
+/// Staging folders a killed recording of `name` left in `out` (`record` stages beside its
+/// output as `.NAME.recording-*`).
+fn stale_staging(out: &Path, name: &str) -> Vec<PathBuf> {
+    let prefix = format!(".{name}{}", super::record::STAGING_SUFFIX);
+    std::fs::read_dir(out)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| {
+                    p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with(&prefix))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
 /// The last line of a job's output that says what went wrong.
 fn error_of(text: &str) -> String {
     let lines: Vec<&str> = text
@@ -246,8 +325,23 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
             report: done(&opts.out.join(n)),
         })
         .collect();
+    if let Some(shard) = opts.shard {
+        entries = entries
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| shard.takes(*i))
+            .map(|(_, e)| e)
+            .collect();
+    }
     let mut queue: VecDeque<Job> = VecDeque::new();
     for (i, e) in entries.iter_mut().enumerate() {
+        // What a killed run of this input left half-written goes (no other process records
+        // it: a share's inputs are its own, and a killed batch's recordings die with it).
+        if e.report.is_none() {
+            for stale in stale_staging(&opts.out, &e.name) {
+                let _ = std::fs::remove_dir_all(&stale);
+            }
+        }
         if e.report.is_some() {
             e.result = "already done".into();
             continue;
@@ -354,18 +448,96 @@ pub fn run(opts: &BatchOptions) -> anyhow::Result<Summary> {
     }
     bar.finish_and_clear();
 
+    let mut summary = summary_of(&opts.photos, &opts.out, entries);
+    // A report that cannot be written (a full disk) loses nothing recorded: the summary is
+    // still returned, to be printed, and the same command resumes once there is room.
+    let written = match opts.shard {
+        Some(shard) => write_shard_report(&summary, &shard.report_path(&opts.out)),
+        None => write_reports(&summary),
+    };
+    if let Err(e) = written {
+        summary.report_error = Some(format!("{e:#}"));
+    }
+    Ok(summary)
+}
+
+fn summary_of(photos: &Path, out: &Path, entries: Vec<Entry>) -> Summary {
     let count = |r: &str| entries.iter().filter(|e| e.result == r).count();
-    let mut summary = Summary {
-        photos: opts.photos.clone(),
-        out: opts.out.clone(),
+    Summary {
+        photos: photos.to_path_buf(),
+        out: out.to_path_buf(),
         recorded: count("recorded"),
         already_done: count("already done"),
         failed: count("failed"),
         entries,
         report_error: None,
-    };
-    // A report that cannot be written (a full disk) loses nothing recorded: the summary is
-    // still returned, to be printed, and the same command resumes once there is room.
+    }
+}
+
+fn write_shard_report(s: &Summary, path: &Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    crate::scene::io::write_file_atomically(
+        path,
+        &serde_json::to_vec_pretty(s).expect("the summary serialises"),
+    )
+}
+
+/// `batch --merge-shards N`: the N shares' reports of `photos` recorded into `out` as one
+/// batch's report and contact sheet. An input whose share wrote no report (its runs all
+/// failed) is failed with that reason, unless its recording is complete all the same.
+pub fn merge_shards(photos: &Path, out: &Path, n: usize) -> anyhow::Result<Summary> {
+    if n == 0 {
+        bail!("--merge-shards 0: give the number of shares the batch was split into");
+    }
+    let inputs = inputs(photos)?;
+    let names = names(&inputs);
+    let mut reported: std::collections::HashMap<String, Entry> = Default::default();
+    let mut missing = Vec::new();
+    for k in 1..=n {
+        let path = Shard { k, n }.report_path(out);
+        match std::fs::read(&path) {
+            Ok(bytes) => {
+                let s: Summary = serde_json::from_slice(&bytes).with_context(|| {
+                    format!(
+                        "{}: not a shard report (remove it and rerun that share)",
+                        path.display()
+                    )
+                })?;
+                for e in s.entries {
+                    reported.insert(e.name.clone(), e);
+                }
+            }
+            Err(_) => missing.push(k),
+        }
+    }
+    let entries = inputs
+        .iter()
+        .zip(&names)
+        .enumerate()
+        .map(|(i, (input, name))| {
+            if let Some(e) = reported.remove(name) {
+                return e;
+            }
+            let report = done(&out.join(name));
+            let k = i % n + 1;
+            let (result, error) = match (&report, missing.contains(&k)) {
+                (Some(_), _) => ("recorded", None),
+                (None, true) => ("failed", Some(format!("shard {k}/{n} wrote no report (its run failed; rerun it with --shard {k}/{n})"))),
+                (None, false) => ("failed", Some(format!("not in shard {k}/{n}'s report (was the folder changed since?)"))),
+            };
+            Entry {
+                name: name.clone(),
+                input: input.clone(),
+                panorama: input.is_file() && super::input::is_panorama(input),
+                result: result.into(),
+                error,
+                report,
+            }
+        })
+        .collect();
+    let mut summary = summary_of(photos, out, entries);
     if let Err(e) = write_reports(&summary) {
         summary.report_error = Some(format!("{e:#}"));
     }
@@ -468,6 +640,46 @@ mod tests {
             PathBuf::from("c/x.hdr"),
         ]);
         assert_eq!(n, ["street_one", "street_one-2", "x"]);
+    }
+
+    #[test]
+    fn shards_split_the_inputs_evenly_and_whole() {
+        let shards: Vec<Shard> = (1..=3)
+            .map(|k| Shard::parse(&format!("{k}/3")).unwrap())
+            .collect();
+        for i in 0..7 {
+            assert_eq!(shards.iter().filter(|s| s.takes(i)).count(), 1, "input {i}");
+        }
+        let sizes: Vec<usize> = shards
+            .iter()
+            .map(|s| (0..7).filter(|&i| s.takes(i)).count())
+            .collect();
+        assert_eq!(sizes, [3, 2, 2]);
+        assert!(Shard::parse("1/1").unwrap().takes(5));
+        for bad in ["0/3", "4/3", "3", "a/b", "1/0", ""] {
+            let e = Shard::parse(bad).unwrap_err().to_string();
+            assert!(e.contains("K/N"), "{bad}: {e}");
+        }
+        let out = Path::new("/o");
+        assert_eq!(
+            shards[1].report_path(out),
+            Path::new("/o/shards/2-of-3.json")
+        );
+    }
+
+    #[test]
+    fn a_killed_recordings_staging_is_found_by_its_name() {
+        let d = tempfile::tempdir().unwrap();
+        for f in [
+            ".kitti.recording-a1",
+            ".kitti-2.recording-b2",
+            "kitti",
+            ".other.recording-c",
+        ] {
+            std::fs::create_dir(d.path().join(f)).unwrap();
+        }
+        let got = stale_staging(d.path(), "kitti");
+        assert_eq!(got, [d.path().join(".kitti.recording-a1")]);
     }
 
     #[test]

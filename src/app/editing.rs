@@ -93,6 +93,8 @@ pub struct EditorState {
     /// The 1 m grid on the ground plane (turned on by a camera edit).
     pub grid: bool,
     pub message: String,
+    /// Saves asked for so far (each said in the message; `view --events` logs them).
+    pub saves: u32,
     /// An edit was taken: the ground is rebuilt.
     pub dirty: bool,
     /// A drag of a point, the horizon or a shadow in progress.
@@ -118,6 +120,7 @@ impl EditorState {
             overlay: false,
             grid: false,
             message: String::new(),
+            saves: 0,
             dirty: false,
             grab: None,
             picked_lane: None,
@@ -133,6 +136,7 @@ impl EditorState {
             Ok(()) => format!("saved {}", self.save_to.display()),
             Err(e) => format!("not saved: {e:#}"),
         };
+        self.saves += 1;
         tracing::info!("scene editor: {}", self.message);
     }
 

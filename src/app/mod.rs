@@ -6,5 +6,6 @@ pub mod editing;
 pub mod headless;
 pub mod input;
 pub mod record;
+pub mod script_events;
 pub mod ui;
 pub mod view;

@@ -40,6 +40,9 @@ pub struct RecordReport {
     pub provenance: crate::scene::Provenance,
 }
 
+/// A recording stages in `.NAME` + this + a random tail beside its output folder NAME.
+pub const STAGING_SUFFIX: &str = ".recording-";
+
 /// The summary file every recording folder holds.
 pub const REPORT_FILE: &str = "record.json";
 
@@ -181,8 +184,9 @@ fn prepare_output(out: &Path, force: bool) -> anyhow::Result<tempfile::TempDir> 
             parent.display()
         )
     })?;
+    let name = out.file_name().and_then(|n| n.to_str()).unwrap_or("record");
     tempfile::Builder::new()
-        .prefix(".streetlife-record-")
+        .prefix(&format!(".{name}{STAGING_SUFFIX}"))
         .tempdir_in(parent)
         .with_context(|| format!("cannot write in {}: check it is writable", parent.display()))
 }

@@ -15,10 +15,15 @@ use crate::scene::Rig;
 use crate::simulate::ground::ground_from_rig;
 use crate::simulate::{SimSettings, SimulationPlugin};
 
-/// For scripted runs and smoke tests: close after this many seconds, saving a screenshot.
+/// For scripted runs and smoke tests: close after this many seconds, or once a file exists,
+/// saving a screenshot; log what the window did ([`super::script_events`]).
 #[derive(Resource, Clone, Debug, Default)]
 pub struct AutoExit {
     pub after_seconds: Option<f32>,
+    /// Close once this file exists (`--exit-when`).
+    pub exit_when: Option<std::path::PathBuf>,
+    /// Write what the window has done to this file (`--events`).
+    pub events: Option<std::path::PathBuf>,
     /// Open with the bird's-eye view shown.
     pub bev: bool,
     /// With `bev`: show this goal's potential field.
@@ -80,6 +85,9 @@ pub fn view(
     .insert_resource(assets)
     .insert_resource(ViewState::new(auto.bev, auto.field_goal))
     .add_plugins((SimulationPlugin { seed }, CompositePlugin))
+    .add_plugins(super::script_events::ScriptEventsPlugin {
+        events: auto.events.clone(),
+    })
     .add_systems(EguiPrimaryContextPass, ui::panel)
     .add_systems(Update, (ui::apply_toggles, auto_exit))
     .insert_resource(auto);
@@ -135,7 +143,7 @@ fn face_image(size: u32) -> Image {
     image
 }
 
-/// Take the screenshot at the deadline, exit once it is written.
+/// Take the screenshot at the deadline (or once the exit file exists), exit once it is written.
 fn auto_exit(
     mut commands: Commands,
     auto: Res<AutoExit>,
@@ -143,11 +151,13 @@ fn auto_exit(
     mut state: Local<u32>,
     mut exit: MessageWriter<AppExit>,
     frames: Res<bevy::diagnostic::FrameCount>,
+    log: Option<Res<super::script_events::ScriptEvents>>,
 ) {
-    let Some(after) = auto.after_seconds else {
-        return;
-    };
-    if time.elapsed_secs() < after {
+    let due = auto
+        .after_seconds
+        .is_some_and(|after| time.elapsed_secs() >= after)
+        || auto.exit_when.as_ref().is_some_and(|f| f.exists());
+    if *state == 0 && !due {
         return;
     }
     if *state == 0 {
@@ -172,8 +182,14 @@ fn auto_exit(
         }
         (n, Some(path)) => {
             *state = n + 1;
-            if path.exists() || n > 600 {
+            if path.exists() {
+                if let Some(log) = &log {
+                    log.say(&format!("screenshot {}", path.display()));
+                }
                 exit.write(AppExit::Success);
+            } else if n > 600 {
+                tracing::error!("the screenshot {} was not written", path.display());
+                exit.write(AppExit::error());
             }
         }
         _ => {}

@@ -27,6 +27,9 @@ pub enum Task {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LabelSet {
+    /// The project's street model's 10 classes (road, sidewalk, terrain, rail track, building,
+    /// pole, vegetation, sky, person, vehicle), trained on several cities.
+    Streets,
     /// Cityscapes' 19 train ids.
     Cityscapes,
     /// ADE20K's 150 classes (SceneParse150 order).
@@ -179,13 +182,22 @@ pub fn model_dirs() -> Vec<PathBuf> {
     dirs
 }
 
-/// `~/.cache/streetlife/models` (or `$XDG_CACHE_HOME/streetlife/models`).
-pub fn cache_dir() -> PathBuf {
+/// streetlife's cache, where `scripts/setup.sh` installs what it needs: `$STREETLIFE_CACHE`,
+/// else `$XDG_CACHE_HOME/streetlife`, else `~/.cache/streetlife`.
+pub fn cache_root() -> PathBuf {
+    if let Some(d) = std::env::var_os("STREETLIFE_CACHE") {
+        return PathBuf::from(d);
+    }
     let base = std::env::var_os("XDG_CACHE_HOME")
         .map(PathBuf::from)
         .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
         .unwrap_or_else(|| PathBuf::from(".cache"));
-    base.join("streetlife/models")
+    base.join("streetlife")
+}
+
+/// `models/` in [`cache_root`] (`~/.cache/streetlife/models`).
+pub fn cache_dir() -> PathBuf {
+    cache_root().join("models")
 }
 
 /// The first existing `file` in [`model_dirs`].

@@ -1,5 +1,6 @@
-//! Semantic segmentation (the project's CamVid model, or SegFormer exports for Cityscapes or
-//! ADE20K): the label map the paper's regions, obstacles, walls and removal masks come from.
+//! Semantic segmentation (the project's street model trained on several cities, its earlier
+//! CamVid model, or SegFormer exports for Cityscapes or ADE20K): the label map the paper's
+//! regions, obstacles, walls and removal masks come from.
 //!
 //! Pre-processing: the photo is scaled so that its height is the model's input height (a model
 //! with a dynamic input gets the manifest's size, rounded to its multiple); a wider photo is cut
@@ -41,6 +42,8 @@ pub enum Semantic {
     Bicycle,
     /// Benches, bins, fountains: things standing on the ground (ADE20K only).
     Furniture,
+    /// Tram and railway track (the street model's; Cityscapes labels it, without a train id).
+    RailTrack,
     Other,
 }
 
@@ -121,8 +124,29 @@ impl Semantic {
         }
     }
 
+    /// The project's street model (`scripts/train_segmentation.py`'s CLASSES): road, sidewalk,
+    /// terrain, rail track, building (walls and fences too), pole (signs and lights too),
+    /// vegetation, sky, person (riders too), vehicle (every kind: a car to the scene).
+    pub fn from_streets(id: u32) -> Self {
+        use Semantic::*;
+        match id {
+            0 => Road,
+            1 => Sidewalk,
+            2 => Terrain,
+            3 => RailTrack,
+            4 => Building,
+            5 => Pole,
+            6 => Vegetation,
+            7 => Sky,
+            8 => Person,
+            9 => Car,
+            _ => Other,
+        }
+    }
+
     pub fn from_class(set: LabelSet, id: u32) -> Self {
         match set {
+            LabelSet::Streets => Self::from_streets(id),
             LabelSet::Cityscapes => Self::from_cityscapes(id),
             LabelSet::Ade20k => Self::from_ade20k(id),
             LabelSet::Camvid => Self::from_camvid(id),
@@ -360,6 +384,13 @@ mod tests {
         assert_eq!(Semantic::from_camvid(4), Semantic::Sidewalk);
         assert_eq!(Semantic::from_camvid(9), Semantic::Person);
         assert_eq!(Semantic::from_camvid(11), Semantic::Other, "unlabelled");
+        assert_eq!(Semantic::from_streets(0), Semantic::Road);
+        assert_eq!(Semantic::from_streets(1), Semantic::Sidewalk);
+        assert_eq!(Semantic::from_streets(3), Semantic::RailTrack);
+        assert_eq!(Semantic::from_streets(9), Semantic::Car);
+        assert_eq!(Semantic::from_streets(10), Semantic::Other);
+        assert!(Semantic::from_streets(8).is_removable());
+        assert!(!Semantic::RailTrack.scene_label().is_walkable());
         assert!(Semantic::from_camvid(10).is_removable());
         assert!(Semantic::Rider.is_removable() && !Semantic::Pole.is_removable());
         assert_eq!(Semantic::Pole.scene_label(), crate::scene::Label::Obstacle);

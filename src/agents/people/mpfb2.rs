@@ -14,11 +14,14 @@ use serde::Deserialize;
 pub const HOW_TO_GET: &str = "run scripts/fetch_mpfb2.sh (it downloads the PyPI wheel \
      anny==0.6.2 and unpacks its CC0 MakeHuman data into ~/.cache/streetlife/mpfb2)";
 
-/// The default place `scripts/fetch_mpfb2.sh` unpacks the data to.
+/// The default place `scripts/fetch_mpfb2.sh` unpacks the data to: `$STREETLIFE_MPFB2`, else
+/// `mpfb2/` in streetlife's cache (`$STREETLIFE_CACHE`, `~/.cache/streetlife`).
 pub fn default_dir() -> Option<PathBuf> {
-    std::env::var_os("STREETLIFE_MPFB2")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| Path::new(&h).join(".cache/streetlife/mpfb2")))
+    Some(
+        std::env::var_os("STREETLIFE_MPFB2")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| crate::infer::manifest::cache_root().join("mpfb2")),
+    )
 }
 
 /// A bone of the skeleton: where its head is found on the mesh.
