@@ -73,9 +73,11 @@ def main():
     ap.add_argument("--retries", type=int, default=3, help="attempts after a worker dies")
     ap.add_argument("--jobs", type=int, default=1, help="photos a share records at once")
     ap.add_argument("--cpus-per-share", type=float, default=1.0)
-    ap.add_argument("record", nargs=argparse.REMAINDER, help="-- then options for every record")
-    args = ap.parse_args()
-    record = args.record[1:] if args.record[:1] == ["--"] else args.record
+    ap.epilog = "After --: options for every `streetlife record` (not -o or --force)."
+    argv = sys.argv[1:]
+    cut = argv.index("--") if "--" in argv else len(argv)
+    args = ap.parse_args(argv[:cut])
+    record = argv[cut + 1:]
     photos, out = str(Path(args.photos).resolve()), str(Path(args.out).resolve())
     if args.shards < 1:
         sys.exit(f"--shards {args.shards}: give at least 1")

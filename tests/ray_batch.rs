@@ -104,7 +104,7 @@ fn a_batch_runs_as_shares_on_ray_and_survives_a_killed_worker() {
     }
     let address = std::fs::read_to_string(&address_file).unwrap();
 
-    let driver = Command::new(&python)
+    let mut driver = Command::new(&python)
         .arg(root.join("scripts/ray_batch.py"))
         .arg(&photos)
         .arg(&out)
@@ -127,7 +127,10 @@ fn a_batch_runs_as_shares_on_ray_and_survives_a_killed_worker() {
     // Kill the first Ray worker seen recording.
     let start = Instant::now();
     let mut killed = None;
-    while killed.is_none() && start.elapsed() < Duration::from_secs(300) {
+    while killed.is_none()
+        && start.elapsed() < Duration::from_secs(300)
+        && driver.try_wait().ok().flatten().is_none()
+    {
         if let Some(w) = recording_worker(&out) {
             // SAFETY: a plain signal to a process this test's cluster started.
             unsafe { libc::kill(w as i32, libc::SIGKILL) };

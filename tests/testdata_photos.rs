@@ -561,8 +561,13 @@ fn a_broken_segmentation_model_names_itself_and_the_fallback() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let photo = root.join("../shared/testdata/photos/kitti_0000000050.png");
     let tmp = tempfile::tempdir().unwrap();
-    let good = std::fs::read(root.join("models/camvid_mnv2_fpn.onnx")).unwrap();
-    let cut = tmp.path().join("camvid_mnv2_fpn.onnx");
+    // The model reconstruction uses by default, truncated.
+    let (entry, good) = streetlife::infer::manifest::Manifest::builtin()
+        .find_task(streetlife::infer::manifest::Task::Segmentation)
+        .map(|(e, p)| (e.file.clone(), p))
+        .expect("a segmentation model in models/");
+    let good = std::fs::read(good).unwrap();
+    let cut = tmp.path().join(&entry);
     std::fs::write(&cut, &good[..good.len() / 3]).unwrap();
     let depth = root.join("tests/models/tiny_depth_metric.onnx");
     for bad in [&cut, &depth] {
@@ -589,10 +594,7 @@ fn a_broken_segmentation_model_names_itself_and_the_fallback() {
         .unwrap();
     let log = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{log}");
-    assert!(
-        log.contains("camvid_mnv2_fpn.onnx") && log.contains("classical"),
-        "{log}"
-    );
+    assert!(log.contains(&entry) && log.contains("classical"), "{log}");
     let meta: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("scene.json")).unwrap()).unwrap();
     let regions = meta["provenance"]["estimators"]["regions"]
@@ -602,10 +604,7 @@ fn a_broken_segmentation_model_names_itself_and_the_fallback() {
         .as_str()
         .unwrap();
     assert!(regions.starts_with("classical"), "{regions}");
-    assert!(
-        seg.contains("camvid_mnv2_fpn.onnx") && seg.starts_with("none"),
-        "{seg}"
-    );
+    assert!(seg.contains(&entry) && seg.starts_with("none"), "{seg}");
 }
 
 /// With no agents, a recorded frame is the clean plate: the photo's own shadows come back

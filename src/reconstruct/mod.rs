@@ -31,6 +31,7 @@ pub mod cast_shadows;
 pub mod crosswalks;
 pub mod debug;
 pub mod eval;
+pub mod evidence;
 pub mod focal_vp;
 pub mod free_space;
 pub mod gravel;
@@ -661,10 +662,12 @@ fn regions(
             };
             // Nor for steps: it calls a flight of steps pavement, which the plane cannot hold.
             let steps = steps::apply(img, &mut l, k, plane).describe();
+            // The photo's own people say where people walk, whatever the label map says.
+            let people = evidence::apply(img, &mut l, k, plane, &learned.detections).describe();
             (
                 l,
                 d,
-                format!("label map ({}){gravel}{rails}{steps}", labels.note),
+                format!("label map ({}){gravel}{rails}{steps}{people}", labels.note),
             )
         }
         None => {

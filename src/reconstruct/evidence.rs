@@ -1,0 +1,357 @@
+//! The photo's own people as evidence of where people walk: people standing or walking in the
+//! photo stand on walkable ground (or a crossing), vehicles on drivable ground. Where the label
+//! map calls a piece of paving road but several of the photo's people stand on it and no
+//! vehicle does, it is walkable.
+//!
+//! Steps ([`apply`]):
+//! 1. Each detection whose foot (a person's) or wheels (a vehicle's, a bicycle's or its
+//!    rider's: the bottom of its box) is
+//!    seen on the ground, below the horizon and above the photo's bottom edge, seeds a piece of
+//!    ground: the cells (4x4 pixels) of ground connected to its foot whose colour is the foot's
+//!    ground's (chromaticity within [`CHROMA_TOLERANCE`], brightness within a factor of
+//!    [`BRIGHTNESS_RANGE`], so that a shadow does not cut it off), no farther than
+//!    [`REACH_M`] on the ground from the foot.
+//! 2. A person's piece that meets a vehicle's is a road with people on it, and votes for
+//!    nothing. A drivable pixel of at least [`MIN_PEOPLE`] people's voting pieces becomes
+//!    walkable. One person crossing a road changes nothing, nor do people on a road a vehicle
+//!    stands on too (a road busy with both); a bus at the kerb keeps its road, whose colour
+//!    is not the paving's.
+//!
+//! The detector's boxes come at the working resolution; nothing here runs without a detector.
+
+use glam::Vec2;
+use image::{GrayImage, Luma, RgbImage};
+
+use crate::infer::detector::Detection;
+use crate::scene::{GroundPlane, Intrinsics, Label};
+
+/// Side of a cell, pixels: colours are compared on cells, so that paving's texture and
+/// joints do not cut a piece apart.
+const CELL: u32 = 4;
+/// Largest difference of chromaticity (r and g of r + g + b) from the foot's ground.
+const CHROMA_TOLERANCE: f32 = 0.03;
+/// Brightness within this factor of the foot's ground (cast shadows, sunlit patches).
+const BRIGHTNESS_RANGE: f32 = 3.0;
+/// How far from its foot a piece of ground reaches, metres on the ground.
+pub const REACH_M: f32 = 8.0;
+/// People whose pieces must meet at a pixel for it to be walkable.
+pub const MIN_PEOPLE: u32 = 2;
+
+/// What the evidence changed, for the provenance.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Evidence {
+    /// People and vehicles whose feet or wheels were seen on the ground.
+    pub people: usize,
+    pub vehicles: usize,
+    /// Drivable pixels made walkable.
+    pub walkable: usize,
+}
+
+impl Evidence {
+    /// The provenance's words ("" when nothing changed).
+    pub fn describe(&self) -> String {
+        if self.walkable == 0 {
+            return String::new();
+        }
+        format!(
+            "; {} pixels labelled road are walkable: {} of the photo's people stand on that paving and none of its {} vehicles",
+            self.walkable, self.people, self.vehicles
+        )
+    }
+}
+
+/// Cell colours: mean linear-ish RGB of each cell, and whether most of it is ground.
+struct Cells {
+    w: u32,
+    h: u32,
+    colour: Vec<[f32; 3]>,
+    ground: Vec<bool>,
+}
+
+impl Cells {
+    fn new(img: &RgbImage, labels: &GrayImage) -> Self {
+        let (w, h) = (img.width().div_ceil(CELL), img.height().div_ceil(CELL));
+        let mut colour = vec![[0f32; 3]; (w * h) as usize];
+        let mut ground = vec![false; (w * h) as usize];
+        for cy in 0..h {
+            for cx in 0..w {
+                let (mut sum, mut n, mut g) = ([0f32; 3], 0u32, 0u32);
+                for y in cy * CELL..((cy + 1) * CELL).min(img.height()) {
+                    for x in cx * CELL..((cx + 1) * CELL).min(img.width()) {
+                        let p = img.get_pixel(x, y).0;
+                        for c in 0..3 {
+                            sum[c] += p[c] as f32;
+                        }
+                        n += 1;
+                        let l = Label::from_id(labels.get_pixel(x, y)[0]);
+                        g += l.is_some_and(|l| l.is_ground()) as u32;
+                    }
+                }
+                let i = (cy * w + cx) as usize;
+                colour[i] = sum.map(|s| s / n.max(1) as f32);
+                ground[i] = 2 * g > n;
+            }
+        }
+        Self {
+            w,
+            h,
+            colour,
+            ground,
+        }
+    }
+
+    /// Whether cell colour `c` is the ground of colour `seed` (in light or shadow).
+    fn alike(seed: [f32; 3], c: [f32; 3]) -> bool {
+        let (s, t) = (seed.iter().sum::<f32>() + 1.0, c.iter().sum::<f32>() + 1.0);
+        let chroma = ((seed[0] / s - c[0] / t).abs()).max((seed[1] / s - c[1] / t).abs());
+        let ratio = t / s;
+        chroma <= CHROMA_TOLERANCE && (1.0 / BRIGHTNESS_RANGE..=BRIGHTNESS_RANGE).contains(&ratio)
+    }
+
+    /// The cells of the piece of ground at `foot` (pixels): flood fill from the ground cell
+    /// nearest the foot, through ground cells alike in colour, within `REACH_M` of the foot.
+    fn piece(&self, foot: Vec2, k: &Intrinsics, plane: &GroundPlane) -> Vec<usize> {
+        let at = plane.intersect(k, foot);
+        let Some(at) = at else { return Vec::new() };
+        let (fx, fy) = ((foot.x / CELL as f32) as i64, (foot.y / CELL as f32) as i64);
+        // The foot's own cell may be the person's shoes: the ground cell just below or beside.
+        let seed = [(0, 1), (0, 2), (-1, 1), (1, 1), (0, 0)]
+            .iter()
+            .map(|(dx, dy)| (fx + dx, fy + dy))
+            .filter(|&(x, y)| x >= 0 && y >= 0 && x < self.w as i64 && y < self.h as i64)
+            .map(|(x, y)| (y as u32 * self.w + x as u32) as usize)
+            .find(|&i| self.ground[i]);
+        let Some(seed) = seed else { return Vec::new() };
+        let colour = self.colour[seed];
+        let mut seen = vec![false; self.colour.len()];
+        let mut stack = vec![seed];
+        let mut out = Vec::new();
+        seen[seed] = true;
+        while let Some(i) = stack.pop() {
+            out.push(i);
+            let (x, y) = ((i as u32 % self.w) as i64, (i as u32 / self.w) as i64);
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= self.w as i64 || ny >= self.h as i64 {
+                    continue;
+                }
+                let j = (ny as u32 * self.w + nx as u32) as usize;
+                if seen[j] || !self.ground[j] || !Self::alike(colour, self.colour[j]) {
+                    continue;
+                }
+                seen[j] = true;
+                let centre = Vec2::new(
+                    (nx as f32 + 0.5) * CELL as f32,
+                    (ny as f32 + 0.5) * CELL as f32,
+                );
+                let near = plane
+                    .intersect(k, centre)
+                    .is_some_and(|p| (p - at).length() <= REACH_M);
+                if near {
+                    stack.push(j);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Where a detection stands on the ground, if its foot is seen there: below the horizon, not
+/// cut by the photo's bottom edge, on a ground pixel or just above one.
+fn standing(
+    d: &Detection,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> Option<Vec2> {
+    let (w, h) = labels.dimensions();
+    let foot = d.foot();
+    if foot.y >= h as f32 - 2.0 || foot.x < 0.0 || foot.x >= w as f32 {
+        return None;
+    }
+    plane.depth_at(k, foot)?;
+    let (x, y) = (foot.x as u32, foot.y.max(0.0) as u32);
+    let ground = (y..(y + 4).min(h))
+        .any(|yy| Label::from_id(labels.get_pixel(x, yy)[0]).is_some_and(|l| l.is_ground()));
+    ground.then_some(foot)
+}
+
+/// Whether a detection stands on wheels: a vehicle, a bicycle, or a person riding one (a
+/// bicycle's or motorcycle's box covering a third of the lower half of the person's).
+fn on_wheels(d: &Detection, all: &[Detection]) -> bool {
+    use crate::infer::detector::Class;
+    match d.class {
+        Class::Person => {
+            let (lo, hi) = (Vec2::new(d.min.x, 0.5 * (d.min.y + d.max.y)), d.max);
+            let area = (hi - lo).max(Vec2::ZERO);
+            all.iter()
+                .filter(|b| matches!(b.class, Class::Bicycle | Class::Motorcycle))
+                .any(|b| {
+                    let overlap = (hi.min(b.max) - lo.max(b.min)).max(Vec2::ZERO);
+                    overlap.x * overlap.y > area.x * area.y / 3.0
+                })
+        }
+        _ => true,
+    }
+}
+
+/// Drivable ground where several of the photo's people stand and no vehicle does becomes
+/// walkable (see the module docs). `img`: the photo at the labels' size.
+pub fn apply(
+    img: &RgbImage,
+    labels: &mut GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    detections: &[Detection],
+) -> Evidence {
+    let mut ev = Evidence::default();
+    let feet: Vec<(bool, Vec2)> = detections
+        .iter()
+        .filter_map(|d| standing(d, labels, k, plane).map(|f| (on_wheels(d, detections), f)))
+        .collect();
+    ev.people = feet.iter().filter(|(v, _)| !v).count();
+    ev.vehicles = feet.len() - ev.people;
+    if (ev.people as u32) < MIN_PEOPLE {
+        return ev;
+    }
+    let cells = Cells::new(img, labels);
+    let mut people = vec![0u32; cells.colour.len()];
+    let mut vehicles = vec![false; cells.colour.len()];
+    for &(_, foot) in feet.iter().filter(|(v, _)| *v) {
+        for i in cells.piece(foot, k, plane) {
+            vehicles[i] = true;
+        }
+    }
+    // A person's piece that a vehicle's meets is a road with people on it: no vote.
+    for &(_, foot) in feet.iter().filter(|(v, _)| !v) {
+        let piece = cells.piece(foot, k, plane);
+        if piece.iter().all(|&i| !vehicles[i]) {
+            for i in piece {
+                people[i] += 1;
+            }
+        }
+    }
+    let (w, h) = labels.dimensions();
+    for y in 0..h {
+        for x in 0..w {
+            let i = ((y / CELL) * cells.w + x / CELL) as usize;
+            if people[i] >= MIN_PEOPLE && labels.get_pixel(x, y)[0] == Label::Drivable.id() {
+                labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
+                ev.walkable += 1;
+            }
+        }
+    }
+    ev
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::infer::detector::Class;
+
+    /// A level camera 1.6 m up over ground the label map calls road everywhere: asphalt (dark
+    /// grey) left of column 120, sandstone paving (warm, light) right of it.
+    fn street() -> (RgbImage, GrayImage, Intrinsics, GroundPlane) {
+        let (w, h) = (240u32, 160u32);
+        let k = Intrinsics::from_hfov(w, h, 60.0);
+        let plane = GroundPlane::from_pose(1.6, 0.0, 0.0);
+        let mut img = RgbImage::new(w, h);
+        let mut labels = GrayImage::new(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let ground = plane.depth_at(&k, Vec2::new(x as f32, y as f32)).is_some();
+                let c = if !ground {
+                    [150, 170, 200]
+                } else if x < 120 {
+                    [70, 72, 75]
+                } else {
+                    // Joints every 6 px, a leaf shadow: the piece must hold through both.
+                    let joint = x % 6 == 0 || y % 6 == 0;
+                    let shade = (130..150).contains(&x) && y > 120;
+                    let v = if joint { 0.8 } else { 1.0 } * if shade { 0.45 } else { 1.0 };
+                    [(200.0 * v) as u8, (180.0 * v) as u8, (150.0 * v) as u8]
+                };
+                img.put_pixel(x, y, image::Rgb(c));
+                let l = if ground { Label::Drivable } else { Label::Sky };
+                labels.put_pixel(x, y, Luma([l.id()]));
+            }
+        }
+        (img, labels, k, plane)
+    }
+
+    fn person(x: f32, foot_y: f32) -> Detection {
+        Detection {
+            class: Class::Person,
+            score: 0.9,
+            min: Vec2::new(x - 4.0, foot_y - 30.0),
+            max: Vec2::new(x + 4.0, foot_y),
+        }
+    }
+
+    fn car(x: f32, foot_y: f32) -> Detection {
+        Detection {
+            class: Class::Car,
+            score: 0.9,
+            min: Vec2::new(x - 20.0, foot_y - 20.0),
+            max: Vec2::new(x + 20.0, foot_y),
+        }
+    }
+
+    #[test]
+    fn paving_several_people_stand_on_is_walkable_and_the_road_by_it_is_not() {
+        let (img, mut labels, k, plane) = street();
+        let found = [
+            person(150.0, 110.0),
+            person(170.0, 130.0),
+            person(200.0, 120.0),
+        ];
+        let mut with_bus = found.to_vec();
+        with_bus.push(car(60.0, 120.0));
+        let ev = apply(&img, &mut labels, &k, &plane, &with_bus);
+        assert_eq!((ev.people, ev.vehicles), (3, 1));
+        let at = |x, y| Label::from_id(labels.get_pixel(x, y)[0]).unwrap();
+        // The paving round the people, in the leaf shadow too.
+        for (x, y) in [(160, 115), (190, 125), (140, 130), (135, 140)] {
+            assert_eq!(at(x, y), Label::Walkable, "({x}, {y})");
+        }
+        // The asphalt stays road.
+        for (x, y) in [(60, 130), (110, 125), (20, 150)] {
+            assert_eq!(at(x, y), Label::Drivable, "({x}, {y})");
+        }
+        assert!(ev.describe().contains("3 of the photo's people"));
+    }
+
+    fn bicycle(x: f32, foot_y: f32) -> Detection {
+        Detection {
+            class: Class::Bicycle,
+            score: 0.9,
+            min: Vec2::new(x - 8.0, foot_y - 14.0),
+            max: Vec2::new(x + 8.0, foot_y),
+        }
+    }
+
+    #[test]
+    fn one_person_crossing_or_people_among_cars_change_nothing() {
+        let (img, labels0, k, plane) = street();
+        for found in [
+            vec![person(60.0, 120.0)],
+            vec![person(50.0, 120.0), person(70.0, 125.0), car(90.0, 130.0)],
+            // Cyclists ride on the road: they and their bicycles are on wheels.
+            vec![
+                person(40.0, 118.0),
+                bicycle(40.0, 120.0),
+                person(70.0, 124.0),
+                bicycle(70.0, 126.0),
+                person(90.0, 120.0),
+                bicycle(90.0, 122.0),
+            ],
+            // Feet cut by the bottom of the photo are not seen standing.
+            vec![person(150.0, 159.5), person(170.0, 159.9)],
+        ] {
+            let mut labels = labels0.clone();
+            let ev = apply(&img, &mut labels, &k, &plane, &found);
+            assert_eq!(ev.walkable, 0, "{found:?}");
+            assert_eq!(labels, labels0);
+        }
+    }
+}
