@@ -6,8 +6,12 @@
 //! anti-aliasing (edges, MSAA 4, none), the backdrop shaded in full everywhere (no agent tiles),
 //! and writing the frames alone. `cargo bench --bench record_throughput`; figures go into BENCHMARKS.md.
 //!
+//! First, the README's demo command as a user runs it (`streetlife record`: the built-in demo,
+//! 5 s at 30 fps, 1280x720, PNG frames and video.mp4, start-up and reconstruction included),
+//! wall time of the whole process.
+//!
 //! Set `STREETLIFE_BENCH_QUICK=1` for a short smoke run, `STREETLIFE_BENCH_ONLY=agents` for the
-//! agents' cost only.
+//! agents' cost only, `STREETLIFE_BENCH_ONLY=demo` for the README's command only.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -149,9 +153,44 @@ fn agent_cost(scene: &Arc<Rig>, n: u32) {
     );
 }
 
+/// The README's `scripts/demo` without its set-up: `streetlife record` into a fresh folder.
+fn readme_demo() {
+    let tmp = tempfile::tempdir().expect("a temporary folder");
+    let out = tmp.path().join("demo");
+    let t = Instant::now();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_streetlife"))
+        .args(["record", "-o"])
+        .arg(&out)
+        .output()
+        .expect("streetlife runs");
+    let secs = t.elapsed().as_secs_f64();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("record.json")).expect("record.json"))
+            .expect("a report");
+    println!(
+        "README demo (streetlife record): {} frames at 1280x720 in {secs:.1} s, {:.2} frames/s with start-up, {} people and {} cars at most",
+        report["frames"],
+        report["frames"].as_f64().unwrap_or(0.0) / secs,
+        report["most_pedestrians"],
+        report["most_cars"]
+    );
+}
+
 fn main() {
     // `cargo bench` passes --bench; nothing else to parse.
     let quick = std::env::var_os("STREETLIFE_BENCH_QUICK").is_some();
+    let only = std::env::var("STREETLIFE_BENCH_ONLY").unwrap_or_default();
+    if !quick && (only.is_empty() || only == "demo") {
+        readme_demo();
+    }
+    if only == "demo" {
+        return;
+    }
     let scene = Arc::new(Rig::single(Arc::new(demo::render(&DemoParams::default()))));
     agent_cost(&scene, if quick { 10 } else { 60 });
     if std::env::var("STREETLIFE_BENCH_ONLY").is_ok_and(|v| v == "agents") {

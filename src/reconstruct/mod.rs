@@ -15,8 +15,10 @@
 //!    and a camera height from people and cars, the option or a default.
 //! 6. [`clean_plate`] ([`inpaint`], LaMa): people and vehicles cut out (boxes + 10%) and
 //!    filled, with `--remove-objects`.
-//! 7. [`regions`] ([`regions`](mod@regions), [`gravel`], [`free_space`], [`road`], [`crosswalks`],
-//!    [`walls`]): walkable, drivable, crosswalks, walls and obstacles, and the depth of every
+//! 7. [`regions`] ([`regions`](mod@regions), [`gravel`], [`rails`], [`steps`], [`evidence`],
+//!    [`free_space`], [`road`], [`crosswalks`], [`walls`]): walkable, drivable (the photo's own
+//!    people overruling the label map where several stand), crosswalks, walls and obstacles,
+//!    and the depth of every
 //!    pixel (ground on the plane, standing things at their ground contact, walls on fitted
 //!    vertical planes).
 //! 8. [`light`] ([`shadows`], [`sun`], [`cast_shadows`]): the photo's shadows and k, the sun.
@@ -68,6 +70,7 @@ use crate::infer::manifest::Manifest;
 use crate::infer::segmentation::Segmentation;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
+use crate::scene::limits::MAX_OD_DISTANCE;
 use crate::scene::{
     Crosswalk, DepthMap, FORMAT_NAME, FORMAT_VERSION, GroundPlane, ImageSize, Intrinsics, Lane,
     LightKind, Provenance, Scene, SceneFiles, SceneMeta, Sun,
@@ -89,9 +92,6 @@ pub const DEFAULT_CAMERA_HEIGHT: f32 = 1.6;
 const HORIZON_SIGMA_LINES: f32 = 0.04;
 const HORIZON_SIGMA_VERTICAL_FOCAL: f32 = 0.015;
 const HORIZON_SIGMA_LEVEL: f32 = 0.08;
-
-/// Origins and destinations farther than this are not used: people there are a few pixels tall.
-pub const MAX_OD_DISTANCE: f32 = 35.0;
 
 /// Ground farther than this is left unlabelled (its cells are tiny and its depth unreliable).
 const MAX_GROUND_DEPTH: f32 = 150.0;
@@ -923,12 +923,12 @@ fn assemble(
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
     // Lanes in the drivable region (a scene with too little road is pedestrian-only).
-    if grid.area(DRIVABLE) >= crate::simulate::ground::MIN_DRIVABLE_AREA {
+    if grid.area(DRIVABLE) >= crate::scene::limits::MIN_DRIVABLE_AREA {
         meta.lanes = lanes_from_drivable(&grid, opts.traffic_side, &LaneParams::default())
             .into_iter()
             .map(|l| Lane {
                 points: l.into_iter().map(|p| from_sim(&frame, p)).collect(),
-                speed_limit: crate::simulate::ground::DEFAULT_SPEED_LIMIT,
+                speed_limit: crate::scene::limits::DEFAULT_SPEED_LIMIT,
             })
             .collect();
     }

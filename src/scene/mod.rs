@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod io;
 pub mod labels;
 pub mod lanes;
+pub mod limits;
 pub mod occluder;
 pub mod od_pool;
 pub mod parts;

@@ -14,13 +14,11 @@ use super::plaza::{
     square_share,
 };
 use super::walk_in::{WALK_OUT_OF_FRAME, out_of_view, person_in_view, walk_out_of_frame};
-use crate::reconstruct::MAX_OD_DISTANCE;
 use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
+pub use crate::scene::limits::{DEFAULT_SPEED_LIMIT, MAX_OD_DISTANCE, MIN_DRIVABLE_AREA};
 use crate::scene::{Rig, RigView, Scene};
 
-/// Below this drivable area (m^2) a scene is pedestrian-only, as in the paper.
-pub const MIN_DRIVABLE_AREA: f32 = 40.0;
 /// Side of the crowd's grid cells, metres.
 pub const CROWD_CELL: f32 = 0.5;
 /// Shortest trip worth walking, metres.
@@ -29,8 +27,6 @@ pub const MIN_TRIP: f32 = 4.0;
 pub const MAX_REACH: f32 = 60.0;
 /// A panorama's BEV grid reaches this far each way from the camera, metres.
 pub const PANORAMA_HALF_WIDTH: f32 = 60.0;
-/// Cruise speed of lanes found from the drivable region, m/s (30 km/h, a city street).
-pub const DEFAULT_SPEED_LIMIT: f32 = 8.3;
 /// The most a lane is carried on past an end to take its cars out of the photo's view, metres
 /// (an end that stays in view further, towards the horizon or a building, is left as it is).
 pub const MAX_LANE_EXTENSION: f32 = 15.0;
