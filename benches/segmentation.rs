@@ -236,6 +236,9 @@ fn camvid(dir: &Path, limit: usize) -> Vec<Sample> {
         .collect()
 }
 
+/// Reads a labelled set's folder: at most `limit` samples.
+type Loader = fn(&Path, usize) -> Vec<Sample>;
+
 /// Intersections and unions of road and sidewalk, and the share of predicted walkable on road.
 #[derive(Default)]
 struct Tally {
@@ -360,7 +363,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(usize::MAX);
     let scenes = !std::env::args().any(|a| a == "--no-scenes");
-    let sets: [(&str, &str, fn(&Path, usize) -> Vec<Sample>); 3] = [
+    let sets: [(&str, &str, Loader); 3] = [
         ("--cityscapes", "Cityscapes val", cityscapes),
         ("--idd", "IDD Lite val", idd),
         ("--camvid", "CamVid test", camvid),

@@ -730,9 +730,16 @@ def main():
                     "epoch": epoch + 1, "seconds": seconds}, tmp)
         os.replace(tmp, ckpt_path)
 
+    # The class weights made rare classes likelier than they are (weighted cross-entropy's
+    # optimum is the posterior times the weight): divide them out of the exported logits, so
+    # that a pixel between road and sidewalk is not called sidewalk for being rarer. Measured
+    # on 100 Cityscapes val photos after 6 epochs: road IoU 0.928 -> 0.948, sidewalk 0.565 ->
+    # 0.598, predicted sidewalk on road 0.32 -> 0.21.
+    model.eval()
+    with torch.no_grad():
+        model.head[-1].bias -= torch.log(weights)
     # Export (dynamic height and width, multiples of 32) and score the exported graph with
     # ONNX Runtime, as streetlife runs it.
-    model.eval()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name("." + out.name + ".tmp")
@@ -764,6 +771,7 @@ def main():
         "data": {k: f"trained on {'+'.join(TRAIN_SPLITS[k])} ({len(train[k][0])}), "
                     f"scored on {EVAL_SPLIT[k]} ({len(evals[k][0])})" for k in train},
         "mix": mix, "init": args.init or args.detector,
+        "class_weights_divided_out": [round(float(v), 3) for v in weights],
         "epochs": args.epochs, "samples_per_epoch": args.samples, "batch": args.batch,
         "crop": args.crop, "training_minutes": round(seconds / 60, 1),
         "figures": figures,
