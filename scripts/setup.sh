@@ -12,7 +12,7 @@
 #   it by itself (`streetlife models list` says which library it uses).
 # - Ray, for batches run on a cluster (scripts/ray_batch.sh) and their test, into
 #   $STREETLIFE_CACHE/ray-venv. Optional: where pip cannot install it, a note says so and the
-#   Ray test says it did not run.
+#   Ray test says it did not run; STREETLIFE_NO_RAY=1 skips it (scripts/demo does).
 #
 # Run it (`bash scripts/setup.sh`) or source it (it then also exports ORT_DYLIB_PATH).
 
@@ -67,7 +67,7 @@ if [ -z "${ORT_DYLIB_PATH:-}" ] && ! python3 -c "import onnxruntime" 2>/dev/null
 fi
 
 ray_venv="${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}/ray-venv"
-if ! "$ray_venv/bin/python" -c "import ray" 2>/dev/null; then
+if [ -z "${STREETLIFE_NO_RAY:-}" ] && ! "$ray_venv/bin/python" -c "import ray" 2>/dev/null; then
   echo "installing Ray (pip) into $ray_venv"
   rm -rf "$ray_venv"
   if ! { python3 -m venv "$ray_venv" && "$ray_venv/bin/pip" install --quiet "ray==2.61.0"; }; then
