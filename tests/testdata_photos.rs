@@ -426,6 +426,16 @@ fn the_berlin_sun_comes_from_its_exif() {
     let (az, el) = (d.x.atan2(-d.z).to_degrees(), d.y.asin().to_degrees());
     assert!((el - 57.0).abs() < 3.0, "elevation {el} ({note})");
     assert!((90.0..150.0).contains(&az), "azimuth {az} ({note})");
+    // The note gives the sun's compass bearing as users read it, not an angle from south or
+    // from the view: at 12:56 local time, ten minutes before Berlin's solar noon, just east of
+    // south.
+    let bearing: f32 = note
+        .split("bearing ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no bearing in {note}"));
+    assert!((165.0..180.0).contains(&bearing), "{note}");
 }
 
 /// The Dresden panorama: four side faces share one ground and one sun, and their label maps

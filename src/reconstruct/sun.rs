@@ -166,11 +166,12 @@ pub fn estimate(
                 a.unwrap_or(sa),
                 e.unwrap_or(se),
                 format!(
-                    "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): azimuth {sa:.0}, elevation {se:.0} deg",
+                    "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): the sun at bearing {:.0} deg from north, {sa:.0} deg clockwise from the view, elevation {se:.0} deg",
                     c.latitude,
                     c.longitude,
                     c.unix_ms / 1000,
-                    c.heading_deg
+                    c.heading_deg,
+                    (sa as f64 + c.heading_deg).rem_euclid(360.0)
                 ),
                 0.8,
             )
