@@ -118,12 +118,19 @@ fn decode_palette(rgb: &image::RgbImage) -> Vec<Truth> {
         .collect()
 }
 
-fn cityscapes(dir: &Path, limit: usize) -> Vec<Sample> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("val"))
-        .expect("cityscapes/val")
+/// The files of a split's folder, by name.
+fn files_in(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .flatten()
         .map(|e| e.path())
         .collect();
+    files.sort();
+    files
+}
+
+fn cityscapes(dir: &Path, limit: usize) -> Vec<Sample> {
+    let mut files = files_in(&dir.join("val"));
     files.sort_by_key(|p| {
         p.file_stem()
             .and_then(|s| s.to_str())
@@ -161,16 +168,9 @@ fn cityscapes(dir: &Path, limit: usize) -> Vec<Sample> {
 }
 
 fn idd(dir: &Path, limit: usize) -> Vec<Sample> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("leftImg8bit/val"))
-        .expect("idd20k_lite/leftImg8bit/val")
-        .flatten()
-        .flat_map(|seq| {
-            std::fs::read_dir(seq.path())
-                .into_iter()
-                .flatten()
-                .flatten()
-        })
-        .map(|e| e.path())
+    let mut files: Vec<PathBuf> = files_in(&dir.join("leftImg8bit/val"))
+        .iter()
+        .flat_map(|seq| files_in(seq))
         .filter(|p| p.to_string_lossy().ends_with("_image.jpg"))
         .collect();
     files.sort();
@@ -205,13 +205,7 @@ fn idd(dir: &Path, limit: usize) -> Vec<Sample> {
 }
 
 fn camvid(dir: &Path, limit: usize) -> Vec<Sample> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("test"))
-        .expect("CamVid/test")
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    files.sort();
-    files
+    files_in(&dir.join("test"))
         .iter()
         .take(limit)
         .map(|p| {

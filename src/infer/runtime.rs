@@ -23,17 +23,24 @@ pub enum RuntimeError {
     Load { path: PathBuf, why: String },
 }
 
-fn library_in(dir: &Path) -> Option<PathBuf> {
-    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-        .ok()?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("libonnxruntime.so"))
+/// The entries of `dir` whose names start with `prefix`.
+fn entries_starting(dir: &Path, prefix: &str) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| {
+                    p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with(prefix))
+                })
+                .collect()
         })
-        .collect();
+        .unwrap_or_default()
+}
+
+fn library_in(dir: &Path) -> Option<PathBuf> {
+    let mut found = entries_starting(dir, "libonnxruntime.so");
     // The plainest name first (libonnxruntime.so, then .so.1, then .so.1.x.y).
     found.sort_by_key(|p| p.as_os_str().len());
     found.into_iter().next()
@@ -59,16 +66,7 @@ fn python_library(python: &Path) -> Option<PathBuf> {
 /// The wheel's library inside a virtual environment, found without running its Python:
 /// `lib/python3.*/site-packages/onnxruntime/capi/`.
 fn venv_library(venv: &Path) -> Option<PathBuf> {
-    let mut libs: Vec<PathBuf> = std::fs::read_dir(venv.join("lib"))
-        .ok()?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("python3"))
-        })
-        .collect();
+    let mut libs = entries_starting(&venv.join("lib"), "python3");
     libs.sort();
     libs.into_iter()
         .rev()

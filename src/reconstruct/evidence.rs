@@ -279,22 +279,22 @@ mod tests {
         (img, labels, k, plane)
     }
 
-    fn person(x: f32, foot_y: f32) -> Detection {
+    /// A detection `w` px wide and `h` tall standing at (x, foot_y).
+    fn standing_box(class: Class, x: f32, foot_y: f32, w: f32, h: f32) -> Detection {
         Detection {
-            class: Class::Person,
+            class,
             score: 0.9,
-            min: Vec2::new(x - 4.0, foot_y - 30.0),
-            max: Vec2::new(x + 4.0, foot_y),
+            min: Vec2::new(x - w / 2.0, foot_y - h),
+            max: Vec2::new(x + w / 2.0, foot_y),
         }
     }
 
+    fn person(x: f32, foot_y: f32) -> Detection {
+        standing_box(Class::Person, x, foot_y, 8.0, 30.0)
+    }
+
     fn car(x: f32, foot_y: f32) -> Detection {
-        Detection {
-            class: Class::Car,
-            score: 0.9,
-            min: Vec2::new(x - 20.0, foot_y - 20.0),
-            max: Vec2::new(x + 20.0, foot_y),
-        }
+        standing_box(Class::Car, x, foot_y, 40.0, 20.0)
     }
 
     #[test]
@@ -322,12 +322,7 @@ mod tests {
     }
 
     fn bicycle(x: f32, foot_y: f32) -> Detection {
-        Detection {
-            class: Class::Bicycle,
-            score: 0.9,
-            min: Vec2::new(x - 8.0, foot_y - 14.0),
-            max: Vec2::new(x + 8.0, foot_y),
-        }
+        standing_box(Class::Bicycle, x, foot_y, 16.0, 14.0)
     }
 
     #[test]
