@@ -60,8 +60,18 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
         }
         let bev = ground.bev.clone();
         let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
-        // The crowd asked for, or as many as the sidewalk holds (8 m2 each).
-        let crowd = settings.pedestrians.min(ground.room);
+        // The crowd asked for, or as many as the sidewalk holds (8 m2 each); nobody where no
+        // walkable ground is in reach (KITTI 100's footpaths lie 70-110 m off).
+        let reachable = !ground.trips.is_empty();
+        assert!(
+            reachable || name.contains("kitti_0000000100"),
+            "{name}: nowhere to walk"
+        );
+        let crowd = if reachable {
+            settings.pedestrians.min(ground.room)
+        } else {
+            0
+        };
         assert!(
             ground.room as f32 >= ground.walkable_area() / 10.0,
             "{name}: {} people on {:.0} m2",
@@ -144,7 +154,10 @@ fn people_walk_into_the_photo_from_outside_it() {
     use streetlife::simulate::runner::{AgentKind, SimRunner};
     use streetlife::simulate::walk_in::person_in_view;
     // KITTI 100's sidewalk leaves the frame at its bottom only: a person there still shows.
-    let at_the_sides = ["cityscapes", "kitti_0000000050", "havana", "berlin"];
+    // (KITTI 50's only walkable ground is the footpath along the wall across its tracks, which
+    // leaves the frame only at its far end, 60 m off. The street model calls most of Havana's
+    // promenade road: what is left walkable, a strip in the middle, reaches neither side.)
+    let at_the_sides = ["cityscapes", "berlin"];
     for photo in photos() {
         let name = photo.file_name().unwrap().to_string_lossy().to_string();
         let scene = reconstruct(&photo, &ReconstructOptions::default())
@@ -155,7 +168,11 @@ fn people_walk_into_the_photo_from_outside_it() {
             ..Default::default()
         };
         let ground = ground_from_scene(&scene, &settings);
-        let asked = settings.pedestrians.min(ground.room) as f32;
+        let asked = if ground.trips.is_empty() {
+            0.0
+        } else {
+            settings.pedestrians.min(ground.room) as f32
+        };
         let rig = Rig::single(Arc::new(scene));
         let visible = photo_shows(&rig);
         let mut runner = SimRunner::new(ground, settings, 11, 10.0);
@@ -213,59 +230,6 @@ fn people_walk_into_the_photo_from_outside_it() {
             );
         }
     }
-}
-
-/// A square whose paving reads as road, with no sidewalk anywhere: the Dresden panorama's
-/// cobbled square read as one flat photo (its label map calls it all road, and none of its
-/// walkable specks takes two origins) had nobody on it. People now walk on its ground away
-/// from the lanes, and cars still drive their lanes.
-#[test]
-fn a_square_paved_like_road_gets_people_away_from_its_lanes() {
-    use streetlife::simulate::ground::ground_from_scene;
-    use streetlife::simulate::plaza::LANE_CLEARANCE;
-    use streetlife::simulate::runner::{AgentKind, SimRunner};
-    let hdr = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/testdata/panoramas/dresden_square_1k.hdr");
-    let scene = reconstruct(&hdr, &ReconstructOptions::default()).unwrap();
-    let settings = SimSettings {
-        pedestrians: 10,
-        cars: 2,
-        ..Default::default()
-    };
-    let ground = ground_from_scene(&scene, &settings);
-    assert!(!ground.trips.is_empty(), "nowhere to walk");
-    assert!(!ground.lanes.is_empty(), "the square's road lost its lanes");
-    let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
-    let crowd = settings.pedestrians.min(ground.room);
-    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
-    let mut most = 0;
-    for _ in 0..100 {
-        runner.step();
-        let people: Vec<_> = (runner.agents().into_iter())
-            .filter(|a| a.kind == AgentKind::Pedestrian)
-            .collect();
-        most = most.max(people.len());
-        for p in &people {
-            // Off the lanes (a crowd cell's half diagonal of slack).
-            let nearest = lanes
-                .iter()
-                .map(|l| l.project(p.position).1)
-                .fold(f32::INFINITY, f32::min);
-            assert!(
-                nearest > LANE_CLEARANCE - 0.4,
-                "a person {nearest:.2} m from a lane at {}",
-                p.position
-            );
-        }
-    }
-    assert!(
-        crowd >= 5,
-        "room for {crowd} people on the square's road away from its lanes"
-    );
-    assert_eq!(
-        most, crowd,
-        "the crowd asked for, or the square's room, is there"
-    );
 }
 
 /// The same square seen as the 360-degree panorama it is: all round the camera its cobbles read
@@ -725,98 +689,93 @@ fn cars_keep_off_the_track_bed_beside_kittis_road() {
     );
 }
 
-/// KITTI 100's two tram tracks (their rails marked by eye in the photo: the near track's left
-/// from pixel (775, 240) to (1020, 375), its right from (865, 240) to (1242, 355); the far
-/// track's from (905, 228) to (1242, 312) and from (955, 225) to (1242, 275)) are labelled
-/// sidewalk by the label map, which has no rail class, and people walked along them. Now a
-/// track's rails, a gauge apart, take its bed out of the walkable ground (`reconstruct::rails`),
-/// and a second track beside it whose far rail lies in the grass too: in a minute of a crowd
-/// of twelve (no limit to the crowd's room, so that the little ground left is crowded), no
-/// one stands between either track's rails.
+/// KITTI 100's two tram tracks beside the road (their rails marked by eye in the photo: the
+/// near track's left from pixel (775, 240) to (1020, 375), its right from (865, 240) to
+/// (1242, 355); the far track's from (905, 228) to (1242, 312) and from (955, 225) to
+/// (1242, 275)). The CamVid model called their stones sidewalk and people walked along them;
+/// the street model calls them road. Found by their rails a gauge apart over stones
+/// (`reconstruct::rails`), the beds are neither walked nor driven: between either track's
+/// rails no pixel is walkable, drivable or a crosswalk, and the crowd's map has no cell.
 #[test]
-fn people_keep_off_the_tram_track_beside_kittis_road() {
+fn the_tram_track_bed_beside_kittis_road_is_neither_walked_nor_driven() {
+    use streetlife::scene::Label;
+    use streetlife::scene::geometry::world_to_pixel;
     use streetlife::simulate::ground::ground_from_scene;
-    use streetlife::simulate::runner::SimRunner;
     let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/photos/kitti_0000000100.png");
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
-    let settings = SimSettings {
-        pedestrians: 12,
-        space_per_person: 0.0,
-        cars: 0,
-        ..Default::default()
-    };
-    let ground = ground_from_scene(&scene, &settings);
-    // The rails, extended up the photo to row 215 along their lines.
     let rail =
         |(x0, y0): (f32, f32), (x1, y1): (f32, f32), y: f32| x0 + (y - y0) * (x1 - x0) / (y1 - y0);
     let left = |y: f32| rail((775.0, 240.0), (1020.0, 375.0), y);
     let right = |y: f32| rail((865.0, 240.0), (1242.0, 355.0), y);
     let far_left = |y: f32| rail((905.0, 228.0), (1242.0, 312.0), y);
     let far_right = |y: f32| rail((955.0, 225.0), (1242.0, 275.0), y);
-    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
-    let (mut seen, mut on_track) = (0, Vec::new());
-    pedestrians_in_view(&mut runner, &scene, 600, |time, _, px| {
-        seen += 1;
-        let near = px.y >= 215.0 && px.x > left(px.y) && px.x < right(px.y);
-        let far = px.y >= 215.0 && px.x > far_left(px.y) && px.x < far_right(px.y);
-        if near || far {
-            on_track.push((time, px));
+    let between = |px: Vec2| {
+        (px.y >= 240.0 && px.x > left(px.y) && px.x < right(px.y))
+            || (px.y >= 228.0 && px.x > far_left(px.y) && px.x < far_right(px.y))
+    };
+    let (mut bed, mut ground) = (0, Vec::new());
+    for (x, y, l) in scene.labels.enumerate_pixels() {
+        if between(Vec2::new(x as f32, y as f32)) {
+            bed += 1;
+            let label = Label::from_id(l[0]).unwrap_or(Label::Unknown);
+            if label.is_ground() {
+                ground.push((x, y, label));
+            }
         }
-    });
-    assert!(seen > 500, "only {seen} samples of people in view");
+    }
+    assert!(bed > 10_000, "{bed} pixels between the rails");
     assert!(
-        on_track.is_empty(),
-        "{} samples of people between the rails, e.g. {:?}",
-        on_track.len(),
-        &on_track[..on_track.len().min(5)]
+        ground.is_empty(),
+        "{} of {bed} pixels between the rails are ground, e.g. {:?}",
+        ground.len(),
+        &ground[..ground.len().min(5)]
     );
+    let settings = SimSettings::default();
+    let crowd = ground_from_scene(&scene, &settings).crowd;
+    let (k, frame) = (scene.meta.intrinsics, scene.frame());
+    let on_bed = (0..crowd.grid.len())
+        .filter(|&c| crowd.walkable[c])
+        .filter_map(|c| {
+            let p = crowd.grid.center_of(c);
+            world_to_pixel(&k, &frame, bevy::math::Vec3::new(p.x, 0.0, p.y))
+        })
+        .filter(|&px| between(px))
+        .count();
+    assert_eq!(on_bed, 0, "crowd cells between the rails");
 }
 
-/// KITTI 100's walkable ground within 35 m of the camera is a traffic island of 8 m2, room for
-/// one person; its footpaths lie 35-60 m off (along the wall, across the road). The crowd asked
-/// for walks out there: over a minute a dozen people or more are seen, nearly all of their
-/// steps on ground the label map calls walkable.
+/// KITTI 100: a road with painted lines (lane lines, arrows, a stop line) whose only
+/// sidewalks, along the wall and across the road, lie beyond the crowd's reach (70-110 m
+/// under the estimated camera). It is a road, not a shared street, and nobody is sent onto it:
+/// no cell of the crowd's map is ground the label map calls road (a square's opening once put
+/// 880 m2 of it under people's feet).
 #[test]
-fn kittis_crowd_walks_out_to_its_far_footpaths_when_the_near_ground_is_an_island() {
-    use std::collections::HashSet;
-    use streetlife::scene::Label;
+fn kittis_marked_road_without_a_sidewalk_in_reach_sends_nobody_onto_it() {
+    use streetlife::scene::bev::{BevConfig, BevGrid, DRIVABLE, WALKABLE};
+    use streetlife::scene::street::StreetKind;
     use streetlife::simulate::ground::ground_from_scene;
-    use streetlife::simulate::runner::SimRunner;
     let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/testdata/photos/kitti_0000000100.png");
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
-    let settings = SimSettings {
-        pedestrians: 16,
-        cars: 0,
-        ..Default::default()
-    };
-    let ground = ground_from_scene(&scene, &settings);
-    assert!(ground.room >= 8, "room for {} people", ground.room);
-    let mut runner = SimRunner::new(ground, settings, 5, 10.0);
-    let (mut people, mut steps, mut on_walkable) = (HashSet::new(), 0, 0);
-    pedestrians_in_view(&mut runner, &scene, 1800, |_, id, px| {
-        people.insert(id);
-        steps += 1;
-        if scene.label_at(px.x as u32, px.y as u32) == Label::Walkable {
-            on_walkable += 1;
-        }
-    });
-    let share = on_walkable as f32 / steps.max(1) as f32;
-    eprintln!(
-        "{} people seen, {steps} samples, {:.0}% on walkable ground",
-        people.len(),
-        100.0 * share
-    );
+    let why = &scene.meta.provenance.estimators["street"];
+    assert_eq!(scene.meta.street, StreetKind::Road, "{why}");
+    assert!(!scene.meta.lanes.is_empty(), "no lanes on the road");
+    let labelled = BevGrid::from_scene(&scene, BevConfig::default());
+    let crowd = ground_from_scene(&scene, &SimSettings::default()).crowd;
+    let on_road: Vec<Vec2> = (0..crowd.grid.len())
+        .filter(|&c| crowd.walkable[c])
+        .map(|c| crowd.grid.center_of(c))
+        .filter(|&p| {
+            let f = labelled.flags_at(p);
+            f & DRIVABLE != 0 && f & WALKABLE == 0
+        })
+        .collect();
     assert!(
-        people.len() >= 12,
-        "only {} people seen in a minute",
-        people.len()
-    );
-    assert!(
-        share >= 0.8,
-        "{:.0}% of their steps on walkable ground",
-        100.0 * share
+        on_road.is_empty(),
+        "{} crowd cells on the road, e.g. {:?}",
+        on_road.len(),
+        &on_road[..on_road.len().min(5)]
     );
 }
 
@@ -863,6 +822,99 @@ fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
 
 /// Run `runner` `steps` steps, calling `each(time, id, pixel)` for every pedestrian whose feet
 /// are in the photo's view.
+/// Streets without sidewalks (two cobbled Lund lanes and an Arezzo street, phone photos, and a
+/// cobbled square; the label map calls their paving road): no painted line runs along them and no sidewalk beside
+/// them, so they are shared streets. People walk on the paving, near the camera too; the one
+/// car at a time goes at walking pace and never runs into anyone. The test photos' roads stay
+/// roads.
+#[test]
+fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
+    use std::collections::HashSet;
+    use streetlife::scene::street::{SHARED_SPEED_LIMIT, StreetKind};
+    use streetlife::simulate::ground::ground_from_scene;
+    use streetlife::simulate::runner::{AgentKind, SimRunner};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
+    for name in [
+        "shared_streets/opensfm_lund_13.jpg",
+        "shared_streets/opensfm_lund_21.jpg",
+        "shared_streets/arezzo_DSCN0025.jpg",
+        // The Dresden panorama's cobbled square read as one flat photo: its label map calls
+        // it all road, and none of its walkable specks took two origins.
+        "panoramas/dresden_square_1k.hdr",
+    ] {
+        let scene = reconstruct(&dir.join(name), &ReconstructOptions::default()).unwrap();
+        let why = &scene.meta.provenance.estimators["street"];
+        assert_eq!(scene.meta.street, StreetKind::Shared, "{name}: {why}");
+        assert!(why.contains("no painted lines"), "{name}: {why}");
+        assert!(!scene.meta.lanes.is_empty(), "{name}: no lanes");
+        let settings = SimSettings {
+            pedestrians: 12,
+            cars: 3,
+            car_rate: 1.0,
+            ..Default::default()
+        };
+        let ground = ground_from_scene(&scene, &settings);
+        assert!(ground.room >= 8, "{name}: room for {} people", ground.room);
+        let mut runner = SimRunner::new(ground, settings, 5, 10.0);
+        let (mut people, mut near) = (HashSet::new(), HashSet::new());
+        let (mut most_cars, mut fastest, mut closest) = (0, 0.0f32, f32::INFINITY);
+        for _ in 0..600 {
+            runner.step();
+            let agents = runner.agents();
+            let cars: Vec<_> = agents.iter().filter(|a| a.kind == AgentKind::Car).collect();
+            most_cars = most_cars.max(cars.len());
+            for c in &cars {
+                fastest = fastest.max(c.velocity.length());
+            }
+            for p in agents.iter().filter(|a| a.kind == AgentKind::Pedestrian) {
+                people.insert(p.id);
+                if p.position.length() < 15.0 {
+                    near.insert(p.id);
+                }
+                for c in &cars {
+                    closest = closest.min(c.position.distance(p.position));
+                }
+            }
+        }
+        eprintln!(
+            "{name}: {} people, {} within 15 m; at most {most_cars} cars, fastest {fastest:.2} m/s, \
+             nearest a person came to a car's centre {closest:.2} m",
+            people.len(),
+            near.len()
+        );
+        assert!(
+            people.len() >= 12,
+            "{name}: {} people in a minute",
+            people.len()
+        );
+        assert!(near.len() >= 3, "{name}: {} people within 15 m", near.len());
+        assert!(most_cars <= 1, "{name}: {most_cars} cars at once");
+        assert!(
+            fastest <= SHARED_SPEED_LIMIT + 0.2,
+            "{name}: a car at {fastest} m/s"
+        );
+        // A car's half width and a little: nobody is run into (or through).
+        assert!(
+            closest > 1.0,
+            "{name}: a person {closest:.2} m from a car's centre"
+        );
+    }
+    for name in [
+        "photos/kitti_0000000050.png",
+        "photos/kitti_0000000100.png",
+        "photos/cityscapes_mmseg_demo.png",
+        "photos/monodepth2_havana_test_image.jpg",
+    ] {
+        let scene = reconstruct(&dir.join(name), &ReconstructOptions::default()).unwrap();
+        assert_eq!(
+            scene.meta.street,
+            StreetKind::Road,
+            "{name}: {}",
+            scene.meta.provenance.estimators["street"]
+        );
+    }
+}
+
 fn pedestrians_in_view(
     runner: &mut streetlife::simulate::runner::SimRunner,
     scene: &streetlife::scene::Scene,

@@ -237,6 +237,7 @@ pub fn render(p: &DemoParams) -> Scene {
         lanes,
         crosswalks,
         od_pool,
+        street: Default::default(),
         removed: Vec::new(),
         files: SceneFiles::default(),
         provenance: Provenance {

@@ -6,8 +6,9 @@
 //! above 0.4 at a lag between 0.6 and 1.8 m, the stripe period) and contrasted (bright stripes
 //! at least twice the asphalt) with three bright stripes or more, each as wide as a zebra's
 //! (a lane line is one, and narrower; tram rails are narrower too). Runs of
-//! zebra slices 1.5 to 8 m long (three in four of their slices zebra) are crosswalks: the
-//! road's width by the run's length.
+//! zebra slices 1.5 to 8 m long (three in four of their slices zebra) whose stripes stay put
+//! from slice to slice (they run along the street) are crosswalks: the road's width by the
+//! run's length.
 
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
@@ -29,12 +30,31 @@ const STRIPE_BINS: std::ops::RangeInclusive<usize> = 3..=12;
 /// The bright tenth of a zebra slice over its dark tenth (of the photo's encoded values, in
 /// which paint is about 2.5 times asphalt).
 const MIN_CONTRAST: f32 = 2.0;
+/// How much of a zebra slice's bright bins the next slice shares, on average over a run
+/// (stripes 0.5 m wide, the street's axis 10 degrees off: about 0.7).
+const MIN_STAY: f32 = 0.5;
 
 /// The bright runs of a brightness profile (above `threshold`) as wide as a zebra's stripes.
 fn stripes(row: &[f32], threshold: f32) -> usize {
     row.split(|&v| v <= threshold)
         .filter(|run| STRIPE_BINS.contains(&run.len()))
         .count()
+}
+
+/// A zebra's stripes run along the street: from one slice to the next its bright bins stay
+/// where they were (their overlap over their union, [`MIN_STAY`] on average). Lane lines
+/// crossing the street frame at an angle, and the dappled shade of trees, move or change.
+fn stripes_stay_put(run: &[&Vec<bool>]) -> bool {
+    if run.len() < 2 {
+        return false;
+    }
+    let overlap = |a: &[bool], b: &[bool]| {
+        let both = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
+        let either = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
+        both as f32 / either.max(1) as f32
+    };
+    let mean = run.windows(2).map(|w| overlap(w[0], w[1])).sum::<f32>() / (run.len() - 1) as f32;
+    mean >= MIN_STAY
 }
 
 /// A crosswalk in the street frame: (u0, u1) across and (v0, v1) along, metres.
@@ -92,44 +112,66 @@ pub fn find_crosswalks(
         count[s * across + a] += 1;
     }
     let lags = (0.6 / LATERAL_BIN) as usize..=(1.8 / LATERAL_BIN) as usize;
-    let zebra_slice: Vec<bool> = (0..slices)
+    // Each zebra slice's bright bins (None: not a zebra slice).
+    let zebra_slice: Vec<Option<Vec<bool>>> = (0..slices)
         .map(|s| {
-            let row: Vec<f32> = (0..across)
-                .filter(|&a| count[s * across + a] > 0)
-                .map(|a| sum[s * across + a] / count[s * across + a] as f32)
+            let seen: Vec<usize> = (0..across).filter(|&a| count[s * across + a] > 0).collect();
+            let row: Vec<f32> = seen
+                .iter()
+                .map(|&a| sum[s * across + a] / count[s * across + a] as f32)
                 .collect();
             // Most of the road's width seen in this slice.
             if row.len() < across * 2 / 3 {
-                return false;
+                return None;
             }
             let mut sorted = row.clone();
             sorted.sort_by(f32::total_cmp);
             let (dark, bright) = (sorted[sorted.len() / 10], sorted[sorted.len() * 9 / 10]);
-            bright > MIN_CONTRAST * dark.max(0.02)
+            let threshold = 0.5 * (dark + bright);
+            let zebra = bright > MIN_CONTRAST * dark.max(0.02)
                 && periodicity(&row, lags.clone()) > 0.4
-                && stripes(&row, 0.5 * (dark + bright)) >= MIN_STRIPES
+                && stripes(&row, threshold) >= MIN_STRIPES;
+            zebra.then(|| {
+                // The bins of stripes as wide as a zebra's (not of a sunlit patch).
+                let mut lit = vec![false; across];
+                let mut i = 0;
+                while i < row.len() {
+                    let run = row[i..].iter().take_while(|&&v| v > threshold).count();
+                    if STRIPE_BINS.contains(&run) {
+                        for &a in &seen[i..i + run] {
+                            lit[a] = true;
+                        }
+                    }
+                    i += run.max(1);
+                }
+                lit
+            })
         })
         .collect();
     // Runs of zebra slices (one odd slice inside a run is forgiven).
     let mut found = Vec::new();
     let mut s = 0;
     while s < slices {
-        if !zebra_slice[s] {
+        if zebra_slice[s].is_none() {
             s += 1;
             continue;
         }
         let start = s;
         let mut end = s;
         while end + 1 < slices
-            && (zebra_slice[end + 1] || (end + 2 < slices && zebra_slice[end + 2]))
+            && (zebra_slice[end + 1].is_some()
+                || (end + 2 < slices && zebra_slice[end + 2].is_some()))
         {
             end += 1;
         }
         let (v0, v1) = (start as f32 * SLICE, (end + 1) as f32 * SLICE);
         // Most of a run's slices are zebra: two stray slices one apart (stripes of shade
         // across the road, KITTI 0000000100) are not a crossing.
-        let zebras = zebra_slice[start..=end].iter().filter(|&&z| z).count();
-        if (1.5..=8.0).contains(&(v1 - v0)) && 4 * zebras >= 3 * (end + 1 - start) {
+        let run: Vec<&Vec<bool>> = zebra_slice[start..=end].iter().flatten().collect();
+        if (1.5..=8.0).contains(&(v1 - v0))
+            && 4 * run.len() >= 3 * (end + 1 - start)
+            && stripes_stay_put(&run)
+        {
             found.push(Zebra {
                 u: (u0, u1),
                 v: (v0, v1),
@@ -221,5 +263,19 @@ mod tests {
         line[30] = 0.7;
         line[31] = 0.7;
         assert!(periodicity(&line, 6..=18) < 0.4);
+    }
+
+    #[test]
+    fn a_zebras_stripes_stay_put_and_a_diagonal_lines_move() {
+        let slice =
+            |shift: usize| -> Vec<bool> { (0..60).map(|i| ((i + shift) / 5) % 2 == 0).collect() };
+        let zebra: Vec<Vec<bool>> = (0..6).map(|_| slice(0)).collect();
+        assert!(stripes_stay_put(&zebra.iter().collect::<Vec<_>>()));
+        // Stripes 0.5 m wide drifting 0.1 m a slice (the frame 11 degrees off) still stay.
+        let drifting: Vec<Vec<bool>> = (0..6).map(slice).collect();
+        assert!(stripes_stay_put(&drifting.iter().collect::<Vec<_>>()));
+        // Lines crossing the frame at 45 degrees move half a metre a slice.
+        let moving: Vec<Vec<bool>> = (0..6).map(|s| slice(5 * s)).collect();
+        assert!(!stripes_stay_put(&moving.iter().collect::<Vec<_>>()));
     }
 }

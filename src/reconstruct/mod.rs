@@ -70,7 +70,7 @@ use crate::infer::manifest::Manifest;
 use crate::infer::segmentation::Segmentation;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
-use crate::scene::limits::MAX_OD_DISTANCE;
+use crate::scene::street::{StreetEvidence, StreetKind};
 use crate::scene::{
     Crosswalk, DepthMap, FORMAT_NAME, FORMAT_VERSION, GroundPlane, ImageSize, Intrinsics, Lane,
     LightKind, Provenance, Scene, SceneFiles, SceneMeta, Sun,
@@ -622,6 +622,9 @@ pub struct Regions {
     pub depth: DepthMap,
     pub split: road::RoadSplit,
     pub zebras: Vec<crosswalks::Zebra>,
+    /// Painted lines along the road band (lateral positions, metres): a road, not a shared
+    /// street.
+    pub lane_lines: Vec<f32>,
     pub regions_note: String,
     pub depth_note: String,
 }
@@ -651,11 +654,11 @@ fn regions(
             } else {
                 String::new()
             };
-            // Nor for rails: it calls a track bed's rails and sleepers sidewalk.
+            // Nor for rails: it calls a track bed's rails and sleepers sidewalk or road.
             let n = rails::apply(img, &mut l, k, plane);
             let rails = if n > 0 {
                 format!(
-                    "; {n} pixels of a track bed labelled sidewalk are not walkable (rails a gauge apart)"
+                    "; {n} pixels of a track bed labelled sidewalk or road are not ground (rails a gauge apart)"
                 )
             } else {
                 String::new()
@@ -721,6 +724,9 @@ fn regions(
     };
     let zebras = crosswalks::find_crosswalks(img, &map, k, plane, &split);
     crosswalks::apply(&zebras, &mut map, k, plane, &split);
+    let lane_lines = split.road.map_or_else(Vec::new, |band| {
+        road::lane_lines(img, &map, k, plane, split.frame, band)
+    });
     // Depth of things standing on the ground.
     let depth_note = if segmentation.is_some() {
         let n = regions::stand_on_ground(&map, &mut depth, k, plane, learned.depth.as_ref());
@@ -757,6 +763,7 @@ fn regions(
         depth,
         split,
         zebras,
+        lane_lines,
         regions_note,
         depth_note,
     }
@@ -885,6 +892,7 @@ fn assemble(
             })
             .collect(),
         od_pool: Vec::new(),
+        street: Default::default(),
         removed: if opts.remove_objects {
             removed_objects(&learned.detections, &k, &plane)
         } else {
@@ -922,17 +930,27 @@ fn assemble(
     };
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
+    // A road, or a shared street (no lines painted along the paving, no sidewalk beside it).
+    let (street, street_note) = StreetEvidence::measure(&grid, regions.lane_lines.len()).decide();
+    meta.street = street;
+    meta.provenance
+        .estimators
+        .insert("street".into(), street_note);
+    let speed_limit = match street {
+        StreetKind::Road => crate::scene::limits::DEFAULT_SPEED_LIMIT,
+        StreetKind::Shared => crate::scene::street::SHARED_SPEED_LIMIT,
+    };
     // Lanes in the drivable region (a scene with too little road is pedestrian-only).
     if grid.area(DRIVABLE) >= crate::scene::limits::MIN_DRIVABLE_AREA {
         meta.lanes = lanes_from_drivable(&grid, opts.traffic_side, &LaneParams::default())
             .into_iter()
             .map(|l| Lane {
                 points: l.into_iter().map(|p| from_sim(&frame, p)).collect(),
-                speed_limit: crate::scene::limits::DEFAULT_SPEED_LIMIT,
+                speed_limit,
             })
             .collect();
     }
-    meta.od_pool = crate::scene::od_pool::od_pool(&grid, 12, MAX_OD_DISTANCE)
+    meta.od_pool = crate::scene::od_pool::scene_od_pool(&grid)
         .into_iter()
         .map(|p| from_sim(&frame, p))
         .collect();

@@ -1,11 +1,13 @@
-//! Tram and railway tracks on ground the label map calls sidewalk. CamVid, which the street
-//! segmentation is trained on, has no rail class: beside KITTI's road the tram's track bed was
-//! labelled sidewalk between its stones and people walked along the rails. A track has a
-//! signature nothing else on a pavement has: two long straight lines on the ground exactly one
-//! gauge apart (1.435 m), with no line as strong between them.
+//! Tram and railway tracks on ground the label map calls sidewalk or road. CamVid, which the
+//! first street segmentation was trained on, has no rail class: beside KITTI's road the tram's
+//! track bed was labelled sidewalk between its stones and people walked along the rails; the
+//! street model knows rail track but rarely says it (Cityscapes labels few), and calls a bed
+//! road. A track has a signature nothing else on the ground has: two long straight lines on
+//! the ground exactly one gauge apart (1.435 m), with no line as strong between them.
 //!
-//! 1. Edges: pixels of walkable ground (not the road: street trams' rails lie in it and cars
-//!    drive over them) within [`MAX_DISTANCE`] whose luminance gradient is over [`EDGE_MIN`].
+//! 1. Edges: pixels of walkable or drivable ground within [`MAX_DISTANCE`] whose luminance
+//!    gradient is over [`EDGE_MIN`] (street trams' rails in asphalt are found too, and step 3
+//!    keeps them: cars drive over them).
 //! 2. A Hough transform on the ground plane: each edge pixel votes for the line through its
 //!    ground point along its own direction there (the image edge carried onto the ground;
 //!    within [`ANGLE_SPREAD`], and within [`MAX_TURN`] of the view's forward), weighted by the
@@ -20,9 +22,9 @@
 //!    nearer rail with stones between, is the near rail of a second track whose far rail the
 //!    edges miss (KITTI 100's lies in grass the label map calls vegetation); that track is
 //!    taken to be as wide as the found one, and its bed must be stones too.
-//! 5. [`apply`]: walkable pixels whose ground point is within [`BED_MARGIN`] of a track's
-//!    rails (the sleepers' ends and the ballast's shoulders), and between the rails of two
-//!    tracks side by side, stop being walkable (unknown).
+//! 5. [`apply`]: walkable and drivable pixels whose ground point is within [`BED_MARGIN`] of a
+//!    track's rails (the sleepers' ends and the ballast's shoulders), and between the rails of
+//!    two tracks side by side, stop being ground (unknown).
 
 use glam::Vec2;
 use image::{GrayImage, RgbImage};
@@ -80,6 +82,12 @@ impl Track {
     }
 }
 
+/// The ground a track bed may be labelled: CamVid's model calls its stones sidewalk, the
+/// street model road.
+fn on_ground(l: Label) -> bool {
+    matches!(l, Label::Walkable | Label::Drivable)
+}
+
 /// Tracks in the photo, strongest first.
 pub fn find_tracks(
     img: &RgbImage,
@@ -104,7 +112,7 @@ pub fn find_tracks(
     let mut votes = vec![0.0f32; n_theta * n_rho];
     for y in 1..h - 1 {
         for x in 1..w - 1 {
-            if labels.get_pixel(x as u32, y as u32)[0] != Label::Walkable.id() {
+            if !Label::from_id(labels.get_pixel(x as u32, y as u32)[0]).is_some_and(on_ground) {
                 continue;
             }
             let i = y * w + x;
@@ -220,18 +228,17 @@ pub fn find_tracks(
     // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
     // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
     let detail = super::gravel::detail(img);
-    let bed: Vec<(Vec2, bool)> = super::road::ground_points(labels, k, plane, 2, |l| {
-        matches!(l, Label::Walkable | Label::Unknown)
-    })
-    .into_iter()
-    .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
-    .map(|(x, y, g)| {
-        (
-            g,
-            detail[y as usize * w + x as usize] > super::gravel::BUSY_FLOOR,
-        )
-    })
-    .collect();
+    let bed: Vec<(Vec2, bool)> =
+        super::road::ground_points(labels, k, plane, 2, |l| on_ground(l) || l == Label::Unknown)
+            .into_iter()
+            .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
+            .map(|(x, y, g)| {
+                (
+                    g,
+                    detail[y as usize * w + x as usize] > super::gravel::BUSY_FLOOR,
+                )
+            })
+            .collect();
     let bed_is_rough = |t: &Track| {
         let across = t.across();
         let (lo, hi) = (t.rails.0 + BED_INSET, t.rails.1 - BED_INSET);
@@ -303,7 +310,7 @@ pub fn find_tracks(
     found.into_iter().map(|(_, t)| t).collect()
 }
 
-/// Mark the track beds' walkable pixels unknown; how many changed.
+/// Mark the track beds' walkable and drivable pixels unknown; how many changed.
 pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &GroundPlane) -> usize {
     let tracks = find_tracks(img, labels, k, plane);
     if tracks.is_empty() {
@@ -327,9 +334,9 @@ pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &Gro
             _ => merged.push(b),
         }
     }
-    let walkable = super::road::ground_points(labels, k, plane, 1, |l| l == Label::Walkable);
+    let ground = super::road::ground_points(labels, k, plane, 1, on_ground);
     let mut n = 0;
-    for (x, y, g) in walkable {
+    for (x, y, g) in ground {
         let rho = g.dot(across);
         if merged.iter().any(|b| rho >= b.0 && rho <= b.1) {
             labels.put_pixel(x, y, image::Luma([Label::Unknown.id()]));

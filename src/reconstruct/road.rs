@@ -337,6 +337,37 @@ pub fn drivable_band(
     (b - a >= 3.0).then_some((a, b))
 }
 
+/// Painted lines along the road band `band` (street frame `street`): the lateral positions,
+/// metres, of the drivable bins (2 to 30 m ahead) along which bright paint runs (a lane line,
+/// an edge line, a dashed centre line: the bin's 90th percentile far above its median), at
+/// least half a metre in from the band's edges (a kerb's bright face is not paint). A road
+/// has them; a lane of cobbles or setts, a piazza's bricks, a pedestrian street's slabs have
+/// none.
+pub fn lane_lines(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    street: StreetFrame,
+    band: (f32, f32),
+) -> Vec<f32> {
+    let s: Vec<(Vec2, f32)> = ground_points(labels, k, plane, 1, |l| l == Label::Drivable)
+        .into_iter()
+        .filter(|(_, _, xz)| (NEAR..=FAR).contains(&street.uv(*xz).y))
+        .map(|(x, y, xz)| (xz, luminance(img.get_pixel(x, y))))
+        .collect();
+    // A line's bin sees its paint over a good stretch of the street: at least this many
+    // samples (a metre or two of a far bin's length).
+    const MIN_SAMPLES: u32 = 40;
+    median_profile(&s, street)
+        .into_iter()
+        .enumerate()
+        .filter(|(_, (_, n, _, paint))| *paint && *n >= MIN_SAMPLES)
+        .map(|(i, _)| (i as f32 + 0.5) * BIN - HALF_WIDTH)
+        .filter(|&u| u > band.0 + 0.5 && u < band.1 - 0.5)
+        .collect()
+}
+
 /// A camera-coordinate ground point from street-frame (u, v).
 pub fn street_to_camera(frame: &GroundFrame, street: StreetFrame, uv: Vec2) -> Vec3 {
     crate::scene::bev::from_sim(frame, street.xz(uv))

@@ -148,6 +148,9 @@ pub struct SceneMeta {
     /// Origins and destinations of pedestrians: points on the walkable ground, camera coordinates.
     #[serde(default)]
     pub od_pool: Vec<Vec3>,
+    /// A road, or a shared street whose paving people walk on (see [`super::street`]).
+    #[serde(default)]
+    pub street: super::street::StreetKind,
     /// People and vehicles removed from the clean plate and where they stood (their contacts
     /// told the camera height).
     #[serde(default)]

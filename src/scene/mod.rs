@@ -17,6 +17,7 @@ pub mod occluder;
 pub mod od_pool;
 pub mod parts;
 pub mod rig;
+pub mod street;
 
 use image::{GrayImage, ImageBuffer, Luma, RgbImage};
 

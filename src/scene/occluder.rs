@@ -299,6 +299,7 @@ mod tests {
                 lanes: vec![],
                 crosswalks: vec![],
                 od_pool: vec![],
+                street: Default::default(),
                 removed: vec![],
                 files: SceneFiles::default(),
                 provenance: Provenance::default(),

@@ -10,11 +10,23 @@
 use glam::Vec2;
 
 use super::bev::{BevGrid, OBSTACLE, VISIBLE, WALKABLE, farthest_point_sample_from};
+use super::limits::{MAX_OD_DISTANCE, MAX_REACH};
 
 /// Pieces of walkable ground smaller than this get no points, square metres.
 pub const MIN_PIECE_AREA: f32 = 4.0;
 /// Of a piece's points, this share goes to where the ground leaves the view.
 const BORDER_SHARE: f32 = 0.7;
+
+/// A scene's pool: a dozen points within [`MAX_OD_DISTANCE`], or out to [`MAX_REACH`] where
+/// the near ground has fewer than two (KITTI's frames beside a tram's track bed: the only
+/// footpath runs along a wall 40-50 m off).
+pub fn scene_od_pool(bev: &BevGrid) -> Vec<Vec2> {
+    let near = od_pool(bev, 12, MAX_OD_DISTANCE);
+    if near.len() >= 2 {
+        return near;
+    }
+    od_pool(bev, 12, MAX_REACH)
+}
 
 /// Up to about `max_points` origins and destinations on `bev`'s walkable ground within
 /// `max_distance` of the camera (ground frame (x, z)); at least two on every piece of ground
@@ -153,5 +165,21 @@ mod tests {
         for p in od_pool(&g, 12, 20.0) {
             assert!(p.length() <= 20.0, "{p}");
         }
+    }
+
+    #[test]
+    fn a_scene_with_only_far_ground_gets_its_points_there() {
+        // A 40 m deep grid, the only sidewalk 37-40 m off (beyond the near limit).
+        let far = grid(|c| c.y < -37.0 && c.x.abs() < 2.0);
+        let pts = scene_od_pool(&far);
+        assert!(pts.len() >= 2, "{pts:?}");
+        assert!(pts.iter().all(|p| p.y < -37.0 && p.length() <= MAX_REACH));
+        // With near ground too, only the near points.
+        let both = grid(|c| (c.y < -37.0 || c.y > -10.0) && c.x.abs() < 2.0);
+        assert!(
+            scene_od_pool(&both)
+                .iter()
+                .all(|p| p.length() <= MAX_OD_DISTANCE)
+        );
     }
 }

@@ -10,21 +10,23 @@ use super::crowd::{CrowdMap, CrowdParams, crossings, point_in_polygon};
 use super::eikonal::Grid;
 use super::movers::Path2;
 use super::plaza::{
-    LANE_CLEARANCE, MIN_WALKABLE_AREA, SQUARE_DRIVABLE, SQUARE_RADIUS, open_plaza, square_pool,
-    square_share,
+    LANE_CLEARANCE, SQUARE_DRIVABLE, SQUARE_RADIUS, open_shared_street, square_pool, square_share,
 };
 use super::walk_in::{WALK_OUT_OF_FRAME, out_of_view, person_in_view, walk_out_of_frame};
 use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
-pub use crate::scene::limits::{DEFAULT_SPEED_LIMIT, MAX_OD_DISTANCE, MIN_DRIVABLE_AREA};
+pub use crate::scene::limits::{
+    DEFAULT_SPEED_LIMIT, MAX_OD_DISTANCE, MAX_REACH, MIN_DRIVABLE_AREA,
+};
+use crate::scene::street::{
+    SHARED_CLEARANCE, SHARED_MAX_CARS, SHARED_SPEED_LIMIT, StreetKind, lane_discomfort,
+};
 use crate::scene::{Rig, RigView, Scene};
 
 /// Side of the crowd's grid cells, metres.
 pub const CROWD_CELL: f32 = 0.5;
 /// Shortest trip worth walking, metres.
 pub const MIN_TRIP: f32 = 4.0;
-/// Farthest origin or destination from the camera the crowd walks to, metres.
-pub const MAX_REACH: f32 = 60.0;
 /// A panorama's BEV grid reaches this far each way from the camera, metres.
 pub const PANORAMA_HALF_WIDTH: f32 = 60.0;
 /// The most a lane is carried on past an end to take its cars out of the photo's view, metres
@@ -217,6 +219,9 @@ pub struct Ground {
     /// The most people its walkable ground holds at once
     /// ([`SimSettings::space_per_person`] each); unlimited on a hand-made ground.
     pub room: usize,
+    /// The most cars on its lanes at once (one on a shared street; unlimited elsewhere, where
+    /// [`SimSettings::cars`] alone says).
+    pub traffic: usize,
 }
 
 impl Ground {
@@ -288,6 +293,7 @@ impl Ground {
             lanes,
             crosswalks,
             room: usize::MAX,
+            traffic: usize::MAX,
         }
     }
 
@@ -411,6 +417,8 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         );
     }
     let drivable = !on_square && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
+    // A shared street (no painted lines, no sidewalk): people walk all of its paving.
+    let shared = drivable && rig.primary().meta.street == StreetKind::Shared;
     if on_square {
         tracing::info!(
             "the camera stands on a square paved like road ({:.0}% of the ground seen within \
@@ -447,9 +455,14 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let lanes: Vec<(Vec<Vec2>, f32)> = if !drivable {
         Vec::new()
     } else if rig.is_panorama() || scene.meta.lanes.is_empty() {
+        let speed = if shared {
+            SHARED_SPEED_LIMIT
+        } else {
+            DEFAULT_SPEED_LIMIT
+        };
         lanes_from_drivable(&bev, settings.traffic_side, &LaneParams::default())
             .into_iter()
-            .map(|l| (l, DEFAULT_SPEED_LIMIT))
+            .map(|l| (l, speed))
             .collect()
     } else {
         scene
@@ -503,22 +516,22 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         .filter(|(l, _)| l.len() >= 2)
         .map(|(l, _)| Path2::new(l.clone()))
         .collect();
-    let near_lane = |p: Vec2| paths.iter().any(|l| l.project(p).1 <= LANE_CLEARANCE);
-    // A square paved like a road, with no sidewalk (or none with two origins on it, nowhere to
-    // walk): people walk on it away from the lanes, between origins and destinations of their
-    // own where the scene has none.
-    let nowhere = pool.iter().filter(|&&p| bev.has(p, WALKABLE)).count() < 2;
-    if drivable && (nowhere || bev.area(WALKABLE) < MIN_WALKABLE_AREA) {
-        let opened = open_plaza(&mut bev, &near_lane);
-        if opened > 0 {
-            if nowhere {
-                pool = crate::scene::od_pool::od_pool(&bev, 12, MAX_OD_DISTANCE);
-            }
-            tracing::info!(
-                "no sidewalk: people walk on the road's ground away from its lanes ({:.0} m2)",
-                opened as f32 * bev.cell * bev.cell
-            );
-        }
+    // People keep this far from lanes' centrelines where they walk off the sidewalks.
+    let clearance = if shared {
+        SHARED_CLEARANCE
+    } else {
+        LANE_CLEARANCE
+    };
+    let near_lane = |p: Vec2| paths.iter().any(|l| l.project(p).1 <= clearance);
+    // A shared street (a lane, a piazza, a pedestrian street paved like road): people walk on
+    // its paving, between origins and destinations off its lanes. A road with painted lines
+    // and no sidewalk in reach gets nobody on it (KITTI's, beside a tram's track bed).
+    if shared {
+        let opened = open_shared_street(&mut bev, &near_lane, &mut pool);
+        tracing::info!(
+            "a shared street: people walk on its paving ({:.0} m2 opened), keeping to its edges",
+            opened as f32 * bev.cell * bev.cell
+        );
     }
     if let Some(visible) = &shows {
         // Not onto a lane carried on out of view: its cars would stop there for people.
@@ -553,10 +566,24 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             .fold(0.0, f32::max)
             .min(MAX_REACH)
             + 2.0;
-        let crowd = CrowdMap::from_bev(bev, CROWD_CELL, reach, &crosswalks, params);
+        let mut crowd = CrowdMap::from_bev(bev, CROWD_CELL, reach, &crosswalks, params);
+        if shared {
+            // The middle of the paving is the cars': people keep to its edges when they can.
+            for k in 0..crowd.grid.len() {
+                let c = crowd.grid.center_of(k);
+                let d = paths
+                    .iter()
+                    .map(|l| l.project(c).1)
+                    .fold(f32::INFINITY, f32::min);
+                crowd.edge[k] = crowd.edge[k].max(lane_discomfort(d, SHARED_CLEARANCE));
+            }
+        }
         let mut ground = Ground::new(bev.clone(), crowd, &pool, lanes, crosswalks.clone(), params);
         ground.linger = true;
         ground.room = room_for(ground.walkable_area(), settings.space_per_person);
+        if shared {
+            ground.traffic = SHARED_MAX_CARS;
+        }
         ground
     };
     let mut ground = walk_between(pool.clone(), &bev, lanes.clone());

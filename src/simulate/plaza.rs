@@ -1,17 +1,19 @@
-//! A square paved like a road: where a scene has road but no walkable ground (cobbles and setts
-//! read as road to the label map, and a square that cars cross has no kerb), people walk on the
-//! road's ground away from its lanes, as they do on such a square, instead of nobody being
-//! there at all. A street whose road is all lanes gets nobody on it, as before.
+//! Ground paved like a road that people walk on: cobbles and setts read as road to the label
+//! map, and a square or lane that cars cross has no kerb.
+//!
+//! - A panorama whose camera stands on such a square ([`square_share`]): pedestrians only, on
+//!   all of it, between goals across it ([`square_pool`]).
+//! - A shared street (`scene::street`: no painted lines, no sidewalk): all of its paving is
+//!   walked, with goals off its lanes ([`open_shared_street`]); its cars go at walking pace.
+//!
+//! A road with painted lines and no sidewalk gets nobody on it.
 
 use glam::Vec2;
 
 use crate::scene::bev::{BevGrid, CROSSWALK, DRIVABLE, OBSTACLE, VISIBLE, WALKABLE};
 
-/// Below this walkable area a scene with road has no sidewalk to speak of, square metres (the
-/// test photos have 220-2700; within 25 m of the camera, 4-250).
-pub const MIN_WALKABLE_AREA: f32 = 20.0;
-/// People on such ground keep this far from a lane's centreline, metres: half a lane and a
-/// car's clearance.
+/// People walking out of a photo's frame keep this far from a lane's centreline, metres: half a
+/// lane and a car's clearance.
 pub const LANE_CLEARANCE: f32 = 3.0;
 
 /// The disc about the camera that [`square_share`] looks at, metres: wider than any street
@@ -76,23 +78,37 @@ pub fn square_pool(bev: &mut BevGrid, n: usize) -> Vec<Vec2> {
     crate::scene::od_pool::od_pool(&away, n, SQUARE_RADIUS)
 }
 
-/// The drivable ground `bev` shows, away from the lanes (`near_lane` says where a point is
-/// within [`LANE_CLEARANCE`] of one), made walkable too; returns how many cells were opened.
-pub fn open_plaza(bev: &mut BevGrid, near_lane: &dyn Fn(Vec2) -> bool) -> usize {
+/// A shared street's paving (see [`crate::scene::street`]): all of `bev`'s drivable ground
+/// made walkable too, and `pool` replaced by origins and destinations away from the lanes
+/// (`near_lane`: within the street's clearance of one), where people may stop without
+/// standing in a car's way; the scene's own are kept where the paving has too little room off the lanes.
+/// Returns how many cells were opened.
+pub fn open_shared_street(
+    bev: &mut BevGrid,
+    near_lane: &dyn Fn(Vec2) -> bool,
+    pool: &mut Vec<Vec2>,
+) -> usize {
     let mut opened = 0;
+    let mut away = bev.clone();
     for j in 0..bev.size.y {
         for i in 0..bev.size.x {
             let k = (j * bev.size.x + i) as usize;
             let f = bev.cells[k];
-            let ground = f & VISIBLE != 0 && f & DRIVABLE != 0;
-            if !ground || f & (OBSTACLE | CROSSWALK | WALKABLE) != 0 {
-                continue;
-            }
-            if !near_lane(bev.center(i, j)) {
+            if f & VISIBLE != 0 && f & DRIVABLE != 0 && f & (OBSTACLE | CROSSWALK | WALKABLE) == 0 {
                 bev.cells[k] |= WALKABLE;
                 opened += 1;
             }
+            let near = near_lane(bev.center(i, j));
+            away.cells[k] = if near {
+                bev.cells[k] & !WALKABLE
+            } else {
+                bev.cells[k]
+            };
         }
+    }
+    let off_lanes = crate::scene::od_pool::scene_od_pool(&away);
+    if off_lanes.len() >= 2 {
+        *pool = off_lanes;
     }
     opened
 }
@@ -152,9 +168,9 @@ mod tests {
     }
 
     #[test]
-    fn a_square_paved_like_road_is_walked_on_away_from_its_lanes() {
-        // 40 x 40 m of road seen everywhere, a post in it, two lanes along z at x = -1.75 and
-        // 1.75.
+    fn a_shared_streets_paving_is_walked_and_its_goals_are_off_the_lanes() {
+        // 40 x 40 m of paving seen everywhere, a post in it, two lanes along z at x = -1.75
+        // and 1.75.
         let mut g = BevGrid::empty(Vec2::new(-20.0, -40.0), 0.25, UVec2::new(160, 160));
         for j in 0..160 {
             for i in 0..160 {
@@ -164,21 +180,19 @@ mod tests {
                     VISIBLE | DRIVABLE | if post { OBSTACLE } else { 0 };
             }
         }
-        let near_lane = |p: Vec2| (p.x.abs() - 1.75).abs() <= LANE_CLEARANCE;
-        let opened = open_plaza(&mut g, &near_lane);
-        assert!(opened as f32 * 0.0625 > MIN_WALKABLE_AREA);
-        for x in [-4.5, -1.75, 0.0, 1.75, 4.5] {
+        let near_lane = |p: Vec2| (p.x.abs() - 1.75).abs() <= 1.5;
+        let mut pool = Vec::new();
+        let opened = open_shared_street(&mut g, &near_lane, &mut pool);
+        assert!(opened as f32 * 0.0625 > 1500.0, "{opened} cells");
+        for x in [-15.0, -1.75, 0.0, 1.75, 15.0] {
             let p = Vec2::new(x, -20.0);
-            assert!(!g.has(p, WALKABLE), "on or beside a lane: {p}");
-        }
-        for x in [-6.0, 6.0, -15.0, 15.0] {
-            let p = Vec2::new(x, -20.0);
-            assert!(g.has(p, WALKABLE), "the square beyond the lanes: {p}");
+            assert!(g.has(p, WALKABLE), "all of the paving, lanes too: {p}");
         }
         assert!(!g.has(Vec2::new(10.0, -20.0), WALKABLE), "not the post");
-        // A road that is all lanes opens nothing.
-        let mut street = BevGrid::empty(Vec2::new(-3.5, -40.0), 0.25, UVec2::new(28, 160));
-        street.cells.fill(VISIBLE | DRIVABLE);
-        assert_eq!(open_plaza(&mut street, &near_lane), 0);
+        assert!(pool.len() >= 2, "{pool:?}");
+        assert!(
+            pool.iter().all(|&p| !near_lane(p)),
+            "a goal in a lane: {pool:?}"
+        );
     }
 }

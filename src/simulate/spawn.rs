@@ -86,8 +86,9 @@ pub fn populate(
         }
     }
     let mut cars: Vec<(usize, f32)> = Vec::new();
-    for _ in 0..settings.cars * 20 {
-        if cars.len() >= settings.cars || ground.lanes.is_empty() {
+    let traffic = settings.cars.min(ground.traffic);
+    for _ in 0..traffic * 20 {
+        if cars.len() >= traffic || ground.lanes.is_empty() {
             break;
         }
         let lane = rng.random_range(0..ground.lanes.len());
@@ -183,7 +184,7 @@ pub fn spawn_agents(
         .filter_map(|(i, l)| l.inflow.map(|s| (i, s)))
         .collect();
     if !entries.is_empty()
-        && cars.iter().count() < settings.cars
+        && cars.iter().count() < settings.cars.min(ground.traffic)
         && clock.since_car_spawn * settings.car_rate >= 1.0
     {
         let (lane, at) = entries[rng.random_range(0..entries.len())];

@@ -59,6 +59,7 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
         lanes: vec![],
         crosswalks: vec![],
         od_pool: vec![],
+        street: Default::default(),
         removed: vec![],
         files: SceneFiles::default(),
         provenance: Provenance::default(),

@@ -84,6 +84,7 @@ pub fn polar_scene(image: RgbImage, face: &Face, plane: &GroundPlane, sun: &Sun)
         lanes: Vec::new(),
         crosswalks: Vec::new(),
         od_pool: Vec::new(),
+        street: Default::default(),
         removed: Vec::new(),
         files: SceneFiles::default(),
         provenance: Provenance {

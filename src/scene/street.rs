@@ -1,0 +1,173 @@
+//! Road or shared street. Residential lanes, pedestrian zones, piazzas and many streets of
+//! India and southern Europe have no sidewalk: people walk on the paving itself, and a car (if
+//! the street has one) goes at walking pace and gives way. The label map calls such paving road
+//! all the same, so the scene tells the two apart by what a road has and such a street lacks:
+//!
+//! - painted lines along the paving (lane, edge and centre lines; `reconstruct::road`'s
+//!   `lane_lines`), and
+//! - sidewalks beside it: walkable ground within [`NEAR`] metres of the camera at least
+//!   [`MIN_SIDEWALK_SHARE`] of the drivable ground's area.
+//!
+//! Paving with neither is a shared street ([`StreetKind::Shared`]): reconstruction writes its
+//! lanes at [`SHARED_SPEED_LIMIT`], and the simulation lets people walk all of its paving,
+//! keeping to the edges where they can (`simulate::ground`); cars yield to people in their lane
+//! as everywhere.
+
+use serde::{Deserialize, Serialize};
+
+use super::bev::{BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE};
+
+/// The street the camera looks along.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StreetKind {
+    /// Road for cars, sidewalks (or nothing) for people.
+    #[default]
+    Road,
+    /// One paving for both: people walk on all of it and cars go at walking pace.
+    Shared,
+}
+
+/// Cars' speed on a shared street, m/s (walking pace, as German and Dutch rules for such
+/// streets ask: 7 km/h).
+pub const SHARED_SPEED_LIMIT: f32 = 2.0;
+/// The most cars on a shared street at once: a car now and then, not traffic.
+pub const SHARED_MAX_CARS: usize = 1;
+/// On a shared street people stop this far from a lane's centreline, and are uneasy nearer,
+/// metres: half a car's width and a step (a narrow lane's paving is all within a road's
+/// clearance of its two lanes).
+pub const SHARED_CLEARANCE: f32 = 1.5;
+/// The ground measured, metres from the camera (beyond it a sidewalk is a few pixels wide).
+pub const NEAR: f32 = 30.0;
+/// Walkable ground at least this share of the drivable ground's area is a sidewalk (the test
+/// photos: streets with sidewalks 0.4-5, lanes without 0.0-0.1).
+pub const MIN_SIDEWALK_SHARE: f32 = 0.25;
+
+/// What the street's kind was decided from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StreetEvidence {
+    /// Painted lines found along the paving.
+    pub lane_lines: usize,
+    /// Walkable and drivable ground seen within [`NEAR`] of the camera, square metres.
+    pub walkable: f32,
+    pub drivable: f32,
+}
+
+impl StreetEvidence {
+    /// The areas from a BEV grid (`lane_lines` from the photo).
+    pub fn measure(bev: &BevGrid, lane_lines: usize) -> Self {
+        let (mut walkable, mut drivable) = (0usize, 0usize);
+        for j in 0..bev.size.y {
+            for i in 0..bev.size.x {
+                let f = bev.cells[(j * bev.size.x + i) as usize];
+                if f & VISIBLE == 0 || bev.center(i, j).length() > NEAR {
+                    continue;
+                }
+                if f & (DRIVABLE | CROSSWALK) != 0 {
+                    drivable += 1;
+                } else if f & WALKABLE != 0 {
+                    walkable += 1;
+                }
+            }
+        }
+        let cell = bev.cell * bev.cell;
+        Self {
+            lane_lines,
+            walkable: walkable as f32 * cell,
+            drivable: drivable as f32 * cell,
+        }
+    }
+
+    /// The street's kind, and why (for the provenance).
+    pub fn decide(&self) -> (StreetKind, String) {
+        let share = self.walkable / self.drivable.max(1e-3);
+        let seen = format!(
+            "{} painted lines along the paving; walkable ground {:.0} m2 beside {:.0} m2 of road within {NEAR:.0} m ({share:.2})",
+            self.lane_lines, self.walkable, self.drivable
+        );
+        if self.drivable <= 0.0 {
+            return (StreetKind::Road, format!("no road ({seen})"));
+        }
+        if self.lane_lines == 0 && share < MIN_SIDEWALK_SHARE {
+            (
+                StreetKind::Shared,
+                format!(
+                    "a shared street: no painted lines and no sidewalk ({seen}); people walk on the paving, cars at {SHARED_SPEED_LIMIT} m/s"
+                ),
+            )
+        } else {
+            (StreetKind::Road, format!("a road ({seen})"))
+        }
+    }
+}
+
+/// How much a person on a shared street dislikes standing `distance` metres from a lane's
+/// centreline, 0..1: most on it, none from `clearance` off (people keep to the edges and cross
+/// the middle when they need to).
+pub fn lane_discomfort(distance: f32, clearance: f32) -> f32 {
+    (1.0 - distance / clearance).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec2;
+
+    use super::*;
+
+    fn evidence(lane_lines: usize, walkable: f32, drivable: f32) -> StreetEvidence {
+        StreetEvidence {
+            lane_lines,
+            walkable,
+            drivable,
+        }
+    }
+
+    #[test]
+    fn unmarked_paving_without_sidewalks_is_shared_and_a_marked_road_is_not() {
+        assert_eq!(evidence(0, 10.0, 200.0).decide().0, StreetKind::Shared);
+        // Lines painted along it: a road, sidewalk or not.
+        assert_eq!(evidence(3, 10.0, 200.0).decide().0, StreetKind::Road);
+        // Unmarked, with sidewalks: a road (a quiet residential street).
+        assert_eq!(evidence(0, 120.0, 200.0).decide().0, StreetKind::Road);
+        // No paving at all: nothing to share.
+        assert_eq!(evidence(0, 120.0, 0.0).decide().0, StreetKind::Road);
+        assert!(
+            evidence(0, 10.0, 200.0)
+                .decide()
+                .1
+                .contains("shared street")
+        );
+    }
+
+    #[test]
+    fn the_middle_of_a_lane_is_least_comfortable() {
+        assert_eq!(lane_discomfort(0.0, 3.0), 1.0);
+        assert!((lane_discomfort(1.5, 3.0) - 0.5).abs() < 1e-6);
+        assert_eq!(lane_discomfort(3.5, 3.0), 0.0);
+    }
+
+    #[test]
+    fn areas_are_measured_within_reach_of_the_camera() {
+        use glam::UVec2;
+        // 0.5 m cells, x -20..20, z -40..0: road |x| < 3, sidewalk 3..5 on the right.
+        let mut g = BevGrid::empty(Vec2::new(-20.0, -40.0), 0.5, UVec2::new(80, 80));
+        for j in 0..80 {
+            for i in 0..80 {
+                let c = g.center(i, j);
+                let flag = if c.x.abs() < 3.0 {
+                    DRIVABLE
+                } else if (3.0..5.0).contains(&c.x) {
+                    WALKABLE
+                } else {
+                    0
+                };
+                g.cells[(j * 80 + i) as usize] = VISIBLE | flag;
+            }
+        }
+        let e = StreetEvidence::measure(&g, 0);
+        // About 6 x 30 m of road and 2 x 30 of sidewalk within 30 m.
+        assert!((e.drivable - 180.0).abs() < 12.0, "{e:?}");
+        assert!((e.walkable - 60.0).abs() < 6.0, "{e:?}");
+        assert_eq!(e.decide().0, StreetKind::Road);
+    }
+}
