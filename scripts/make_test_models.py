@@ -16,6 +16,9 @@ weights chosen so that its output can be computed by hand:
 - tiny_lama.onnx: `image` f32 [1,3,64,64] in [0,1] and `mask` f32 [1,1,64,64] (1 = hole) ->
   `output` f32 [1,3,64,64] in [0,255]: the image outside the hole, mid-grey inside.
 
+- tiny_suncompass.onnx: `pixel_values` f32 [N,3,224,224] (ImageNet-normalised RGB) -> `sun`
+  f32 [N,2]: (forward, left) = each crop's mean normalised R and G.
+
 Run: python3 scripts/make_test_models.py  (needs `pip install onnx`; the outputs are committed).
 """
 from pathlib import Path
@@ -97,9 +100,26 @@ def lama(name="tiny_lama.onnx", n=64):
     save(graph, name)
 
 
+def suncompass(name="tiny_suncompass.onnx"):
+    pick = np.array([[1, 0], [0, 1], [0, 0]], np.float32)
+    graph = helper.make_graph(
+        [
+            helper.make_node("GlobalAveragePool", ["pixel_values"], ["mean"]),
+            helper.make_node("Flatten", ["mean"], ["rgb"]),
+            helper.make_node("MatMul", ["rgb", "pick"], ["sun"]),
+        ],
+        "tiny_suncompass",
+        [helper.make_tensor_value_info("pixel_values", TensorProto.FLOAT, ["N", 3, 224, 224])],
+        [helper.make_tensor_value_info("sun", TensorProto.FLOAT, ["N", 2])],
+        [numpy_helper.from_array(pick, "pick")],
+    )
+    save(graph, name)
+
+
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
     segformer("tiny_segformer_cityscapes.onnx", 19, road=0, sidewalk=1, building=2, car=13)
     segformer("tiny_segformer_ade20k.onnx", 150, road=6, sidewalk=11, building=1, car=20)
     depth()
     lama()
+    suncompass()

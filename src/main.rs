@@ -271,6 +271,13 @@ struct ReconstructArgs {
     /// Do not run a depth model.
     #[arg(long)]
     no_depth_model: bool,
+    /// A sun-direction model (ONNX, SunCompass's contract; default: models/models.toml's,
+    /// when present), run where the photo is sunny and no EXIF heading gives its sun.
+    #[arg(long, conflicts_with = "no_sun_model")]
+    sun_model: Option<PathBuf>,
+    /// Do not run a sun-direction model.
+    #[arg(long)]
+    no_sun_model: bool,
     /// A metric depth map of the photo to fit the ground to (16-bit PNG, metres x 256,
     /// 0 = no data), e.g. from LiDAR; replaces the depth model.
     #[arg(long)]
@@ -320,6 +327,7 @@ impl ReconstructArgs {
             detector: choice(&self.detector, self.no_detector),
             segmentation: choice(&self.segmentation, self.no_segmentation),
             depth_model: choice(&self.depth_model, self.no_depth_model),
+            sun_model: choice(&self.sun_model, self.no_sun_model),
             depth_map: self.depth_map.clone(),
             inpainter: choice(&self.inpainting_model, self.no_inpainting_model),
             remove_objects: self.remove_objects,

@@ -187,3 +187,27 @@ fn a_model_of_the_wrong_task_or_a_damaged_file_is_a_clear_error() {
     );
     assert!(err.contains("not found"), "{err}");
 }
+
+/// The sun-direction model's crops are ImageNet-normalised and its (forward, left) median
+/// becomes an azimuth clockwise from the view: the tiny graph answers each crop's mean
+/// normalised (R, G), so a red photo's sun is at atan2(-2.04, 2.25) to the right (42 degrees)
+/// and a green one's behind on the left (229 degrees).
+#[test]
+fn the_sun_direction_models_crops_are_normalised_and_its_answer_turned_into_an_azimuth() {
+    use streetlife::infer::sun_direction::SunDirectionEstimator;
+    let e = entry(Task::SunDirection, None);
+    let mut m = SunDirectionEstimator::load(&tiny("tiny_suncompass.onnx"), &e).unwrap();
+    for (colour, azimuth) in [([255, 0, 0], 42.2), ([0, 255, 0], 228.9)] {
+        let photo = RgbImage::from_pixel(1280, 960, Rgb(colour));
+        let (sun, _) = m.estimate(&photo).unwrap();
+        assert!(
+            (sun.azimuth_deg - azimuth).abs() < 0.5,
+            "{colour:?}: {sun:?}, expected {azimuth}"
+        );
+        assert_eq!(sun.crops, 20);
+        assert!(sun.agreement > 0.99, "{sun:?}");
+    }
+    // A photo too small for one crop is a clear error, not a panic.
+    let err = m.estimate(&RgbImage::new(600, 200)).unwrap_err().to_string();
+    assert!(err.contains("too small"), "{err}");
+}

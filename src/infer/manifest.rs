@@ -21,6 +21,8 @@ pub enum Task {
     Depth,
     Inpainting,
     TextSegmentation,
+    /// The sun's direction relative to the camera (SunCompass).
+    SunDirection,
 }
 
 /// The label set a segmentation (or detection) model predicts.
@@ -341,6 +343,7 @@ mod tests {
             Task::Segmentation,
             Task::Depth,
             Task::Inpainting,
+            Task::SunDirection,
         ] {
             assert!(m.of_task(task).next().is_some(), "{task:?}");
         }

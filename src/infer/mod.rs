@@ -4,7 +4,8 @@
 //! - [`session`]: the runner all backends share (threads, contract checks, tensors, timing).
 //! - [`manifest`]: `models/models.toml`, the model folders, checksums and `models fetch`.
 //! - Backends: [`detector`] (COCO people and vehicles), [`segmentation`] (SegFormer,
-//!   Cityscapes or ADE20K), [`depth`] (metric monocular depth), [`inpainting`] (LaMa).
+//!   Cityscapes or ADE20K), [`depth`] (metric monocular depth), [`inpainting`] (LaMa),
+//!   [`sun_direction`] (SunCompass: where the sun is, from the photo).
 //!
 //! Every backend degrades to the classical estimate when its runtime or model is missing, and
 //! says so in the log and the scene's provenance.
@@ -16,3 +17,4 @@ pub mod manifest;
 pub mod runtime;
 pub mod segmentation;
 pub mod session;
+pub mod sun_direction;

@@ -97,9 +97,9 @@ impl std::fmt::Display for Place {
     }
 }
 
-/// The places searched, in order. `ORT_DYLIB_PATH`, where set, is the only one.
+/// The places searched, in order. `ORT_DYLIB_PATH`, where set (and not empty), is the only one.
 pub fn places() -> Vec<Place> {
-    if let Some(p) = std::env::var_os("ORT_DYLIB_PATH") {
+    if let Some(p) = std::env::var_os("ORT_DYLIB_PATH").filter(|p| !p.is_empty()) {
         return vec![Place::Env(PathBuf::from(p))];
     }
     let mut out = vec![Place::Folder(PathBuf::from("models/lib"))];

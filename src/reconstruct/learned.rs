@@ -123,6 +123,42 @@ pub(crate) fn metric_depth(
     }
 }
 
+/// The sun's direction from the photo (SunCompass), where its model is present: `None` and
+/// why not otherwise (a missing runtime or a broken file under `Auto` is a warning, not an
+/// error, as for every learned estimator).
+pub fn sun_direction(
+    img: &image::RgbImage,
+    opts: &ReconstructOptions,
+    manifest: &crate::infer::manifest::Manifest,
+) -> anyhow::Result<(Option<crate::infer::sun_direction::LearnedSun>, String)> {
+    use crate::infer::manifest::Task;
+    use crate::infer::sun_direction::SunDirectionEstimator;
+    let Some((entry, path)) =
+        opts.sun_model
+            .resolve(manifest, Task::SunDirection, "sun-direction")?
+    else {
+        let note = match opts.sun_model {
+            ModelChoice::Off => "none: --no-sun-model",
+            _ => "none: no sun-direction model in the models folders",
+        };
+        return Ok((None, note.into()));
+    };
+    match (
+        SunDirectionEstimator::load(&path, entry).and_then(|mut m| m.estimate(img)),
+        &opts.sun_model,
+    ) {
+        (Ok((sun, secs)), _) => Ok((
+            Some(sun),
+            format!("{} ({}, {secs:.2} s)", entry.name, path.display()),
+        )),
+        (Err(e), ModelChoice::Auto) => {
+            tracing::warn!("{e:#}: going on without a learned sun");
+            Ok((None, format!("none: {e}")))
+        }
+        (Err(e), _) => Err(e),
+    }
+}
+
 /// Read a metric depth PNG (16-bit, metres = value / 256, 0 = none) of the photo's size.
 pub fn read_depth_map(path: &Path, size: (u32, u32)) -> anyhow::Result<crate::scene::DepthMap> {
     let img = image::open(path).map_err(|e| {

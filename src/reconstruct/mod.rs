@@ -179,7 +179,7 @@ fn run(
     clock.lap("clean plate");
     let regions = regions(&plate, &camera, &ground, &labels, &learned, opts);
     clock.lap("regions and depth");
-    let light = light(&plate, &camera, &ground, &regions, opts);
+    let light = light(&plate, &camera, &ground, &regions, opts, &manifest)?;
     clock.lap("photo shadows and sun");
     let scene = assemble(
         plate, camera, ground, labels, learned, regions, light, opts, source,
@@ -774,6 +774,8 @@ pub struct Light {
     pub shadow: image::GrayImage,
     pub sun: Sun,
     pub sun_note: String,
+    /// What the sun-direction model did.
+    pub sun_model_note: String,
     pub shadow_note: String,
 }
 
@@ -783,7 +785,8 @@ fn light(
     ground: &Ground,
     regions: &Regions,
     opts: &ReconstructOptions,
-) -> Light {
+    manifest: &Manifest,
+) -> anyhow::Result<Light> {
     let plane = &ground.plane;
     // The photo's own shadows, and their ratio k where lit and shadowed ground lie side by
     // side: the ambient light follows from k (k = A / (A + I cos)), so agents' shadows match.
@@ -799,11 +802,35 @@ fn light(
         &camera.k,
         plane,
     );
+    let sunny = shadows::is_sunny(&found) || cast.is_some();
+    // The learned sun only where it could be used: a sunny photo whose sun nothing measured.
+    let heading = opts.capture.is_some_and(|c| c.heading_deg.is_some());
+    let (learned, learned_note) =
+        if sunny && opts.sun_azimuth_deg.is_none() && !heading && cast.is_none() {
+            learned::sun_direction(&plate.image, opts, manifest).unwrap_or_else(|e| {
+                tracing::warn!("{e:#}");
+                (None, format!("none: {e}"))
+            })
+        } else {
+            (
+                None,
+                "not run (".to_string()
+                    + if sunny {
+                        "the sun is known otherwise)"
+                    } else {
+                        "not a sunny photo)"
+                    },
+            )
+        };
     let (mut sun, sun_note) = sun::estimate(
         plane,
         (opts.sun_azimuth_deg, opts.sun_elevation_deg),
-        opts.capture.as_ref(),
-        cast.as_ref(),
+        sun::SunEvidence {
+            capture: opts.capture.as_ref(),
+            cast: cast.as_ref(),
+            learned: learned.as_ref(),
+            sunny,
+        },
         &found,
     );
     let shadow_note = match found.ratio {
@@ -816,7 +843,12 @@ fn light(
                 100.0 * found.coverage
             )
         }
-        _ => format!(
+        Some(k) => format!(
+            "classical: darker ground of like colour, {:.0}% of the ground, k = {k:.2} measured, {} (diffuse light)",
+            100.0 * found.coverage,
+            if sunny { "unused" } else { "not a sun's" }
+        ),
+        None => format!(
             "classical: darker ground of like colour, {:.0}% of the ground, k from the light (no lit and shadowed ground side by side)",
             100.0 * found.coverage
         ),
@@ -846,12 +878,13 @@ fn light(
         _ => "white (no lit and shadowed ground side by side)".to_string(),
     };
     tracing::info!("light colour: {colour_note}");
-    Light {
+    Ok(Light {
         shadow: found.mask,
         sun,
         sun_note,
+        sun_model_note: learned_note,
         shadow_note: format!("{shadow_note}; colour: {colour_note}"),
-    }
+    })
 }
 
 /// Step 9: the scene, with its lanes, crosswalks and origin/destination pool.
@@ -913,6 +946,7 @@ fn assemble(
                 ("regions".into(), regions.regions_note),
                 ("crosswalks".into(), crosswalk_note),
                 ("sun".into(), light.sun_note),
+                ("sun_model".into(), light.sun_model_note),
                 ("shadows".into(), light.shadow_note),
                 ("clean_plate".into(), plate.note),
                 ("depth".into(), regions.depth_note),

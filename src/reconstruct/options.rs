@@ -54,6 +54,9 @@ pub struct ReconstructOptions {
     pub detector: ModelChoice,
     pub segmentation: ModelChoice,
     pub depth_model: ModelChoice,
+    /// The sun-direction model (SunCompass), run where the photo is sunny and nothing better
+    /// says where its sun is.
+    pub sun_model: ModelChoice,
     /// A metric depth map to use instead of a depth model (16-bit PNG, metres = value / 256,
     /// 0 = no data: KITTI's and the scene format's convention), at the photo's size.
     pub depth_map: Option<std::path::PathBuf>,
@@ -93,6 +96,7 @@ impl Default for ReconstructOptions {
             detector: ModelChoice::Auto,
             segmentation: ModelChoice::Auto,
             depth_model: ModelChoice::Auto,
+            sun_model: ModelChoice::Auto,
             depth_map: None,
             inpainter: ModelChoice::Auto,
             remove_objects: false,

@@ -48,6 +48,20 @@ pub struct PhotoShadows {
     pub ground: Vec3,
 }
 
+/// A sunny photo's shadowed ground is at most this fraction of the lit ground beside it
+/// (`PhotoShadows::ratio`, k = A / (A + I cos)); overcast light makes no such step. Weak
+/// evidence, measured on few photos: sunny Berlin 0.57, Lund 0.66 and 0.70, KITTI 100 0.70
+/// (but KITTI 50 0.79); overcast Cityscapes demo 0.73, Arezzo street 0.69, Dresden 0.57.
+pub const SUNNY_MAX_K: f32 = 0.72;
+/// Nor is a photo sunny whose shadows cover less of its ground than this.
+pub const SUNNY_MIN_COVERAGE: f32 = 0.01;
+
+/// Whether the photo is sunny: hard shadows lie beside lit ground of the same kind (a ratio
+/// was measured, and it is a sun's, not the soft step of a cloudy day's shade).
+pub fn is_sunny(found: &PhotoShadows) -> bool {
+    found.coverage >= SUNNY_MIN_COVERAGE && found.ratio.is_some_and(|k| k < SUNNY_MAX_K)
+}
+
 /// An sRGB byte as linear light, 0..1.
 pub fn linear(c: u8) -> f32 {
     let c = c as f32 / 255.0;

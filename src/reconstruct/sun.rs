@@ -14,17 +14,26 @@ pub struct Capture {
     pub longitude: f64,
     /// Unix time, milliseconds (UTC).
     pub unix_ms: i64,
-    /// Compass heading of the view, degrees clockwise from true north.
-    pub heading_deg: f64,
+    /// Compass heading of the view, degrees clockwise from true north (EXIF often has the
+    /// place and time without it: then the sun's elevation is known, its azimuth is not).
+    pub heading_deg: Option<f64>,
+}
+
+/// The sun's compass bearing (degrees clockwise from true north) and elevation above the
+/// horizon (degrees) at the capture's place and time.
+pub fn solar_position(c: &Capture) -> (f64, f32) {
+    let p = sun::pos(c.unix_ms, c.latitude, c.longitude);
+    // The `sun` crate's azimuth is a bearing already (suncalc's, from south, turned).
+    let bearing = p.azimuth.to_degrees().rem_euclid(360.0);
+    (bearing, p.altitude.to_degrees() as f32)
 }
 
 /// The sun seen from the camera: azimuth clockwise from the view direction, elevation above the
-/// horizon, degrees.
-pub fn sun_in_view(c: &Capture) -> (f32, f32) {
-    let p = sun::pos(c.unix_ms, c.latitude, c.longitude);
-    let compass = p.azimuth.to_degrees().rem_euclid(360.0);
-    let relative = (compass - c.heading_deg).rem_euclid(360.0);
-    (relative as f32, p.altitude.to_degrees() as f32)
+/// horizon, degrees; `None` without the view's heading.
+pub fn sun_in_view(c: &Capture) -> Option<(f32, f32)> {
+    let (bearing, elevation) = solar_position(c);
+    let relative = (bearing - c.heading_deg?).rem_euclid(360.0);
+    Some((relative as f32, elevation))
 }
 
 /// Days since 1970-01-01 of a civil date (proleptic Gregorian).
@@ -73,8 +82,8 @@ fn ascii(f: &exif::Field) -> Option<String> {
 
 /// The capture from EXIF: GPS position (GPSLatitude/Longitude), time (GPSDateStamp +
 /// GPSTimeStamp in UTC, else DateTimeOriginal with OffsetTimeOriginal), heading
-/// (GPSImgDirection); missing parts from a Mapillary JSON ImageDescription. `None` unless all
-/// four are known.
+/// (GPSImgDirection); missing parts from a Mapillary JSON ImageDescription. `None` unless the
+/// position and time are known (the heading may be missing).
 pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
     use exif::{In, Tag};
     let field = |t: Tag| e.get_field(t, In::PRIMARY);
@@ -134,7 +143,7 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
     let heading_deg = field(Tag::GPSImgDirection)
         .and_then(rationals)
         .and_then(|v| v.first().copied())
-        .or_else(|| Some(mapillary.as_ref()?.heading.as_ref()?.true_heading))?;
+        .or_else(|| Some(mapillary.as_ref()?.heading.as_ref()?.true_heading));
     Some(Capture {
         latitude,
         longitude,
@@ -143,59 +152,111 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
     })
 }
 
-/// The photo's light: options, else the EXIF capture through a solar position algorithm, else
-/// the shadows of vertical things; without any of them, and for an overcast photo (no ground
-/// shadows at all), a diffuse light from above.
+/// The least agreement of the learned sun's crops for its direction to be used.
+pub const MIN_AGREEMENT: f32 = 0.5;
+
+/// What the photo says about its sun, besides the options.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SunEvidence<'a> {
+    /// Where and when it was taken (with or without the view's heading).
+    pub capture: Option<&'a Capture>,
+    /// The shadows of vertical things.
+    pub cast: Option<&'a super::cast_shadows::CastShadowSun>,
+    /// The learned direction (SunCompass), run only where the photo is sunny.
+    pub learned: Option<&'a crate::infer::sun_direction::LearnedSun>,
+    /// Whether the photo is sunny: hard shadows beside lit ground of the same kind.
+    pub sunny: bool,
+}
+
+/// The photo's light, by confidence: the options (1.0), else the EXIF capture through a solar
+/// position algorithm (0.8), else the shadows of vertical things (0.5), else, where the photo
+/// is sunny, the learned direction (0.3; its elevation from the EXIF place and time where
+/// known, else a prior). Without any of them, and for an overcast photo (no ground shadows at
+/// all), a diffuse light from above. A model's guess never overrides a measured sun.
 pub fn estimate(
     plane: &crate::scene::GroundPlane,
     (azimuth, elevation): (Option<f32>, Option<f32>),
-    capture: Option<&Capture>,
-    cast: Option<&super::cast_shadows::CastShadowSun>,
+    evidence: SunEvidence,
     found: &super::shadows::PhotoShadows,
 ) -> (Sun, String) {
-    let (az, el, mut note, confidence) = match (azimuth, elevation, capture) {
+    let in_view = evidence.capture.and_then(|c| Some((c, sun_in_view(c)?)));
+    // The elevation the place and time give, heading or not.
+    let timed = evidence.capture.map(|c| solar_position(c).1);
+    let timed_note = |e: f32| format!("{e:.0} deg from the EXIF place and time");
+    let learned = evidence
+        .learned
+        .filter(|l| evidence.sunny && l.agreement >= MIN_AGREEMENT);
+    let (az, el, mut note, confidence) = match (azimuth, elevation, in_view) {
         (Some(a), Some(e), _) => (
             a,
             e,
             "options --sun-azimuth/--sun-elevation".to_string(),
             1.0,
         ),
-        (a, e, Some(c)) => {
-            let (sa, se) = sun_in_view(c);
-            (
-                a.unwrap_or(sa),
-                e.unwrap_or(se),
-                format!(
-                    "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): the sun at bearing {:.0} deg from north, {sa:.0} deg clockwise from the view, elevation {se:.0} deg",
-                    c.latitude,
-                    c.longitude,
-                    c.unix_ms / 1000,
-                    c.heading_deg,
-                    (sa as f64 + c.heading_deg).rem_euclid(360.0)
-                ),
-                0.8,
-            )
-        }
-        (a, e, None) => match cast {
-            Some(c) => (
-                a.unwrap_or(c.azimuth_deg),
-                e.or(c.elevation_deg).unwrap_or(DEFAULT_SUN.1),
-                format!(
-                    "classical: the shadows of {} vertical things (poles, trunks): azimuth {:.0} deg, elevation {}",
-                    c.feet,
-                    c.azimuth_deg,
-                    c.elevation_deg.map_or(
-                        format!("{} deg (default: no shadow's end in view)", DEFAULT_SUN.1),
-                        |e| format!("{e:.0} deg from their lengths")
-                    )
-                ),
-                0.5,
+        (a, e, Some((c, (sa, se)))) => (
+            a.unwrap_or(sa),
+            e.unwrap_or(se),
+            format!(
+                "solar position at {:.4}, {:.4} at unix time {} s, heading {:.0} deg (EXIF): the sun at bearing {:.0} deg from north, {sa:.0} deg clockwise from the view, elevation {se:.0} deg",
+                c.latitude,
+                c.longitude,
+                c.unix_ms / 1000,
+                c.heading_deg.unwrap_or_default(),
+                (sa as f64 + c.heading_deg.unwrap_or_default()).rem_euclid(360.0)
             ),
-            None => (
+            0.8,
+        ),
+        (a, e, None) => match (evidence.cast, learned) {
+            (Some(c), _) => {
+                let (el, el_note) = match (e, c.elevation_deg, timed) {
+                    (Some(e), _, _) => (e, format!("{e:.0} deg (--sun-elevation)")),
+                    (None, Some(e), _) => (e, format!("{e:.0} deg from their lengths")),
+                    (None, None, Some(t)) => (t, timed_note(t)),
+                    (None, None, None) => (
+                        DEFAULT_SUN.1,
+                        format!("{} deg (default: no shadow's end in view)", DEFAULT_SUN.1),
+                    ),
+                };
+                (
+                    a.unwrap_or(c.azimuth_deg),
+                    el,
+                    format!(
+                        "classical: the shadows of {} vertical things (poles, trunks): azimuth {:.0} deg, elevation {el_note}",
+                        c.feet, c.azimuth_deg
+                    ),
+                    0.5,
+                )
+            }
+            (None, Some(l)) => {
+                let (el, el_note) = match (e, timed) {
+                    (Some(e), _) => (e, format!("{e:.0} deg (--sun-elevation)")),
+                    (None, Some(t)) => (t, timed_note(t)),
+                    (None, None) => (
+                        DEFAULT_SUN.1,
+                        format!("{} deg (a prior: no EXIF place and time)", DEFAULT_SUN.1),
+                    ),
+                };
+                (
+                    a.unwrap_or(l.azimuth_deg),
+                    el,
+                    format!(
+                        "learned (SunCompass, a sunny photo): azimuth {:.0} deg clockwise from the view ({} crops, agreement {:.2}), elevation {el_note}",
+                        l.azimuth_deg, l.crops, l.agreement
+                    ),
+                    0.3,
+                )
+            }
+            (None, None) => (
                 a.unwrap_or(DEFAULT_SUN.0),
-                e.unwrap_or(DEFAULT_SUN.1),
-                "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading, no clear cast shadow)"
-                    .to_string(),
+                e.or(timed).unwrap_or(DEFAULT_SUN.1),
+                format!(
+                    "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading, no clear cast shadow{})",
+                    match (evidence.sunny, evidence.learned) {
+                        (false, _) => ", not sunny: no hard shadows beside lit ground",
+                        (true, Some(_)) => ", the learned sun's crops disagree",
+                        (true, None) => ", no sun-direction model",
+                    }
+                ),
                 0.0,
             ),
         },
@@ -290,22 +351,108 @@ mod tests {
             latitude: 52.52,
             longitude: 13.40,
             unix_ms: unix_ms((2020, 6, 21), (11, 8, 0.0), 0),
-            heading_deg: 180.0,
+            heading_deg: Some(180.0),
         };
-        let (az, el) = sun_in_view(&c);
+        let (az, el) = sun_in_view(&c).unwrap();
         assert!(az.min(360.0 - az) < 3.0, "straight ahead: {az}");
         assert!((el - 60.9).abs() < 0.5, "{el}");
         // Facing east at 05:00 UTC (07:00 local) the summer sun is a little north of east, low:
         // just left of ahead.
         let morning = Capture {
             unix_ms: unix_ms((2020, 6, 21), (5, 0, 0.0), 0),
-            heading_deg: 90.0,
+            heading_deg: Some(90.0),
             ..c
         };
-        let (az, el) = sun_in_view(&morning);
+        let (az, el) = sun_in_view(&morning).unwrap();
         assert!(
             (320.0..360.0).contains(&az) && (10.0..30.0).contains(&el),
             "{az} {el}"
         );
+    }
+
+    fn shadows(ratio: Option<f32>) -> crate::reconstruct::shadows::PhotoShadows {
+        crate::reconstruct::shadows::PhotoShadows {
+            mask: image::GrayImage::new(4, 4),
+            ratio,
+            coverage: 0.1,
+            shadowed_and_lit: None,
+            ground: Vec3::splat(0.2),
+        }
+    }
+
+    #[test]
+    fn a_learned_sun_lights_a_sunny_photo_and_never_overrides_a_measured_one() {
+        use crate::infer::sun_direction::LearnedSun;
+        let plane = crate::scene::GroundPlane::from_pose(1.6, 0.0, 0.0);
+        let learned = LearnedSun {
+            azimuth_deg: 100.0,
+            agreement: 0.9,
+            crops: 20,
+        };
+        let sunny = SunEvidence {
+            learned: Some(&learned),
+            sunny: true,
+            ..Default::default()
+        };
+        let (sun, note) = estimate(&plane, (None, None), sunny, &shadows(Some(0.5)));
+        assert_eq!(sun.kind, LightKind::Directional, "{note}");
+        assert!((angles(&sun, &plane).0 - 100.0).abs() < 0.5, "{note}");
+        assert!(note.contains("learned"), "{note}");
+        // The place and time give its elevation (no heading: the azimuth stays the model's).
+        let capture = Capture {
+            latitude: 52.52,
+            longitude: 13.40,
+            unix_ms: unix_ms((2020, 6, 21), (11, 8, 0.0), 0),
+            heading_deg: None,
+        };
+        let timed = SunEvidence {
+            capture: Some(&capture),
+            ..sunny
+        };
+        let (sun, note) = estimate(&plane, (None, None), timed, &shadows(Some(0.5)));
+        let (az, el) = angles(&sun, &plane);
+        assert!(
+            (az - 100.0).abs() < 0.5 && (el - 60.9).abs() < 0.6,
+            "{az} {el}: {note}"
+        );
+        // Not sunny: soft light, whatever the model says.
+        let dull = SunEvidence {
+            sunny: false,
+            ..sunny
+        };
+        let (sun, note) = estimate(&plane, (None, None), dull, &shadows(Some(0.9)));
+        assert_eq!(sun.kind, LightKind::Diffuse, "{note}");
+        // Crops that disagree are no evidence.
+        let unsure = LearnedSun {
+            agreement: 0.2,
+            ..learned
+        };
+        let (sun, _) = estimate(
+            &plane,
+            (None, None),
+            SunEvidence {
+                learned: Some(&unsure),
+                ..sunny
+            },
+            &shadows(Some(0.5)),
+        );
+        assert_eq!(sun.kind, LightKind::Diffuse);
+        // The EXIF heading's sun wins over the model's.
+        let headed = Capture {
+            heading_deg: Some(180.0),
+            ..capture
+        };
+        let (sun, note) = estimate(
+            &plane,
+            (None, None),
+            SunEvidence {
+                capture: Some(&headed),
+                ..sunny
+            },
+            &shadows(Some(0.5)),
+        );
+        let az = angles(&sun, &plane).0.rem_euclid(360.0);
+        assert!(az.min(360.0 - az) < 3.0, "{az}: {note}");
+        assert!(note.contains("EXIF"), "{note}");
     }
 }

@@ -323,7 +323,7 @@ pub fn reconstruct_equirect(
         if let Some(c) = &opts.capture {
             let yaw = FACES[i].forward.x.atan2(FACES[i].forward.z).to_degrees();
             let mut c = *c;
-            c.heading_deg += yaw as f64;
+            c.heading_deg = c.heading_deg.map(|h| h + yaw as f64);
             face_opts.capture = Some(c);
         }
         let focal = camera::Focal {
