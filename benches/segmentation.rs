@@ -370,7 +370,7 @@ fn main() {
         };
         let samples = load(Path::new(&dir), limit);
         let (mut model_tally, mut scene_tally) = (Tally::default(), Tally::default());
-        let (mut seconds, mut failed) = (0.0, 0);
+        let (mut seconds, mut failed, mut shared) = (0.0, 0, 0usize);
         for (i, s) in samples.iter().enumerate() {
             let t = Instant::now();
             let got = seg.segment(&s.photo).expect("segments");
@@ -410,6 +410,9 @@ fn main() {
                         |i| label(i) == streetlife::scene::Label::Drivable,
                         |i| label(i).is_walkable(),
                     );
+                    shared += usize::from(
+                        scene.meta.street == streetlife::scene::street::StreetKind::Shared,
+                    );
                 }
                 Err(_) => failed += 1,
             }
@@ -424,6 +427,11 @@ fn main() {
             println!(
                 "  {} ({failed} photos failed to reconstruct)",
                 scene_tally.line("scene (drivable, walkable)")
+            );
+            // Every photo of these sets is a street with a road: a shared street is a miss.
+            println!(
+                "  shared streets: {shared} of {} (all of these sets' photos are roads)",
+                samples.len()
             );
         }
     }

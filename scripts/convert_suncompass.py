@@ -14,7 +14,7 @@ checkpoint's parameter names), so no torchvision is needed. Weights are stored i
 to float32 inside the graph (the committed file stays under 25 MB; ONNX Runtime's CPU kernels
 compute in float32). The exported graph is checked against the network in float32.
 
-    python scripts/convert_suncompass.py SUNCOMPASS_WHEEL_OR_PTH [--out models/suncompass_resnet18.onnx]
+    scripts/convert_suncompass.sh [SUNCOMPASS_WHEEL] [--out models/suncompass_resnet18.onnx]
 """
 
 import argparse

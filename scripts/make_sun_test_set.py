@@ -6,7 +6,7 @@ or any .exr file), and the set is written to OUT.
 
     python scripts/make_sun_test_set.py OUT HDRI... [--yaws 0,45,...] [--pitch -8]
 
-OUT gets NAME_yawDDD.jpg (640x480, 65 degrees across) and truth.json: for each photo its
+Needs numpy, Pillow and OpenEXR (pip install OpenEXR). OUT gets NAME_yawDDD.jpg (640x480, 65 degrees across) and truth.json: for each photo its
 file, the HDRI, the sun's azimuth clockwise from the view direction and its elevation
 (degrees). Only HDRIs whose sun shows (over SUNNY_PEAK times the sky's median, between
 ELEVATION's degrees up) are used. `cargo bench --bench sun -- --set OUT` scores streetlife's sun on it.

@@ -769,11 +769,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 report
                     .room
                     .filter(|&r| r < report.pedestrians_asked)
-                    .map_or(String::new(), |r| format!(
-                        "; the walkable ground holds {r} of the {} people asked for \
-                         (--space-per-person sets the space)",
-                        report.pedestrians_asked
-                    ))
+                    .map_or(String::new(), |r| if r == 0 {
+                        "; no walkable ground within the crowd's reach (60 m): nobody walks \
+                         (the scene's provenance says what its ground is)"
+                            .to_string()
+                    } else {
+                        format!(
+                            "; the walkable ground holds {r} of the {} people asked for \
+                             (--space-per-person sets the space)",
+                            report.pedestrians_asked
+                        )
+                    })
             );
         }
         Command::Simulate {

@@ -208,6 +208,9 @@ fn the_sun_direction_models_crops_are_normalised_and_its_answer_turned_into_an_a
         assert!(sun.agreement > 0.99, "{sun:?}");
     }
     // A photo too small for one crop is a clear error, not a panic.
-    let err = m.estimate(&RgbImage::new(600, 200)).unwrap_err().to_string();
+    let err = m
+        .estimate(&RgbImage::new(600, 200))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("too small"), "{err}");
 }

@@ -487,10 +487,17 @@ fn batch_records_a_folder_resumably_and_reports_each_photo() {
         assert_eq!(e["panorama"], false, "{name}");
         let r = &e["report"];
         assert_eq!(r["frames"], 3, "{name}");
-        assert!(
-            r["most_pedestrians"].as_u64().unwrap() >= 1,
-            "{name}: nobody"
-        );
+        // KITTI 100's walkable ground lies beyond the crowd's reach: room for nobody, and
+        // nobody (tests/testdata_photos.rs says why); every other photo has people.
+        if r["room"] == 0 {
+            assert_eq!(name, "kitti_0000000100", "{r}");
+            assert_eq!(r["most_pedestrians"], 0, "{r}");
+        } else {
+            assert!(
+                r["most_pedestrians"].as_u64().unwrap() >= 1,
+                "{name}: nobody"
+            );
+        }
         // The crowd's cap is reported: never more people than asked or than the room.
         assert_eq!(r["pedestrians_asked"], 5, "{name}");
         let most = r["most_pedestrians"].as_u64().unwrap();

@@ -580,7 +580,12 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         }
         let mut ground = Ground::new(bev.clone(), crowd, &pool, lanes, crosswalks.clone(), params);
         ground.linger = true;
-        ground.room = room_for(ground.walkable_area(), settings.space_per_person);
+        // No trip to walk (no walkable ground in reach): room for nobody.
+        ground.room = if ground.trips.is_empty() {
+            0
+        } else {
+            room_for(ground.walkable_area(), settings.space_per_person)
+        };
         if shared {
             ground.traffic = SHARED_MAX_CARS;
         }
