@@ -831,6 +831,7 @@ fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
 fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
     use std::collections::HashSet;
     use streetlife::scene::street::{SHARED_SPEED_LIMIT, StreetKind};
+    use streetlife::simulate::CAR_LENGTH;
     use streetlife::simulate::ground::ground_from_scene;
     use streetlife::simulate::runner::{AgentKind, SimRunner};
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
@@ -855,9 +856,11 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         };
         let ground = ground_from_scene(&scene, &settings);
         assert!(ground.room >= 8, "{name}: room for {} people", ground.room);
+        let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
         let mut runner = SimRunner::new(ground, settings, 5, 10.0);
         let (mut people, mut near) = (HashSet::new(), HashSet::new());
         let (mut most_cars, mut fastest, mut closest) = (0, 0.0f32, f32::INFINITY);
+        let mut run_into = Vec::new();
         for _ in 0..600 {
             runner.step();
             let agents = runner.agents();
@@ -873,6 +876,14 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
                 }
                 for c in &cars {
                     closest = closest.min(c.position.distance(p.position));
+                    // Inside the car's footprint (4.3 x 1.8 m, along its lane) and a
+                    // shoulder's width more.
+                    let along = lanes[c.lane.unwrap()].at(c.s.unwrap()).1;
+                    let d = p.position - c.position;
+                    let (a, b) = (d.dot(along).abs(), d.perp_dot(along).abs());
+                    if a < 0.5 * CAR_LENGTH + 0.25 && b < 0.9 + 0.25 {
+                        run_into.push((runner.time(), a, b));
+                    }
                 }
             }
         }
@@ -893,10 +904,11 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
             fastest <= SHARED_SPEED_LIMIT + 0.2,
             "{name}: a car at {fastest} m/s"
         );
-        // A car's half width and a little: nobody is run into (or through).
+        // Nobody is run into (or through).
         assert!(
-            closest > 1.0,
-            "{name}: a person {closest:.2} m from a car's centre"
+            run_into.is_empty(),
+            "{name}: people inside a car's footprint (time, along, across): {:?}",
+            &run_into[..run_into.len().min(5)]
         );
     }
     for name in [

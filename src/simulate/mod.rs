@@ -3,7 +3,8 @@
 //! Pure logic lives in plain modules: [`eikonal`] (fast marching), [`crowd`] (continuum
 //! crowds), [`traffic`] (car following, crosswalk rule), [`lights`] (signal controller),
 //! [`movers`] (paths, turning), [`walk_in`] (ground carried on out of the photo's frame),
-//! [`plaza`] (a square paved like a road). [`plugin`] wires the systems of [`spawn`],
+//! [`plaza`] (a square paved like a road, a shared street's paving), [`give_way`] (people step
+//! out of a car's way). [`plugin`] wires the systems of [`spawn`],
 //! [`pedestrians`] and [`cars`] into `FixedUpdate`; [`ground`] builds the [`Ground`] resource
 //! from a scene; [`runner`] steps the simulation alone (no rendering) and writes traces.
 
@@ -11,6 +12,7 @@ pub mod cars;
 pub mod components;
 pub mod crowd;
 pub mod eikonal;
+pub mod give_way;
 pub mod ground;
 pub mod lights;
 pub mod movers;

@@ -2,12 +2,14 @@
 
 use bevy::prelude::*;
 
+use super::CAR_LENGTH;
 use super::components::{
-    CrowdFields, Dwelling, Motion, Pedestrian, SimClock, SimSettings, TrafficLights,
+    Car, CrowdFields, Dwelling, Motion, Pedestrian, SimClock, SimSettings, TrafficLights,
 };
 use super::crowd::{
     Buckets, Neighbour, potentials, separate, splat_density, steer, step_within, unit_cost,
 };
+use super::give_way::{Footprint, STEP_ASIDE_SPEED, step_aside};
 use super::ground::Ground;
 use super::movers::turn_toward;
 
@@ -137,13 +139,15 @@ pub fn steer_pedestrians(
     }
 }
 
-/// Step everyone, keep them apart and on walkable ground, and turn them toward where they go.
+/// Step everyone, keep them apart, out of cars' way and on walkable ground, and turn them
+/// toward where they go.
 pub fn move_pedestrians(
     ground: Res<Ground>,
     settings: Res<SimSettings>,
     lights: Res<TrafficLights>,
     time: Res<Time>,
     mut pedestrians: Query<(&Pedestrian, &mut Motion)>,
+    cars: Query<&Motion, (With<Car>, Without<Pedestrian>)>,
 ) {
     let dt = time.delta_secs();
     if dt <= 0.0 {
@@ -176,6 +180,16 @@ pub fn move_pedestrians(
         .map(|(p, _)| *p)
         .collect();
     separate(map, &mut mapped, settings.crowd.min_distance, &walk);
+    let footprints: Vec<Footprint> = cars
+        .iter()
+        .map(|m| Footprint::new(m.position, m.heading, 0.5 * CAR_LENGTH, m.speed()))
+        .collect();
+    if !footprints.is_empty() {
+        let max_step = STEP_ASIDE_SPEED * dt;
+        for p in &mut mapped {
+            *p = step_aside(*p, &footprints, max_step, |q| map.is_walkable(q));
+        }
+    }
     let mut it = mapped.into_iter();
     for (p, on) in after.iter_mut().zip(&on_map) {
         if *on {
