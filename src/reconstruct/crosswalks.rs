@@ -267,8 +267,11 @@ mod tests {
 
     #[test]
     fn a_zebras_stripes_stay_put_and_a_diagonal_lines_move() {
-        let slice =
-            |shift: usize| -> Vec<bool> { (0..60).map(|i| ((i + shift) / 5) % 2 == 0).collect() };
+        let slice = |shift: usize| -> Vec<bool> {
+            (0..60)
+                .map(|i| ((i + shift) / 5).is_multiple_of(2))
+                .collect()
+        };
         let zebra: Vec<Vec<bool>> = (0..6).map(|_| slice(0)).collect();
         assert!(stripes_stay_put(&zebra.iter().collect::<Vec<_>>()));
         // Stripes 0.5 m wide drifting 0.1 m a slice (the frame 11 degrees off) still stay.
