@@ -432,4 +432,50 @@ mod tests {
         let plaza = RgbImage::from_pixel(w, h, image::Rgb([150, 145, 140]));
         assert_eq!(split_road(&plaza, &labels, &k, &plane).road, None);
     }
+
+    #[test]
+    fn a_painted_line_along_the_road_is_found_and_setts_have_none() {
+        // A level camera 1.6 m up over a road u in [-4, 4] labelled drivable: asphalt with a
+        // dashed centre line (3 m of paint every 9 m), or setts (a bright top, dark joints,
+        // every 0.12 m both ways) with no paint.
+        let (w, h) = (640, 400);
+        let k = Intrinsics::centred(w, h, 400.0);
+        let plane = GroundPlane::from_pose(1.6, 0.15, 0.0);
+        let frame = GroundFrame::new(&plane);
+        let street = StreetFrame { angle: 0.0 };
+        let render = |paint: &dyn Fn(Vec2) -> [u8; 3]| {
+            let mut labels = GrayImage::new(w, h);
+            let img = RgbImage::from_fn(w, h, |x, y| {
+                let Some(p) = plane.intersect(&k, Vec2::new(x as f32, y as f32)) else {
+                    return image::Rgb([150, 180, 220]);
+                };
+                let uv = street.uv(to_sim(&frame, p));
+                if uv.x.abs() < 4.0 {
+                    labels.put_pixel(x, y, Luma([Label::Drivable.id()]));
+                }
+                image::Rgb(paint(uv))
+            });
+            lane_lines(&img, &labels, &k, &plane, street, (-4.0, 4.0))
+        };
+        let marked = render(&|uv| {
+            if uv.x.abs() < 0.075 && uv.y.rem_euclid(9.0) < 3.0 {
+                [210, 210, 210]
+            } else {
+                [50, 50, 55]
+            }
+        });
+        assert!(
+            !marked.is_empty() && marked.iter().all(|u| u.abs() < 0.4),
+            "{marked:?}"
+        );
+        let setts = render(&|uv| {
+            let joint = |v: f32| v.rem_euclid(0.12) < 0.02;
+            if joint(uv.x) || joint(uv.y) {
+                [70, 68, 66]
+            } else {
+                [120, 116, 110]
+            }
+        });
+        assert!(setts.is_empty(), "{setts:?}");
+    }
 }
