@@ -413,6 +413,16 @@ fn main() {
                     shared += usize::from(
                         scene.meta.street == streetlife::scene::street::StreetKind::Shared,
                     );
+                    if let Ok(f) = std::env::var("STREETLIFE_BENCH_STREETS") {
+                        use std::io::Write;
+                        let why = &scene.meta.provenance.estimators["street"];
+                        let mut out = std::fs::OpenOptions::new()
+                            .create(true)
+                            .append(true)
+                            .open(f)
+                            .expect("the streets log");
+                        writeln!(out, "{name} {i}: {why}").expect("written");
+                    }
                 }
                 Err(_) => failed += 1,
             }

@@ -846,7 +846,10 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         let scene = reconstruct(&dir.join(name), &ReconstructOptions::default()).unwrap();
         let why = &scene.meta.provenance.estimators["street"];
         assert_eq!(scene.meta.street, StreetKind::Shared, "{name}: {why}");
-        assert!(why.contains("no painted lines"), "{name}: {why}");
+        assert!(
+            why.contains("no painted lines") && why.contains("paved"),
+            "{name}: {why}"
+        );
         assert!(!scene.meta.lanes.is_empty(), "{name}: no lanes");
         let settings = SimSettings {
             pedestrians: 12,

@@ -625,6 +625,8 @@ pub struct Regions {
     /// Painted lines along the road band (lateral positions, metres): a road, not a shared
     /// street.
     pub lane_lines: Vec<f32>,
+    /// Share of the near road's pixels that are busy: setts and cobbles, not asphalt.
+    pub paving_texture: f32,
     pub regions_note: String,
     pub depth_note: String,
 }
@@ -727,6 +729,7 @@ fn regions(
     let lane_lines = split.road.map_or_else(Vec::new, |band| {
         road::lane_lines(img, &map, k, plane, split.frame, band)
     });
+    let paving_texture = road::paving_texture(img, &map, k, plane);
     // Depth of things standing on the ground.
     let depth_note = if segmentation.is_some() {
         let n = regions::stand_on_ground(&map, &mut depth, k, plane, learned.depth.as_ref());
@@ -764,6 +767,7 @@ fn regions(
         split,
         zebras,
         lane_lines,
+        paving_texture,
         regions_note,
         depth_note,
     }
@@ -965,7 +969,12 @@ fn assemble(
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
     // A road, or a shared street (no lines painted along the paving, no sidewalk beside it).
-    let (street, street_note) = StreetEvidence::measure(&grid, regions.lane_lines.len()).decide();
+    let vehicles = traffic_near(&learned.detections, &k, &plane);
+    let (street, street_note) = StreetEvidence {
+        paving_texture: regions.paving_texture,
+        ..StreetEvidence::measure(&grid, regions.lane_lines.len(), vehicles)
+    }
+    .decide();
     meta.street = street;
     meta.provenance
         .estimators
@@ -996,6 +1005,21 @@ fn assemble(
         stages: Vec::new(),
     };
     (scene, diagnostics)
+}
+
+/// The photo's cars, buses and lorries standing on the ground within the street's reach
+/// (`scene::street::NEAR`): traffic, which a shared street does not have.
+fn traffic_near(detections: &[Detection], k: &Intrinsics, plane: &GroundPlane) -> usize {
+    use crate::infer::detector::Class;
+    detections
+        .iter()
+        .filter(|d| matches!(d.class, Class::Car | Class::Bus | Class::Truck))
+        .filter(|d| {
+            plane
+                .depth_at(k, d.foot())
+                .is_some_and(|z| z <= crate::scene::street::NEAR)
+        })
+        .count()
 }
 
 /// The detected objects cut out of the plate, at their ground contacts.

@@ -368,6 +368,26 @@ pub fn lane_lines(
         .collect()
 }
 
+/// How much of the drivable ground 2 to 15 m ahead is busy at the pixel's scale (`gravel`'s
+/// detail over its floor): setts, cobbles and slabs' joints against asphalt's smooth grain.
+pub fn paving_texture(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> f32 {
+    let detail = super::gravel::detail(img);
+    let w = img.width() as usize;
+    let (mut busy, mut all) = (0usize, 0usize);
+    for (x, y, xz) in ground_points(labels, k, plane, 2, |l| l == Label::Drivable) {
+        if (2.0..15.0).contains(&-xz.y) {
+            all += 1;
+            busy += usize::from(detail[y as usize * w + x as usize] > super::gravel::BUSY_FLOOR);
+        }
+    }
+    busy as f32 / all.max(1) as f32
+}
+
 /// A camera-coordinate ground point from street-frame (u, v).
 pub fn street_to_camera(frame: &GroundFrame, street: StreetFrame, uv: Vec2) -> Vec3 {
     crate::scene::bev::from_sim(frame, street.xz(uv))

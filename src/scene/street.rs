@@ -4,11 +4,18 @@
 //! all the same, so the scene tells the two apart by what a road has and such a street lacks:
 //!
 //! - painted lines along the paving (lane, edge and centre lines; `reconstruct::road`'s
-//!   `lane_lines`), and
+//!   `lane_lines`),
 //! - sidewalks beside it: walkable ground within [`NEAR`] metres of the camera at least
-//!   [`MIN_SIDEWALK_SHARE`] of the drivable ground's area.
+//!   [`MIN_SIDEWALK_SHARE`] of the drivable ground's area, and
+//! - traffic: [`MAX_SHARED_VEHICLES`] or more of the photo's cars, buses or lorries standing on
+//!   its ground within [`NEAR`];
 //!
-//! Paving with neither is a shared street ([`StreetKind::Shared`]): reconstruction writes its
+//! and by what such a street has and a road lacks: setts, cobbles or slabs, busy at the pixel's
+//! scale where asphalt is smooth ([`MIN_SHARED_TEXTURE`] of the near road's pixels). Without
+//! the last two, Cityscapes' streets (unmarked at its 512 px, their sidewalks behind parked
+//! cars) had a third of their photos called shared; with them 2 of 100.
+//!
+//! Paving with no line, no sidewalk and no traffic, and paved, is a shared street ([`StreetKind::Shared`]): reconstruction writes its
 //! lanes at [`SHARED_SPEED_LIMIT`], and the simulation lets people walk all of its paving,
 //! keeping to the edges where they can (`simulate::ground`); cars yield to people in their lane
 //! as everywhere.
@@ -43,19 +50,29 @@ pub const NEAR: f32 = 30.0;
 /// photos: streets with sidewalks 0.4-5, lanes without 0.0-0.1).
 pub const MIN_SIDEWALK_SHARE: f32 = 0.25;
 
+/// A photo with this many cars, buses or lorries on its ground near the camera shows a road.
+pub const MAX_SHARED_VEHICLES: usize = 2;
+/// The least share of busy pixels on a shared street's near paving (the test photos' lanes and
+/// squares 0.22-0.57; Cityscapes val's unmarked roads: 16 of 18 under 0.2, IDD's 49 of 52).
+pub const MIN_SHARED_TEXTURE: f32 = 0.2;
+
 /// What the street's kind was decided from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StreetEvidence {
     /// Painted lines found along the paving.
     pub lane_lines: usize,
+    /// The photo's cars, buses and lorries on the ground within [`NEAR`].
+    pub vehicles: usize,
+    /// Share of the near road's pixels that are busy (setts, cobbles; asphalt is smooth).
+    pub paving_texture: f32,
     /// Walkable and drivable ground seen within [`NEAR`] of the camera, square metres.
     pub walkable: f32,
     pub drivable: f32,
 }
 
 impl StreetEvidence {
-    /// The areas from a BEV grid (`lane_lines` from the photo).
-    pub fn measure(bev: &BevGrid, lane_lines: usize) -> Self {
+    /// The areas from a BEV grid (`lane_lines` and `vehicles` from the photo).
+    pub fn measure(bev: &BevGrid, lane_lines: usize, vehicles: usize) -> Self {
         let (mut walkable, mut drivable) = (0usize, 0usize);
         for j in 0..bev.size.y {
             for i in 0..bev.size.x {
@@ -73,6 +90,8 @@ impl StreetEvidence {
         let cell = bev.cell * bev.cell;
         Self {
             lane_lines,
+            vehicles,
+            paving_texture: 0.0,
             walkable: walkable as f32 * cell,
             drivable: drivable as f32 * cell,
         }
@@ -82,17 +101,21 @@ impl StreetEvidence {
     pub fn decide(&self) -> (StreetKind, String) {
         let share = self.walkable / self.drivable.max(1e-3);
         let seen = format!(
-            "{} painted lines along the paving; walkable ground {:.0} m2 beside {:.0} m2 of road within {NEAR:.0} m ({share:.2})",
-            self.lane_lines, self.walkable, self.drivable
+            "{} painted lines along the paving; walkable ground {:.0} m2 beside {:.0} m2 of road within {NEAR:.0} m ({share:.2}); {} vehicles on it; paving {:.2} busy",
+            self.lane_lines, self.walkable, self.drivable, self.vehicles, self.paving_texture
         );
         if self.drivable <= 0.0 {
             return (StreetKind::Road, format!("no road ({seen})"));
         }
-        if self.lane_lines == 0 && share < MIN_SIDEWALK_SHARE {
+        if self.lane_lines == 0
+            && share < MIN_SIDEWALK_SHARE
+            && self.vehicles < MAX_SHARED_VEHICLES
+            && self.paving_texture >= MIN_SHARED_TEXTURE
+        {
             (
                 StreetKind::Shared,
                 format!(
-                    "a shared street: no painted lines and no sidewalk ({seen}); people walk on the paving, cars at {SHARED_SPEED_LIMIT} m/s"
+                    "a shared street: no painted lines, no sidewalk, no traffic, paved ({seen}); people walk on the paving, cars at {SHARED_SPEED_LIMIT} m/s"
                 ),
             )
         } else {
@@ -117,6 +140,8 @@ mod tests {
     fn evidence(lane_lines: usize, walkable: f32, drivable: f32) -> StreetEvidence {
         StreetEvidence {
             lane_lines,
+            vehicles: 0,
+            paving_texture: 0.5,
             walkable,
             drivable,
         }
@@ -129,6 +154,18 @@ mod tests {
         assert_eq!(evidence(3, 10.0, 200.0).decide().0, StreetKind::Road);
         // Unmarked, with sidewalks: a road (a quiet residential street).
         assert_eq!(evidence(0, 120.0, 200.0).decide().0, StreetKind::Road);
+        // Traffic on it: a road.
+        let busy = StreetEvidence {
+            vehicles: 3,
+            ..evidence(0, 10.0, 200.0)
+        };
+        assert_eq!(busy.decide().0, StreetKind::Road);
+        // Smooth asphalt: a road, if a quiet one.
+        let asphalt = StreetEvidence {
+            paving_texture: 0.05,
+            ..evidence(0, 10.0, 200.0)
+        };
+        assert_eq!(asphalt.decide().0, StreetKind::Road);
         // No paving at all: nothing to share.
         assert_eq!(evidence(0, 120.0, 0.0).decide().0, StreetKind::Road);
         assert!(
@@ -164,7 +201,7 @@ mod tests {
                 g.cells[(j * 80 + i) as usize] = VISIBLE | flag;
             }
         }
-        let e = StreetEvidence::measure(&g, 0);
+        let e = StreetEvidence::measure(&g, 0, 0);
         // About 6 x 30 m of road and 2 x 30 of sidewalk within 30 m.
         assert!((e.drivable - 180.0).abs() < 12.0, "{e:?}");
         assert!((e.walkable - 60.0).abs() < 6.0, "{e:?}");
