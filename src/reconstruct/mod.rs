@@ -27,37 +27,30 @@
 //! Every estimate's source goes into the scene's provenance. 360-degree panoramas go through
 //! [`panorama`]: six cube faces, the side faces reconstructed as above with one shared plane
 //! and sun.
+//!
+//! The steps' helpers live in rooms by what they find: [`geometry`] (camera, focal length,
+//! horizon, plane, height, walls), [`semantics`] (regions, road, crosswalks, the photo's people,
+//! the special cases), [`light`](mod@light) (shadows, sun, light colour, HDR skies), [`plate`]
+//! (the clean plate) and [`panorama`]; each module keeps its path here too
+//! (`reconstruct::sun`).
 
-pub mod camera;
-pub mod cast_shadows;
-pub mod crosswalks;
 pub mod debug;
 pub mod eval;
-pub mod evidence;
-pub mod focal_vp;
-pub mod free_space;
-pub mod gravel;
-pub mod gravity;
-pub mod hdr;
-pub mod height;
-pub mod inpaint;
+pub mod geometry;
 pub mod learned;
-pub mod light_colour;
-pub mod mapillary;
+pub mod light;
 pub mod options;
 pub mod panorama;
 pub mod photo;
-pub mod plane;
-pub mod rails;
-pub mod regions;
-pub mod road;
-pub mod segments;
-pub mod shadows;
-pub mod steps;
-pub mod sun;
-pub mod upright;
-pub mod vanishing;
-pub mod walls;
+pub mod plate;
+pub mod semantics;
+// The rooms' modules keep their old paths (`reconstruct::sun`, ...).
+pub use geometry::{
+    camera, focal_vp, gravity, height, mapillary, plane, segments, upright, vanishing, walls,
+};
+pub use light::{cast_shadows, hdr, light_colour, shadows, sun};
+pub use plate::inpaint;
+pub use semantics::{crosswalks, evidence, free_space, gravel, rails, regions, road, steps};
 
 use std::path::Path;
 

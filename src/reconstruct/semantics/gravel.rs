@@ -82,7 +82,10 @@ fn scaled(r: f32, w: usize, least: usize) -> usize {
 /// Each pixel's detail (step 1), row-major.
 pub fn detail(img: &RgbImage) -> Vec<f32> {
     let (w, h) = (img.width() as usize, img.height() as usize);
-    let lum: Vec<f32> = img.pixels().map(super::road::luminance).collect();
+    let lum: Vec<f32> = img
+        .pixels()
+        .map(crate::reconstruct::road::luminance)
+        .collect();
     let at = |x: isize, y: isize| {
         let (x, y) = (x.clamp(0, w as isize - 1), y.clamp(0, h as isize - 1));
         lum[y as usize * w + x as usize]

@@ -20,7 +20,7 @@
 
 use glam::Vec3;
 
-use super::mapillary;
+use crate::reconstruct::mapillary;
 
 /// How far from 1 g a reading may be and still be gravity alone.
 pub const MAX_G_ERROR: f32 = 0.08;
@@ -187,7 +187,7 @@ mod tests {
     }
 
     /// Pitch (positive looks down) and roll (positive: up tilts to the image's right), as
-    /// [`super::super::vanishing::CameraUp::pitch_roll_deg`] reads them.
+    /// [`crate::reconstruct::vanishing::CameraUp::pitch_roll_deg`] reads them.
     fn pitch_roll(up: Vec3) -> (f32, f32) {
         ((-up.z).asin().to_degrees(), up.x.atan2(-up.y).to_degrees())
     }

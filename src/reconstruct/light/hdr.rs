@@ -1,7 +1,7 @@
 //! Radiance HDR input (`.hdr`, the usual format of 360-degree sky panoramas): decoded with
 //! `radiant`, exposed to 8-bit sRGB for the estimators that work on photos, and its linear
 //! radiance kept, because a panorama's HDR sky says where the sun is and how strong it is
-//! ([`super::panorama::sky`]).
+//! ([`crate::reconstruct::panorama::sky`]).
 
 use std::io::{BufReader, Read};
 use std::path::Path;

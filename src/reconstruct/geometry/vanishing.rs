@@ -14,7 +14,7 @@ use glam::{DVec3, Vec3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::segments::Segment;
+use crate::reconstruct::segments::Segment;
 use crate::scene::Intrinsics;
 
 /// A vanishing direction (unit, camera coordinates, sign arbitrary) and its support.

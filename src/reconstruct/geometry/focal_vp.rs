@@ -13,8 +13,8 @@
 
 use glam::Vec2;
 
-use super::segments::Segment;
-use super::vanishing::{VanishingParams, ransac};
+use crate::reconstruct::segments::Segment;
+use crate::reconstruct::vanishing::{VanishingParams, ransac};
 use crate::scene::Intrinsics;
 
 /// What the vanishing points said of the focal length.

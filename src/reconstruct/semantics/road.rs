@@ -376,13 +376,15 @@ pub fn paving_texture(
     k: &Intrinsics,
     plane: &GroundPlane,
 ) -> f32 {
-    let detail = super::gravel::detail(img);
+    let detail = crate::reconstruct::gravel::detail(img);
     let w = img.width() as usize;
     let (mut busy, mut all) = (0usize, 0usize);
     for (x, y, xz) in ground_points(labels, k, plane, 2, |l| l == Label::Drivable) {
         if (2.0..15.0).contains(&-xz.y) {
             all += 1;
-            busy += usize::from(detail[y as usize * w + x as usize] > super::gravel::BUSY_FLOOR);
+            busy += usize::from(
+                detail[y as usize * w + x as usize] > crate::reconstruct::gravel::BUSY_FLOOR,
+            );
         }
     }
     busy as f32 / all.max(1) as f32

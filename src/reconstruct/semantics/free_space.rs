@@ -25,7 +25,7 @@
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
 
-use super::segments::Segment;
+use crate::reconstruct::segments::Segment;
 use crate::scene::{GroundPlane, Intrinsics, Label};
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -9,7 +9,7 @@
 //! - Depth refinement ([`stand_on_ground`]): every column of a standing thing takes the depth
 //!   of its ground contact, a vertical plane there (walls, poles, trunks); things that do not
 //!   touch visible ground keep the depth model's value, else none. Walls are then fitted as
-//!   whole vertical planes ([`super::walls`]).
+//!   whole vertical planes ([`crate::reconstruct::walls`]).
 
 use glam::Vec2;
 use image::{GrayImage, Luma};

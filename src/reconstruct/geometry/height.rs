@@ -26,7 +26,7 @@ const PERSON_LN_SIGMA: f32 = 0.06;
 const CAR_LN_SIGMA: f32 = 0.13;
 /// Prior on the camera height: street cameras are held or mounted at 1.2-2.2 m (dash cams,
 /// hand-held phones, mapping rigs): the default height +- 25%.
-pub const PRIOR_HEIGHT: f32 = super::DEFAULT_CAMERA_HEIGHT;
+pub const PRIOR_HEIGHT: f32 = crate::reconstruct::DEFAULT_CAMERA_HEIGHT;
 const PRIOR_LN_SIGMA: f32 = 0.25;
 /// A detector's box edge: 5% of the box's height plus 1.5 px, one sigma.
 const BOX_REL_SIGMA: f32 = 0.05;
@@ -167,7 +167,7 @@ pub fn shift_horizon(plane: &GroundPlane, k: &Intrinsics, shift: f32) -> GroundP
         return *plane;
     };
     let turn = ((k.cy - v0 - shift) / k.fy).atan() - ((k.cy - v0) / k.fy).atan();
-    super::plane::plane_from_up(
+    crate::reconstruct::plane::plane_from_up(
         glam::Mat3::from_rotation_x(turn) * plane.up(),
         plane.camera_height(),
     )

@@ -87,7 +87,7 @@ pub fn find_flights(
     plane: &GroundPlane,
 ) -> Vec<Flight> {
     let (w, h) = labels.dimensions();
-    let luma = |x: u32, y: u32| super::road::luminance(img.get_pixel(x, y));
+    let luma = |x: u32, y: u32| crate::reconstruct::road::luminance(img.get_pixel(x, y));
     let walkable = |x: u32, y: u32| labels.get_pixel(x, y)[0] == Label::Walkable.id();
     let (band, half) = (band_width(w), window(h));
     let mut bands: Vec<(u32, u32, Vec<Option<Window>>)> = Vec::new();

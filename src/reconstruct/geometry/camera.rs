@@ -1,5 +1,5 @@
 //! The camera's focal length: from options, else EXIF (35 mm equivalent, or focal length and
-//! sensor width); where neither says, the photo's vanishing points ([`super::focal_vp`]) or a
+//! sensor width); where neither says, the photo's vanishing points ([`crate::reconstruct::focal_vp`]) or a
 //! default field of view decide ([`from_photo`]).
 
 use anyhow::bail;
@@ -84,12 +84,12 @@ pub fn focal_length(
 /// The focal length of a `w` x `h` photo that neither options nor EXIF gave: from two
 /// orthogonal vanishing points of its `segments` (found at the same size), else
 /// [`DEFAULT_HFOV_DEG`] with a warning.
-pub fn from_photo(w: u32, h: u32, segments: &[super::segments::Segment]) -> Focal {
-    let found = super::focal_vp::focal_from_vanishing_points(
+pub fn from_photo(w: u32, h: u32, segments: &[crate::reconstruct::segments::Segment]) -> Focal {
+    let found = crate::reconstruct::focal_vp::focal_from_vanishing_points(
         w,
         h,
         segments,
-        &super::vanishing::VanishingParams::default(),
+        &crate::reconstruct::vanishing::VanishingParams::default(),
     );
     match found {
         Some(f) => Focal {

@@ -1,7 +1,7 @@
 //! Crosswalks found as periodic bright stripes on the road (the classical fallback for a
 //! "crosswalk" label).
 //!
-//! The road band (see [`super::road`]) is cut into 0.5 m slices along the street; in each, the
+//! The road band (see [`crate::reconstruct::road`]) is cut into 0.5 m slices along the street; in each, the
 //! brightness across the road is binned at 0.1 m. A zebra slice is periodic (autocorrelation
 //! above 0.4 at a lag between 0.6 and 1.8 m, the stripe period) and contrasted (bright stripes
 //! at least twice the asphalt) with three bright stripes or more, each as wide as a zebra's
@@ -13,7 +13,7 @@
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
 
-use super::road::{RoadSplit, ground_points, luminance, street_to_camera};
+use crate::reconstruct::road::{RoadSplit, ground_points, luminance, street_to_camera};
 use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
 
 const SLICE: f32 = 0.5;

@@ -20,7 +20,7 @@
 use glam::{Vec2, Vec3};
 use image::GrayImage;
 
-use super::segments::Segment;
+use crate::reconstruct::segments::Segment;
 use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
 
 /// What the cast shadows say.

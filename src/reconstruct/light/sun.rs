@@ -93,7 +93,7 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
         let sign = field(r).and_then(ascii).is_some_and(|s| s.trim() == neg);
         Some(if sign { -deg } else { deg })
     };
-    let mapillary = super::mapillary::Description::from_exif(e);
+    let mapillary = crate::reconstruct::mapillary::Description::from_exif(e);
     let latitude = dms(Tag::GPSLatitude, Tag::GPSLatitudeRef, "S")
         .or_else(|| mapillary.as_ref()?.latitude.as_ref()?.parse().ok())?;
     let longitude = dms(Tag::GPSLongitude, Tag::GPSLongitudeRef, "W")
@@ -161,7 +161,7 @@ pub struct SunEvidence<'a> {
     /// Where and when it was taken (with or without the view's heading).
     pub capture: Option<&'a Capture>,
     /// The shadows of vertical things.
-    pub cast: Option<&'a super::cast_shadows::CastShadowSun>,
+    pub cast: Option<&'a crate::reconstruct::cast_shadows::CastShadowSun>,
     /// The learned direction (SunCompass), run only where the photo is sunny.
     pub learned: Option<&'a crate::infer::sun_direction::LearnedSun>,
     /// Whether the photo is sunny: hard shadows beside lit ground of the same kind.
@@ -177,7 +177,7 @@ pub fn estimate(
     plane: &crate::scene::GroundPlane,
     (azimuth, elevation): (Option<f32>, Option<f32>),
     evidence: SunEvidence,
-    found: &super::shadows::PhotoShadows,
+    found: &crate::reconstruct::shadows::PhotoShadows,
 ) -> (Sun, String) {
     let in_view = evidence.capture.and_then(|c| Some((c, sun_in_view(c)?)));
     // The elevation the place and time give, heading or not.

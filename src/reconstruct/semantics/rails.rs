@@ -99,7 +99,10 @@ pub fn find_tracks(
     if w < 3 || h < 3 {
         return vec![];
     }
-    let lum: Vec<f32> = img.pixels().map(super::road::luminance).collect();
+    let lum: Vec<f32> = img
+        .pixels()
+        .map(crate::reconstruct::road::luminance)
+        .collect();
     let frame = GroundFrame::new(plane);
     let n_theta = (2.0 * MAX_TURN) as usize + 1;
     let n_rho = (2.0 * RHO_RANGE / RHO_BIN) as usize;
@@ -227,18 +230,20 @@ pub fn find_tracks(
     tracks.truncate(MAX_CANDIDATES);
     // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
     // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
-    let detail = super::gravel::detail(img);
+    let detail = crate::reconstruct::gravel::detail(img);
     let bed: Vec<(Vec2, bool)> =
-        super::road::ground_points(labels, k, plane, 2, |l| on_ground(l) || l == Label::Unknown)
-            .into_iter()
-            .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
-            .map(|(x, y, g)| {
-                (
-                    g,
-                    detail[y as usize * w + x as usize] > super::gravel::BUSY_FLOOR,
-                )
-            })
-            .collect();
+        crate::reconstruct::road::ground_points(labels, k, plane, 2, |l| {
+            on_ground(l) || l == Label::Unknown
+        })
+        .into_iter()
+        .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
+        .map(|(x, y, g)| {
+            (
+                g,
+                detail[y as usize * w + x as usize] > crate::reconstruct::gravel::BUSY_FLOOR,
+            )
+        })
+        .collect();
     let bed_is_rough = |t: &Track| {
         let across = t.across();
         let (lo, hi) = (t.rails.0 + BED_INSET, t.rails.1 - BED_INSET);
@@ -334,7 +339,7 @@ pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &Gro
             _ => merged.push(b),
         }
     }
-    let ground = super::road::ground_points(labels, k, plane, 1, on_ground);
+    let ground = crate::reconstruct::road::ground_points(labels, k, plane, 1, on_ground);
     let mut n = 0;
     for (x, y, g) in ground {
         let rho = g.dot(across);

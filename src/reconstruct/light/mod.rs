@@ -1,0 +1,7 @@
+//! The photo's light: its shadows and their ratio k, the sun (options, EXIF place and time, the shadows of vertical things, the learned direction), the light's colour, HDR skies.
+
+pub mod cast_shadows;
+pub mod hdr;
+pub mod light_colour;
+pub mod shadows;
+pub mod sun;

@@ -1,0 +1,3 @@
+//! The clean plate: people and vehicles cut out of the photo and filled.
+
+pub mod inpaint;
