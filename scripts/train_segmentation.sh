@@ -16,15 +16,5 @@ cd "$(dirname "$0")/.."
   echo "usage: scripts/train_segmentation.sh --cityscapes DIR --idd DIR --camvid DIR [options]" >&2
   exit 2
 }
-cache="${STREETLIFE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/streetlife}"
-venv="$cache/train-venv"
-if ! "$venv/bin/python" -c "import torch, onnx, onnxruntime, PIL" 2>/dev/null; then
-  rm -rf "$venv"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install --quiet torch==2.5.1 "numpy<2.2" pillow onnx==1.17.0 onnxruntime || {
-    rm -rf "$venv"
-    echo "error: pip could not install PyTorch (no network to PyPI?)" >&2
-    exit 1
-  }
-fi
+source scripts/train_venv.sh
 exec "$venv/bin/python" scripts/train_segmentation.py "$@"

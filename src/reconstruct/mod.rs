@@ -63,7 +63,7 @@ use crate::infer::manifest::Manifest;
 use crate::infer::segmentation::Segmentation;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
 use crate::scene::lanes::{LaneParams, lanes_from_drivable};
-use crate::scene::street::{StreetEvidence, StreetKind};
+use crate::scene::street::StreetEvidence;
 use crate::scene::{
     Crosswalk, DepthMap, FORMAT_NAME, FORMAT_VERSION, GroundPlane, ImageSize, Intrinsics, Lane,
     LightKind, Provenance, Scene, SceneFiles, SceneMeta, Sun,
@@ -809,15 +809,12 @@ fn light(
                 (None, format!("none: {e}"))
             })
         } else {
-            (
-                None,
-                "not run (".to_string()
-                    + if sunny {
-                        "the sun is known otherwise)"
-                    } else {
-                        "not a sunny photo)"
-                    },
-            )
+            let why = if sunny {
+                "the sun is known otherwise"
+            } else {
+                "not a sunny photo"
+            };
+            (None, format!("not run ({why})"))
         };
     let (mut sun, sun_note) = sun::estimate(
         plane,
@@ -972,10 +969,7 @@ fn assemble(
     meta.provenance
         .estimators
         .insert("street".into(), street_note);
-    let speed_limit = match street {
-        StreetKind::Road => crate::scene::limits::DEFAULT_SPEED_LIMIT,
-        StreetKind::Shared => crate::scene::street::SHARED_SPEED_LIMIT,
-    };
+    let speed_limit = street.speed_limit();
     // Lanes in the drivable region (a scene with too little road is pedestrian-only).
     if grid.area(DRIVABLE) >= crate::scene::limits::MIN_DRIVABLE_AREA {
         meta.lanes = lanes_from_drivable(&grid, opts.traffic_side, &LaneParams::default())

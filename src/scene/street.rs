@@ -35,6 +35,16 @@ pub enum StreetKind {
     Shared,
 }
 
+impl StreetKind {
+    /// The cruise speed of the street's lanes, m/s.
+    pub fn speed_limit(self) -> f32 {
+        match self {
+            StreetKind::Road => super::limits::DEFAULT_SPEED_LIMIT,
+            StreetKind::Shared => SHARED_SPEED_LIMIT,
+        }
+    }
+}
+
 /// Cars' speed on a shared street, m/s (walking pace, as German and Dutch rules for such
 /// streets ask: 7 km/h).
 pub const SHARED_SPEED_LIMIT: f32 = 2.0;

@@ -18,9 +18,7 @@ use crate::scene::lanes::{LaneParams, lanes_from_drivable};
 pub use crate::scene::limits::{
     DEFAULT_SPEED_LIMIT, MAX_OD_DISTANCE, MAX_REACH, MIN_DRIVABLE_AREA,
 };
-use crate::scene::street::{
-    SHARED_CLEARANCE, SHARED_MAX_CARS, SHARED_SPEED_LIMIT, StreetKind, lane_discomfort,
-};
+use crate::scene::street::{SHARED_CLEARANCE, SHARED_MAX_CARS, StreetKind, lane_discomfort};
 use crate::scene::{Rig, RigView, Scene};
 
 /// Side of the crowd's grid cells, metres.
@@ -418,7 +416,12 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     }
     let drivable = !on_square && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
     // A shared street (no painted lines, no sidewalk): people walk all of its paving.
-    let shared = drivable && rig.primary().meta.street == StreetKind::Shared;
+    let street = if drivable {
+        rig.primary().meta.street
+    } else {
+        StreetKind::Road
+    };
+    let shared = street == StreetKind::Shared;
     if on_square {
         tracing::info!(
             "the camera stands on a square paved like road ({:.0}% of the ground seen within \
@@ -455,14 +458,9 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let lanes: Vec<(Vec<Vec2>, f32)> = if !drivable {
         Vec::new()
     } else if rig.is_panorama() || scene.meta.lanes.is_empty() {
-        let speed = if shared {
-            SHARED_SPEED_LIMIT
-        } else {
-            DEFAULT_SPEED_LIMIT
-        };
         lanes_from_drivable(&bev, settings.traffic_side, &LaneParams::default())
             .into_iter()
-            .map(|l| (l, speed))
+            .map(|l| (l, street.speed_limit()))
             .collect()
     } else {
         scene
