@@ -24,8 +24,9 @@
 // the agent's footprint (a rounded box). It takes the ambient share of the pixel's light: all
 // of it in shadow or under a diffuse sky, the shadow ratio k in sunlight.
 
-#import bevy_pbr::mesh_view_bindings::{view, lights}
-#import bevy_pbr::shadows
+#import bevy_pbr::mesh_view_bindings::{view, lights, directional_shadow_textures}
+#import bevy_pbr::shadows::{get_cascade_index, world_to_directional_light_local}
+#import bevy_pbr::shadow_sampling::sample_shadow_map_hardware
 
 struct BackdropParams {
     // x: scale, yz: offset (output px = photo px * scale + offset)
@@ -119,6 +120,39 @@ fn in_an_agents_shadow(p: vec3<f32>, to_sun: vec3<f32>) -> bool {
     return hit;
 }
 
+// How lit `p` is by the sun (1 lit, 0 in shadow): the cascade its view depth falls in, with
+// Bevy's normal and depth biases, filtered by `taps` 2x2 comparisons (1, or 4 half a texel
+// apart: a tent over 3x3 texels). Bevy's own lookup takes 9 comparisons in each of two
+// cascades where they overlap; on the CPU renderer, which runs both sides of a branch, that
+// is 36 for the backdrop's two lookups against 5 here. One cascade is enough on the photo: its
+// texels are 1-5 cm where agents stand, about a real penumbra's width (the sun's half degree
+// over the metre or two from a head to its shadow), so no blend between cascades is needed.
+fn sun_lit(p: vec3<f32>, normal: vec3<f32>, view_z: f32, taps: u32) -> f32 {
+    let light = &lights.directional_lights[0];
+    let cascade = get_cascade_index(0u, view_z);
+    if (cascade >= (*light).num_cascades) {
+        return 1.0;
+    }
+    let texel = (*light).cascades[cascade].texel_size;
+    let offset = (*light).shadow_normal_bias * texel * normal
+        + (*light).shadow_depth_bias * (*light).direction_to_light;
+    let local = world_to_directional_light_local(0u, cascade, vec4<f32>(p + offset, 1.0));
+    if (local.w == 0.0) {
+        return 1.0;
+    }
+    let layer = i32((*light).depth_texture_base_index + cascade);
+    if (taps == 1u) {
+        return sample_shadow_map_hardware(local.xy, local.z, layer);
+    }
+    let h = 0.5 / vec2<f32>(textureDimensions(directional_shadow_textures));
+    var sum = 0.0;
+    sum += sample_shadow_map_hardware(local.xy + vec2<f32>(-h.x, -h.y), local.z, layer);
+    sum += sample_shadow_map_hardware(local.xy + vec2<f32>(h.x, -h.y), local.z, layer);
+    sum += sample_shadow_map_hardware(local.xy + vec2<f32>(-h.x, h.y), local.z, layer);
+    sum += sample_shadow_map_hardware(local.xy + vec2<f32>(h.x, h.y), local.z, layer);
+    return sum * 0.25;
+}
+
 #endif
 
 struct VertexOut {
@@ -172,7 +206,7 @@ fn fragment(in: VertexOut) -> FragmentOut {
     n = select(n, -n, dot(n, to_eye) < 0.0);
     n = select(n, params.up.xyz, dot(n, params.up.xyz) > 0.8);
 
-    let lit = shadows::fetch_directional_shadow(0u, world, n, -dd, in.position.xy);
+    let lit = sun_lit(world.xyz, n, -dd, 4u);
     // The same sun ray at agent_top: what shadows it there is the occluder, not an agent.
     let up = params.up.xyz;
     let to_sun = normalize(lights.directional_lights[0].direction_to_light);
@@ -180,7 +214,7 @@ fn fragment(in: VertexOut) -> FragmentOut {
     let rise = max(params.agent_top - dot(world.xyz, up), 0.0);
     let lifted = vec4<f32>(world.xyz + to_sun * (rise / max(sin_el, 0.05)), 1.0);
     let lifted_z = (view.view_from_world * lifted).z;
-    let above = shadows::fetch_directional_shadow(0u, lifted, up, lifted_z, in.position.xy);
+    let above = sun_lit(lifted.xyz, up, lifted_z, 1u);
     let by_agent = select(1.0 - lit, (1.0 - lit) * above, rise > 0.0 && sin_el > 0.05)
         * select(0.0, 1.0, in_an_agents_shadow(world.xyz, to_sun));
     let shadows_on = (params.flags & 1u) != 0u;

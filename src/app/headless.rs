@@ -120,6 +120,14 @@ impl HeadlessApp {
                 .disable::<WinitPlugin>()
                 .disable::<LogPlugin>(),
         );
+        // Each render pass's GPU time and shader invocations, logged every second (to profile
+        // the CPU renderer: BENCHMARKS.md, "The README's demo command").
+        if std::env::var_os("STREETLIFE_GPU_DIAGNOSTICS").is_some() {
+            app.add_plugins((
+                bevy::render::diagnostic::RenderDiagnosticsPlugin,
+                bevy::diagnostic::LogDiagnosticsPlugin::default(),
+            ));
+        }
         let view_size = cfg.view_size();
         let views = match cfg.rig.output {
             RigOutput::Perspective => 1,

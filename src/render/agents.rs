@@ -286,6 +286,7 @@ fn on_model_ready(
     mut animators: Query<&mut Animator>,
     named: Query<(&MeshMaterial3d<StandardMaterial>, &GltfMaterialName)>,
     meshes: Query<&GltfMeshName>,
+    cameras: Query<&Projection, With<super::plugin::PhotoCamera>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
     mut tinted: ResMut<TintedMaterials>,
 ) {
@@ -320,7 +321,7 @@ fn on_model_ready(
         if let Ok(mesh) = meshes.get(e)
             && model.has_far_level
         {
-            let d = crate::agents::people::LOD1_DISTANCE;
+            let d = crate::agents::people::lod1_distance(largest_focal(&cameras));
             let range = if mesh.0.ends_with(crate::agents::people::LOD1_SUFFIX) {
                 VisibilityRange::abrupt(d, f32::MAX)
             } else {
@@ -355,6 +356,19 @@ fn on_model_ready(
             commands.entity(e).insert(MeshMaterial3d(handle));
         }
     }
+}
+
+/// The photo cameras' largest vertical focal length, output pixels (the view that shows an
+/// agent biggest decides its level of detail).
+fn largest_focal(cameras: &Query<&Projection, With<super::plugin::PhotoCamera>>) -> f32 {
+    cameras
+        .iter()
+        .filter_map(|p| match p {
+            Projection::Custom(c) => c.get::<super::projection::PhotoProjection>(),
+            _ => None,
+        })
+        .map(|p| p.output_intrinsics().fy)
+        .fold(0.0, f32::max)
 }
 
 fn smoothstep(x: f32) -> f32 {

@@ -14,6 +14,7 @@
 
 use bevy::core_pipeline::{Core3dSystems, schedule::Core3d};
 use bevy::prelude::*;
+use bevy::render::diagnostic::RecordDiagnostics;
 use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
 use bevy::render::render_resource::binding_types::{sampler, texture_2d};
 use bevy::render::render_resource::*;
@@ -201,6 +202,8 @@ fn smooth_agent_edges(
     };
     let smooth_buffer = buffer("edge_aa_smooth", &smooth);
     let fill_buffer = (!fill.is_empty()).then(|| buffer("edge_aa_fill", &fill));
+    let diagnostics = ctx.diagnostic_recorder();
+    let diagnostics = diagnostics.as_deref();
     let mut pass = ctx
         .command_encoder()
         .begin_render_pass(&RenderPassDescriptor {
@@ -219,6 +222,7 @@ fn smooth_agent_edges(
             occlusion_query_set: None,
             multiview_mask: None,
         });
+    let span = diagnostics.pass_span(&mut pass, "agent_edges");
     pass.set_bind_group(0, &*bind_group, &[]);
     pass.set_pipeline(smooth_pipeline);
     pass.set_vertex_buffer(0, *smooth_buffer.slice(..));
@@ -228,6 +232,7 @@ fn smooth_agent_edges(
         pass.set_vertex_buffer(0, *fill_buffer.slice(..));
         pass.draw(0..fill.len() as u32, 0..1);
     }
+    span.end(&mut pass);
 }
 
 /// The triangles of the tiles marked in `full` but not in `agents`.

@@ -148,6 +148,16 @@ impl TileMask {
         out
     }
 
+    /// The tiles marked in either mask (of the same output).
+    pub fn union(&self, other: &TileMask) -> TileMask {
+        debug_assert_eq!((self.columns, self.rows), (other.columns, other.rows));
+        let mut out = self.clone();
+        for (a, b) in out.bits.iter_mut().zip(&other.bits) {
+            *a |= b;
+        }
+        out
+    }
+
     /// Mark every tile.
     pub fn mark_all(&mut self) {
         for r in 0..self.rows {
@@ -429,9 +439,10 @@ pub fn sync_agent_tiles(
             }
         }
         if let Some(edges) = edges.as_mut() {
-            // A tile more of the full backdrop round the agents' tiles, so that the edge pass
-            // sees only agents and the full backdrop (alpha 0) by an agent's tile.
-            mask = mask.dilated();
+            // A tile more of the full backdrop round the agents' own tiles, so that the edge
+            // pass sees only agents and the full backdrop (alpha 0) by an agent's tile. Round
+            // those alone: widening the shadows' tiles too cost a tenth of a frame.
+            mask = mask.union(&bodies.dilated());
             if edges.agents != bodies || edges.full != mask {
                 edges.agents = bodies;
                 edges.full = mask.clone();
@@ -603,5 +614,19 @@ mod tests {
         assert_eq!(m.coverage(), 0.0);
         let behind = mask_for(Transform::from_xyz(0.0, 0.0, 6.0), None);
         assert_eq!(behind.coverage(), 0.0);
+    }
+
+    #[test]
+    fn the_union_holds_both_masks_and_dilation_one_ring_more() {
+        let mut a = TileMask::new(UVec2::new(640, 480));
+        let mut b = a.clone();
+        a.set(3, 4);
+        b.set(40, 20);
+        let both = a.union(&b);
+        assert!(both.get(3, 4) && both.get(40, 20));
+        assert_eq!(both.bits.iter().map(|w| w.count_ones()).sum::<u32>(), 2);
+        let wide = b.dilated();
+        assert!(wide.get(39, 19) && wide.get(41, 21) && !wide.get(42, 20));
+        assert_eq!(wide.bits.iter().map(|w| w.count_ones()).sum::<u32>(), 9);
     }
 }

@@ -15,11 +15,24 @@ use crate::agents::glb::GlbBuilder;
 
 /// The most triangles a person may have.
 pub const MAX_TRIANGLES: usize = 5000;
-/// The far level of detail: this share of each part's triangles, drawn beyond
-/// [`LOD1_DISTANCE`] metres from the camera. Its mesh's name ends in [`LOD1_SUFFIX`].
+/// The far level of detail: this share of each part's triangles, drawn where a person shows
+/// smaller than [`LOD1_MAX_PIXELS`] ([`lod1_distance`]). Its mesh's name ends in [`LOD1_SUFFIX`].
 const LOD1_SCALE: f32 = 0.25;
-pub const LOD1_DISTANCE: f32 = 12.0;
 pub const LOD1_SUFFIX: &str = ".lod1";
+/// The tallest a person is drawn at the far level, output pixels: a quarter of the triangles
+/// still give a smooth outline there (about 20 pixels a triangle), and on the CPU renderer a
+/// person's near level costs about as much as a square metre of screen.
+pub const LOD1_MAX_PIXELS: f32 = 320.0;
+/// The height the switch is reckoned for, metres (an adult).
+const LOD1_REFERENCE_HEIGHT: f32 = 1.75;
+
+/// How far from a camera of `focal_px` (output pixels, vertical) a person shows
+/// [`LOD1_MAX_PIXELS`] tall: beyond it the far level is drawn. By screen size rather than a
+/// fixed distance, so that a 4K recording keeps the near level farther out and a panorama's
+/// small cube faces draw nearly everyone at the far one.
+pub fn lod1_distance(focal_px: f32) -> f32 {
+    (focal_px.max(0.0) * LOD1_REFERENCE_HEIGHT / LOD1_MAX_PIXELS).max(0.0)
+}
 /// Triangle budgets: the body (all its colour regions together), hair, skirt, each eye.
 const BODY_TRIANGLES: usize = 4000;
 const HAIR_TRIANGLES: usize = 400;
@@ -564,4 +577,22 @@ fn animation(b: &mut GlbBuilder, sk: &Skeleton, clip: &Clip, first_joint: usize)
         anim["extras"] = json!({ "cycle_distance": d });
     }
     b.animations.push(anim);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_far_level_starts_where_a_person_shows_lod1_max_pixels_tall() {
+        // The demo's 1280x720 output: a person at the switch spans the limit.
+        let fy = 1108.0;
+        let d = lod1_distance(fy);
+        assert!((fy * LOD1_REFERENCE_HEIGHT / d - LOD1_MAX_PIXELS).abs() < 1e-3);
+        assert!((5.0..7.0).contains(&d), "{d}");
+        // Twice the pixels keep the near level twice as far; a 256 px cube face almost nowhere.
+        assert!((lod1_distance(2.0 * fy) - 2.0 * d).abs() < 1e-4);
+        assert!(lod1_distance(128.0) < 1.0);
+        assert_eq!(lod1_distance(-1.0), 0.0);
+    }
 }

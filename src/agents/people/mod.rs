@@ -11,7 +11,7 @@ pub mod gait;
 pub mod mpfb2;
 pub mod persona;
 
-pub use body::{LOD1_DISTANCE, LOD1_SUFFIX, MAX_TRIANGLES, build};
+pub use body::{LOD1_MAX_PIXELS, LOD1_SUFFIX, MAX_TRIANGLES, build, lod1_distance};
 pub use persona::PEOPLE;
 
 /// The committed people (`assets/people/`, what [`build`] makes of [`PEOPLE`]), in that order.
