@@ -704,3 +704,45 @@ fn contact_shadows_are_smooth_on_a_stepped_depth_map() {
         );
     }
 }
+
+/// A person's two levels of detail switch where they show `LOD1_MAX_PIXELS` tall in this
+/// output: the switch follows the camera's focal length in output pixels, not a fixed distance.
+#[test]
+fn the_far_level_of_detail_switches_by_the_outputs_focal_length() {
+    use bevy::camera::visibility::VisibilityRange;
+    use bevy::gltf::GltfMeshName;
+    use streetlife::agents::people::{LOD1_SUFFIX, lod1_distance};
+    use streetlife::render::plugin::PhotoCamera;
+    use streetlife::render::projection::PhotoProjection;
+    let _guard = render_lock();
+    let mut app = empty_app(flat_scene(160, 120, 128), 1);
+    place_pedestrian(&mut app, AT, 0.0);
+    app.warm_up().unwrap();
+    let world = app.app.world_mut();
+    let mut cameras = world.query_filtered::<&Projection, With<PhotoCamera>>();
+    let fy = cameras
+        .iter(world)
+        .find_map(|p| match p {
+            Projection::Custom(c) => c.get::<PhotoProjection>(),
+            _ => None,
+        })
+        .map(|p| p.output_intrinsics().fy)
+        .expect("a photo camera");
+    let switch = lod1_distance(fy);
+    assert!(switch > 0.0 && switch < 5.0, "{switch} m for fy {fy}");
+    let mut meshes = world.query::<(&GltfMeshName, &VisibilityRange)>();
+    let (mut near, mut far) = (0, 0);
+    for (name, range) in meshes.iter(world) {
+        if name.0.ends_with(LOD1_SUFFIX) {
+            far += 1;
+            assert_eq!(range.start_margin, switch..switch, "{}", name.0);
+        } else {
+            near += 1;
+            assert_eq!(range.end_margin, switch..switch, "{}", name.0);
+        }
+    }
+    assert!(
+        near > 0 && far > 0,
+        "near {near}, far {far} meshes with a range"
+    );
+}
