@@ -722,10 +722,7 @@ fn the_far_level_of_detail_switches_by_the_outputs_focal_length() {
     let mut cameras = world.query_filtered::<&Projection, With<PhotoCamera>>();
     let fy = cameras
         .iter(world)
-        .find_map(|p| match p {
-            Projection::Custom(c) => c.get::<PhotoProjection>(),
-            _ => None,
-        })
+        .find_map(PhotoProjection::of)
         .map(|p| p.output_intrinsics().fy)
         .expect("a photo camera");
     let switch = lod1_distance(fy);

@@ -543,10 +543,7 @@ fn photo_rect(
     cameras: &Query<&Projection, With<PhotoCamera>>,
     ctx: &egui::Context,
 ) -> Option<egui::Rect> {
-    let Projection::Custom(c) = cameras.iter().next()? else {
-        return None;
-    };
-    let p = c.get::<PhotoProjection>()?;
+    let p = PhotoProjection::of(cameras.iter().next()?)?;
     let m = p.mapping();
     let ppp = ctx.pixels_per_point();
     let size = p.photo_size.as_vec2() * m.scale / ppp;
@@ -802,12 +799,11 @@ pub fn brush(
             .next()
             .and_then(|w| w.physical_cursor_position())
             .zip(cameras.iter().next())
-            .and_then(|(cursor, projection)| match projection {
-                Projection::Custom(c) => c.get::<PhotoProjection>().map(|p| {
+            .and_then(|(cursor, projection)| {
+                PhotoProjection::of(projection).map(|p| {
                     let m = p.mapping();
                     (cursor - Vec2::splat(0.5) - m.offset) / m.scale
-                }),
-                _ => None,
+                })
             })
     };
     let held = buttons.pressed(MouseButton::Left);

@@ -297,6 +297,8 @@ fn on_model_ready(
         return;
     };
     let model = models.of(look, is_ped);
+    // Where the far level starts: one distance for the whole model.
+    let far_from = crate::agents::people::lod1_distance(largest_focal(&cameras));
     for e in children.iter_descendants(ready.entity) {
         if let (Ok(mut player), Some(clips)) = (players.get_mut(e), model.graph.as_ref()) {
             let duration = model.asset.clip.as_ref().map_or(1.0, |c| c.2);
@@ -321,7 +323,7 @@ fn on_model_ready(
         if let Ok(mesh) = meshes.get(e)
             && model.has_far_level
         {
-            let d = crate::agents::people::lod1_distance(largest_focal(&cameras));
+            let d = far_from;
             let range = if mesh.0.ends_with(crate::agents::people::LOD1_SUFFIX) {
                 VisibilityRange::abrupt(d, f32::MAX)
             } else {
@@ -363,10 +365,7 @@ fn on_model_ready(
 fn largest_focal(cameras: &Query<&Projection, With<super::plugin::PhotoCamera>>) -> f32 {
     cameras
         .iter()
-        .filter_map(|p| match p {
-            Projection::Custom(c) => c.get::<super::projection::PhotoProjection>(),
-            _ => None,
-        })
+        .filter_map(super::projection::PhotoProjection::of)
         .map(|p| p.output_intrinsics().fy)
         .fold(0.0, f32::max)
 }

@@ -303,10 +303,7 @@ fn sync_backdrop_mapping(
     mut materials: ResMut<Assets<BackdropMaterial>>,
 ) {
     for (projection, view) in &cameras {
-        let Projection::Custom(custom) = projection else {
-            continue;
-        };
-        let Some(p) = custom.get::<PhotoProjection>() else {
+        let Some(p) = PhotoProjection::of(projection) else {
             continue;
         };
         for (handle, _) in backdrops.iter().filter(|(_, v)| *v == view) {

@@ -168,6 +168,14 @@ pub struct PhotoProjection {
 }
 
 impl PhotoProjection {
+    /// The photo projection a camera's `Projection` holds, if it is one.
+    pub fn of(projection: &Projection) -> Option<&PhotoProjection> {
+        match projection {
+            Projection::Custom(c) => c.get::<PhotoProjection>(),
+            _ => None,
+        }
+    }
+
     pub fn new(k: Intrinsics, photo_size: UVec2) -> Self {
         Self {
             photo_intrinsics: k,

@@ -387,10 +387,7 @@ pub fn sync_agent_tiles(
     let everywhere = options.is_some_and(|o| !o.agent_tiles);
     let to_sun = sun.iter().next().map(|t| *t.back());
     for (camera, projection, view, mut edges) in &mut cameras {
-        let Some(projection) = (match projection {
-            Projection::Custom(c) => c.get::<PhotoProjection>(),
-            _ => None,
-        }) else {
+        let Some(projection) = PhotoProjection::of(projection) else {
             continue;
         };
         // Sharp shadows only where the backdrop draws them (not under a soft sky).

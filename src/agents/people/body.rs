@@ -31,7 +31,7 @@ const LOD1_REFERENCE_HEIGHT: f32 = 1.75;
 /// fixed distance, so that a 4K recording keeps the near level farther out and a panorama's
 /// small cube faces draw nearly everyone at the far one.
 pub fn lod1_distance(focal_px: f32) -> f32 {
-    (focal_px.max(0.0) * LOD1_REFERENCE_HEIGHT / LOD1_MAX_PIXELS).max(0.0)
+    focal_px.max(0.0) * LOD1_REFERENCE_HEIGHT / LOD1_MAX_PIXELS
 }
 /// Triangle budgets: the body (all its colour regions together), hair, skirt, each eye.
 const BODY_TRIANGLES: usize = 4000;
