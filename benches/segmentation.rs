@@ -16,7 +16,10 @@
 //! For each: the model's road and sidewalk IoU, and (unless `--no-scenes`) the scene's, after
 //! reconstruction: its drivable and walkable ground against the truth's road and sidewalk, and
 //! the share of the scene's walkable pixels that are road, pooled over every pixel (people
-//! sent into traffic).
+//! sent into traffic), split by what the model had called those pixels.
+//!
+//! `STREETLIFE_BENCH_STREETS=FILE` appends each photo's street kind, its walkable pixels on
+//! road by origin and its regions' provenance to FILE.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -240,6 +243,9 @@ struct Tally {
     sidewalk: (u64, u64),
     walkable: u64,
     walkable_on_road: u64,
+    /// The scene's walkable pixels on truth's road by where they came from: marked crossings,
+    /// ground the model called sidewalk, road, or anything else (terrain, people, cars).
+    on_road_by: [u64; 4],
 }
 
 impl Tally {
@@ -259,6 +265,32 @@ impl Tally {
             self.walkable += s as u64;
             self.walkable_on_road += (s && t == Truth::Road) as u64;
         }
+    }
+
+    /// Splits the scene's walkable-on-road pixels by `why(i)` (an index into `on_road_by`).
+    fn attribute(
+        &mut self,
+        truth: &[Truth],
+        walk: impl Fn(usize) -> bool,
+        why: impl Fn(usize) -> usize,
+    ) {
+        for (i, &t) in truth.iter().enumerate() {
+            if t == Truth::Road && walk(i) {
+                self.on_road_by[why(i)] += 1;
+            }
+        }
+    }
+
+    fn breakdown(&self) -> String {
+        let share = |n: u64| n as f64 / self.walkable.max(1) as f64;
+        let [crossing, sidewalk, road, other] = self.on_road_by;
+        format!(
+            "walkable on road by origin: marked crossings {:.3}, the model's sidewalk {:.3}, its road {:.3}, anything else {:.3}",
+            share(crossing),
+            share(sidewalk),
+            share(road),
+            share(other)
+        )
     }
 
     fn line(&self, what: &str) -> String {
@@ -405,10 +437,22 @@ fn main() {
                         s.photo.width(),
                         "a scene at the photo's size"
                     );
+                    // A marked crossing is road that people cross: drivable and walkable.
                     scene_tally.add(
                         &s.truth,
-                        |i| label(i) == streetlife::scene::Label::Drivable,
+                        |i| label(i).is_drivable(),
                         |i| label(i).is_walkable(),
+                    );
+                    let before = scene_tally.on_road_by;
+                    scene_tally.attribute(
+                        &s.truth,
+                        |i| label(i).is_walkable(),
+                        |i| match (label(i), got.classes[i]) {
+                            (streetlife::scene::Label::Crosswalk, _) => 0,
+                            (_, Semantic::Sidewalk) => 1,
+                            (_, Semantic::Road) => 2,
+                            _ => 3,
+                        },
                     );
                     shared += usize::from(
                         scene.meta.street == streetlife::scene::street::StreetKind::Shared,
@@ -416,12 +460,20 @@ fn main() {
                     if let Ok(f) = std::env::var("STREETLIFE_BENCH_STREETS") {
                         use std::io::Write;
                         let why = &scene.meta.provenance.estimators["street"];
+                        let regions = &scene.meta.provenance.estimators["regions"];
+                        let on_road: Vec<u64> = (0..4)
+                            .map(|k| scene_tally.on_road_by[k] - before[k])
+                            .collect();
                         let mut out = std::fs::OpenOptions::new()
                             .create(true)
                             .append(true)
                             .open(f)
                             .expect("the streets log");
-                        writeln!(out, "{name} {i}: {why}").expect("written");
+                        writeln!(
+                            out,
+                            "{name} {i}: {why}; walkable on road (crossings, sidewalk, road, other) {on_road:?}; regions {regions}"
+                        )
+                        .expect("written");
                     }
                 }
                 Err(_) => failed += 1,
@@ -438,6 +490,7 @@ fn main() {
                 "  {} ({failed} photos failed to reconstruct)",
                 scene_tally.line("scene (drivable, walkable)")
             );
+            println!("  {}", scene_tally.breakdown());
             // Every photo of these sets is a street with a road: a shared street is a miss.
             println!(
                 "  shared streets: {shared} of {} (all of these sets' photos are roads)",

@@ -839,6 +839,8 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         "shared_streets/opensfm_lund_13.jpg",
         "shared_streets/opensfm_lund_21.jpg",
         "shared_streets/arezzo_DSCN0025.jpg",
+        // A piazza of bricks whose bollard's dark foot once read as a painted line.
+        "shared_streets/arezzo_DSCN0027.jpg",
         // The Dresden panorama's cobbled square read as one flat photo: its label map calls
         // it all road, and none of its walkable specks took two origins.
         "panoramas/dresden_square_1k.hdr",

@@ -55,6 +55,8 @@ const BIN: f32 = 0.25;
 /// How much darker (0..1 brightness) a band with a lane line in it counts.
 const PAINT_BONUS: f32 = 0.15;
 const HALF_WIDTH: f32 = 20.0;
+/// Paint is told from the paving within this many metres of it, either side.
+const PAINT_REFERENCE: f32 = 1.0;
 const NEAR: f32 = 2.0;
 const FAR: f32 = 30.0;
 
@@ -125,7 +127,10 @@ fn profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32)> {
 }
 
 /// Per lateral bin: median brightness, count, interquartile range along the street, and
-/// whether bright paint runs along it (its 90th percentile far above its median: a lane line).
+/// whether bright paint runs along it: its 90th percentile far above the paving's brightness
+/// there, the median of the medians of the bins within [`PAINT_REFERENCE`] metres (its own
+/// median would do for asphalt, but a dark thing in one bin, a bollard's foot or a pole's
+/// shadow along the street, lowers it until the paving itself looks like paint).
 fn median_profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32, f32, bool)> {
     let n = (2.0 * HALF_WIDTH / BIN) as usize;
     let mut values: Vec<Vec<f32>> = vec![Vec::new(); n];
@@ -135,21 +140,25 @@ fn median_profile(samples: &[(Vec2, f32)], frame: StreetFrame) -> Vec<(f32, u32,
             values[i as usize].push(l);
         }
     }
-    values
+    let stats: Vec<Option<(f32, u32, f32, f32)>> = values
         .into_iter()
         .map(|mut v| {
             v.sort_by(f32::total_cmp);
             let c = v.len();
-            if c == 0 {
+            (c > 0).then(|| (v[c / 2], c as u32, v[c * 3 / 4] - v[c / 4], v[c * 9 / 10]))
+        })
+        .collect();
+    let reach = (PAINT_REFERENCE / BIN) as usize;
+    (0..n)
+        .map(|i| {
+            let Some((m, c, iqr, p90)) = stats[i] else {
                 return (0.0, 0, 0.0, false);
-            }
-            let (m, p90) = (v[c / 2], v[c * 9 / 10]);
-            (
-                v[c / 2],
-                c as u32,
-                v[c * 3 / 4] - v[c / 4],
-                p90 > 1.5 * m && p90 > m + 0.15,
-            )
+            };
+            let around: Vec<f32> = (i.saturating_sub(reach)..(i + reach + 1).min(n))
+                .filter_map(|j| stats[j].map(|s| s.0))
+                .collect();
+            let paving = median(around).unwrap_or(m);
+            (m, c, iqr, p90 > 1.5 * paving && p90 > paving + 0.15)
         })
         .collect()
 }
@@ -499,5 +508,15 @@ mod tests {
             }
         });
         assert!(setts.is_empty(), "{setts:?}");
+        // Even paving with something dark along one bin (a bollard's foot, a post's shadow):
+        // the bin's median drops, its brightest tenth is still only the paving.
+        let dark_strip = render(&|uv| {
+            if (-1.2..-1.0).contains(&uv.x) && (2.0..20.0).contains(&uv.y) {
+                [40, 40, 40]
+            } else {
+                [110, 106, 100]
+            }
+        });
+        assert!(dark_strip.is_empty(), "{dark_strip:?}");
     }
 }
