@@ -2,8 +2,10 @@
 //! where the sun is relative to the camera, as (forward, left) on the ground, from a 224 px
 //! crop; `scripts/convert_suncompass.py` makes the ONNX file).
 //!
-//! As SunCompass runs it: the photo scaled to [`WORK_SIDE`] on its longer side, square crops
-//! of [`CROP`] px on a grid ([`STRIDE`] apart), each crop's centre 7/8 resized to 224 and
+//! As SunCompass runs it: the photo scaled to [`WORK_SIDE`] on its longer side (or, for a
+//! photo so wide that its height would fall under a crop, to [`CROP`] on its shorter side,
+//! never enlarged: KITTI's 1242x375 frames), square crops of [`CROP`] px on a grid
+//! ([`STRIDE`] apart), each crop's centre 7/8 resized to 224 and
 //! normalised with ImageNet's statistics, and the median over crops of each component. How
 //! much the crops agree (the median's length against the mean length) is its confidence.
 
@@ -105,7 +107,8 @@ impl SunDirectionEstimator {
 pub fn crops(photo: &RgbImage) -> Vec<RgbImage> {
     use image::imageops::{FilterType, crop_imm, resize};
     let (w, h) = photo.dimensions();
-    let scale = WORK_SIDE as f32 / w.max(h) as f32;
+    let scale = (WORK_SIDE as f32 / w.max(h) as f32)
+        .max((CROP as f32 / w.min(h) as f32).min(1.0));
     let (sw, sh) = (
         (w as f32 * scale).round() as u32,
         (h as f32 * scale).round() as u32,
@@ -191,5 +194,10 @@ mod tests {
         assert_eq!(c.len(), 5 * 4);
         assert!(c.iter().all(|c| c.dimensions() == (INPUT, INPUT)));
         assert!(crops(&RgbImage::new(400, 100)).is_empty());
+        // A wide frame keeps a crop's height: KITTI's 1242x375 at 994x300, one row of 10.
+        let wide = crops(&RgbImage::new(1242, 375));
+        assert_eq!(wide.len(), 10);
+        // Never enlarged: 900x280 is too low for a crop.
+        assert!(crops(&RgbImage::new(900, 280)).is_empty());
     }
 }

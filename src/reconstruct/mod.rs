@@ -660,12 +660,10 @@ fn regions(
             };
             // Nor for steps: it calls a flight of steps pavement, which the plane cannot hold.
             let steps = steps::apply(img, &mut l, k, plane).describe();
-            // The photo's own people say where people walk, whatever the label map says.
-            let people = evidence::apply(img, &mut l, k, plane, &learned.detections).describe();
             (
                 l,
                 d,
-                format!("label map ({}){gravel}{rails}{steps}{people}", labels.note),
+                format!("label map ({}){gravel}{rails}{steps}", labels.note),
             )
         }
         None => {
@@ -722,6 +720,22 @@ fn regions(
     let lane_lines = split.road.map_or_else(Vec::new, |band| {
         road::lane_lines(img, &map, k, plane, split.frame, band)
     });
+    // The photo's own people say where people walk, whatever the label map says; but a road
+    // with lines painted along it is a road, and people on it are crossing it or keeping to
+    // its edge (Cityscapes' crowds at a crossing light once made their lanes walkable).
+    if segmentation.is_some() {
+        if lane_lines.len() >= evidence::MAX_PAINTED_LINES {
+            if evidence::would_vote(&map, k, plane, &learned.detections) {
+                regions_note = format!(
+                    "{regions_note}; the photo's people on the road are taken as crossing it ({} lines painted along it)",
+                    lane_lines.len()
+                );
+            }
+        } else {
+            let people = evidence::apply(img, &mut map, k, plane, &learned.detections);
+            regions_note = format!("{regions_note}{}", people.describe());
+        }
+    }
     let paving_texture = road::paving_texture(img, &map, k, plane);
     // Depth of things standing on the ground.
     let depth_note = if segmentation.is_some() {

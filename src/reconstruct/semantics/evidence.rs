@@ -11,15 +11,22 @@
 //!    ground's (chromaticity within [`CHROMA_TOLERANCE`], brightness within a factor of
 //!    [`BRIGHTNESS_RANGE`], so that a shadow does not cut it off), no farther than
 //!    [`REACH_M`] on the ground from the foot.
-//! 2. A person's piece that meets a vehicle's is a road with people on it, and votes for
-//!    nothing. A drivable pixel of at least [`MIN_PEOPLE`] people's voting pieces becomes
-//!    walkable. One person crossing a road changes nothing, nor do people on a road a vehicle
-//!    stands on too (a road busy with both); a bus at the kerb keeps its road, whose colour
-//!    is not the paving's.
+//! 2. Only a person whose foot the label map calls road votes, and a person's piece that
+//!    meets a vehicle's is a road with people on it, and votes for nothing. A drivable pixel of at least [`MIN_PEOPLE`] people's voting pieces, within
+//!    [`AROUND_M`] of one of those people, becomes walkable. One person crossing a road changes
+//!    nothing, nor do people on a road a vehicle stands on too (a road busy with both); a bus
+//!    at the kerb keeps its road, whose colour is not the paving's. The pieces say the
+//!    paving is one; the feet say where people walk on it: people walking along a road's edge
+//!    (as on many of India's streets, whose traffic a small photo's detector misses) make
+//!    that edge walkable, not the carriageway beside them.
+//!
+//! 3. Not on a marked road: where [`MAX_PAINTED_LINES`] or more lines are painted along the
+//!    paving, people on it are crossing it or keeping to its edge, and it stays road
+//!    (`reconstruct::regions` decides; [`would_vote`] says whether that cost anything).
 //!
 //! The detector's boxes come at the working resolution; nothing here runs without a detector.
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
 
 use crate::infer::detector::Detection;
@@ -36,6 +43,13 @@ const BRIGHTNESS_RANGE: f32 = 3.0;
 pub const REACH_M: f32 = 8.0;
 /// People whose pieces must meet at a pixel for it to be walkable.
 pub const MIN_PEOPLE: u32 = 2;
+/// A road with this many lines painted along it is a road whatever stands on it: the
+/// evidence is not used there (`reconstruct::regions`).
+pub const MAX_PAINTED_LINES: usize = 2;
+/// How far from a voting person's foot their paving becomes walkable, metres on the ground (a
+/// few steps: where people are seen is where they walk; IDD Lite's val photos, with 8 m, had
+/// 0.33 of their scenes' walkable pixels on roads people walked along the edge of).
+pub const AROUND_M: f32 = 3.0;
 
 /// What the evidence changed, for the provenance.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -170,10 +184,17 @@ fn standing(
         return None;
     }
     plane.depth_at(k, foot)?;
+    foot_ground(labels, foot).map(|_| foot)
+}
+
+/// The label map's ground at a foot: the first ground pixel from the foot's row down, within
+/// 4 rows.
+fn foot_ground(labels: &GrayImage, foot: Vec2) -> Option<Label> {
+    let h = labels.height();
     let (x, y) = (foot.x as u32, foot.y.max(0.0) as u32);
-    let ground = (y..(y + 4).min(h))
-        .any(|yy| Label::from_id(labels.get_pixel(x, yy)[0]).is_some_and(|l| l.is_ground()));
-    ground.then_some(foot)
+    (y..(y + 4).min(h))
+        .filter_map(|yy| Label::from_id(labels.get_pixel(x, yy)[0]))
+        .find(|l| l.is_ground())
 }
 
 /// Whether a detection stands on wheels: a vehicle, a bicycle, or a person riding one (a
@@ -193,6 +214,23 @@ fn on_wheels(d: &Detection, all: &[Detection]) -> bool {
         }
         _ => true,
     }
+}
+
+/// Whether at least [`MIN_PEOPLE`] of the photo's people stand, on foot, where the label map
+/// says road (the evidence would have something to say).
+pub fn would_vote(
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    detections: &[Detection],
+) -> bool {
+    let on_road = detections
+        .iter()
+        .filter(|d| !on_wheels(d, detections))
+        .filter_map(|d| standing(d, labels, k, plane))
+        .filter(|&f| foot_ground(labels, f) == Some(Label::Drivable))
+        .count();
+    on_road as u32 >= MIN_PEOPLE
 }
 
 /// Drivable ground where several of the photo's people stand and no vehicle does becomes
@@ -222,20 +260,33 @@ pub fn apply(
             vehicles[i] = true;
         }
     }
-    // A person's piece that a vehicle's meets is a road with people on it: no vote.
-    for &(_, foot) in feet.iter().filter(|(v, _)| !v) {
+    // Only people the label map puts on road vote (those on its sidewalks agree with it, and
+    // their paving's colour may run on into the road's), and a person's piece that a vehicle's
+    // meets is a road with people on it: no vote.
+    let mut voters: Vec<Vec3> = Vec::new();
+    let on_road = |foot: Vec2| foot_ground(labels, foot) == Some(Label::Drivable);
+    for &(_, foot) in feet.iter().filter(|&&(v, f)| !v && on_road(f)) {
         let piece = cells.piece(foot, k, plane);
         if piece.iter().all(|&i| !vehicles[i]) {
             for i in piece {
                 people[i] += 1;
             }
+            voters.extend(plane.intersect(k, foot));
         }
     }
     let (w, h) = labels.dimensions();
+    let near_a_voter = |x: u32, y: u32| {
+        plane
+            .intersect(k, Vec2::new(x as f32 + 0.5, y as f32 + 0.5))
+            .is_some_and(|p| voters.iter().any(|v| (p - *v).length() <= AROUND_M))
+    };
     for y in 0..h {
         for x in 0..w {
             let i = ((y / CELL) * cells.w + x / CELL) as usize;
-            if people[i] >= MIN_PEOPLE && labels.get_pixel(x, y)[0] == Label::Drivable.id() {
+            if people[i] >= MIN_PEOPLE
+                && labels.get_pixel(x, y)[0] == Label::Drivable.id()
+                && near_a_voter(x, y)
+            {
                 labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
                 ev.walkable += 1;
             }
@@ -318,7 +369,31 @@ mod tests {
         for (x, y) in [(60, 130), (110, 125), (20, 150)] {
             assert_eq!(at(x, y), Label::Drivable, "({x}, {y})");
         }
+        // So does the paving 3.8 m beyond the farthest of them: in their pieces, but not where
+        // anyone walks.
+        assert_eq!(at(189, 104), Label::Drivable);
         assert!(ev.describe().contains("3 of the photo's people"));
+    }
+
+    #[test]
+    fn people_on_a_sidewalk_as_grey_as_the_road_leave_the_road_alone() {
+        // The right half a sidewalk of the asphalt's own grey, as the label map says.
+        let (mut img, mut labels, k, plane) = street();
+        for (x, y, l) in labels.enumerate_pixels_mut() {
+            if x >= 120 && l[0] == Label::Drivable.id() {
+                *l = Luma([Label::Walkable.id()]);
+                img.put_pixel(x, y, image::Rgb([70, 72, 75]));
+            }
+        }
+        let before = labels.clone();
+        let found = [
+            person(125.0, 120.0),
+            person(132.0, 130.0),
+            person(128.0, 110.0),
+        ];
+        let ev = apply(&img, &mut labels, &k, &plane, &found);
+        assert_eq!((ev.people, ev.walkable), (3, 0));
+        assert_eq!(labels, before);
     }
 
     fn bicycle(x: f32, foot_y: f32) -> Detection {
