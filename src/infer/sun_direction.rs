@@ -107,8 +107,7 @@ impl SunDirectionEstimator {
 pub fn crops(photo: &RgbImage) -> Vec<RgbImage> {
     use image::imageops::{FilterType, crop_imm, resize};
     let (w, h) = photo.dimensions();
-    let scale = (WORK_SIDE as f32 / w.max(h) as f32)
-        .max((CROP as f32 / w.min(h) as f32).min(1.0));
+    let scale = (WORK_SIDE as f32 / w.max(h) as f32).max((CROP as f32 / w.min(h) as f32).min(1.0));
     let (sw, sh) = (
         (w as f32 * scale).round() as u32,
         (h as f32 * scale).round() as u32,

@@ -50,7 +50,9 @@ pub use geometry::{
 };
 pub use light::{cast_shadows, hdr, light_colour, shadows, sun};
 pub use plate::inpaint;
-pub use semantics::{crosswalks, evidence, free_space, gravel, rails, regions, road, steps};
+pub use semantics::{
+    crosswalks, evidence, free_space, gravel, islands, rails, regions, road, steps,
+};
 
 use std::path::Path;
 
@@ -734,6 +736,15 @@ fn regions(
         } else {
             let people = evidence::apply(img, &mut map, k, plane, &learned.detections);
             regions_note = format!("{regions_note}{}", people.describe());
+        }
+    }
+    // What is left of the road with walkable ground all round it no car could reach.
+    if segmentation.is_some() {
+        let n = islands::apply(&mut map);
+        if n > 0 {
+            regions_note = format!(
+                "{regions_note}; {n} pixels of road walled in by walkable ground are walkable (no car could reach them)"
+            );
         }
     }
     let paving_texture = road::paving_texture(img, &map, k, plane);

@@ -11,8 +11,8 @@
 //!    ground's (chromaticity within [`CHROMA_TOLERANCE`], brightness within a factor of
 //!    [`BRIGHTNESS_RANGE`], so that a shadow does not cut it off), no farther than
 //!    [`REACH_M`] on the ground from the foot.
-//! 2. Only a person whose foot the label map calls road votes, and a person's piece that
-//!    meets a vehicle's is a road with people on it, and votes for nothing. A drivable pixel of at least [`MIN_PEOPLE`] people's voting pieces, within
+//! 2. A person's piece that meets a vehicle's is a road with people on it, and votes for
+//!    nothing. A drivable pixel of at least [`MIN_PEOPLE`] people's voting pieces, within
 //!    [`AROUND_M`] of one of those people, becomes walkable. One person crossing a road changes
 //!    nothing, nor do people on a road a vehicle stands on too (a road busy with both); a bus
 //!    at the kerb keeps its road, whose colour is not the paving's. The pieces say the
@@ -260,12 +260,9 @@ pub fn apply(
             vehicles[i] = true;
         }
     }
-    // Only people the label map puts on road vote (those on its sidewalks agree with it, and
-    // their paving's colour may run on into the road's), and a person's piece that a vehicle's
-    // meets is a road with people on it: no vote.
+    // A person's piece that a vehicle's meets is a road with people on it: no vote.
     let mut voters: Vec<Vec3> = Vec::new();
-    let on_road = |foot: Vec2| foot_ground(labels, foot) == Some(Label::Drivable);
-    for &(_, foot) in feet.iter().filter(|&&(v, f)| !v && on_road(f)) {
+    for &(_, foot) in feet.iter().filter(|(v, _)| !v) {
         let piece = cells.piece(foot, k, plane);
         if piece.iter().all(|&i| !vehicles[i]) {
             for i in piece {
@@ -376,8 +373,10 @@ mod tests {
     }
 
     #[test]
-    fn people_on_a_sidewalk_as_grey_as_the_road_leave_the_road_alone() {
-        // The right half a sidewalk of the asphalt's own grey, as the label map says.
+    fn people_by_a_road_as_grey_as_their_sidewalk_change_it_only_within_a_few_steps() {
+        // The right half a sidewalk of the asphalt's own grey, as the label map says: the
+        // people's pieces run on into the road, but only the road by their feet changes (a
+        // sidewalk's paving the label map cut short, or the kerb's edge of the road).
         let (mut img, mut labels, k, plane) = street();
         for (x, y, l) in labels.enumerate_pixels_mut() {
             if x >= 120 && l[0] == Label::Drivable.id() {
@@ -385,15 +384,17 @@ mod tests {
                 img.put_pixel(x, y, image::Rgb([70, 72, 75]));
             }
         }
-        let before = labels.clone();
         let found = [
             person(125.0, 120.0),
             person(132.0, 130.0),
             person(128.0, 110.0),
         ];
         let ev = apply(&img, &mut labels, &k, &plane, &found);
-        assert_eq!((ev.people, ev.walkable), (3, 0));
-        assert_eq!(labels, before);
+        assert_eq!(ev.people, 3);
+        let at = |x, y| Label::from_id(labels.get_pixel(x, y)[0]).unwrap();
+        // A metre from the nearest foot, and 3.3 m.
+        assert_eq!(at(110, 125), Label::Walkable);
+        assert_eq!(at(20, 150), Label::Drivable);
     }
 
     fn bicycle(x: f32, foot_y: f32) -> Detection {

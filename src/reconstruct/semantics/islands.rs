@@ -1,0 +1,121 @@
+//! Road islands: a patch the label map calls road with walkable ground all round it (a square's
+//! shaded paving, a stain on a sidewalk) is no road: no car could drive onto it without
+//! crossing the sidewalk. A real road leaves the view, or runs on to the distance, past parked
+//! cars or into a building's shade; its patches touch the photo's edge or something other
+//! than walkable ground.
+//!
+//! Steps ([`apply`]):
+//! 1. The drivable pixels' 4-connected patches.
+//! 2. Each patch's border: the pixels just outside it, and the photo's edge.
+//! 3. A patch at least [`ENCLOSED`] of whose border is walkable ground becomes walkable.
+
+use image::{GrayImage, Luma};
+
+use crate::scene::Label;
+
+/// The least share of a patch's border that is walkable for the patch to be an island (a few
+/// pixels of a pole or a person's removed outline may touch it).
+pub const ENCLOSED: f32 = 0.9;
+
+/// Makes the label map's road islands walkable (see the module docs); returns the pixels
+/// changed.
+pub fn apply(labels: &mut GrayImage) -> usize {
+    let (w, h) = labels.dimensions();
+    let (wu, hu) = (w as usize, h as usize);
+    let drivable = Label::Drivable.id();
+    let mut patch = vec![u32::MAX; wu * hu];
+    let mut changed = 0;
+    for start in 0..wu * hu {
+        if patch[start] != u32::MAX || labels.as_raw()[start] != drivable {
+            continue;
+        }
+        // Flood fill one patch, counting its border by what lies there.
+        let id = start as u32;
+        let (mut pixels, mut stack) = (vec![start], vec![start]);
+        let (mut border, mut walkable) = (0usize, 0usize);
+        patch[start] = id;
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % wu, i / wu);
+            let neighbours = [
+                (x > 0).then(|| i - 1),
+                (x + 1 < wu).then(|| i + 1),
+                (y > 0).then(|| i - wu),
+                (y + 1 < hu).then(|| i + wu),
+            ];
+            for n in neighbours {
+                let Some(j) = n else {
+                    // The photo's edge: the road goes on beyond it.
+                    border += 1;
+                    continue;
+                };
+                let l = labels.as_raw()[j];
+                if l == drivable {
+                    if patch[j] == u32::MAX {
+                        patch[j] = id;
+                        pixels.push(j);
+                        stack.push(j);
+                    }
+                } else {
+                    border += 1;
+                    walkable += usize::from(l == Label::Walkable.id());
+                }
+            }
+        }
+        if walkable as f32 >= ENCLOSED * border as f32 {
+            for &i in &pixels {
+                labels.put_pixel(
+                    (i % wu) as u32,
+                    (i / wu) as u32,
+                    Luma([Label::Walkable.id()]),
+                );
+            }
+            changed += pixels.len();
+        }
+    }
+    changed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map(rows: &[&str]) -> GrayImage {
+        let (w, h) = (rows[0].len() as u32, rows.len() as u32);
+        GrayImage::from_fn(w, h, |x, y| {
+            let l = match rows[y as usize].as_bytes()[x as usize] {
+                b'r' => Label::Drivable,
+                b'w' => Label::Walkable,
+                b'b' => Label::Building,
+                b'o' => Label::Obstacle,
+                _ => Label::Unknown,
+            };
+            Luma([l.id()])
+        })
+    }
+
+    #[test]
+    fn road_walled_in_by_walkable_ground_is_walkable_and_a_road_that_goes_on_is_not() {
+        // A shaded patch on a square (left), and a road running to the bottom edge (right)
+        // between sidewalks, a building beyond.
+        let mut labels = map(&[
+            "bbbbbbbbbbbbbbbb",
+            "wwwwwwwwwwwrrrww",
+            "wwrrrwwwwwwrrrww",
+            "wwrrrrwwwwwrrrww",
+            "wwwrrwwwwwwrrrww",
+            "wwwwwwwwwwwrrrww",
+        ]);
+        let n = apply(&mut labels);
+        assert_eq!(n, 9);
+        let at = |x, y| Label::from_id(labels.get_pixel(x, y)[0]).unwrap();
+        assert_eq!(at(3, 3), Label::Walkable);
+        for y in 1..6 {
+            assert_eq!(at(12, y), Label::Drivable, "row {y}");
+        }
+        // A patch against a wall or a parked car is not walled in by walkable ground.
+        let mut labels = map(&["bbbbbbbb", "wwrrrrww", "wwrrrrww", "wwwwwwww"]);
+        assert_eq!(apply(&mut labels), 0);
+        let mut labels = map(&["wwwwwwww", "wwrrrroo", "wwrrrroo", "wwwwwwww"]);
+        assert_eq!(apply(&mut labels), 0);
+    }
+}
