@@ -15,10 +15,11 @@
 //!    and a camera height from people and cars, the option or a default.
 //! 6. [`clean_plate`] ([`inpaint`], LaMa): people and vehicles cut out (boxes + 10%) and
 //!    filled, with `--remove-objects`.
-//! 7. [`regions`] ([`regions`](mod@regions), [`gravel`], [`rails`], [`steps`], [`evidence`],
-//!    [`free_space`], [`road`], [`crosswalks`], [`walls`]): walkable, drivable (the photo's own
-//!    people overruling the label map where several stand), crosswalks, walls and obstacles,
-//!    and the depth of every
+//! 7. [`regions`] ([`regions`](mod@regions), [`gravel`], [`rails`], [`steps`], [`free_space`],
+//!    [`road`], [`crosswalks`], [`evidence`], [`islands`], [`walls`]): walkable, drivable
+//!    (the photo's own people overruling the label map where several stand on unmarked paving,
+//!    road islands no car could reach made walkable), crosswalks, walls and obstacles, and the
+//!    depth of every
 //!    pixel (ground on the plane, standing things at their ground contact, walls on fitted
 //!    vertical planes).
 //! 8. [`light`] ([`shadows`], [`sun`], [`cast_shadows`]): the photo's shadows and k, the sun.
@@ -722,30 +723,9 @@ fn regions(
     let lane_lines = split.road.map_or_else(Vec::new, |band| {
         road::lane_lines(img, &map, k, plane, split.frame, band)
     });
-    // The photo's own people say where people walk, whatever the label map says; but a road
-    // with lines painted along it is a road, and people on it are crossing it or keeping to
-    // its edge (Cityscapes' crowds at a crossing light once made their lanes walkable).
     if segmentation.is_some() {
-        if lane_lines.len() >= evidence::MAX_PAINTED_LINES {
-            if evidence::would_vote(&map, k, plane, &learned.detections) {
-                regions_note = format!(
-                    "{regions_note}; the photo's people on the road are taken as crossing it ({} lines painted along it)",
-                    lane_lines.len()
-                );
-            }
-        } else {
-            let people = evidence::apply(img, &mut map, k, plane, &learned.detections);
-            regions_note = format!("{regions_note}{}", people.describe());
-        }
-    }
-    // What is left of the road with walkable ground all round it no car could reach.
-    if segmentation.is_some() {
-        let n = islands::apply(&mut map);
-        if n > 0 {
-            regions_note = format!(
-                "{regions_note}; {n} pixels of road walled in by walkable ground are walkable (no car could reach them)"
-            );
-        }
+        let changed = people_and_islands(img, &mut map, k, plane, learned, lane_lines.len());
+        regions_note = format!("{regions_note}{changed}");
     }
     let paving_texture = road::paving_texture(img, &map, k, plane);
     // Depth of things standing on the ground.
@@ -789,6 +769,36 @@ fn regions(
         regions_note,
         depth_note,
     }
+}
+
+/// Where the label map's road is walkable after all (the provenance's words for it): the
+/// photo's own people stand on it, unless lines are painted along it (a road, whose people are
+/// crossing it or keeping to its edge: Cityscapes' crowds at a crossing light once made their
+/// lanes walkable); and what is left of it with walkable ground all round, no car could reach.
+fn people_and_islands(
+    img: &RgbImage,
+    map: &mut image::GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    learned: &LearnedGeometry,
+    lane_lines: usize,
+) -> String {
+    let mut note = if lane_lines < evidence::MARKED_ROAD_LINES {
+        evidence::apply(img, map, k, plane, &learned.detections).describe()
+    } else if evidence::would_vote(map, k, plane, &learned.detections) {
+        format!(
+            "; the photo's people on the road are taken as crossing it ({lane_lines} lines painted along it)"
+        )
+    } else {
+        String::new()
+    };
+    let n = islands::apply(map);
+    if n > 0 {
+        note.push_str(&format!(
+            "; {n} pixels of road walled in by walkable ground are walkable (no car could reach them)"
+        ));
+    }
+    note
 }
 
 /// Step 8: the photo's shadows and the sun.

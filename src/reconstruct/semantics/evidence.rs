@@ -20,7 +20,7 @@
 //!    (as on many of India's streets, whose traffic a small photo's detector misses) make
 //!    that edge walkable, not the carriageway beside them.
 //!
-//! 3. Not on a marked road: where [`MAX_PAINTED_LINES`] or more lines are painted along the
+//! 3. Not on a marked road: where [`MARKED_ROAD_LINES`] or more lines are painted along the
 //!    paving, people on it are crossing it or keeping to its edge, and it stays road
 //!    (`reconstruct::regions` decides; [`would_vote`] says whether that cost anything).
 //!
@@ -45,7 +45,7 @@ pub const REACH_M: f32 = 8.0;
 pub const MIN_PEOPLE: u32 = 2;
 /// A road with this many lines painted along it is a road whatever stands on it: the
 /// evidence is not used there (`reconstruct::regions`).
-pub const MAX_PAINTED_LINES: usize = 2;
+pub const MARKED_ROAD_LINES: usize = 2;
 /// How far from a voting person's foot their paving becomes walkable, metres on the ground (a
 /// few steps: where people are seen is where they walk; IDD Lite's val photos, with 8 m, had
 /// 0.33 of their scenes' walkable pixels on roads people walked along the edge of).
