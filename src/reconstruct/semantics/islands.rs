@@ -9,7 +9,7 @@
 //! 2. Each patch's border: the pixels just outside it, and the photo's edge.
 //! 3. A patch at least [`ENCLOSED`] of whose border is walkable ground becomes walkable.
 
-use image::{GrayImage, Luma};
+use image::GrayImage;
 
 use crate::scene::Label;
 
@@ -21,53 +21,47 @@ pub const ENCLOSED: f32 = 0.9;
 /// changed.
 pub fn apply(labels: &mut GrayImage) -> usize {
     let (w, h) = labels.dimensions();
-    let (wu, hu) = (w as usize, h as usize);
-    let drivable = Label::Drivable.id();
-    let mut patch = vec![u32::MAX; wu * hu];
+    let (w, h) = (w as usize, h as usize);
+    let (drivable, walkable_id) = (Label::Drivable.id(), Label::Walkable.id());
+    let labels: &mut [u8] = labels;
+    let mut seen = vec![false; w * h];
     let mut changed = 0;
-    for start in 0..wu * hu {
-        if patch[start] != u32::MAX || labels.as_raw()[start] != drivable {
+    for start in 0..w * h {
+        if seen[start] || labels[start] != drivable {
             continue;
         }
         // Flood fill one patch, counting its border by what lies there.
-        let id = start as u32;
         let (mut pixels, mut stack) = (vec![start], vec![start]);
         let (mut border, mut walkable) = (0usize, 0usize);
-        patch[start] = id;
+        seen[start] = true;
         while let Some(i) = stack.pop() {
-            let (x, y) = (i % wu, i / wu);
+            let (x, y) = (i % w, i / w);
             let neighbours = [
                 (x > 0).then(|| i - 1),
-                (x + 1 < wu).then(|| i + 1),
-                (y > 0).then(|| i - wu),
-                (y + 1 < hu).then(|| i + wu),
+                (x + 1 < w).then(|| i + 1),
+                (y > 0).then(|| i - w),
+                (y + 1 < h).then(|| i + w),
             ];
             for n in neighbours {
-                let Some(j) = n else {
-                    // The photo's edge: the road goes on beyond it.
-                    border += 1;
-                    continue;
-                };
-                let l = labels.as_raw()[j];
-                if l == drivable {
-                    if patch[j] == u32::MAX {
-                        patch[j] = id;
-                        pixels.push(j);
-                        stack.push(j);
+                // None: the photo's edge, where the road goes on beyond it.
+                match n.map(|j| (j, labels[j])) {
+                    Some((j, l)) if l == drivable => {
+                        if !seen[j] {
+                            seen[j] = true;
+                            pixels.push(j);
+                            stack.push(j);
+                        }
                     }
-                } else {
-                    border += 1;
-                    walkable += usize::from(l == Label::Walkable.id());
+                    other => {
+                        border += 1;
+                        walkable += usize::from(other.is_some_and(|(_, l)| l == walkable_id));
+                    }
                 }
             }
         }
         if walkable as f32 >= ENCLOSED * border as f32 {
             for &i in &pixels {
-                labels.put_pixel(
-                    (i % wu) as u32,
-                    (i / wu) as u32,
-                    Luma([Label::Walkable.id()]),
-                );
+                labels[i] = walkable_id;
             }
             changed += pixels.len();
         }
@@ -77,6 +71,8 @@ pub fn apply(labels: &mut GrayImage) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use image::Luma;
+
     use super::*;
 
     fn map(rows: &[&str]) -> GrayImage {
