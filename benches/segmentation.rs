@@ -19,7 +19,10 @@
 //! sent into traffic), split by what the model had called those pixels.
 //!
 //! `STREETLIFE_BENCH_STREETS=FILE` appends each photo's street kind, its walkable pixels on
-//! road by origin and its regions' provenance to FILE.
+//! road by origin and its regions' provenance to FILE. The scene's road lost after the model's
+//! is split by what the scene called it (unknown ground: above its horizon, beyond 150 m, or
+//! nearer), and `STREETLIFE_BENCH_HORIZON=1` prints each photo's horizon (mid-image row) beside
+//! the top rows of the model's ground, the truth's road and the model's sky.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -246,6 +249,12 @@ struct Tally {
     /// The scene's walkable pixels on truth's road by where they came from: marked crossings,
     /// ground the model called sidewalk, road, or anything else (terrain, people, cars).
     on_road_by: [u64; 4],
+    /// Truth's road the model called road and the scene does not drive on, by the scene's label.
+    road_lost_to: [u64; 7],
+    /// Of the road lost to Unknown: above the scene's horizon, beyond 150 m, nearer.
+    unknown_why: [u64; 3],
+    /// The scene's drivable ground where truth has no road, by whether the model called it road.
+    road_false_from: [u64; 2],
 }
 
 impl Tally {
@@ -279,6 +288,50 @@ impl Tally {
                 self.on_road_by[why(i)] += 1;
             }
         }
+    }
+
+    /// Where the scene's road IoU goes after the model's: its road lost and road gained.
+    fn road_accounting(
+        &mut self,
+        truth: &[Truth],
+        model_road: impl Fn(usize) -> bool,
+        scene: impl Fn(usize) -> streetlife::scene::Label,
+        ground_depth: impl Fn(usize) -> Option<f32>,
+    ) {
+        for (i, &t) in truth.iter().enumerate() {
+            let l = scene(i);
+            if t == Truth::Road && model_road(i) && !l.is_drivable() {
+                self.road_lost_to[l.id() as usize] += 1;
+                if l == streetlife::scene::Label::Unknown {
+                    let why = match ground_depth(i) {
+                        None => 0,
+                        Some(z) if z > 150.0 => 1,
+                        Some(_) => 2,
+                    };
+                    self.unknown_why[why] += 1;
+                }
+            }
+            if t != Truth::Road && t != Truth::Ignore && l.is_drivable() {
+                self.road_false_from[model_road(i) as usize] += 1;
+            }
+        }
+    }
+
+    fn road_breakdown(&self) -> String {
+        let union = self.road.1.max(1) as f64;
+        let lost: Vec<String> = streetlife::scene::Label::ALL
+            .iter()
+            .zip(self.road_lost_to)
+            .filter(|(_, n)| *n > 0)
+            .map(|(l, n)| format!("{l:?} {:.3}", n as f64 / union))
+            .collect();
+        let [above, far, near] = self.unknown_why.map(|n| n as f64 / union);
+        format!(
+            "road the model had and the scene lost, share of the road union: {} (of Unknown: above the horizon {above:.3}, beyond 150 m {far:.3}, nearer {near:.3}); scene road on no road: model road {:.3}, model not road {:.3}",
+            lost.join(", "),
+            self.road_false_from[1] as f64 / union,
+            self.road_false_from[0] as f64 / union
+        )
     }
 
     fn breakdown(&self) -> String {
@@ -443,6 +496,54 @@ fn main() {
                         |i| label(i).is_drivable(),
                         |i| label(i).is_walkable(),
                     );
+                    scene_tally.road_accounting(
+                        &s.truth,
+                        |i| got.classes[i] == Semantic::Road,
+                        label,
+                        |i| {
+                            let (x, y) = (i as u32 % scene.width(), i as u32 / scene.width());
+                            scene.meta.ground_plane.depth_at(
+                                &scene.meta.intrinsics,
+                                glam::Vec2::new(x as f32, y as f32),
+                            )
+                        },
+                    );
+                    if std::env::var("STREETLIFE_BENCH_HORIZON").is_ok() {
+                        let (w, h) = (scene.width(), scene.height());
+                        let hz = scene
+                            .meta
+                            .ground_plane
+                            .horizon_row(&scene.meta.intrinsics, w as f32 / 2.0)
+                            .unwrap_or(f32::NAN);
+                        // Rows of model road and of sky, from the top: first with >= 3 pixels.
+                        let mut road_rows = vec![0u32; h as usize];
+                        let mut sky_rows = vec![0u32; h as usize];
+                        for (i, c) in got.classes.iter().enumerate() {
+                            let y = i / w as usize;
+                            road_rows[y] +=
+                                (*c == Semantic::Road || *c == Semantic::Sidewalk) as u32;
+                            sky_rows[y] += (*c == Semantic::Sky) as u32;
+                        }
+                        let top = road_rows.iter().position(|&n| n >= 3).unwrap_or(0);
+                        let sky = sky_rows.iter().rposition(|&n| n >= 3).unwrap_or(0);
+                        let truth_top = (0..h as usize)
+                            .position(|y| {
+                                (0..w as usize)
+                                    .filter(|&x| s.truth[y * w as usize + x] == Truth::Road)
+                                    .count()
+                                    >= 3
+                            })
+                            .unwrap_or(0);
+                        eprintln!(
+                            "horizon {i}: scene {hz:.1}, model ground top {top}, truth road top {truth_top}, sky bottom {sky}; {}",
+                            scene
+                                .meta
+                                .provenance
+                                .estimators
+                                .get("horizon")
+                                .map_or("", |s| s.as_str())
+                        );
+                    }
                     let before = scene_tally.on_road_by;
                     scene_tally.attribute(
                         &s.truth,
@@ -491,6 +592,7 @@ fn main() {
                 scene_tally.line("scene (drivable, walkable)")
             );
             println!("  {}", scene_tally.breakdown());
+            println!("  {}", scene_tally.road_breakdown());
             // Every photo of these sets is a street with a road: a shared street is a miss.
             println!(
                 "  shared streets: {shared} of {} (all of these sets' photos are roads)",

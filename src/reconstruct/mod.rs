@@ -47,7 +47,8 @@ pub mod plate;
 pub mod semantics;
 // The rooms' modules keep their old paths (`reconstruct::sun`, ...).
 pub use geometry::{
-    camera, focal_vp, gravity, height, mapillary, plane, segments, upright, vanishing, walls,
+    camera, far_ground, focal_vp, gravity, height, mapillary, plane, segments, upright, vanishing,
+    walls,
 };
 pub use light::{cast_shadows, hdr, light_colour, shadows, sun};
 pub use plate::inpaint;
@@ -88,6 +89,9 @@ pub const DEFAULT_CAMERA_HEIGHT: f32 = 1.6;
 const HORIZON_SIGMA_LINES: f32 = 0.04;
 const HORIZON_SIGMA_VERTICAL_FOCAL: f32 = 0.015;
 const HORIZON_SIGMA_LEVEL: f32 = 0.08;
+/// The vanishing point's scatter understates its error (inliers are cut at 1 degree, lines
+/// lean): this many times it, with the floors above.
+const HORIZON_SCATTER_FACTOR: f32 = 2.0;
 
 /// Ground farther than this is left unlabelled (its cells are tiny and its depth unreliable).
 const MAX_GROUND_DEPTH: f32 = 150.0;
@@ -477,19 +481,29 @@ fn ground_plane(
         {
             k.fy * gravity::PITCH_SIGMA_DEG.to_radians().tan()
         }
-        (None, None, Some(up))
-            if camera.focal_given && matches!(up.source, vanishing::UpSource::Vertical(_)) =>
-        {
-            HORIZON_SIGMA_VERTICAL_FOCAL * h as f32
+        (None, None, Some(up)) => {
+            // The lines' own scatter where it is wider than the floor (a vertical point from six
+            // short lines at 512x256 was 15% of the height off on Cityscapes' val photos).
+            let floor =
+                if camera.focal_given && matches!(up.source, vanishing::UpSource::Vertical(_)) {
+                    HORIZON_SIGMA_VERTICAL_FOCAL
+                } else {
+                    HORIZON_SIGMA_LINES
+                } * h as f32;
+            let scatter = up.pitch_sigma().map_or(0.0, |s| k.fy * s.tan());
+            floor.hypot(HORIZON_SCATTER_FACTOR * scatter)
         }
-        (None, None, Some(_)) => HORIZON_SIGMA_LINES * h as f32,
         (None, None, None) => HORIZON_SIGMA_LEVEL * h as f32,
         _ => 0.0,
     };
     let objects = height::standing(&learned.detections, k, &camera.unit_plane, (w, h));
+    let far = labels
+        .segmentation
+        .as_ref()
+        .and_then(|seg| far_ground::far_ground(seg, k, &camera.unit_plane));
     // The search only where nothing else gives the ground.
     let estimate = (opts.ground_plane.is_none() && fit.is_none() && opts.camera_height.is_none())
-        .then(|| height::viewpoint(&objects, horizon_sigma))
+        .then(|| height::viewpoint(&objects, far.as_ref(), horizon_sigma))
         .flatten();
     let (plane, height_note, plane_note) = match (
         opts.ground_plane,
@@ -527,22 +541,36 @@ fn ground_plane(
                 &height::shift_horizon(&camera.unit_plane, k, e.horizon_shift),
                 e.height,
             ),
+            if e.people + e.cars == 0 {
+                format!(
+                    "default {DEFAULT_CAMERA_HEIGHT} m ({})",
+                    learned.detector_note
+                )
+            } else {
+                format!(
+                    "from {} people and {} cars standing on the ground and a prior of {} m (Hoiem et al.): {:.2} m (alone they give {})",
+                    e.people,
+                    e.cars,
+                    height::PRIOR_HEIGHT,
+                    e.height,
+                    objects
+                        .iter()
+                        .map(|o| format!("{:.2}", o.height_alone()))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            },
             format!(
-                "from {} people and {} cars standing on the ground and a prior of {} m (Hoiem et al.): {:.2} m (alone they give {})",
-                e.people,
-                e.cars,
-                height::PRIOR_HEIGHT,
-                e.height,
-                objects
-                    .iter()
-                    .map(|o| format!("{:.2}", o.height_alone()))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            format!(
-                "world up, its horizon moved {:.0} px {} by the people and cars, and the camera height",
+                "world up (+- {horizon_sigma:.0} px), its horizon moved {:.0} px {} by {}, and the camera height",
                 e.horizon_shift.abs(),
-                if e.horizon_shift >= 0.0 { "down" } else { "up" }
+                if e.horizon_shift >= 0.0 { "down" } else { "up" },
+                match (e.people + e.cars, e.far_ground) {
+                    (0, Some(r)) => format!("the label map's farthest ground ({r:.0} px under it)"),
+                    (_, Some(r)) => format!(
+                        "the people and cars and the label map's farthest ground ({r:.0} px under it)"
+                    ),
+                    _ => "the people and cars".to_string(),
+                }
             ),
         ),
         (None, None, None, None) => (

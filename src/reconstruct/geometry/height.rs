@@ -15,6 +15,7 @@
 //! 83 px up and the camera to 2.1 m against five people on the square who agree on 1.6. Boxes
 //! cut by the image's edges, or whose foot is not below the horizon, say nothing.
 
+use super::far_ground::FarGround;
 use crate::infer::detector::{Class, Detection};
 use crate::scene::{GroundPlane, Intrinsics};
 
@@ -38,6 +39,9 @@ const T_NORM: f32 = 0.375;
 /// Share of objects that are not standing on the ground at their class's height (sitting,
 /// raised, a child, a box that is not a whole object), spread evenly over the heights searched.
 pub const OUTLIER_SHARE: f32 = 0.2;
+/// Share of photos whose lines give a horizon that is wrong outright, spread evenly over a span
+/// of twice the image's height.
+pub const LINES_OUTLIER_SHARE: f32 = 0.1;
 
 /// One upright object's measurement.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,12 +101,21 @@ pub struct Viewpoint {
     pub horizon_shift: f32,
     pub people: usize,
     pub cars: usize,
+    /// Rows between the horizon found and the label map's farthest ground, where it counted.
+    pub far_ground: Option<f32>,
 }
 
 /// The most likely viewpoint (a search over a grid of heights and horizon shifts), or `None`
-/// with no objects. `horizon_sigma` is the given horizon's error, one sigma, in px; 0 keeps it.
-pub fn viewpoint(objects: &[Standing], horizon_sigma: f32) -> Option<Viewpoint> {
-    if objects.is_empty() {
+/// with neither objects nor far ground. `horizon_sigma` is the given horizon's error, one sigma,
+/// in px; 0 keeps it. `far`: the label map's farthest ground, which moves the horizon only
+/// (without an object of known size it cannot tell a high camera from a far street: the height
+/// stays at its prior).
+pub fn viewpoint(
+    objects: &[Standing],
+    far: Option<&FarGround>,
+    horizon_sigma: f32,
+) -> Option<Viewpoint> {
+    if objects.is_empty() && (far.is_none() || horizon_sigma <= 0.0) {
         return None;
     }
     let terms: Vec<(f32, f32, f32)> = objects
@@ -116,22 +129,48 @@ pub fn viewpoint(objects: &[Standing], horizon_sigma: f32) -> Option<Viewpoint> 
             (tall.ln() - size.ln(), sigma, o.foot - o.horizon)
         })
         .collect();
+    // Within 3 sigmas of the horizon given; where the label map's ground says where it is,
+    // also wherever that puts the farthest ground 10 m to beyond 1 km away, or just under it.
+    let (from, to) = match far {
+        Some(f) => (
+            (-5.0 * horizon_sigma).min(f.below - f.fy * PRIOR_HEIGHT / 10.0),
+            (5.0 * horizon_sigma).max(f.below + 3.0 * f.above_sigma),
+        ),
+        None => (-3.0 * horizon_sigma, 3.0 * horizon_sigma),
+    };
+    let step = (horizon_sigma / 20.0).max((to - from) / 800.0);
     let shifts: Vec<f32> = if horizon_sigma > 0.0 {
-        (-60..=60)
-            .map(|i| i as f32 * horizon_sigma / 20.0)
+        (0..=((to - from) / step) as usize)
+            .map(|i| from + i as f32 * step)
+            .chain([0.0])
             .collect()
     } else {
         vec![0.0]
     };
-    let (lo, hi, steps) = (0.4f32.ln(), 8.0f32.ln(), 750);
-    let outlier = OUTLIER_SHARE / (hi - lo);
+    // The lines' horizon is sometimes wrong outright (a staircase's edges taken for the
+    // street's): where the ground can overrule it, its term has a tail, as the objects' do.
+    let line_outlier = far.map_or(0.0, |f| LINES_OUTLIER_SHARE / (2.0 * f.rows));
+    let line_norm = 1.0 / (horizon_sigma * (std::f32::consts::TAU).sqrt());
+    let (lo, hi, steps) = if objects.is_empty() {
+        (PRIOR_HEIGHT.ln(), PRIOR_HEIGHT.ln(), 0)
+    } else {
+        (0.4f32.ln(), 8.0f32.ln(), 750)
+    };
+    let outlier = OUTLIER_SHARE / (hi - lo).max(1e-3);
     let mut best = (f32::INFINITY, PRIOR_HEIGHT.ln(), 0.0);
     let mut centres = vec![0.0; terms.len()];
     for &shift in &shifts {
-        let shift_cost = if horizon_sigma > 0.0 {
-            0.5 * (shift / horizon_sigma).powi(2)
-        } else {
-            0.0
+        let shift_cost = match (horizon_sigma > 0.0, line_outlier > 0.0) {
+            (false, _) => 0.0,
+            (true, false) => 0.5 * (shift / horizon_sigma).powi(2),
+            // Relative to the Gaussian's peak, so that a shift of 0 costs as it did.
+            (true, true) => {
+                let density = (1.0 - LINES_OUTLIER_SHARE)
+                    * line_norm
+                    * (-0.5 * (shift / horizon_sigma).powi(2)).exp()
+                    + line_outlier;
+                ((1.0 - LINES_OUTLIER_SHARE) * line_norm + line_outlier).ln() - density.ln()
+            }
         };
         // Each object's ln y at this horizon; a foot at or above it cannot stand on the
         // ground, and its term is left in the tail.
@@ -139,8 +178,11 @@ pub fn viewpoint(objects: &[Standing], horizon_sigma: f32) -> Option<Viewpoint> 
             *c = ln_ratio + (below - shift).max(0.5).ln();
         }
         for i in 0..=steps {
-            let ln_y = lo + (hi - lo) * i as f32 / steps as f32;
+            let ln_y = lo + (hi - lo) * i as f32 / steps.max(1) as f32;
             let mut c = shift_cost + 0.5 * ((ln_y - PRIOR_HEIGHT.ln()) / PRIOR_LN_SIGMA).powi(2);
+            if let Some(far) = far {
+                c += far.cost(shift, ln_y);
+            }
             for (&centre, &(_, sigma, _)) in centres.iter().zip(&terms) {
                 let z = (ln_y - centre) / sigma;
                 let t = T_NORM / sigma * (-0.5 * (NU + 1.0) * (z * z / NU).ln_1p()).exp();
@@ -157,6 +199,7 @@ pub fn viewpoint(objects: &[Standing], horizon_sigma: f32) -> Option<Viewpoint> 
         horizon_shift: best.2,
         people,
         cars: objects.len() - people,
+        far_ground: far.map(|f| f.below - best.2),
     })
 }
 
@@ -211,7 +254,7 @@ mod tests {
             boxed(&k, 2.3, 0.0, 9.0, 1.0, Class::Bicycle),
         ];
         let objects = standing(&dets, &k, &given(0.0, &k), (1280, 720));
-        let e = viewpoint(&objects, 0.0).unwrap();
+        let e = viewpoint(&objects, None, 0.0).unwrap();
         assert_eq!((e.people, e.cars), (2, 1));
         // Three objects that agree outweigh the prior (1.6 m), nearly all the way.
         assert!((e.height - 2.3).abs() < 0.1, "{e:?}");
@@ -227,7 +270,7 @@ mod tests {
         let objects = standing(&dets, &k, &given(20.0, &k), (1242, 375));
         let alone = objects[0].height_alone();
         assert!((0.7..0.9).contains(&alone), "{alone}");
-        let e = viewpoint(&objects, 0.04 * 375.0).unwrap();
+        let e = viewpoint(&objects, None, 0.04 * 375.0).unwrap();
         assert!((1.3..1.7).contains(&e.height), "{e:?}");
         // The horizon moves toward the truth (20 px up), not past it.
         assert!((-20.0..-5.0).contains(&e.horizon_shift), "{e:?}");
@@ -248,7 +291,7 @@ mod tests {
         .map(|&(x, z)| boxed(&k, 1.4, x, z, 1.7, Class::Person))
         .collect();
         let objects = standing(&dets, &k, &given(-20.0, &k), (1280, 720));
-        let e = viewpoint(&objects, 0.04 * 720.0).unwrap();
+        let e = viewpoint(&objects, None, 0.04 * 720.0).unwrap();
         assert!((e.horizon_shift - 20.0).abs() < 3.0, "{e:?}");
         assert!((e.height - 1.4).abs() < 0.1, "{e:?}");
     }
@@ -263,7 +306,7 @@ mod tests {
         // Seated: a box 0.9 m tall, which alone says 3.4 m.
         dets.push(boxed(&k, 1.8, 0.0, 10.0, 0.9, Class::Person));
         let objects = standing(&dets, &k, &given(0.0, &k), (1280, 720));
-        let e = viewpoint(&objects, 0.0).unwrap();
+        let e = viewpoint(&objects, None, 0.0).unwrap();
         assert!((e.height - 1.8).abs() < 0.12, "{e:?}");
     }
 
@@ -284,7 +327,7 @@ mod tests {
         let objects = standing(&dets, &k, &given(0.0, &k), (2048, 1536));
         assert_eq!(objects.len(), 7);
         let sigma = 2070.0 * 1f32.to_radians().tan();
-        let e = viewpoint(&objects, sigma).unwrap();
+        let e = viewpoint(&objects, None, sigma).unwrap();
         assert!((e.height - 1.6).abs() < 0.1, "{e:?}");
         assert!(e.horizon_shift.abs() < 0.5 * sigma, "{e:?}");
     }
@@ -301,7 +344,25 @@ mod tests {
     }
 
     #[test]
+    fn the_farthest_ground_lifts_a_horizon_it_lies_above() {
+        // As on Cityscapes at 512x256: a level camera assumed puts the horizon 18 px below where
+        // the label map's road ends. No people or cars: the horizon moves up until that road is
+        // within a street's reach (2 px under it at 1.6 m), the height stays at its prior.
+        let k = Intrinsics::centred(512, 256, 565.0);
+        let far = FarGround::new(-18.0, 565.0, 256.0);
+        let e = viewpoint(&[], Some(&far), 0.08 * 256.0).unwrap();
+        assert!((-26.0..-19.0).contains(&e.horizon_shift), "{e:?}");
+        assert_eq!(e.height, PRIOR_HEIGHT);
+        // Ground well under the horizon (a short street, a car ahead) does not move it.
+        let short = FarGround::new(40.0, k.fy, 256.0);
+        let s = viewpoint(&[], Some(&short), 0.08 * 256.0).unwrap();
+        assert_eq!(s.horizon_shift, 0.0, "{s:?}");
+        // A horizon given (sigma 0) stays where it is.
+        assert!(viewpoint(&[], Some(&far), 0.0).is_none());
+    }
+
+    #[test]
     fn nothing_usable_no_estimate() {
-        assert!(viewpoint(&[], 0.04 * 480.0).is_none());
+        assert!(viewpoint(&[], None, 0.04 * 480.0).is_none());
     }
 }

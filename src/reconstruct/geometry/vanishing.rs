@@ -25,6 +25,58 @@ pub struct VanishingPoint {
     pub inliers: Vec<usize>,
     /// Their total length, pixels.
     pub support: f32,
+    /// The direction's covariance (radians squared) in the plane of `tangent`, from the
+    /// inliers' scatter about it (weighted least squares, each segment's error variance
+    /// inversely proportional to its length).
+    pub covariance: [[f32; 2]; 2],
+    pub tangent: [Vec3; 2],
+}
+
+impl VanishingPoint {
+    /// The direction's error, one sigma in radians, as it turns toward `axis`.
+    pub fn sigma_toward(&self, axis: Vec3) -> f32 {
+        let t = axis - self.direction * axis.dot(self.direction);
+        let Some(t) = t.try_normalize() else {
+            return 0.0;
+        };
+        let a = [t.dot(self.tangent[0]), t.dot(self.tangent[1])];
+        let c = &self.covariance;
+        (a[0] * a[0] * c[0][0] + 2.0 * a[0] * a[1] * c[0][1] + a[1] * a[1] * c[1][1])
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+/// The covariance of a direction `v` fit to interpretation-plane normals `planes` (normal,
+/// weight): residual n . v, perturbation along two tangents `t`, so that the residuals change by
+/// n . t; the residual variance per unit weight is their weighted mean square over n - 2.
+fn direction_covariance(planes: &[(DVec3, f64)], v: DVec3) -> ([[f32; 2]; 2], [Vec3; 2]) {
+    let t0 = v.any_orthonormal_vector();
+    let t1 = v.cross(t0);
+    let (mut a, mut rss) = ([[0.0f64; 2]; 2], 0.0);
+    for (n, w) in planes {
+        let d = [n.dot(t0), n.dot(t1)];
+        for r in 0..2 {
+            for c in 0..2 {
+                a[r][c] += w * d[r] * d[c];
+            }
+        }
+        rss += w * n.dot(v).powi(2);
+    }
+    let scale = rss / (planes.len() as f64 - 2.0).max(1.0);
+    let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+    let cov = if det > 1e-18 {
+        [
+            [a[1][1] / det * scale, -a[0][1] / det * scale],
+            [-a[1][0] / det * scale, a[0][0] / det * scale],
+        ]
+    } else {
+        [[1.0, 0.0], [0.0, 1.0]]
+    };
+    (
+        cov.map(|row| row.map(|e| e as f32)),
+        [t0.as_vec3(), t1.as_vec3()],
+    )
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,18 +131,32 @@ impl CameraUp {
         (pitch.to_degrees(), roll.to_degrees())
     }
 
+    /// The pitch's error, one sigma in radians, from the lines' scatter (`None` from the
+    /// accelerometer, whose error is its own).
+    pub fn pitch_sigma(&self) -> Option<f32> {
+        match &self.source {
+            // Pitch turns up toward the optical axis (the vertical point), the street's point
+            // up and down (its elevation).
+            UpSource::Vertical(vp) => Some(vp.sigma_toward(Vec3::Z)),
+            UpSource::Horizon(vp) => Some(vp.sigma_toward(Vec3::Y)),
+            UpSource::Accelerometer { .. } => None,
+        }
+    }
+
     pub fn describe(&self) -> String {
         let (pitch, roll) = self.pitch_roll_deg();
         match &self.source {
             UpSource::Vertical(vp) => format!(
-                "vanishing points: vertical, {} segments ({:.0} px); pitch {pitch:.1} deg, roll {roll:.1} deg",
+                "vanishing points: vertical, {} segments ({:.0} px); pitch {pitch:.1} deg (+- {:.1} from their scatter), roll {roll:.1} deg",
                 vp.inliers.len(),
-                vp.support
+                vp.support,
+                vp.sigma_toward(Vec3::Z).to_degrees()
             ),
             UpSource::Horizon(vp) => format!(
-                "vanishing points: the street's, {} segments ({:.0} px), roll taken as 0; pitch {pitch:.1} deg",
+                "vanishing points: the street's, {} segments ({:.0} px), roll taken as 0; pitch {pitch:.1} deg (+- {:.1} from their scatter)",
                 vp.inliers.len(),
-                vp.support
+                vp.support,
+                vp.sigma_toward(Vec3::Y).to_degrees()
             ),
             UpSource::Accelerometer { vanishing } => format!(
                 "the phone's accelerometer (EXIF): pitch {pitch:.1} deg, roll {roll:.1} deg{}",
@@ -176,10 +242,18 @@ pub fn ransac(
         .map(|(&i, _)| i)
         .collect();
     let support = inliers.iter().map(|&i| segments[i].length()).sum();
+    let inlier_planes: Vec<(DVec3, f64)> = planes
+        .iter()
+        .filter(|(n, _)| n.dot(v).abs() < tol)
+        .copied()
+        .collect();
+    let (covariance, tangent) = direction_covariance(&inlier_planes, v);
     (inliers.len() >= p.min_inliers && support >= p.min_support).then(|| VanishingPoint {
         direction: v.as_vec3(),
         inliers,
         support,
+        covariance,
+        tangent,
     })
 }
 
@@ -322,6 +396,57 @@ mod tests {
             (pitch - 5.0).abs() < 0.2 && roll.abs() < 1e-3,
             "{pitch} {roll}"
         );
+    }
+
+    #[test]
+    fn the_pitchs_sigma_from_the_lines_scatter_matches_its_error() {
+        // Short vertical lines with their ends 0.4 px off (a small, soft photo): the pitch's
+        // error over many draws is about the sigma their scatter gives, and more lines give less.
+        let k = Intrinsics::centred(512, 256, 565.0);
+        let pitch = 2f32.to_radians();
+        let up = Mat3::from_rotation_x(pitch) * Vec3::NEG_Y;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut gauss = move || {
+            let (u, v): (f32, f32) = (rng.random_range(1e-6..1.0), rng.random_range(0.0..1.0));
+            (-2.0 * u.ln()).sqrt() * (std::f32::consts::TAU * v).cos()
+        };
+        let trial = |n: usize, offset: f32, gauss: &mut dyn FnMut() -> f32| {
+            let segs: Vec<Segment> = segments_toward(&k, up, n, offset)
+                .into_iter()
+                .map(|s| Segment {
+                    a: s.a + Vec2::new(gauss(), gauss()) * 0.4,
+                    b: s.b + Vec2::new(gauss(), gauss()) * 0.4,
+                })
+                .collect();
+            let p = VanishingParams {
+                tolerance_deg: 3.0,
+                min_support: 0.0,
+                ..Default::default()
+            };
+            let found = camera_up(&k, &segs, &p)?;
+            let err = found.pitch_roll_deg().0.to_radians() - pitch;
+            Some((err, found.pitch_sigma().unwrap()))
+        };
+        let (mut sq, mut sigma, mut n) = (0.0, 0.0, 0);
+        for t in 0..40 {
+            if let Some((e, s)) = trial(8, t as f32 * 0.37, &mut gauss) {
+                sq += e * e;
+                sigma += s;
+                n += 1;
+            }
+        }
+        let (rms, sigma) = ((sq / n as f32).sqrt(), sigma / n as f32);
+        assert!(n >= 30, "{n} estimates");
+        assert!(
+            rms / sigma > 0.5 && rms / sigma < 2.0,
+            "error {rms} against sigma {sigma}"
+        );
+        let many: Vec<f32> = (0..10)
+            .filter_map(|t| trial(32, t as f32 * 0.37, &mut gauss))
+            .map(|(_, s)| s)
+            .collect();
+        let many = many.iter().sum::<f32>() / many.len().max(1) as f32;
+        assert!(many < 0.7 * sigma, "{many} against {sigma}");
     }
 
     #[test]

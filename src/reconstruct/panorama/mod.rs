@@ -285,8 +285,10 @@ pub fn reconstruct_equirect(
         }
     }
     // One estimate from all the side faces' people and cars; the shared up is kept.
-    let (camera_height, height_note) = match (opts.camera_height, height::viewpoint(&objects, 0.0))
-    {
+    let (camera_height, height_note) = match (
+        opts.camera_height,
+        height::viewpoint(&objects, None, 0.0),
+    ) {
         (Some(hc), _) => (hc, format!("option --camera-height: {hc} m")),
         (None, Some(e)) => (
             e.height,
