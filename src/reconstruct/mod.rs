@@ -11,8 +11,9 @@
 //!    up from the vertical (else the street's) vanishing point, or `--horizon-y`.
 //! 4. [`learned_geometry`] ([`learned`]): people and vehicles (detector), metric depth (model
 //!    or `--depth-map`).
-//! 5. [`ground_plane`] ([`plane`], [`height`]): the plane fit to metric depth, else world up
-//!    and a camera height from people and cars, the option or a default.
+//! 5. [`ground_plane`] ([`plane`], [`height`], [`far_ground`]): the plane fit to metric depth,
+//!    else world up and a camera height from people and cars, the option or a default; the
+//!    horizon moved within its error by them and by the label map's farthest ground.
 //! 6. [`clean_plate`] ([`inpaint`], LaMa): people and vehicles cut out (boxes + 10%) and
 //!    filled, with `--remove-objects`.
 //! 7. [`regions`] ([`regions`](mod@regions), [`gravel`], [`rails`], [`steps`], [`free_space`],
