@@ -10,7 +10,8 @@
 //! ground joined to the image's bottom counts (a facade's patch the label map calls road does
 //! not).
 
-use crate::infer::segmentation::{Segmentation, Semantic};
+use crate::infer::segmentation::Segmentation;
+use crate::reconstruct::semantics::neighbours4;
 use crate::scene::{GroundPlane, Intrinsics};
 
 /// The farthest ground a street photo shows lies within about this distance, metres (a car or a
@@ -76,9 +77,7 @@ pub fn far_ground(seg: &Segmentation, k: &Intrinsics, plane: &GroundPlane) -> Op
     let horizons: Vec<f32> = (0..seg.width)
         .map(|x| plane.horizon_row(k, x as f32))
         .collect::<Option<_>>()?;
-    let reached = reached_from(seg, seg.height - 1, |c| {
-        c.scene_label().is_ground() || c.is_removable()
-    });
+    let reached = reached_from_below(seg);
     let mut below: Vec<f32> = seg
         .classes
         .iter()
@@ -97,27 +96,21 @@ pub fn far_ground(seg: &Segmentation, k: &Intrinsics, plane: &GroundPlane) -> Op
     Some(FarGround::new(*top, k.fy, seg.height as f32))
 }
 
-/// The pixels of classes `pass` accepts that connect to the image's `row` through one another:
-/// from the bottom, the street's ground (with its people and vehicles), not a facade's patch the
-/// label map calls road.
-fn reached_from(seg: &Segmentation, row: u32, pass: impl Fn(Semantic) -> bool) -> Vec<bool> {
+/// The pixels of ground, people and vehicles that connect to the image's bottom row through
+/// one another: the street's ground, not a facade's patch the label map calls road.
+fn reached_from_below(seg: &Segmentation) -> Vec<bool> {
     let (w, h) = (seg.width as usize, seg.height as usize);
-    let passable = |i: usize| pass(seg.classes[i]);
+    let passable = |i: usize| {
+        let c = seg.classes[i];
+        c.scene_label().is_ground() || c.is_removable()
+    };
     let mut reached = vec![false; w * h];
-    let start = row as usize * w;
-    let mut stack: Vec<usize> = (start..start + w).filter(|&i| passable(i)).collect();
+    let mut stack: Vec<usize> = ((h - 1) * w..h * w).filter(|&i| passable(i)).collect();
     for &i in &stack {
         reached[i] = true;
     }
     while let Some(i) = stack.pop() {
-        let (x, y) = (i % w, i / w);
-        let neighbours = [
-            (x > 0).then(|| i - 1),
-            (x + 1 < w).then(|| i + 1),
-            (y > 0).then(|| i - w),
-            (y + 1 < h).then(|| i + w),
-        ];
-        for j in neighbours.into_iter().flatten() {
+        for j in neighbours4(i, w, h).into_iter().flatten() {
             if !reached[j] && passable(j) {
                 reached[j] = true;
                 stack.push(j);
@@ -130,6 +123,7 @@ fn reached_from(seg: &Segmentation, row: u32, pass: impl Fn(Semantic) -> bool) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::infer::segmentation::Semantic;
 
     /// A label map of road from row `top` down, sky above.
     fn road_from(w: u32, h: u32, top: u32) -> Segmentation {

@@ -35,14 +35,7 @@ pub fn apply(labels: &mut GrayImage) -> usize {
         let (mut border, mut walkable) = (0usize, 0usize);
         seen[start] = true;
         while let Some(i) = stack.pop() {
-            let (x, y) = (i % w, i / w);
-            let neighbours = [
-                (x > 0).then(|| i - 1),
-                (x + 1 < w).then(|| i + 1),
-                (y > 0).then(|| i - w),
-                (y + 1 < h).then(|| i + w),
-            ];
-            for n in neighbours {
+            for n in super::neighbours4(i, w, h) {
                 // None: the photo's edge, where the road goes on beyond it.
                 match n.map(|j| (j, labels[j])) {
                     Some((j, l)) if l == drivable => {
