@@ -47,7 +47,23 @@ def read_hdri(path: Path) -> np.ndarray:
     else:
         rgb = np.stack([ch[c].pixels for c in "RGB"], axis=-1)
     tmp.unlink()
-    return np.nan_to_num(rgb.astype(np.float32), nan=0.0, posinf=65504.0).clip(0.0, None)
+    raw = np.nan_to_num(rgb.astype(np.float32), nan=0.0, posinf=65504.0)
+    rgb = raw.clip(0.0, None)
+    # The presets' lossy compression leaves the sun's pixels in one channel (park's: blue
+    # 11,800, red and green 0, negatives round it), so the view showed a blue square where a
+    # camera sees a white disc: the sun's pixels and their neighbours with a negative channel
+    # get the brightest channel about them in all three.
+    peak = rgb.max(axis=-1)
+    sun = peak > SUNNY_PEAK * max(float(np.median(luminance(rgb[: rgb.shape[0] // 2]))), 1e-6)
+    near = np.zeros_like(sun)
+    around = np.zeros_like(peak)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            near |= np.roll(np.roll(sun, dy, 0), dx, 1)
+            around = np.maximum(around, np.roll(np.roll(peak * sun, dy, 0), dx, 1))
+    fix = sun | (near & (raw.min(axis=-1) < 0.0))
+    rgb[fix] = np.maximum(peak, around)[fix][:, None]
+    return rgb
 
 
 def luminance(rgb):
