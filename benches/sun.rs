@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use streetlife::infer::manifest::{Manifest, Task};
 use streetlife::infer::sun_direction::SunDirectionEstimator;
-use streetlife::reconstruct::{ReconstructOptions, reconstruct, sun};
+use streetlife::reconstruct::{ReconstructOptions, reconstruct, sky, sun};
 use streetlife::scene::LightKind;
 
 #[derive(serde::Deserialize)]
@@ -65,7 +65,9 @@ fn main() -> anyhow::Result<()> {
     };
     let (mut scene_errors, mut model_errors, mut el_errors) = (Vec::new(), Vec::new(), Vec::new());
     let mut directional = 0;
-    println!("photo                      truth az/el   scene          model");
+    // The photos whose sky reads clear.
+    let mut clear = 0;
+    println!("photo                      truth az/el   scene          model                   sky");
     for t in &truth {
         let photo = set.join(&t.file);
         let scene = reconstruct(&photo, &opts)?;
@@ -89,8 +91,11 @@ fn main() -> anyhow::Result<()> {
             }
             None => "no model".to_string(),
         };
+        let reading = sky::read_sky(&scene.clean_plate, &scene.labels);
+        clear += (reading.clearness == sky::Clearness::Clear) as usize;
+        let sky_cell = format!("{:?} (blue {:.2})", reading.clearness, reading.blue);
         println!(
-            "{:26} {:5.0} / {:3.0}   {scene_cell:14} {model_cell}",
+            "{:26} {:5.0} / {:3.0}   {scene_cell:14} {model_cell:23} {sky_cell}",
             t.file, t.sun_azimuth_deg, t.sun_elevation_deg
         );
     }
@@ -122,5 +127,6 @@ fn main() -> anyhow::Result<()> {
             within(60.0)
         );
     }
+    println!("  the sky: clear on {clear} of {}", truth.len());
     Ok(())
 }

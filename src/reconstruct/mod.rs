@@ -51,7 +51,7 @@ pub use geometry::{
     camera, far_ground, focal_vp, gravity, height, mapillary, plane, segments, upright, vanishing,
     walls,
 };
-pub use light::{cast_shadows, hdr, light_colour, shadows, sun};
+pub use light::{cast_shadows, hdr, light_colour, shadows, sky, sun};
 pub use plate::inpaint;
 pub use semantics::{
     crosswalks, evidence, free_space, gravel, islands, rails, regions, road, steps,
@@ -837,6 +837,8 @@ pub struct Light {
     pub sun_note: String,
     /// What the sun-direction model did.
     pub sun_model_note: String,
+    /// What the sky said.
+    pub sky_note: String,
     pub shadow_note: String,
 }
 
@@ -863,7 +865,15 @@ fn light(
         &camera.k,
         plane,
     );
-    let sunny = shadows::is_sunny(&found) || cast.is_some();
+    // The sky's colour: a clear sky says the sun is out where the ground shows no shadow (a
+    // park's grass), a grey one that it is not, whatever the ground's darker patches.
+    let sky = sky::read_sky(&plate.image, &regions.labels);
+    let sunny = cast.is_some()
+        || match sky.clearness {
+            sky::Clearness::Clear => true,
+            sky::Clearness::Overcast => false,
+            sky::Clearness::Unknown => shadows::is_sunny(&found),
+        };
     // The learned sun only where it could be used: a sunny photo whose sun nothing measured.
     let heading = opts.capture.is_some_and(|c| c.heading_deg.is_some());
     let (learned, learned_note) =
@@ -888,6 +898,7 @@ fn light(
             cast: cast.as_ref(),
             learned: learned.as_ref(),
             sunny,
+            clear_sky: sky.clearness == sky::Clearness::Clear,
         },
         &found,
     );
@@ -941,6 +952,7 @@ fn light(
         sun,
         sun_note,
         sun_model_note: learned_note,
+        sky_note: sky.note(),
         shadow_note: format!("{shadow_note}; colour: {colour_note}"),
     })
 }
@@ -1005,6 +1017,7 @@ fn assemble(
                 ("crosswalks".into(), crosswalk_note),
                 ("sun".into(), light.sun_note),
                 ("sun_model".into(), light.sun_model_note),
+                ("sky".into(), light.sky_note),
                 ("shadows".into(), light.shadow_note),
                 ("clean_plate".into(), plate.note),
                 ("depth".into(), regions.depth_note),

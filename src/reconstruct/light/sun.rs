@@ -164,8 +164,11 @@ pub struct SunEvidence<'a> {
     pub cast: Option<&'a crate::reconstruct::cast_shadows::CastShadowSun>,
     /// The learned direction (SunCompass), run only where the photo is sunny.
     pub learned: Option<&'a crate::infer::sun_direction::LearnedSun>,
-    /// Whether the photo is sunny: hard shadows beside lit ground of the same kind.
+    /// Whether the photo is sunny: hard shadows beside lit ground of the same kind, or a clear
+    /// sky.
     pub sunny: bool,
+    /// Whether its sky is clear (blue): then the sun is out even where no ground shadow shows.
+    pub clear_sky: bool,
 }
 
 /// The photo's light, by confidence: the options (1.0), else the EXIF capture through a solar
@@ -252,7 +255,8 @@ pub fn estimate(
                 format!(
                     "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading, no clear cast shadow{})",
                     match (evidence.sunny, evidence.learned) {
-                        (false, _) => ", not sunny: no hard shadows beside lit ground",
+                        (false, _) =>
+                            ", not sunny: no hard shadows beside lit ground, no clear sky",
                         (true, Some(_)) => ", the learned sun's crops disagree",
                         (true, None) => ", no sun-direction model",
                     }
@@ -266,7 +270,8 @@ pub fn estimate(
     }
     let mut sun = from_angles(plane, az, el.max(1.0));
     sun.confidence = confidence;
-    let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0;
+    let overcast =
+        found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0 && !evidence.clear_sky;
     // A guessed direction would cast hard shadows that can cross the photo's own: without a
     // source for the sun, the light is soft, from above.
     let guessed = confidence == 0.0;
@@ -454,5 +459,42 @@ mod tests {
         let az = angles(&sun, &plane).0.rem_euclid(360.0);
         assert!(az.min(360.0 - az) < 3.0, "{az}: {note}");
         assert!(note.contains("EXIF"), "{note}");
+    }
+
+    #[test]
+    fn a_clear_sky_keeps_the_sun_out_where_the_ground_shows_no_shadow() {
+        use crate::infer::sun_direction::LearnedSun;
+        let plane = crate::scene::GroundPlane::from_pose(1.6, 0.0, 0.0);
+        let learned = LearnedSun {
+            azimuth_deg: 250.0,
+            agreement: 0.9,
+            crops: 12,
+        };
+        // A park's grass: no ground shadow at all.
+        let none = crate::reconstruct::shadows::PhotoShadows {
+            coverage: 0.0,
+            ..shadows(None)
+        };
+        let evidence = SunEvidence {
+            learned: Some(&learned),
+            sunny: true,
+            ..Default::default()
+        };
+        let (sun, note) = estimate(&plane, (None, None), evidence, &none);
+        assert_eq!(
+            sun.kind,
+            LightKind::Diffuse,
+            "no shadows, no clear sky: {note}"
+        );
+        let clear = SunEvidence {
+            clear_sky: true,
+            ..evidence
+        };
+        let (sun, note) = estimate(&plane, (None, None), clear, &none);
+        assert_eq!(sun.kind, LightKind::Directional, "{note}");
+        assert!(
+            (angles(&sun, &plane).0.rem_euclid(360.0) - 250.0).abs() < 0.5,
+            "{note}"
+        );
     }
 }

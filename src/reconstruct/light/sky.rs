@@ -1,0 +1,218 @@
+//! The sky's colour as evidence of the weather: a clear sky is blue, an overcast one grey.
+//!
+//! 1. [`read_sky`]: the pixels the label map calls sky, two pixels clear of anything else (a
+//!    facade's or a tree's fringe is no sky); clipped pixels (every channel at the top) are
+//!    set apart, as they have no colour left.
+//! 2. [`Clearness`]: a clear sky's unclipped pixels have a median share of blue in linear light
+//!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`] and unsaturated; a sky mostly
+//!    clipped, or too little of it, says neither.
+//!
+//! Where the sun stands the sky does not say here: a clear-sky luminance model (Perez et al.'s,
+//! fitted as Lalonde et al.'s sky cue does) and a search for the sun's disc were tried and
+//! dropped: on the two Lund photos whose EXIF gives the sun they pointed 65 and 157 degrees
+//! off (a street's slot of sky is brightest toward its far end, whatever the sun), and the
+//! disc was found on a white patch at the end of the street (BENCHMARKS.md).
+
+use image::{GrayImage, RgbImage};
+
+use crate::reconstruct::shadows::linear;
+use crate::scene::Label;
+
+/// A sky whose unclipped pixels' median blue share (b / (r + g + b), linear) is over this is
+/// clear: Lund's deep blue 0.59-0.63, KITTI 50's washed-out blue 0.39, a pale blue sky over a
+/// park 0.40; hazy Arezzo 0.36, the overcast Cityscapes demo 0.34.
+pub const CLEAR_BLUE: f32 = 0.38;
+/// A sky under this blue share, and unsaturated (median saturation under [`GREY_SATURATION`]),
+/// is overcast: the Cityscapes demo's 0.34.
+pub const GREY_BLUE: f32 = 0.35;
+pub const GREY_SATURATION: f32 = 0.1;
+/// The least share of the photo its usable sky covers for any of this to be read.
+pub const MIN_SKY_SHARE: f32 = 0.01;
+/// A sky with more than this share clipped says nothing of its colour.
+pub const MAX_CLIPPED: f32 = 0.5;
+const CLIPPED: u8 = 250;
+
+/// What the sky's colour says of the weather.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Clearness {
+    Clear,
+    Overcast,
+    /// Too little sky, too much of it clipped, or between blue and grey (haze, dusk).
+    Unknown,
+}
+
+/// What the sky says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkyReading {
+    /// Share of the photo that is usable sky (clipped or not).
+    pub share: f32,
+    /// Share of that sky clipped.
+    pub clipped: f32,
+    /// Median blue share and saturation of the unclipped sky (linear light).
+    pub blue: f32,
+    pub saturation: f32,
+    pub clearness: Clearness,
+}
+
+impl SkyReading {
+    /// One line for the provenance.
+    pub fn note(&self) -> String {
+        if self.share < MIN_SKY_SHARE {
+            return format!(
+                "{:.1}% of the photo is open sky: too little to read",
+                100.0 * self.share
+            );
+        }
+        let clearness = match self.clearness {
+            Clearness::Clear => "clear",
+            Clearness::Overcast => "overcast",
+            Clearness::Unknown => "neither clear nor overcast",
+        };
+        format!(
+            "{:.0}% of the photo, {:.0}% of it clipped, blue share {:.2}, saturation {:.2}: {clearness}",
+            100.0 * self.share,
+            100.0 * self.clipped,
+            self.blue,
+            self.saturation
+        )
+    }
+}
+
+/// Reads the sky of `photo` (its label map `labels`).
+pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
+    let (w, h) = photo.dimensions();
+    let sky = Label::Sky.id();
+    let is_sky = |x: i64, y: i64| {
+        x < 0
+            || y < 0
+            || x >= w as i64
+            || y >= h as i64
+            || labels.get_pixel(x as u32, y as u32)[0] == sky
+    };
+    let (mut total, mut clipped) = (0usize, 0usize);
+    let (mut blues, mut sats) = (Vec::new(), Vec::new());
+    for y in 0..h {
+        for x in 0..w {
+            let (xi, yi) = (x as i64, y as i64);
+            // Sky two pixels clear of anything else (the image's edge is no other thing).
+            let inner = labels.get_pixel(x, y)[0] == sky
+                && [(-2, 0), (2, 0), (0, -2), (0, 2)]
+                    .iter()
+                    .all(|&(dx, dy)| is_sky(xi + dx, yi + dy));
+            if !inner {
+                continue;
+            }
+            total += 1;
+            let p = photo.get_pixel(x, y).0;
+            if p.iter().all(|&c| c >= CLIPPED) {
+                clipped += 1;
+                continue;
+            }
+            let c = p.map(linear);
+            blues.push(c[2] / (c[0] + c[1] + c[2]).max(1e-5));
+            let (mx, mn) = (*p.iter().max().unwrap_or(&0), *p.iter().min().unwrap_or(&0));
+            sats.push((mx - mn) as f32 / mx.max(1) as f32);
+        }
+    }
+    let share = total as f32 / (w * h).max(1) as f32;
+    let clipped_share = clipped as f32 / total.max(1) as f32;
+    let blue = median(&mut blues).unwrap_or(0.0);
+    let saturation = median(&mut sats).unwrap_or(0.0);
+    let clearness = if share < MIN_SKY_SHARE || clipped_share > MAX_CLIPPED {
+        Clearness::Unknown
+    } else if blue >= CLEAR_BLUE {
+        Clearness::Clear
+    } else if blue < GREY_BLUE && saturation < GREY_SATURATION {
+        Clearness::Overcast
+    } else {
+        Clearness::Unknown
+    };
+    SkyReading {
+        share,
+        clipped: clipped_share,
+        blue,
+        saturation,
+        clearness,
+    }
+}
+
+fn median(v: &mut [f32]) -> Option<f32> {
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, f32::total_cmp);
+    Some(v[mid])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::{Luma, Rgb};
+
+    /// A 200x150 photo whose upper 60 rows are sky of colour `sky` (with a little grain), the
+    /// rest grey road.
+    fn photo(sky: [u8; 3]) -> (RgbImage, GrayImage) {
+        let (mut img, mut labels) = (
+            RgbImage::from_pixel(200, 150, Rgb([110, 110, 110])),
+            GrayImage::from_pixel(200, 150, Luma([Label::Drivable.id()])),
+        );
+        for y in 0..60 {
+            for x in 0..200 {
+                let grain = ((x * 7 + y * 13) % 5) as u8;
+                img.put_pixel(x, y, Rgb(sky.map(|c| c.saturating_sub(grain))));
+                labels.put_pixel(x, y, Luma([Label::Sky.id()]));
+            }
+        }
+        (img, labels)
+    }
+
+    #[test]
+    fn a_blue_sky_is_clear_and_a_grey_one_overcast() {
+        // Lund's deep blue, a pale blue over a park, an overcast grey, a warm dusk.
+        for (rgb, want) in [
+            ([90, 150, 225], Clearness::Clear),
+            ([170, 200, 235], Clearness::Clear),
+            ([206, 208, 210], Clearness::Overcast),
+            ([230, 180, 150], Clearness::Unknown),
+        ] {
+            let (img, labels) = photo(rgb);
+            let r = read_sky(&img, &labels);
+            assert_eq!(r.clearness, want, "{rgb:?}: {}", r.note());
+            assert!((r.share - 60.0 / 150.0).abs() < 0.02, "{}", r.note());
+        }
+    }
+
+    #[test]
+    fn a_sky_mostly_clipped_or_too_small_says_nothing() {
+        let (mut img, labels) = photo([206, 208, 210]);
+        for y in 0..40 {
+            for x in 0..200 {
+                img.put_pixel(x, y, Rgb([255, 255, 255]));
+            }
+        }
+        let r = read_sky(&img, &labels);
+        assert!(r.clipped > 0.6, "{}", r.note());
+        assert_eq!(r.clearness, Clearness::Unknown, "{}", r.note());
+
+        let (img, _) = photo([90, 150, 225]);
+        let no_sky = GrayImage::from_pixel(200, 150, Luma([Label::Building.id()]));
+        let r = read_sky(&img, &no_sky);
+        assert!(r.share == 0.0 && r.clearness == Clearness::Unknown);
+    }
+
+    #[test]
+    fn the_skys_fringe_is_not_read() {
+        // A blue sky whose fringe, two pixels deep along a roofline, is a grey facade's
+        // mislabelled: the reading stays clear, and the fringe is not counted.
+        let (mut img, labels) = photo([90, 150, 225]);
+        for y in 58..60 {
+            for x in 0..200 {
+                img.put_pixel(x, y, Rgb([200, 200, 200]));
+            }
+        }
+        let r = read_sky(&img, &labels);
+        assert_eq!(r.clearness, Clearness::Clear, "{}", r.note());
+        assert!((r.share - 58.0 / 150.0).abs() < 0.005, "{}", r.note());
+    }
+}
