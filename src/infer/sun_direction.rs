@@ -3,8 +3,8 @@
 //! crop; `scripts/convert_suncompass.py` makes the ONNX file).
 //!
 //! As SunCompass runs it: the photo scaled to [`WORK_SIDE`] on its longer side (or, for a
-//! photo so wide that its height would fall under a crop, to [`CROP`] on its shorter side,
-//! never enlarged: KITTI's 1242x375 frames), square crops of [`CROP`] px on a grid
+//! photo so wide that its height would fall under a crop, to [`CROP`] on its shorter side:
+//! KITTI's 1242x375 frames, Havana's 638x235 enlarged by 1.28 to 814x300, at most [`MAX_ENLARGE`]), square crops of [`CROP`] px on a grid
 //! ([`STRIDE`] apart), each crop's centre 7/8 resized to 224 and
 //! normalised with ImageNet's statistics, and the median over crops of each component. How
 //! much the crops agree (the median's length against the mean length) is its confidence.
@@ -23,6 +23,9 @@ pub const WORK_SIDE: u32 = 640;
 /// Side of a crop, and the grid's step, pixels.
 pub const CROP: u32 = 300;
 pub const STRIDE: u32 = 85;
+/// A photo whose shorter side is under [`CROP`] at [`WORK_SIDE`] is enlarged to it, by at most
+/// this much (Havana's 638x235 by 1.28); a smaller one is too small to say.
+pub const MAX_ENLARGE: f32 = 2.0;
 /// The network's input side.
 const INPUT: u32 = 224;
 
@@ -107,7 +110,8 @@ impl SunDirectionEstimator {
 pub fn crops(photo: &RgbImage) -> Vec<RgbImage> {
     use image::imageops::{FilterType, crop_imm, resize};
     let (w, h) = photo.dimensions();
-    let scale = (WORK_SIDE as f32 / w.max(h) as f32).max((CROP as f32 / w.min(h) as f32).min(1.0));
+    let scale =
+        (WORK_SIDE as f32 / w.max(h) as f32).max((CROP as f32 / w.min(h) as f32).min(MAX_ENLARGE));
     let (sw, sh) = (
         (w as f32 * scale).round() as u32,
         (h as f32 * scale).round() as u32,
@@ -196,7 +200,8 @@ mod tests {
         // A wide frame keeps a crop's height: KITTI's 1242x375 at 994x300, one row of 10.
         let wide = crops(&RgbImage::new(1242, 375));
         assert_eq!(wide.len(), 10);
-        // Never enlarged: 900x280 is too low for a crop.
-        assert!(crops(&RgbImage::new(900, 280)).is_empty());
+        // A frame too low for a crop is enlarged to one, by at most two: Havana's 638x235 at
+        // 814x300 (starts 0, 85, ..., 510, plus 514); 400x100 would need four.
+        assert_eq!(crops(&RgbImage::new(638, 235)).len(), 8);
     }
 }

@@ -258,7 +258,7 @@ pub fn estimate(
                         (false, _) =>
                             ", not sunny: no hard shadows beside lit ground, no clear sky",
                         (true, Some(_)) => ", the learned sun's crops disagree",
-                        (true, None) => ", no sun-direction model",
+                        (true, None) => ", the sun-direction model did not run (see sun_model)",
                     }
                 ),
                 0.0,
