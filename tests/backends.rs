@@ -207,9 +207,9 @@ fn the_sun_direction_models_crops_are_normalised_and_its_answer_turned_into_an_a
         assert_eq!(sun.crops, 20);
         assert!(sun.agreement > 0.99, "{sun:?}");
     }
-    // A photo too small for one crop is a clear error, not a panic.
+    // A photo too small for one crop even enlarged twice is a clear error, not a panic.
     let err = m
-        .estimate(&RgbImage::new(600, 200))
+        .estimate(&RgbImage::new(400, 100))
         .unwrap_err()
         .to_string();
     assert!(err.contains("too small"), "{err}");

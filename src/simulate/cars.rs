@@ -4,12 +4,20 @@ use bevy::prelude::*;
 
 use super::CAR_LENGTH;
 use super::components::{Car, Motion, Pedestrian, SimSettings, TrafficLights};
+use super::give_way::{CAR_HALF_WIDTH, CLEARANCE};
 use super::ground::Ground;
 use super::movers::turn_toward;
 use super::traffic::{Ahead, advance, idm_acceleration, must_stop_at_crosswalk};
+use crate::scene::street::SHARED_CLEARANCE;
 
-/// People this near a lane's centreline are in the way of its cars, metres.
-const IN_LANE: f32 = 1.7;
+/// People this near a lane's centreline are in the way of its cars, metres: the ground the
+/// car sweeps and the room people keep from its side (`give_way`), and a little. Farther out a
+/// person is passed: on a shared street people keep [`SHARED_CLEARANCE`] from the
+/// lane and stand there at their stops, and a wider corridor had a car wait behind them for
+/// good (Lund 21 with another label map: 2.5 m driven in a minute).
+const IN_LANE: f32 = CAR_HALF_WIDTH + CLEARANCE + 0.1;
+// People keeping to a shared street's edges never hold up its car.
+const _: () = assert!(IN_LANE < SHARED_CLEARANCE);
 /// How far ahead drivers watch for people, metres.
 const WATCH: f32 = 40.0;
 
