@@ -24,6 +24,8 @@ pub struct LaneParams {
     pub reach: f32,
     /// Lanes shorter than this are dropped, metres.
     pub min_length: f32,
+    /// The most lanes a road is split into.
+    pub max_lanes: usize,
 }
 
 impl Default for LaneParams {
@@ -33,6 +35,19 @@ impl Default for LaneParams {
             slice: 2.0,
             reach: 60.0,
             min_length: 10.0,
+            max_lanes: 6,
+        }
+    }
+}
+
+impl LaneParams {
+    /// A shared street's: one lane down the middle of the paving, whatever its width, so that
+    /// people have both edges (split in two, its lanes ran along the house fronts and people
+    /// walked between them).
+    pub fn shared() -> Self {
+        Self {
+            max_lanes: 1,
+            ..Self::default()
         }
     }
 }
@@ -144,7 +159,7 @@ pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> 
     }
     widths.sort_by(f32::total_cmp);
     let width = widths[widths.len() / 2];
-    let n_lanes = ((width / p.lane_width).round() as usize).clamp(1, 6);
+    let n_lanes = ((width / p.lane_width).round() as usize).clamp(1, p.max_lanes.max(1));
     tracing::debug!(
         "road {width:.1} m wide (median of {} slices' widest runs): {n_lanes} lanes",
         widths.len()
@@ -382,6 +397,16 @@ mod tests {
         let left = lanes_from_drivable(&road(7.0, true), TrafficSide::Left, &LaneParams::default());
         let away = left.iter().find(|l| l.last().unwrap().y < l[0].y).unwrap();
         assert!(away[0].x < 1.0, "left-hand traffic keeps away on the left");
+    }
+
+    #[test]
+    fn a_shared_street_gets_one_lane_down_its_middle() {
+        // Paving 7 m wide (two lanes on a road): one lane, on the paving's centreline.
+        let lanes =
+            lanes_from_drivable(&road(7.0, true), TrafficSide::Right, &LaneParams::shared());
+        assert_eq!(lanes.len(), 1, "{lanes:?}");
+        let x = lanes[0].iter().map(|p| p.x).sum::<f32>() / lanes[0].len() as f32;
+        assert!((x - 1.0).abs() < 0.3, "{x}");
     }
 
     #[test]

@@ -3,7 +3,9 @@
 //! still come alongside a car, beside its body rather than ahead of it, or step into its path
 //! just ahead. Each step, a person inside a car's footprint and [`CLEARANCE`] round it, or in
 //! the ground it covers in the next [`LOOK_AHEAD`] seconds, moves out across the car's axis, to
-//! the side they are on, at most [`STEP_ASIDE_SPEED`]: a step aside, not a jump.
+//! the side they are on, at most [`STEP_ASIDE_SPEED`]: a step aside, not a jump. And a person
+//! clear of every car does not walk into one's ground: [`keep_clear`] slides their step along
+//! it.
 
 use glam::Vec2;
 
@@ -58,6 +60,28 @@ impl Footprint {
     }
 }
 
+/// A step from `from` to `to` that would take a person, clear of every car, into one's ground
+/// (its body and the room kept round it) slides along it instead: only the part of the step
+/// along the car's axis, or only across it, whichever stays clear; else they wait. Stepping
+/// aside moves people across a car's axis only, so one walking straight at a car's end went on
+/// into it (on a piazza, at a standing car's back).
+pub fn keep_clear(from: Vec2, to: Vec2, cars: &[Footprint]) -> Vec2 {
+    let clear = |p: Vec2| cars.iter().all(|c| c.intrusion(p).is_none());
+    if clear(to) || !clear(from) {
+        return to;
+    }
+    let step = to - from;
+    cars.iter()
+        .find(|c| c.intrusion(to).is_some())
+        .and_then(|c| {
+            let along = c.along * step.dot(c.along);
+            [from + along, from + (step - along)]
+                .into_iter()
+                .find(|&p| clear(p))
+        })
+        .unwrap_or(from)
+}
+
 /// `p` moved out of the cars' way by at most `max_step` (along the first car it is inside),
 /// where `ok` says the new place may be stood on; `p` itself otherwise.
 pub fn step_aside(p: Vec2, cars: &[Footprint], max_step: f32, ok: impl Fn(Vec2) -> bool) -> Vec2 {
@@ -102,6 +126,22 @@ mod tests {
         assert_eq!(step_aside(far, &cars, 0.2, |_| true), far);
         let ahead = Vec2::new(0.0, 3.0);
         assert_eq!(step_aside(ahead, &cars, 0.2, |_| true), ahead);
+        // Walking straight at its back end: the step that would go in waits; a slanting one
+        // slides along the car's end.
+        let behind = Vec2::new(0.3, -2.6);
+        assert_eq!(
+            keep_clear(behind, behind + Vec2::new(0.0, 0.2), &cars),
+            behind
+        );
+        let slid = keep_clear(behind, behind + Vec2::new(0.2, 0.2), &cars);
+        assert!((slid - Vec2::new(0.5, -2.6)).length() < 1e-5, "{slid}");
+        // Clear steps and people already inside (a car came at them) are left alone.
+        let free = Vec2::new(3.0, 0.0);
+        assert_eq!(
+            keep_clear(free, free + Vec2::X * 0.1, &cars),
+            free + Vec2::X * 0.1
+        );
+        assert_eq!(keep_clear(p, p + Vec2::Y * 0.1, &cars), p + Vec2::Y * 0.1);
         // A wall on that side: the other way.
         let q = step_aside(p, &cars, 0.2, |v| v.x < 1.0);
         assert!(q.x < p.x, "{q}");

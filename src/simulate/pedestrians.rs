@@ -9,7 +9,7 @@ use super::components::{
 use super::crowd::{
     Buckets, Neighbour, potentials, separate, splat_density, steer, step_within, unit_cost,
 };
-use super::give_way::{Footprint, STEP_ASIDE_SPEED, step_aside};
+use super::give_way::{Footprint, STEP_ASIDE_SPEED, keep_clear, step_aside};
 use super::ground::Ground;
 use super::movers::turn_toward;
 
@@ -186,7 +186,14 @@ pub fn move_pedestrians(
         .collect();
     if !footprints.is_empty() {
         let max_step = STEP_ASIDE_SPEED * dt;
-        for p in &mut mapped {
+        let from: Vec<Vec2> = before
+            .iter()
+            .zip(&on_map)
+            .filter(|(_, on)| **on)
+            .map(|(p, _)| *p)
+            .collect();
+        for (p, &from) in mapped.iter_mut().zip(&from) {
+            *p = keep_clear(from, *p, &footprints);
             *p = step_aside(*p, &footprints, max_step, |q| map.is_walkable(q));
         }
     }

@@ -3,11 +3,13 @@
 use bevy::prelude::*;
 use rand::Rng;
 
+use super::CAR_LENGTH;
 use super::components::{
     AgentId, Born, Car, Dwelling, Look, Motion, Pedestrian, PreviousMotion, SimClock, SimRng,
     SimSettings, Stops, TrafficLights,
 };
 use super::eikonal::descent_direction;
+use super::give_way::Footprint;
 use super::ground::Ground;
 use super::lights::TrafficLight;
 
@@ -104,6 +106,7 @@ pub fn populate(
             .iter()
             .any(|c| s + CAR_SPACING > c.start && s - CAR_SPACING < c.end);
         if !on_crossing
+            && clear_of_people(&ground, lane, s, &placed)
             && cars
                 .iter()
                 .all(|&(l, other)| l != lane || (other - s).abs() >= CAR_SPACING)
@@ -112,6 +115,15 @@ pub fn populate(
             cars.push((lane, s));
         }
     }
+}
+
+/// Whether a car placed at `s` along `lane` stands on nobody (its footprint and the room people
+/// keep from it, as `give_way` measures it): on a shared street people walk its lane too, and
+/// one placed under a car at the start had to step out of its body.
+fn clear_of_people(ground: &Ground, lane: usize, s: f32, people: &[Vec2]) -> bool {
+    let (centre, dir) = ground.lanes[lane].path.at(s);
+    let car = Footprint::new(centre, dir.x.atan2(dir.y), 0.5 * CAR_LENGTH, 0.0);
+    people.iter().all(|&p| car.intrusion(p).is_none())
 }
 
 /// A point on the way from `trip.0` to `trip.1`, a `fraction` of the way down the goal's field.
@@ -188,9 +200,11 @@ pub fn spawn_agents(
         && clock.since_car_spawn * settings.car_rate >= 1.0
     {
         let (lane, at) = entries[rng.random_range(0..entries.len())];
-        if cars
-            .iter()
-            .all(|c| c.lane != lane || (c.s - at).abs() >= CAR_SPACING)
+        let people: Vec<Vec2> = pedestrians.iter().map(|m| m.position).collect();
+        if clear_of_people(&ground, lane, at, &people)
+            && cars
+                .iter()
+                .all(|c| c.lane != lane || (c.s - at).abs() >= CAR_SPACING)
         {
             commands.spawn(car_bundle(rng, &mut clock, &ground, lane, at));
             clock.since_car_spawn = 0.0;
