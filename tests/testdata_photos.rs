@@ -402,6 +402,38 @@ fn the_berlin_sun_comes_from_its_exif() {
     assert!((165.0..180.0).contains(&bearing), "{note}");
 }
 
+/// The sky's colour on real photos: Lund's blue lanes read clear, the Cityscapes demo's grey
+/// sky overcast (and its light stays soft), KITTI 100's sky, blown out white, says nothing.
+#[test]
+fn the_skys_colour_says_clear_or_overcast_only_where_it_can() {
+    use streetlife::reconstruct::sky::{Clearness, read_sky};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
+    let opts = ReconstructOptions {
+        max_side: 640,
+        detector: streetlife::reconstruct::ModelChoice::Off,
+        ..Default::default()
+    };
+    for (name, want) in [
+        ("shared_streets/opensfm_lund_13.jpg", Clearness::Clear),
+        ("shared_streets/opensfm_lund_21.jpg", Clearness::Clear),
+        ("photos/cityscapes_mmseg_demo.png", Clearness::Overcast),
+        ("photos/kitti_0000000100.png", Clearness::Unknown),
+    ] {
+        let scene = reconstruct(&dir.join(name), &opts).unwrap();
+        let reading = read_sky(&scene.clean_plate, &scene.labels);
+        assert_eq!(reading.clearness, want, "{name}: {}", reading.note());
+        let note = &scene.meta.provenance.estimators["sky"];
+        assert_eq!(note, &reading.note(), "{name}");
+        if want == Clearness::Overcast {
+            assert_eq!(
+                scene.meta.sun.kind,
+                streetlife::scene::LightKind::Diffuse,
+                "{name}"
+            );
+        }
+    }
+}
+
 /// The Dresden panorama: four side faces share one ground and one sun, and their label maps
 /// meet at the faces' common edges.
 #[test]
