@@ -62,10 +62,10 @@ impl Footprint {
 
 /// A step from `from` to `to` that would take a person, clear of every car, into one's ground
 /// (its body and the room kept round it) slides along it instead: only the part of the step
-/// along the car's axis, or only across it, whichever stays clear; else they wait. Stepping
-/// aside moves people across a car's axis only, so one walking straight at a car's end went on
-/// into it (on a piazza, at a standing car's back).
-pub fn keep_clear(from: Vec2, to: Vec2, cars: &[Footprint]) -> Vec2 {
+/// along the car's axis, or only across it, whichever stays clear and `ok` lets them stand on;
+/// else they wait. Stepping aside moves people across a car's axis only, so one walking
+/// straight at a car's end went on into it (on a piazza, at a standing car's back).
+pub fn keep_clear(from: Vec2, to: Vec2, cars: &[Footprint], ok: impl Fn(Vec2) -> bool) -> Vec2 {
     let clear = |p: Vec2| cars.iter().all(|c| c.intrusion(p).is_none());
     if clear(to) || !clear(from) {
         return to;
@@ -77,7 +77,7 @@ pub fn keep_clear(from: Vec2, to: Vec2, cars: &[Footprint]) -> Vec2 {
             let along = c.along * step.dot(c.along);
             [from + along, from + (step - along)]
                 .into_iter()
-                .find(|&p| clear(p))
+                .find(|&p| clear(p) && ok(p))
         })
         .unwrap_or(from)
 }
@@ -129,19 +129,20 @@ mod tests {
         // Walking straight at its back end: the step that would go in waits; a slanting one
         // slides along the car's end.
         let behind = Vec2::new(0.3, -2.6);
-        assert_eq!(
-            keep_clear(behind, behind + Vec2::new(0.0, 0.2), &cars),
-            behind
-        );
-        let slid = keep_clear(behind, behind + Vec2::new(0.2, 0.2), &cars);
+        let anywhere = |_: Vec2| true;
+        let straight = behind + Vec2::new(0.0, 0.2);
+        assert_eq!(keep_clear(behind, straight, &cars, anywhere), behind);
+        let slanting = behind + Vec2::new(0.2, 0.2);
+        let slid = keep_clear(behind, slanting, &cars, anywhere);
         assert!((slid - Vec2::new(0.5, -2.6)).length() < 1e-5, "{slid}");
+        // Not onto ground they may not stand on: then they wait.
+        assert_eq!(keep_clear(behind, slanting, &cars, |v| v.x < 0.4), behind);
         // Clear steps and people already inside (a car came at them) are left alone.
         let free = Vec2::new(3.0, 0.0);
-        assert_eq!(
-            keep_clear(free, free + Vec2::X * 0.1, &cars),
-            free + Vec2::X * 0.1
-        );
-        assert_eq!(keep_clear(p, p + Vec2::Y * 0.1, &cars), p + Vec2::Y * 0.1);
+        let on = free + Vec2::X * 0.1;
+        assert_eq!(keep_clear(free, on, &cars, anywhere), on);
+        let deeper = p + Vec2::Y * 0.1;
+        assert_eq!(keep_clear(p, deeper, &cars, anywhere), deeper);
         // A wall on that side: the other way.
         let q = step_aside(p, &cars, 0.2, |v| v.x < 1.0);
         assert!(q.x < p.x, "{q}");

@@ -193,7 +193,7 @@ pub fn move_pedestrians(
             .map(|(p, _)| *p)
             .collect();
         for (p, &from) in mapped.iter_mut().zip(&from) {
-            *p = keep_clear(from, *p, &footprints);
+            *p = keep_clear(from, *p, &footprints, |q| map.is_walkable(q));
             *p = step_aside(*p, &footprints, max_step, |q| map.is_walkable(q));
         }
     }
