@@ -67,8 +67,8 @@ use crate::infer::detector::Detection;
 use crate::infer::manifest::Manifest;
 use crate::infer::segmentation::Segmentation;
 use crate::scene::bev::{BevConfig, BevGrid, DRIVABLE, from_sim};
-use crate::scene::lanes::{LaneParams, lanes_from_drivable};
-use crate::scene::street::{StreetEvidence, StreetKind};
+use crate::scene::lanes::street_lanes;
+use crate::scene::street::StreetEvidence;
 use crate::scene::{
     Crosswalk, DepthMap, FORMAT_NAME, FORMAT_VERSION, GroundPlane, ImageSize, Intrinsics, Lane,
     LightKind, Provenance, Scene, SceneFiles, SceneMeta, Sun,
@@ -1049,20 +1049,7 @@ fn assemble(
     let speed_limit = street.speed_limit();
     // Lanes in the drivable region (a scene with too little road is pedestrian-only).
     if grid.area(DRIVABLE) >= crate::scene::limits::MIN_DRIVABLE_AREA {
-        let lanes = match street {
-            // One car at a time down the middle, either way.
-            StreetKind::Shared => {
-                let one = lanes_from_drivable(&grid, opts.traffic_side, &LaneParams::shared());
-                let back: Vec<Vec<Vec2>> = one
-                    .iter()
-                    .map(|l| l.iter().rev().copied().collect())
-                    .collect();
-                one.into_iter().chain(back).collect()
-            }
-            StreetKind::Road => {
-                lanes_from_drivable(&grid, opts.traffic_side, &LaneParams::default())
-            }
-        };
+        let lanes = street_lanes(&grid, opts.traffic_side, street);
         meta.lanes = lanes
             .into_iter()
             .map(|l| Lane {

@@ -52,6 +52,27 @@ impl LaneParams {
     }
 }
 
+/// The lanes of a street's drivable ground: a road's split by its width
+/// ([`lanes_from_drivable`]), a shared street's one down the middle of its paving, driven either
+/// way (one car at a time: the simulation's limit).
+pub fn street_lanes(
+    bev: &BevGrid,
+    side: TrafficSide,
+    street: super::street::StreetKind,
+) -> Vec<Vec<Vec2>> {
+    match street {
+        super::street::StreetKind::Road => lanes_from_drivable(bev, side, &LaneParams::default()),
+        super::street::StreetKind::Shared => {
+            let one = lanes_from_drivable(bev, side, &LaneParams::shared());
+            let back: Vec<Vec<Vec2>> = one
+                .iter()
+                .map(|l| l.iter().rev().copied().collect())
+                .collect();
+            one.into_iter().chain(back).collect()
+        }
+    }
+}
+
 /// Lane centrelines in driving order, (x, z) of the ground frame.
 pub fn lanes_from_drivable(bev: &BevGrid, side: TrafficSide, p: &LaneParams) -> Vec<Vec<Vec2>> {
     let cells: Vec<Vec2> = (0..bev.size.y)
@@ -400,13 +421,22 @@ mod tests {
     }
 
     #[test]
-    fn a_shared_street_gets_one_lane_down_its_middle() {
+    fn a_shared_street_gets_one_lane_down_its_middle_either_way() {
+        use crate::scene::street::StreetKind;
         // Paving 7 m wide (two lanes on a road): one lane, on the paving's centreline.
         let lanes =
             lanes_from_drivable(&road(7.0, true), TrafficSide::Right, &LaneParams::shared());
         assert_eq!(lanes.len(), 1, "{lanes:?}");
         let x = lanes[0].iter().map(|p| p.x).sum::<f32>() / lanes[0].len() as f32;
         assert!((x - 1.0).abs() < 0.3, "{x}");
+        // The street's lanes: that one and its reverse; a road's, its two, off the middle.
+        let both = street_lanes(&road(7.0, true), TrafficSide::Right, StreetKind::Shared);
+        assert_eq!(both.len(), 2);
+        assert_eq!(both[1].first(), lanes[0].last());
+        assert_eq!(both[1].last(), lanes[0].first());
+        let road_lanes = street_lanes(&road(7.0, true), TrafficSide::Right, StreetKind::Road);
+        assert_eq!(road_lanes.len(), 2);
+        assert!(road_lanes.iter().all(|l| (l[0].x - 1.0).abs() > 1.0));
     }
 
     #[test]

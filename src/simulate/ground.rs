@@ -14,7 +14,7 @@ use super::plaza::{
 };
 use super::walk_in::{WALK_OUT_OF_FRAME, out_of_view, person_in_view, walk_out_of_frame};
 use crate::scene::bev::{BevConfig, BevGrid, CROSSWALK, DRIVABLE, VISIBLE, WALKABLE, to_sim};
-use crate::scene::lanes::{LaneParams, lanes_from_drivable};
+use crate::scene::lanes::street_lanes;
 pub use crate::scene::limits::{
     DEFAULT_SPEED_LIMIT, MAX_OD_DISTANCE, MAX_REACH, MIN_DRIVABLE_AREA,
 };
@@ -458,7 +458,7 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
     let lanes: Vec<(Vec<Vec2>, f32)> = if !drivable {
         Vec::new()
     } else if rig.is_panorama() || scene.meta.lanes.is_empty() {
-        lanes_from_drivable(&bev, settings.traffic_side, &LaneParams::default())
+        street_lanes(&bev, settings.traffic_side, street)
             .into_iter()
             .map(|l| (l, street.speed_limit()))
             .collect()
