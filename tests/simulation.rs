@@ -504,6 +504,56 @@ fn pedestrians_step_onto_the_crosswalk_only_on_their_green() {
     assert!(crossings >= 10, "only {crossings} people crossed");
 }
 
+/// A shared paving 8 m wide with one lane down its middle: a car at walking pace passes a
+/// person who strolls its way 1.5 m off the lane (where people keep on a shared street) rather
+/// than crawling behind them (drivers once waited for anyone within 1.7 m), and the person is
+/// never inside its footprint and a quarter metre round it.
+#[test]
+fn on_shared_paving_a_car_passes_a_person_beside_its_lane() {
+    use streetlife::simulate::CAR_LENGTH;
+    let lane = vec![Vec2::new(0.0, 4.0), Vec2::new(100.0, 4.0)];
+    let g = ground(
+        100.0,
+        8.0,
+        |_| true,
+        &[Vec2::new(95.0, 2.5), Vec2::new(99.0, 4.0)],
+        vec![(lane, 2.0)],
+        vec![],
+    );
+    let settings = SimSettings {
+        pedestrians: 0,
+        cars: 1,
+        car_rate: 10.0,
+        ..Default::default()
+    };
+    let mut r = SimRunner::new(g, settings, 3, RATE);
+    // Beside the lane, going its way at a stroll, ten metres ahead of the car this seed
+    // places (at x = 50).
+    place(&mut r, &[(Vec2::new(60.0, 2.5), 0, 0.8)]);
+    let (mut behind, mut passed, mut inside) =
+        (std::collections::HashSet::new(), false, Vec::new());
+    for step in 0..(40.0 * RATE) as usize {
+        r.step();
+        let agents = r.agents();
+        let Some(p) = agents.iter().find(|a| a.kind == AgentKind::Pedestrian) else {
+            break;
+        };
+        for c in agents.iter().filter(|a| a.kind == AgentKind::Car) {
+            let d = p.position - c.position;
+            if d.x.abs() < 0.5 * CAR_LENGTH + 0.25 && d.y.abs() < 0.9 + 0.25 {
+                inside.push((step, d));
+            }
+            if d.x > CAR_LENGTH {
+                behind.insert(c.id);
+            }
+            passed |= behind.contains(&c.id) && d.x < -CAR_LENGTH;
+        }
+    }
+    assert!(!behind.is_empty(), "no car came up behind the person");
+    assert!(passed, "the car never passed the person beside its lane");
+    assert!(inside.is_empty(), "inside the car's footprint: {inside:?}");
+}
+
 fn demo_ground(settings: &SimSettings) -> Ground {
     let scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
     ground_from_scene(&scene, settings)
