@@ -498,13 +498,15 @@ fn ground_plane(
         _ => 0.0,
     };
     let objects = height::standing(&learned.detections, k, &camera.unit_plane, (w, h));
-    let far = labels
-        .segmentation
-        .as_ref()
-        .and_then(|seg| far_ground::far_ground(seg, k, &camera.unit_plane));
     // The search only where nothing else gives the ground.
     let estimate = (opts.ground_plane.is_none() && fit.is_none() && opts.camera_height.is_none())
-        .then(|| height::viewpoint(&objects, far.as_ref(), horizon_sigma))
+        .then(|| {
+            let far = labels
+                .segmentation
+                .as_ref()
+                .and_then(|seg| far_ground::far_ground(seg, k, &camera.unit_plane));
+            height::viewpoint(&objects, far.as_ref(), horizon_sigma)
+        })
         .flatten();
     let (plane, height_note, plane_note) = match (
         opts.ground_plane,

@@ -235,18 +235,13 @@ pub fn ransac(
             v = refined * refined.dot(v).signum();
         }
     }
-    let inliers: Vec<usize> = candidates
+    let (inliers, inlier_planes): (Vec<usize>, Vec<(DVec3, f64)>) = candidates
         .iter()
         .zip(&planes)
         .filter(|(_, (n, _))| n.dot(v).abs() < tol)
-        .map(|(&i, _)| i)
-        .collect();
+        .map(|(&i, &plane)| (i, plane))
+        .unzip();
     let support = inliers.iter().map(|&i| segments[i].length()).sum();
-    let inlier_planes: Vec<(DVec3, f64)> = planes
-        .iter()
-        .filter(|(n, _)| n.dot(v).abs() < tol)
-        .copied()
-        .collect();
     let (covariance, tangent) = direction_covariance(&inlier_planes, v);
     (inliers.len() >= p.min_inliers && support >= p.min_support).then(|| VanishingPoint {
         direction: v.as_vec3(),

@@ -72,7 +72,8 @@ pub fn linear(c: u8) -> f32 {
     }
 }
 
-fn median(v: &mut [f32]) -> Option<f32> {
+/// The middle value of `v` (the upper one of an even count), `None` when empty.
+pub(crate) fn median(v: &mut [f32]) -> Option<f32> {
     if v.is_empty() {
         return None;
     }

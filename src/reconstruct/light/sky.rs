@@ -15,7 +15,7 @@
 
 use image::{GrayImage, RgbImage};
 
-use crate::reconstruct::shadows::linear;
+use crate::reconstruct::shadows::{linear, median};
 use crate::scene::Label;
 
 /// A sky whose unclipped pixels' median blue share (b / (r + g + b), linear) is over this is
@@ -134,15 +134,6 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
         saturation,
         clearness,
     }
-}
-
-fn median(v: &mut [f32]) -> Option<f32> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    v.select_nth_unstable_by(mid, f32::total_cmp);
-    Some(v[mid])
 }
 
 #[cfg(test)]
