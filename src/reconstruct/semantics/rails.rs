@@ -18,10 +18,12 @@
 //!    joints repeat at every slab) and stones between them (over [`BED_BUSY`] of the ground
 //!    between busy, as `gravel` tells ballast from asphalt), strongest pair first, at most
 //!    [`MAX_TRACKS`].
-//! 4. Neighbours: a rail's line parallel to a found track, within [`TRACK_SPACING`] of its
-//!    nearer rail with stones between, is the near rail of a second track whose far rail the
-//!    edges miss (KITTI 100's lies in grass the label map calls vegetation); that track is
-//!    taken to be as wide as the found one, and its bed must be stones too.
+//! 4. Neighbours: a rail's line parallel to a found track, [`NEIGHBOUR_GAP`] to
+//!    [`TRACK_SPACING`] from its nearer rail with stones between, is the near rail of a second
+//!    track whose far rail the edges miss (KITTI 100's lies in grass the label map calls
+//!    vegetation); that track is taken to be as wide as the found one, and its bed must be
+//!    stones too. Here edges and stones on ground labelled unknown or building count as well
+//!    (the street model's words for KITTI 100's far bed).
 //! 5. [`apply`]: walkable and drivable pixels whose ground point is within [`BED_MARGIN`] of a
 //!    track's rails (the sleepers' ends and the ballast's shoulders), and between the rails of
 //!    two tracks side by side, stop being ground (unknown).
@@ -51,8 +53,10 @@ pub const BED_MARGIN: f32 = 0.7;
 pub const TRACK_SPACING: f32 = 3.0;
 /// At most this many tracks found by their two rails (each may have a neighbour beside it).
 pub const MAX_TRACKS: usize = 2;
-/// The least gap between a track's rail and a neighbouring track's nearer rail, metres.
-pub const NEIGHBOUR_GAP: f32 = 1.0;
+/// The least gap between a track's rail and a neighbouring track's nearer rail, metres: tracks'
+/// centres lie at least 3 m apart (trams are 2.65 m wide, railways' centres 4 m apart), so
+/// their rails 1.5 m; a kerb at a bed's edge is nearer (KITTI 100's, for the street model).
+pub const NEIGHBOUR_GAP: f32 = 1.5;
 /// The least share of busy pixels (gravel's test: detail over its floor) between a track's
 /// rails, a quarter metre in from each (KITTI's beds: ballast, over half; slabs and asphalt,
 /// rendered or photographed: a few percent).
@@ -88,6 +92,13 @@ fn on_ground(l: Label) -> bool {
     matches!(l, Label::Walkable | Label::Drivable)
 }
 
+/// The ground a second track beside a found one may lie on: a bed's labels, and unknown and
+/// building, the street model's words for a bed of stones it has not learnt (KITTI 100's far
+/// track).
+fn beside_ground(l: Label) -> bool {
+    on_ground(l) || matches!(l, Label::Unknown | Label::Building)
+}
+
 /// Tracks in the photo, strongest first.
 pub fn find_tracks(
     img: &RgbImage,
@@ -103,7 +114,6 @@ pub fn find_tracks(
         .pixels()
         .map(crate::reconstruct::road::luminance)
         .collect();
-    let frame = GroundFrame::new(plane);
     let n_theta = (2.0 * MAX_TURN) as usize + 1;
     let n_rho = (2.0 * RHO_RANGE / RHO_BIN) as usize;
     let thetas: Vec<Vec2> = (0..n_theta)
@@ -112,10 +122,194 @@ pub fn find_tracks(
             Vec2::new(t.sin(), t.cos())
         })
         .collect();
-    let mut votes = vec![0.0f32; n_theta * n_rho];
+    let hough = |keep: fn(Label) -> bool| {
+        let mut votes = vec![0.0f32; n_theta * n_rho];
+        vote(img, labels, k, plane, &lum, &thetas, keep, &mut votes);
+        votes
+    };
+    let votes = hough(on_ground);
+    let (g_lo, g_hi) = (
+        (GAUGE.0 / RHO_BIN).round() as usize,
+        (GAUGE.1 / RHO_BIN).round() as usize,
+    );
+    let mut tracks: Vec<(f32, usize, Track)> = Vec::new();
+    let rho = |r: usize| r as f32 * RHO_BIN - RHO_RANGE + 0.5 * RHO_BIN;
+    for (t, &along) in thetas.iter().enumerate() {
+        let line = smoothed(&votes[t * n_rho..(t + 1) * n_rho]);
+        let peak = |r: usize| is_peak(&line, r);
+        for a in (0..n_rho).filter(|&r| peak(r)) {
+            for b in (a + g_lo..=(a + g_hi).min(n_rho - 2)).filter(|&r| peak(r)) {
+                let strength = line[a].min(line[b]);
+                // Nothing as strong between the rails (a quarter metre in from each).
+                let margin = (0.25 / RHO_BIN) as usize;
+                let between = line[a + margin..b - margin]
+                    .iter()
+                    .copied()
+                    .fold(0.0f32, f32::max);
+                if between >= 0.5 * strength {
+                    continue;
+                }
+                tracks.push((
+                    strength,
+                    t,
+                    Track {
+                        along,
+                        rails: (rho(a), rho(b)),
+                    },
+                ));
+            }
+        }
+    }
+    if tracks.is_empty() {
+        return vec![];
+    }
+    tracks.sort_by(|a, b| b.0.total_cmp(&a.0));
+    tracks.truncate(MAX_CANDIDATES);
+    // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
+    // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
+    let detail = crate::reconstruct::gravel::detail(img);
+    // Each point: where it is, whether it is busy, whether its label is a bed's a first track
+    // is looked for on (else only a neighbour's, see below).
+    let bed: Vec<(Vec2, bool, bool)> =
+        crate::reconstruct::road::ground_points(labels, k, plane, 2, beside_ground)
+            .into_iter()
+            .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
+            .map(|(x, y, g)| {
+                let l = Label::from_id(labels.get_pixel(x, y)[0]);
+                (
+                    g,
+                    detail[y as usize * w + x as usize] > crate::reconstruct::gravel::BUSY_FLOOR,
+                    l.is_some_and(|l| on_ground(l) || l == Label::Unknown),
+                )
+            })
+            .collect();
+    let rough = |t: &Track, neighbour: bool| {
+        let across = t.across();
+        let (lo, hi) = (t.rails.0 + BED_INSET, t.rails.1 - BED_INSET);
+        let (mut busy, mut all) = (0usize, 0usize);
+        for &(g, b, first) in &bed {
+            let rho = g.dot(across);
+            if (first || neighbour) && rho > lo && rho < hi {
+                all += 1;
+                busy += usize::from(b);
+            }
+        }
+        all >= 50 && busy as f32 >= BED_BUSY * all as f32
+    };
+    let bed_is_rough = |t: &Track| rough(t, false);
+    tracks.retain(|(_, _, t)| bed_is_rough(t));
+    // The strongest, then others of about its direction that do not overlap it (a line at a
+    // neighbouring angle is the same rails again).
+    let clear_of = |found: &[(usize, Track)], t: &Track| {
+        found.iter().all(|(_, f)| {
+            f.along.dot(t.along) > 5f32.to_radians().cos()
+                && (t.rails.0 > f.rails.1 + 0.5 || t.rails.1 < f.rails.0 - 0.5)
+        })
+    };
+    let mut found: Vec<(usize, Track)> = Vec::new();
+    for (_, theta, t) in tracks {
+        if found.len() >= MAX_TRACKS {
+            break;
+        }
+        if clear_of(&found, &t) {
+            found.push((theta, t));
+        }
+    }
+    // A second track beside each, where only its near rail shows: the strongest such line on
+    // each side. Its rails and bed may lie on ground the label map calls unknown or building,
+    // so edges there vote for it and stones there count.
+    let wide = hough(beside_ground);
+    // Each direction's lines a rail's length: (offset, metres of edge).
+    let rails_at: Vec<Vec<(f32, f32)>> = (0..n_theta)
+        .map(|t| {
+            let line = smoothed(&wide[t * n_rho..(t + 1) * n_rho]);
+            (0..n_rho)
+                .filter(|&r| is_peak(&line, r))
+                .map(|r| (rho(r), line[r]))
+                .collect()
+        })
+        .collect();
+    let mut beside: Vec<(usize, Track)> = Vec::new();
+    for &(theta, f) in &found {
+        let gauge = f.rails.1 - f.rails.0;
+        let track = |a: f32, b: f32| Track {
+            along: f.along,
+            rails: (a.min(b), a.max(b)),
+        };
+        let nearby = &rails_at[theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1)];
+        for side in [1.0f32, -1.0] {
+            let near_rail = if side > 0.0 { f.rails.1 } else { f.rails.0 };
+            let taken: Vec<(usize, Track)> = found.iter().chain(&beside).copied().collect();
+            let mut best: Option<(f32, Track)> = None;
+            for lines in nearby {
+                for &(r, strength) in lines {
+                    let gap = side * (r - near_rail);
+                    if !(NEIGHBOUR_GAP..=TRACK_SPACING).contains(&gap)
+                        || best.is_some_and(|(s, _)| s >= strength)
+                    {
+                        continue;
+                    }
+                    let implied = track(r, r + side * gauge);
+                    if rough(&track(near_rail, r), true)
+                        && rough(&implied, true)
+                        && clear_of(&taken, &implied)
+                    {
+                        best = Some((strength, implied));
+                    }
+                }
+            }
+            if let Some((_, t)) = best {
+                beside.push((theta, t));
+            }
+        }
+    }
+    found.extend(beside);
+    found.into_iter().map(|(_, t)| t).collect()
+}
+
+/// One direction's votes smoothed over three bins (a rail's two edges and the photo's blur
+/// spread it).
+fn smoothed(votes: &[f32]) -> Vec<f32> {
+    (0..votes.len())
+        .map(|r| {
+            if r == 0 || r + 1 >= votes.len() {
+                votes[r]
+            } else {
+                votes[r - 1] + votes[r] + votes[r + 1]
+            }
+        })
+        .collect()
+}
+
+/// Whether offset bin `r` of a smoothed line is a local peak a rail's length.
+fn is_peak(line: &[f32], r: usize) -> bool {
+    r > 0
+        && r + 1 < line.len()
+        && line[r] >= MIN_LINE
+        && line[r] >= line[r - 1]
+        && line[r] >= line[r + 1]
+}
+
+/// Each edge pixel of ground `keep` says: its vote for the line through its ground point along
+/// its own direction there, added to `votes` (`thetas.len()` directions of offsets).
+#[allow(clippy::too_many_arguments)]
+fn vote(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    lum: &[f32],
+    thetas: &[Vec2],
+    keep: fn(Label) -> bool,
+    votes: &mut [f32],
+) {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let frame = GroundFrame::new(plane);
+    let n_theta = thetas.len();
+    let n_rho = votes.len() / n_theta;
     for y in 1..h - 1 {
         for x in 1..w - 1 {
-            if !Label::from_id(labels.get_pixel(x as u32, y as u32)[0]).is_some_and(on_ground) {
+            if !Label::from_id(labels.get_pixel(x as u32, y as u32)[0]).is_some_and(keep) {
                 continue;
             }
             let i = y * w + x;
@@ -170,149 +364,6 @@ pub fn find_tracks(
             }
         }
     }
-    // Lines: each direction's votes smoothed over three bins (a rail's two edges and the
-    // photo's blur spread it), then its local peaks.
-    let smooth = |t: usize, r: usize| -> f32 {
-        let at = |r: usize| votes[t * n_rho + r];
-        if r == 0 || r + 1 >= n_rho {
-            return at(r);
-        }
-        at(r - 1) + at(r) + at(r + 1)
-    };
-    let (g_lo, g_hi) = (
-        (GAUGE.0 / RHO_BIN).round() as usize,
-        (GAUGE.1 / RHO_BIN).round() as usize,
-    );
-    let mut tracks: Vec<(f32, usize, Track)> = Vec::new();
-    // Each direction's lines a rail's length: (offset, metres of edge).
-    let mut rails_at: Vec<Vec<(f32, f32)>> = vec![Vec::new(); n_theta];
-    let rho = |r: usize| r as f32 * RHO_BIN - RHO_RANGE + 0.5 * RHO_BIN;
-    for (t, &along) in thetas.iter().enumerate() {
-        let line: Vec<f32> = (0..n_rho).map(|r| smooth(t, r)).collect();
-        let peak = |r: usize| {
-            r > 0
-                && r + 1 < n_rho
-                && line[r] >= MIN_LINE
-                && line[r] >= line[r - 1]
-                && line[r] >= line[r + 1]
-        };
-        rails_at[t] = (0..n_rho)
-            .filter(|&r| peak(r))
-            .map(|r| (rho(r), line[r]))
-            .collect();
-        for a in (0..n_rho).filter(|&r| peak(r)) {
-            for b in (a + g_lo..=(a + g_hi).min(n_rho - 2)).filter(|&r| peak(r)) {
-                let strength = line[a].min(line[b]);
-                // Nothing as strong between the rails (a quarter metre in from each).
-                let margin = (0.25 / RHO_BIN) as usize;
-                let between = line[a + margin..b - margin]
-                    .iter()
-                    .copied()
-                    .fold(0.0f32, f32::max);
-                if between >= 0.5 * strength {
-                    continue;
-                }
-                tracks.push((
-                    strength,
-                    t,
-                    Track {
-                        along,
-                        rails: (rho(a), rho(b)),
-                    },
-                ));
-            }
-        }
-    }
-    if tracks.is_empty() {
-        return vec![];
-    }
-    tracks.sort_by(|a, b| b.0.total_cmp(&a.0));
-    tracks.truncate(MAX_CANDIDATES);
-    // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
-    // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
-    let detail = crate::reconstruct::gravel::detail(img);
-    let bed: Vec<(Vec2, bool)> =
-        crate::reconstruct::road::ground_points(labels, k, plane, 2, |l| {
-            on_ground(l) || l == Label::Unknown
-        })
-        .into_iter()
-        .filter(|(_, _, g)| g.length() < MAX_DISTANCE)
-        .map(|(x, y, g)| {
-            (
-                g,
-                detail[y as usize * w + x as usize] > crate::reconstruct::gravel::BUSY_FLOOR,
-            )
-        })
-        .collect();
-    let bed_is_rough = |t: &Track| {
-        let across = t.across();
-        let (lo, hi) = (t.rails.0 + BED_INSET, t.rails.1 - BED_INSET);
-        let (mut busy, mut all) = (0usize, 0usize);
-        for (g, b) in &bed {
-            let rho = g.dot(across);
-            if rho > lo && rho < hi {
-                all += 1;
-                busy += usize::from(*b);
-            }
-        }
-        all >= 50 && busy as f32 >= BED_BUSY * all as f32
-    };
-    tracks.retain(|(_, _, t)| bed_is_rough(t));
-    // The strongest, then others of about its direction that do not overlap it (a line at a
-    // neighbouring angle is the same rails again).
-    let clear_of = |found: &[(usize, Track)], t: &Track| {
-        found.iter().all(|(_, f)| {
-            f.along.dot(t.along) > 5f32.to_radians().cos()
-                && (t.rails.0 > f.rails.1 + 0.5 || t.rails.1 < f.rails.0 - 0.5)
-        })
-    };
-    let mut found: Vec<(usize, Track)> = Vec::new();
-    for (_, theta, t) in tracks {
-        if found.len() >= MAX_TRACKS {
-            break;
-        }
-        if clear_of(&found, &t) {
-            found.push((theta, t));
-        }
-    }
-    // A second track beside each, where only its near rail shows: the strongest such line on
-    // each side.
-    let mut beside: Vec<(usize, Track)> = Vec::new();
-    for &(theta, f) in &found {
-        let gauge = f.rails.1 - f.rails.0;
-        let track = |a: f32, b: f32| Track {
-            along: f.along,
-            rails: (a.min(b), a.max(b)),
-        };
-        let nearby = &rails_at[theta.saturating_sub(1)..=(theta + 1).min(n_theta - 1)];
-        for side in [1.0f32, -1.0] {
-            let near_rail = if side > 0.0 { f.rails.1 } else { f.rails.0 };
-            let taken: Vec<(usize, Track)> = found.iter().chain(&beside).copied().collect();
-            let mut best: Option<(f32, Track)> = None;
-            for lines in nearby {
-                for &(r, strength) in lines {
-                    let gap = side * (r - near_rail);
-                    if !(NEIGHBOUR_GAP..=TRACK_SPACING).contains(&gap)
-                        || best.is_some_and(|(s, _)| s >= strength)
-                    {
-                        continue;
-                    }
-                    let implied = track(r, r + side * gauge);
-                    if bed_is_rough(&track(near_rail, r))
-                        && bed_is_rough(&implied)
-                        && clear_of(&taken, &implied)
-                    {
-                        best = Some((strength, implied));
-                    }
-                }
-            }
-            if let Some((_, t)) = best {
-                beside.push((theta, t));
-            }
-        }
-    }
-    found.extend(beside);
-    found.into_iter().map(|(_, t)| t).collect()
 }
 
 /// Mark the track beds' walkable and drivable pixels unknown; how many changed.
@@ -479,6 +530,41 @@ mod tests {
                 Label::Walkable.id(),
                 "{x}"
             );
+        }
+    }
+
+    #[test]
+    fn a_second_track_on_stones_the_label_map_calls_building_is_a_track_too() {
+        // As above, but the label map calls everything past 2.5 m building (the street model
+        // on a bed of stones it has not learnt): the second track's near rail, at 3.0, casts
+        // no edge on ground, only on "building".
+        let rail = |x: f32| {
+            [-0.5f32, 1.0, 3.0, 4.5]
+                .iter()
+                .any(|r| (x - r).abs() < 0.035)
+        };
+        let (img, mut labels, k, plane) = pavement(|x, z| {
+            if rail(x) {
+                0.85
+            } else if (-1.2..5.2).contains(&x) {
+                stone(x, z)
+            } else {
+                0.45
+            }
+        });
+        relabel(&mut labels, &k, &plane, |x| {
+            (x > 2.5).then_some(Label::Building)
+        });
+        let tracks = find_tracks(&img, &labels, &k, &plane);
+        assert_eq!(tracks.len(), 2, "{tracks:?}");
+        let (a, b) = tracks[1].rails;
+        assert!(
+            (a - 3.0).abs() < 0.15 && (b - 4.5).abs() < 0.2,
+            "{tracks:?}"
+        );
+        apply(&img, &mut labels, &k, &plane);
+        for z in [-8.0, -14.0] {
+            assert_eq!(label_at(&labels, &k, &plane, 2.0, z), Label::Unknown.id());
         }
     }
 
