@@ -390,6 +390,14 @@ fn main() {
     };
     let mut seg = Segmenter::load(&path, &entry).expect("the model loads");
     println!("model: {} ({})", entry.name, path.display());
+    // The scenes' figures depend on the photo's people (`semantics::evidence`): say whether the
+    // reconstruction finds the detector, as a user's `streetlife reconstruct` would.
+    match manifest.find_task(Task::Detection) {
+        Some((e, p)) => println!("detector: {} ({})", e.name, p.display()),
+        None => {
+            println!("detector: none found (the scenes' figures are without the photo's people)")
+        }
+    }
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
 
     let photo = image::open(shared.join("photos/cityscapes_mmseg_demo.png"))

@@ -4,8 +4,9 @@
 //!    facade's or a tree's fringe is no sky); clipped pixels (every channel at the top) are
 //!    set apart, as they have no colour left.
 //! 2. [`Clearness`]: a clear sky's unclipped pixels have a median share of blue in linear light
-//!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`] and unsaturated; a sky mostly
-//!    clipped, or too little of it, says neither.
+//!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`] and unsaturated, and not much
+//!    clipped ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky mostly clipped, or
+//!    too little of it, says neither.
 //!
 //! Where the sun stands the sky does not say here: a clear-sky luminance model (Perez et al.'s,
 //! fitted as Lalonde et al.'s sky cue does) and a search for the sun's disc were tried and
@@ -30,6 +31,11 @@ pub const GREY_SATURATION: f32 = 0.1;
 pub const MIN_SKY_SHARE: f32 = 0.01;
 /// A sky with more than this share clipped says nothing of its colour.
 pub const MAX_CLIPPED: f32 = 0.5;
+/// Nor is a sky with more than this share clipped overcast for being grey: round a blown-out
+/// glare (a sun in or near the view) the unclipped sky is whitish, so grey, whatever the
+/// weather (the sun test set's sunrise views facing the sun, 28-49% clipped, read overcast;
+/// the overcast Cityscapes demo's sky is 9% clipped).
+pub const MAX_CLIPPED_GREY: f32 = 0.25;
 const CLIPPED: u8 = 250;
 
 /// What the sky's colour says of the weather.
@@ -122,7 +128,8 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
         Clearness::Unknown
     } else if blue >= CLEAR_BLUE {
         Clearness::Clear
-    } else if blue < GREY_BLUE && saturation < GREY_SATURATION {
+    } else if blue < GREY_BLUE && saturation < GREY_SATURATION && clipped_share <= MAX_CLIPPED_GREY
+    {
         Clearness::Overcast
     } else {
         Clearness::Unknown
@@ -185,6 +192,21 @@ mod tests {
         let r = read_sky(&img, &labels);
         assert!(r.clipped > 0.6, "{}", r.note());
         assert_eq!(r.clearness, Clearness::Unknown, "{}", r.note());
+        // A third clipped (a glare) round whitish sky: not overcast; a blue sky so: clear.
+        for (rgb, want) in [
+            ([206, 208, 210], Clearness::Unknown),
+            ([90, 150, 225], Clearness::Clear),
+        ] {
+            let (mut img, labels) = photo(rgb);
+            for y in 0..20 {
+                for x in 0..200 {
+                    img.put_pixel(x, y, Rgb([255, 255, 255]));
+                }
+            }
+            let r = read_sky(&img, &labels);
+            assert!(r.clipped > 0.3 && r.clipped < 0.4, "{}", r.note());
+            assert_eq!(r.clearness, want, "{rgb:?}: {}", r.note());
+        }
 
         let (img, _) = photo([90, 150, 225]);
         let no_sky = GrayImage::from_pixel(200, 150, Luma([Label::Building.id()]));
