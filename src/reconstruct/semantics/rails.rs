@@ -168,8 +168,8 @@ pub fn find_tracks(
     // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
     // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
     let detail = crate::reconstruct::gravel::detail(img);
-    // Each point: where it is, whether it is busy, whether its label is a bed's a first track
-    // is looked for on (else only a neighbour's, see below).
+    // Each point: where it is, whether it is busy, and whether a first track's bed may lie
+    // there (sidewalk, road, unknown; a neighbour's may lie on building too).
     let bed: Vec<(Vec2, bool, bool)> =
         crate::reconstruct::road::ground_points(labels, k, plane, 2, beside_ground)
             .into_iter()
@@ -214,6 +214,9 @@ pub fn find_tracks(
         if clear_of(&found, &t) {
             found.push((theta, t));
         }
+    }
+    if found.is_empty() {
+        return vec![];
     }
     // A second track beside each, where only its near rail shows: the strongest such line on
     // each side. Its rails and bed may lie on ground the label map calls unknown or building,
@@ -472,11 +475,18 @@ mod tests {
         0.25 + 0.4 * hash as f32 / 1000.0
     }
 
-    #[test]
-    fn a_second_track_whose_far_rail_lies_in_the_grass_is_a_track_too() {
-        // The near track's rails at x = -0.5 and 1.0, a second track's at 3.0 and 4.5, all on
-        // stones from -1.2 to 5.2; the label map calls the ground past 4.0 grass (an
-        // obstacle), so the second track's far rail casts no walkable edge.
+    /// Rails at x = -0.5 and 1.0 (the near track) and at 3.0 and 4.5 (a second track), all on
+    /// stones from -1.2 to 5.2, the label map relabelled past `from` as `label`.
+    fn two_tracks(
+        from: f32,
+        label: Label,
+    ) -> (
+        RgbImage,
+        GrayImage,
+        Intrinsics,
+        GroundPlane,
+        impl Fn(f32) -> bool,
+    ) {
         let rail = |x: f32| {
             [-0.5f32, 1.0, 3.0, 4.5]
                 .iter()
@@ -491,16 +501,26 @@ mod tests {
                 0.45
             }
         });
-        relabel(&mut labels, &k, &plane, |x| {
-            (x > 4.0).then_some(Label::Obstacle)
-        });
-        let tracks = find_tracks(&img, &labels, &k, &plane);
+        relabel(&mut labels, &k, &plane, |x| (x > from).then_some(label));
+        (img, labels, k, plane, rail)
+    }
+
+    /// Two tracks found, the second's rails at 3.0 and 4.5.
+    fn assert_second_track(tracks: &[Track]) {
         assert_eq!(tracks.len(), 2, "{tracks:?}");
         let (a, b) = tracks[1].rails;
         assert!(
             (a - 3.0).abs() < 0.15 && (b - 4.5).abs() < 0.2,
             "{tracks:?}"
         );
+    }
+
+    #[test]
+    fn a_second_track_whose_far_rail_lies_in_the_grass_is_a_track_too() {
+        // The label map calls the ground past 4.0 grass (an obstacle), so the second track's
+        // far rail casts no walkable edge.
+        let (img, mut labels, k, plane, rail) = two_tracks(4.0, Label::Obstacle);
+        assert_second_track(&find_tracks(&img, &labels, &k, &plane));
         apply(&img, &mut labels, &k, &plane);
         for z in [-8.0, -14.0] {
             for x in [0.25, 2.0, 3.5] {
@@ -535,33 +555,11 @@ mod tests {
 
     #[test]
     fn a_second_track_on_stones_the_label_map_calls_building_is_a_track_too() {
-        // As above, but the label map calls everything past 2.5 m building (the street model
-        // on a bed of stones it has not learnt): the second track's near rail, at 3.0, casts
-        // no edge on ground, only on "building".
-        let rail = |x: f32| {
-            [-0.5f32, 1.0, 3.0, 4.5]
-                .iter()
-                .any(|r| (x - r).abs() < 0.035)
-        };
-        let (img, mut labels, k, plane) = pavement(|x, z| {
-            if rail(x) {
-                0.85
-            } else if (-1.2..5.2).contains(&x) {
-                stone(x, z)
-            } else {
-                0.45
-            }
-        });
-        relabel(&mut labels, &k, &plane, |x| {
-            (x > 2.5).then_some(Label::Building)
-        });
-        let tracks = find_tracks(&img, &labels, &k, &plane);
-        assert_eq!(tracks.len(), 2, "{tracks:?}");
-        let (a, b) = tracks[1].rails;
-        assert!(
-            (a - 3.0).abs() < 0.15 && (b - 4.5).abs() < 0.2,
-            "{tracks:?}"
-        );
+        // The label map calls everything past 2.5 m building (the street model on a bed of
+        // stones it has not learnt): the second track's near rail, at 3.0, casts no edge on
+        // ground, only on "building".
+        let (img, mut labels, k, plane, _) = two_tracks(2.5, Label::Building);
+        assert_second_track(&find_tracks(&img, &labels, &k, &plane));
         apply(&img, &mut labels, &k, &plane);
         for z in [-8.0, -14.0] {
             assert_eq!(label_at(&labels, &k, &plane, 2.0, z), Label::Unknown.id());
