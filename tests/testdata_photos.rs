@@ -403,9 +403,10 @@ fn the_berlin_sun_comes_from_its_exif() {
 }
 
 /// The sky's colour on real photos: Lund's blue lanes read clear, the Cityscapes demo's grey
-/// sky overcast (and its light stays soft), KITTI 100's sky, blown out white, says nothing.
+/// sky overcast (and its light stays soft), KITTI 100's sky, blown out white, says nothing,
+/// Havana's warm dusk golden (a low sun).
 #[test]
-fn the_skys_colour_says_clear_or_overcast_only_where_it_can() {
+fn the_skys_colour_says_clear_golden_or_overcast_only_where_it_can() {
     use streetlife::reconstruct::sky::{Clearness, read_sky};
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata");
     let opts = ReconstructOptions {
@@ -418,6 +419,7 @@ fn the_skys_colour_says_clear_or_overcast_only_where_it_can() {
         ("shared_streets/opensfm_lund_21.jpg", Clearness::Clear),
         ("photos/cityscapes_mmseg_demo.png", Clearness::Overcast),
         ("photos/kitti_0000000100.png", Clearness::Unknown),
+        ("photos/monodepth2_havana_test_image.jpg", Clearness::Golden),
     ] {
         let scene = reconstruct(&dir.join(name), &opts).unwrap();
         let reading = read_sky(&scene.clean_plate, &scene.labels);
@@ -430,6 +432,15 @@ fn the_skys_colour_says_clear_or_overcast_only_where_it_can() {
                 streetlife::scene::LightKind::Diffuse,
                 "{name}"
             );
+        }
+        // Havana's dusk: the sun is out and low (the backlit promenade's people cast long
+        // shadows), so the learned direction lights it from near the horizon.
+        if want == Clearness::Golden {
+            let sun = &scene.meta.sun;
+            let why = &scene.meta.provenance.estimators["sun"];
+            assert_eq!(sun.kind, streetlife::scene::LightKind::Directional, "{why}");
+            let elevation = streetlife::reconstruct::sun::angles(sun, &scene.meta.ground_plane).1;
+            assert!(elevation < 15.0, "{name}: elevation {elevation}: {why}");
         }
     }
 }

@@ -868,11 +868,12 @@ fn light(
         plane,
     );
     // The sky's colour: a clear sky says the sun is out where the ground shows no shadow (a
-    // park's grass), a grey one that it is not, whatever the ground's darker patches.
+    // park's grass), a golden one that it is out and low, a grey one that it is not, whatever
+    // the ground's darker patches.
     let sky = sky::read_sky(&plate.image, &regions.labels);
     let sunny = cast.is_some()
         || match sky.clearness {
-            sky::Clearness::Clear => true,
+            sky::Clearness::Clear | sky::Clearness::Golden => true,
             sky::Clearness::Overcast => false,
             sky::Clearness::Unknown => shadows::is_sunny(&found),
         };
@@ -900,7 +901,11 @@ fn light(
             cast: cast.as_ref(),
             learned: learned.as_ref(),
             sunny,
-            clear_sky: sky.clearness == sky::Clearness::Clear,
+            clear_sky: matches!(
+                sky.clearness,
+                sky::Clearness::Clear | sky::Clearness::Golden
+            ),
+            low_sun: sky.clearness == sky::Clearness::Golden,
         },
         &found,
     );

@@ -6,7 +6,8 @@
 //! 2. [`Clearness`]: a clear sky's unclipped pixels have a median share of blue in linear light
 //!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`] and unsaturated, and not much
 //!    clipped ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky mostly clipped, or
-//!    too little of it, says neither.
+//!    too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
+//!    [`GOLDEN_SATURATION`]) is golden: a low sun is out.
 //!
 //! Where the sun stands the sky does not say here: a clear-sky luminance model (Perez et al.'s,
 //! fitted as Lalonde et al.'s sky cue does) and a search for the sun's disc were tried and
@@ -27,6 +28,12 @@ pub const CLEAR_BLUE: f32 = 0.38;
 /// is overcast: the Cityscapes demo's 0.34.
 pub const GREY_BLUE: f32 = 0.35;
 pub const GREY_SATURATION: f32 = 0.1;
+/// A sky under this blue share and at least [`GOLDEN_SATURATION`] saturated is golden: warm and
+/// coloured, lit by a low sun through a long path of air (Havana's dusk 0.27 and 0.14). No grey
+/// or blue sky is so (the overcast Cityscapes demo 0.34 / 0.06, the sun set's grey sunset views
+/// 0.32-0.35 / 0.02-0.04); a cloud deck lit so from below has the low sun under it.
+pub const GOLDEN_BLUE: f32 = 0.30;
+pub const GOLDEN_SATURATION: f32 = 0.12;
 /// The least share of the photo its usable sky covers for any of this to be read.
 pub const MIN_SKY_SHARE: f32 = 0.01;
 /// A sky with more than this share clipped says nothing of its colour.
@@ -42,6 +49,8 @@ const CLIPPED: u8 = 250;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Clearness {
     Clear,
+    /// Warm and coloured: the sun is out and low (dawn, dusk).
+    Golden,
     Overcast,
     /// Too little sky, too much of it clipped, or between blue and grey (haze, dusk).
     Unknown,
@@ -71,6 +80,7 @@ impl SkyReading {
         }
         let clearness = match self.clearness {
             Clearness::Clear => "clear",
+            Clearness::Golden => "golden (a low sun)",
             Clearness::Overcast => "overcast",
             Clearness::Unknown => "neither clear nor overcast",
         };
@@ -128,6 +138,8 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
         Clearness::Unknown
     } else if blue >= CLEAR_BLUE {
         Clearness::Clear
+    } else if blue < GOLDEN_BLUE && saturation >= GOLDEN_SATURATION {
+        Clearness::Golden
     } else if blue < GREY_BLUE && saturation < GREY_SATURATION && clipped_share <= MAX_CLIPPED_GREY
     {
         Clearness::Overcast
@@ -167,12 +179,13 @@ mod tests {
 
     #[test]
     fn a_blue_sky_is_clear_and_a_grey_one_overcast() {
-        // Lund's deep blue, a pale blue over a park, an overcast grey, a warm dusk.
+        // Lund's deep blue, a pale blue over a park, an overcast grey, a warm dusk, a warm haze.
         for (rgb, want) in [
             ([90, 150, 225], Clearness::Clear),
             ([170, 200, 235], Clearness::Clear),
             ([206, 208, 210], Clearness::Overcast),
-            ([230, 180, 150], Clearness::Unknown),
+            ([230, 180, 150], Clearness::Golden),
+            ([214, 200, 190], Clearness::Unknown),
         ] {
             let (img, labels) = photo(rgb);
             let r = read_sky(&img, &labels);

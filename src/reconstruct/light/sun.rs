@@ -167,8 +167,11 @@ pub struct SunEvidence<'a> {
     /// Whether the photo is sunny: hard shadows beside lit ground of the same kind, or a clear
     /// sky.
     pub sunny: bool,
-    /// Whether its sky is clear (blue): then the sun is out even where no ground shadow shows.
+    /// Whether its sky says the sun is out (clear, or golden): then it is even where no ground
+    /// shadow shows.
     pub clear_sky: bool,
+    /// Whether its sky is golden: the sun is low, so a prior elevation is [`LOW_SUN`]'s.
+    pub low_sun: bool,
 }
 
 /// The photo's light, by confidence: the options (1.0), else the EXIF capture through a solar
@@ -215,10 +218,9 @@ pub fn estimate(
                     (Some(e), _, _) => (e, format!("{e:.0} deg (--sun-elevation)")),
                     (None, Some(e), _) => (e, format!("{e:.0} deg from their lengths")),
                     (None, None, Some(t)) => (t, timed_note(t)),
-                    (None, None, None) => (
-                        DEFAULT_SUN.1,
-                        format!("{} deg (default: no shadow's end in view)", DEFAULT_SUN.1),
-                    ),
+                    (None, None, None) => {
+                        prior_elevation(evidence.low_sun, "default: no shadow's end in view")
+                    }
                 };
                 (
                     a.unwrap_or(c.azimuth_deg),
@@ -234,10 +236,9 @@ pub fn estimate(
                 let (el, el_note) = match (e, timed) {
                     (Some(e), _) => (e, format!("{e:.0} deg (--sun-elevation)")),
                     (None, Some(t)) => (t, timed_note(t)),
-                    (None, None) => (
-                        DEFAULT_SUN.1,
-                        format!("{} deg (a prior: no EXIF place and time)", DEFAULT_SUN.1),
-                    ),
+                    (None, None) => {
+                        prior_elevation(evidence.low_sun, "a prior: no EXIF place and time")
+                    }
                 };
                 (
                     a.unwrap_or(l.azimuth_deg),
@@ -292,6 +293,19 @@ pub fn estimate(
     (sun, note)
 }
 
+/// A sun's elevation where nothing measures it, and its words: a golden sky's low sun, else
+/// the default.
+fn prior_elevation(low_sun: bool, why: &str) -> (f32, String) {
+    if low_sun {
+        (
+            LOW_SUN,
+            format!("{LOW_SUN} deg ({why}; a golden sky: a low sun)"),
+        )
+    } else {
+        (DEFAULT_SUN.1, format!("{} deg ({why})", DEFAULT_SUN.1))
+    }
+}
+
 /// Light from the whole sky: from above, soft, and no cast shadow of its own.
 pub fn diffuse(plane: &crate::scene::GroundPlane) -> Sun {
     Sun {
@@ -307,6 +321,9 @@ pub fn diffuse(plane: &crate::scene::GroundPlane) -> Sun {
 
 /// The sun when nothing tells it: azimuth and elevation, degrees.
 const DEFAULT_SUN: (f32, f32) = (135.0, 45.0);
+/// The elevation a golden sky's sun is given when nothing measures it, degrees (a sky reddens
+/// when the sun is within about 15 degrees of the horizon).
+pub const LOW_SUN: f32 = 8.0;
 
 /// Azimuth (clockwise from the view direction) and elevation, degrees, of a sun in a scene
 /// with this ground plane: what [`from_angles`] was given.
@@ -420,6 +437,20 @@ mod tests {
             (az - 100.0).abs() < 0.5 && (el - 60.9).abs() < 0.6,
             "{az} {el}: {note}"
         );
+        // A golden sky's sun is low where nothing measures its elevation; the place and time
+        // still give it where they are known.
+        let golden = SunEvidence {
+            low_sun: true,
+            ..sunny
+        };
+        let (sun, note) = estimate(&plane, (None, None), golden, &shadows(Some(0.5)));
+        assert!((angles(&sun, &plane).1 - LOW_SUN).abs() < 0.5, "{note}");
+        let golden_timed = SunEvidence {
+            low_sun: true,
+            ..timed
+        };
+        let (sun, note) = estimate(&plane, (None, None), golden_timed, &shadows(Some(0.5)));
+        assert!((angles(&sun, &plane).1 - 60.9).abs() < 0.6, "{note}");
         // Not sunny: soft light, whatever the model says.
         let dull = SunEvidence {
             sunny: false,
