@@ -52,7 +52,7 @@ pub enum Clearness {
     /// Warm and coloured: the sun is out and low (dawn, dusk).
     Golden,
     Overcast,
-    /// Too little sky, too much of it clipped, or between blue and grey (haze, dusk).
+    /// Too little sky, too much of it clipped, or between blue, golden and grey (haze).
     Unknown,
 }
 
