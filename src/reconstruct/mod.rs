@@ -901,11 +901,7 @@ fn light(
             cast: cast.as_ref(),
             learned: learned.as_ref(),
             sunny,
-            clear_sky: matches!(
-                sky.clearness,
-                sky::Clearness::Clear | sky::Clearness::Golden
-            ),
-            low_sun: sky.clearness == sky::Clearness::Golden,
+            sky: sky.clearness,
         },
         &found,
     );
@@ -1056,8 +1052,7 @@ fn assemble(
     let speed_limit = street.speed_limit();
     // Lanes in the drivable region (a scene with too little road is pedestrian-only).
     if grid.area(DRIVABLE) >= crate::scene::limits::MIN_DRIVABLE_AREA {
-        let lanes = street_lanes(&grid, opts.traffic_side, street);
-        meta.lanes = lanes
+        meta.lanes = street_lanes(&grid, opts.traffic_side, street)
             .into_iter()
             .map(|l| Lane {
                 points: l.into_iter().map(|p| from_sim(&frame, p)).collect(),

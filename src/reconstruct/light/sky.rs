@@ -1,4 +1,5 @@
-//! The sky's colour as evidence of the weather: a clear sky is blue, an overcast one grey.
+//! The sky's colour as evidence of the weather: a clear sky is blue, an overcast one grey, a
+//! low sun's golden.
 //!
 //! 1. [`read_sky`]: the pixels the label map calls sky, two pixels clear of anything else (a
 //!    facade's or a tree's fringe is no sky); clipped pixels (every channel at the top) are
@@ -9,7 +10,7 @@
 //!    too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
 //!    [`GOLDEN_SATURATION`]) is golden: a low sun is out.
 //!
-//! Where the sun stands the sky does not say here: a clear-sky luminance model (Perez et al.'s,
+//! Where the sun stands (beyond low, under a golden sky) the sky does not say here: a clear-sky luminance model (Perez et al.'s,
 //! fitted as Lalonde et al.'s sky cue does) and a search for the sun's disc were tried and
 //! dropped: on the two Lund photos whose EXIF gives the sun they pointed 65 and 157 degrees
 //! off (a street's slot of sky is brightest toward its far end, whatever the sun), and the
@@ -46,13 +47,14 @@ pub const MAX_CLIPPED_GREY: f32 = 0.25;
 const CLIPPED: u8 = 250;
 
 /// What the sky's colour says of the weather.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Clearness {
     Clear,
     /// Warm and coloured: the sun is out and low (dawn, dusk).
     Golden,
     Overcast,
     /// Too little sky, too much of it clipped, or between blue, golden and grey (haze).
+    #[default]
     Unknown,
 }
 
@@ -177,6 +179,15 @@ mod tests {
         (img, labels)
     }
 
+    /// The sky's top `rows` blown out white.
+    fn clip_rows(img: &mut RgbImage, rows: u32) {
+        for y in 0..rows {
+            for x in 0..img.width() {
+                img.put_pixel(x, y, Rgb([255, 255, 255]));
+            }
+        }
+    }
+
     #[test]
     fn a_blue_sky_is_clear_and_a_grey_one_overcast() {
         // Lund's deep blue, a pale blue over a park, an overcast grey, a warm dusk, a warm haze.
@@ -197,11 +208,7 @@ mod tests {
     #[test]
     fn a_sky_mostly_clipped_or_too_small_says_nothing() {
         let (mut img, labels) = photo([206, 208, 210]);
-        for y in 0..40 {
-            for x in 0..200 {
-                img.put_pixel(x, y, Rgb([255, 255, 255]));
-            }
-        }
+        clip_rows(&mut img, 40);
         let r = read_sky(&img, &labels);
         assert!(r.clipped > 0.6, "{}", r.note());
         assert_eq!(r.clearness, Clearness::Unknown, "{}", r.note());
@@ -211,11 +218,7 @@ mod tests {
             ([90, 150, 225], Clearness::Clear),
         ] {
             let (mut img, labels) = photo(rgb);
-            for y in 0..20 {
-                for x in 0..200 {
-                    img.put_pixel(x, y, Rgb([255, 255, 255]));
-                }
-            }
+            clip_rows(&mut img, 20);
             let r = read_sky(&img, &labels);
             assert!(r.clipped > 0.3 && r.clipped < 0.4, "{}", r.note());
             assert_eq!(r.clearness, want, "{rgb:?}: {}", r.note());

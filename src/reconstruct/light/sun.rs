@@ -167,11 +167,9 @@ pub struct SunEvidence<'a> {
     /// Whether the photo is sunny: hard shadows beside lit ground of the same kind, or a clear
     /// sky.
     pub sunny: bool,
-    /// Whether its sky says the sun is out (clear, or golden): then it is even where no ground
-    /// shadow shows.
-    pub clear_sky: bool,
-    /// Whether its sky is golden: the sun is low, so a prior elevation is [`LOW_SUN`]'s.
-    pub low_sun: bool,
+    /// What its sky's colour says: clear or golden, the sun is out even where no ground shadow
+    /// shows; golden, it is low, so a prior elevation is [`LOW_SUN`]'s.
+    pub sky: crate::reconstruct::sky::Clearness,
 }
 
 /// The photo's light, by confidence: the options (1.0), else the EXIF capture through a solar
@@ -185,6 +183,9 @@ pub fn estimate(
     evidence: SunEvidence,
     found: &crate::reconstruct::shadows::PhotoShadows,
 ) -> (Sun, String) {
+    use crate::reconstruct::sky::Clearness;
+    let low_sun = evidence.sky == Clearness::Golden;
+    let sun_out = matches!(evidence.sky, Clearness::Clear | Clearness::Golden);
     let in_view = evidence.capture.and_then(|c| Some((c, sun_in_view(c)?)));
     // The elevation the place and time give, heading or not.
     let timed = evidence.capture.map(|c| solar_position(c).1);
@@ -219,7 +220,7 @@ pub fn estimate(
                     (None, Some(e), _) => (e, format!("{e:.0} deg from their lengths")),
                     (None, None, Some(t)) => (t, timed_note(t)),
                     (None, None, None) => {
-                        prior_elevation(evidence.low_sun, "default: no shadow's end in view")
+                        prior_elevation(low_sun, "default: no shadow's end in view")
                     }
                 };
                 (
@@ -236,9 +237,7 @@ pub fn estimate(
                 let (el, el_note) = match (e, timed) {
                     (Some(e), _) => (e, format!("{e:.0} deg (--sun-elevation)")),
                     (None, Some(t)) => (t, timed_note(t)),
-                    (None, None) => {
-                        prior_elevation(evidence.low_sun, "a prior: no EXIF place and time")
-                    }
+                    (None, None) => prior_elevation(low_sun, "a prior: no EXIF place and time"),
                 };
                 (
                     a.unwrap_or(l.azimuth_deg),
@@ -271,8 +270,7 @@ pub fn estimate(
     }
     let mut sun = from_angles(plane, az, el.max(1.0));
     sun.confidence = confidence;
-    let overcast =
-        found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0 && !evidence.clear_sky;
+    let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0 && !sun_out;
     // A guessed direction would cast hard shadows that can cross the photo's own: without a
     // source for the sun, the light is soft, from above.
     let guessed = confidence == 0.0;
@@ -440,13 +438,13 @@ mod tests {
         // A golden sky's sun is low where nothing measures its elevation; the place and time
         // still give it where they are known.
         let golden = SunEvidence {
-            low_sun: true,
+            sky: crate::reconstruct::sky::Clearness::Golden,
             ..sunny
         };
         let (sun, note) = estimate(&plane, (None, None), golden, &shadows(Some(0.5)));
         assert!((angles(&sun, &plane).1 - LOW_SUN).abs() < 0.5, "{note}");
         let golden_timed = SunEvidence {
-            low_sun: true,
+            sky: crate::reconstruct::sky::Clearness::Golden,
             ..timed
         };
         let (sun, note) = estimate(&plane, (None, None), golden_timed, &shadows(Some(0.5)));
@@ -518,7 +516,7 @@ mod tests {
             "no shadows, no clear sky: {note}"
         );
         let clear = SunEvidence {
-            clear_sky: true,
+            sky: crate::reconstruct::sky::Clearness::Clear,
             ..evidence
         };
         let (sun, note) = estimate(&plane, (None, None), clear, &none);
