@@ -66,6 +66,28 @@ impl Detection {
     pub fn foot(&self) -> Vec2 {
         Vec2::new(0.5 * (self.min.x + self.max.x), self.max.y)
     }
+
+    /// Whether it stands on wheels: a vehicle, a bicycle, or a person riding one (a bicycle's
+    /// or motorcycle's box covering a third of the lower half of the person's). `all`: every
+    /// detection of the photo.
+    pub fn on_wheels(&self, all: &[Detection]) -> bool {
+        match self.class {
+            Class::Person => {
+                let (lo, hi) = (
+                    Vec2::new(self.min.x, 0.5 * (self.min.y + self.max.y)),
+                    self.max,
+                );
+                let area = (hi - lo).max(Vec2::ZERO);
+                all.iter()
+                    .filter(|b| matches!(b.class, Class::Bicycle | Class::Motorcycle))
+                    .any(|b| {
+                        let overlap = (hi.min(b.max) - lo.max(b.min)).max(Vec2::ZERO);
+                        overlap.x * overlap.y > area.x * area.y / 3.0
+                    })
+            }
+            _ => true,
+        }
+    }
 }
 
 pub struct Detector {

@@ -12,13 +12,15 @@
 //!    [`BRIGHTNESS_RANGE`], so that a shadow does not cut it off), no farther than
 //!    [`REACH_M`] on the ground from the foot.
 //! 2. A person's piece that meets a vehicle's is a road with people on it, and votes for
-//!    nothing. A drivable pixel of at least [`MIN_PEOPLE`] people's voting pieces, within
-//!    [`AROUND_M`] of one of those people, becomes walkable. One person crossing a road changes
-//!    nothing, nor do people on a road a vehicle stands on too (a road busy with both); a bus
-//!    at the kerb keeps its road, whose colour is not the paving's. The pieces say the
-//!    paving is one; the feet say where people walk on it: people walking along a road's edge
-//!    (as on many of India's streets, whose traffic a small photo's detector misses) make
-//!    that edge walkable, not the carriageway beside them.
+//!    nothing. People whose feet are within [`GROUP_M`] of each other (chained) walk together:
+//!    a couple, or a crowd crossing a road at the lights, is one group, one piece of
+//!    evidence. A drivable pixel in the voting pieces of at least [`MIN_GROUPS`] groups,
+//!    within [`AROUND_M`] of one of their people, becomes walkable. One person or one group
+//!    crossing a road changes nothing, nor do people on a road a vehicle stands on too (a road
+//!    busy with both); a bus at the kerb keeps its road, whose colour is not the paving's.
+//!    The pieces say the paving is one; the feet say where people walk on it: people walking
+//!    along a road's edge (as on many of India's streets, whose traffic a small photo's
+//!    detector misses) make that edge walkable, not the carriageway beside them.
 //!
 //! 3. Not on a marked road: where [`MARKED_ROAD_LINES`] or more lines are painted along the
 //!    paving, people on it are crossing it or keeping to its edge, and it stays road
@@ -41,8 +43,12 @@ const CHROMA_TOLERANCE: f32 = 0.03;
 const BRIGHTNESS_RANGE: f32 = 3.0;
 /// How far from its foot a piece of ground reaches, metres on the ground.
 pub const REACH_M: f32 = 8.0;
-/// People whose pieces must meet at a pixel for it to be walkable.
-pub const MIN_PEOPLE: u32 = 2;
+/// Groups of people whose pieces must meet at a pixel for it to be walkable.
+pub const MIN_GROUPS: usize = 2;
+/// People whose feet are this close on the ground (metres, chained) walk together: one group.
+/// (Cityscapes' val photos: the pairs and the crowd at the lights that crossed a road
+/// together stood 1.0-1.8 m apart; people on a square stand 3 m and more from the next.)
+pub const GROUP_M: f32 = 2.0;
 /// A road with this many lines painted along it is a road whatever stands on it: the
 /// evidence is not used there (`reconstruct::regions`).
 pub const MARKED_ROAD_LINES: usize = 2;
@@ -57,6 +63,8 @@ pub struct Evidence {
     /// People and vehicles whose feet or wheels were seen on the ground.
     pub people: usize,
     pub vehicles: usize,
+    /// Groups of people on foot among them ([`GROUP_M`]), where the evidence ran.
+    pub groups: usize,
     /// Drivable pixels made walkable.
     pub walkable: usize,
 }
@@ -68,8 +76,8 @@ impl Evidence {
             return String::new();
         }
         format!(
-            "; {} pixels labelled road are walkable: {} of the photo's people stand on that paving and none of its {} vehicles",
-            self.walkable, self.people, self.vehicles
+            "; {} pixels labelled road are walkable: {} of the photo's people, in {} groups, stand on that paving and none of its {} vehicles",
+            self.walkable, self.people, self.groups, self.vehicles
         )
     }
 }
@@ -197,43 +205,57 @@ fn foot_ground(labels: &GrayImage, foot: Vec2) -> Option<Label> {
         .find(|l| l.is_ground())
 }
 
-/// Whether a detection stands on wheels: a vehicle, a bicycle, or a person riding one (a
-/// bicycle's or motorcycle's box covering a third of the lower half of the person's).
-fn on_wheels(d: &Detection, all: &[Detection]) -> bool {
-    use crate::infer::detector::Class;
-    match d.class {
-        Class::Person => {
-            let (lo, hi) = (Vec2::new(d.min.x, 0.5 * (d.min.y + d.max.y)), d.max);
-            let area = (hi - lo).max(Vec2::ZERO);
-            all.iter()
-                .filter(|b| matches!(b.class, Class::Bicycle | Class::Motorcycle))
-                .any(|b| {
-                    let overlap = (hi.min(b.max) - lo.max(b.min)).max(Vec2::ZERO);
-                    overlap.x * overlap.y > area.x * area.y / 3.0
-                })
+/// Which group ([`GROUP_M`]) each of these feet on the ground belongs to (single linkage),
+/// numbered from 0, and how many groups there are.
+pub fn groups(feet: &[Vec3]) -> (Vec<usize>, usize) {
+    let mut group: Vec<usize> = (0..feet.len()).collect();
+    fn root(group: &mut [usize], mut i: usize) -> usize {
+        while group[i] != i {
+            group[i] = group[group[i]];
+            i = group[i];
         }
-        _ => true,
+        i
     }
+    for i in 0..feet.len() {
+        for j in 0..i {
+            if feet[i].distance(feet[j]) <= GROUP_M {
+                let (a, b) = (root(&mut group, i), root(&mut group, j));
+                group[a] = b;
+            }
+        }
+    }
+    let mut ids: Vec<usize> = Vec::new();
+    let of: Vec<usize> = (0..feet.len())
+        .map(|i| {
+            let r = root(&mut group, i);
+            ids.iter().position(|&x| x == r).unwrap_or_else(|| {
+                ids.push(r);
+                ids.len() - 1
+            })
+        })
+        .collect();
+    (of, ids.len())
 }
 
-/// Whether at least [`MIN_PEOPLE`] of the photo's people stand, on foot, where the label map
-/// says road (the evidence would have something to say).
+/// Whether people on foot in at least [`MIN_GROUPS`] groups stand where the label map says
+/// road (the evidence would have something to say).
 pub fn would_vote(
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
     detections: &[Detection],
 ) -> bool {
-    let on_road = detections
+    let on_road: Vec<Vec3> = detections
         .iter()
-        .filter(|d| !on_wheels(d, detections))
+        .filter(|d| !d.on_wheels(detections))
         .filter_map(|d| standing(d, labels, k, plane))
         .filter(|&f| foot_ground(labels, f) == Some(Label::Drivable))
-        .count();
-    on_road as u32 >= MIN_PEOPLE
+        .filter_map(|f| plane.intersect(k, f))
+        .collect();
+    groups(&on_road).1 >= MIN_GROUPS
 }
 
-/// Drivable ground where several of the photo's people stand and no vehicle does becomes
+/// Drivable ground where people of several groups stand and no vehicle does becomes
 /// walkable (see the module docs). `img`: the photo at the labels' size.
 pub fn apply(
     img: &RgbImage,
@@ -245,15 +267,14 @@ pub fn apply(
     let mut ev = Evidence::default();
     let feet: Vec<(bool, Vec2)> = detections
         .iter()
-        .filter_map(|d| standing(d, labels, k, plane).map(|f| (on_wheels(d, detections), f)))
+        .filter_map(|d| standing(d, labels, k, plane).map(|f| (d.on_wheels(detections), f)))
         .collect();
     ev.people = feet.iter().filter(|(v, _)| !v).count();
     ev.vehicles = feet.len() - ev.people;
-    if (ev.people as u32) < MIN_PEOPLE {
+    if ev.people < MIN_GROUPS {
         return ev;
     }
     let cells = Cells::new(img, labels);
-    let mut people = vec![0u32; cells.colour.len()];
     let mut vehicles = vec![false; cells.colour.len()];
     for &(_, foot) in feet.iter().filter(|(v, _)| *v) {
         for i in cells.piece(foot, k, plane) {
@@ -261,14 +282,29 @@ pub fn apply(
         }
     }
     // A person's piece that a vehicle's meets is a road with people on it: no vote.
-    let mut voters: Vec<Vec3> = Vec::new();
+    let (mut pieces, mut voters): (Vec<Vec<usize>>, Vec<Vec3>) = (Vec::new(), Vec::new());
     for &(_, foot) in feet.iter().filter(|(v, _)| !v) {
         let piece = cells.piece(foot, k, plane);
-        if piece.iter().all(|&i| !vehicles[i]) {
-            for i in piece {
-                people[i] += 1;
+        if let Some(at) = plane.intersect(k, foot)
+            && piece.iter().all(|&i| !vehicles[i])
+        {
+            pieces.push(piece);
+            voters.push(at);
+        }
+    }
+    // Each group votes once for the union of its people's pieces.
+    let (group_of, n_groups) = groups(&voters);
+    ev.groups = n_groups;
+    let mut last_vote = vec![usize::MAX; cells.colour.len()];
+    let mut votes = vec![0usize; cells.colour.len()];
+    for g in 0..n_groups {
+        for (piece, _) in pieces.iter().zip(&group_of).filter(|(_, of)| **of == g) {
+            for &i in piece {
+                if last_vote[i] != g {
+                    last_vote[i] = g;
+                    votes[i] += 1;
+                }
             }
-            voters.extend(plane.intersect(k, foot));
         }
     }
     let (w, h) = labels.dimensions();
@@ -280,7 +316,7 @@ pub fn apply(
     for y in 0..h {
         for x in 0..w {
             let i = ((y / CELL) * cells.w + x / CELL) as usize;
-            if people[i] >= MIN_PEOPLE
+            if votes[i] >= MIN_GROUPS
                 && labels.get_pixel(x, y)[0] == Label::Drivable.id()
                 && near_a_voter(x, y)
             {
@@ -418,11 +454,36 @@ mod tests {
             ],
             // Feet cut by the bottom of the photo are not seen standing.
             vec![person(150.0, 159.5), person(170.0, 159.9)],
+            // A crowd crossing the road together at the lights, 1.2 m apart (22 px at 11 m):
+            // one group.
+            (0..5)
+                .map(|i| person(10.0 + 22.5 * i as f32, 110.0))
+                .collect(),
         ] {
             let mut labels = labels0.clone();
             let ev = apply(&img, &mut labels, &k, &plane, &found);
             assert_eq!(ev.walkable, 0, "{found:?}");
             assert_eq!(labels, labels0);
         }
+    }
+
+    #[test]
+    fn people_walking_together_are_one_group_and_a_chain_of_them_too() {
+        let at = |x: f32, z: f32| Vec3::new(x, 1.6, z);
+        // A pair, a chain of three 1.5 m apart (4 m end to end), and one alone.
+        let feet = [
+            at(0.0, 10.0),
+            at(1.0, 10.0),
+            at(6.0, 10.0),
+            at(7.5, 10.0),
+            at(9.0, 10.0),
+            at(0.0, 20.0),
+        ];
+        let (of, n) = groups(&feet);
+        assert_eq!(n, 3);
+        assert_eq!(of[0], of[1]);
+        assert!(of[2] == of[3] && of[3] == of[4]);
+        assert!(of[0] != of[2] && of[5] != of[0] && of[5] != of[2]);
+        assert_eq!(groups(&[]), (vec![], 0));
     }
 }
