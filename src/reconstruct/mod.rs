@@ -180,7 +180,15 @@ fn run(
     clock.lap("clean plate");
     let regions = regions(&plate, &camera, &ground, &labels, &learned, opts);
     clock.lap("regions and depth");
-    let light = light(&plate, &camera, &ground, &regions, opts, &manifest)?;
+    let light = light(
+        &plate,
+        &camera,
+        &ground,
+        &regions,
+        &learned.detections,
+        opts,
+        &manifest,
+    )?;
     clock.lap("photo shadows and sun");
     let scene = assemble(
         plate, camera, ground, labels, learned, regions, light, opts, source,
@@ -849,6 +857,7 @@ fn light(
     camera: &CameraPose,
     ground: &Ground,
     regions: &Regions,
+    detections: &[crate::infer::detector::Detection],
     opts: &ReconstructOptions,
     manifest: &Manifest,
 ) -> anyhow::Result<Light> {
@@ -862,6 +871,7 @@ fn light(
     );
     let cast = cast_shadows::sun_from_cast_shadows(
         &camera.segments,
+        detections,
         &regions.labels,
         &found.mask,
         &camera.k,

@@ -1,25 +1,29 @@
 //! The sun's direction from the shadows that vertical things (poles, lamp posts, trunks, sign
-//! posts) cast on the ground: a vertical edge's shadow leaves its foot along the ground, away
-//! from the sun; its length against the thing's height gives the elevation.
+//! posts, the photo's people) cast on the ground: a vertical thing's shadow leaves its foot
+//! along the ground, away from the sun; its length against the thing's height gives the
+//! elevation.
 //!
 //! Steps:
 //! 1. Vertical things: line segments that point at world up's vanishing point (within 2
 //!    degrees) and stand on the ground (ground just below their lower end, within 30 m), and
-//!    stand alone (a facade's door and window edges stand in rows along its base).
-//! 2. Around each foot, rays along the ground every 2.5 degrees, sampled 0.4-3 m out: the share of
-//!    shadowed ground on each. A foot inside a large shadow (most rays dark) or in the open sun
+//!    stand alone (a facade's door and window edges stand in rows along its base); and the
+//!    detector's people on foot standing on the ground within 30 m (their boxes' feet and
+//!    tops).
+//! 2. Around each foot, rays along the ground every 2.5 degrees, sampled 0.4-3 m out (a
+//!    person's, shorter than a pole's: 0.5-1.8 m): the share of shadowed ground on each. A foot inside a large shadow (most rays dark) or in the open sun
 //!    (no ray dark) tells nothing; one narrow ray band (lit 20-30 degrees to either side) much
 //!    darker than the rest is its shadow: a facade's or canopy's wide band is not. The
 //!    thing's own pixels are left out, and so are the rays straight behind it as seen from the
 //!    camera (the thing hides that ground; a dark pole on pale paving looks like shadow).
 //! 3. The feet's shadow azimuths, weighted by how clear each peak is, vote; the strongest 20-degree
-//!    cluster wins (at least two feet). Azimuth of the sun = shadow + 180.
+//!    cluster wins (at least two feet, or one pole's very clear shadow). Azimuth of the sun = shadow + 180.
 //! 4. Elevation: where the shadow along the winning ray ends against the thing's height in the
 //!    photo, for the feet whose shadow ends on lit ground in view; the median of two or more.
 
 use glam::{Vec2, Vec3};
 use image::GrayImage;
 
+use crate::infer::detector::{Class, Detection};
 use crate::reconstruct::segments::Segment;
 use crate::scene::{GroundFrame, GroundPlane, Intrinsics, Label};
 
@@ -30,15 +34,16 @@ pub struct CastShadowSun {
     pub azimuth_deg: f32,
     /// Elevation above the horizon, degrees, where shadow lengths could be measured.
     pub elevation_deg: Option<f32>,
-    /// How many vertical things' shadows agreed.
+    /// How many vertical things' shadows agreed, and how many of those were people.
     pub feet: usize,
+    pub people: usize,
 }
 
 /// The most of the median ray around a foot that may be shadow for its peak to count.
 pub const MAX_MEDIAN_SHARE: f32 = 0.35;
 
 /// How clear one thing's shadow must be (its ray's shadowed share over the median ray's) for
-/// it to say the sun alone, with no second thing agreeing.
+/// it to say the sun alone, with no second thing agreeing (a pole's; a person's never does).
 pub const SINGLE_THING_CLARITY: f32 = 0.75;
 
 /// A ground direction (x, z of the ground frame) at azimuth `a` radians clockwise from forward.
@@ -53,9 +58,57 @@ fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     p.distance(a + ab * t)
 }
 
-/// Estimate the sun from the shadows of vertical segments; `None` when no shadow is clear.
+/// One upright thing whose shadow is looked for.
+struct Thing {
+    /// Its lower and upper ends in the photo.
+    bottom: Vec2,
+    top: Vec2,
+    /// Its foot in camera coordinates, and on the ground (the ground frame's x, z).
+    foot: Vec3,
+    at: Vec2,
+    /// A person's box (the person's own pixels, left out of the rays); `None` for an edge.
+    body: Option<(Vec2, Vec2)>,
+}
+
+impl Thing {
+    /// Whether pixel `px` is the thing itself.
+    fn covers(&self, px: Vec2) -> bool {
+        match self.body {
+            Some((lo, hi)) => px.cmpge(lo - 1.0).all() && px.cmple(hi + 1.0).all(),
+            None => to_segment(px, self.bottom, self.top) < 4.0,
+        }
+    }
+
+    /// Where its rays are sampled, metres from the foot: (first, step), 14 samples. A
+    /// person's shadow is as long as they are tall at 45 degrees, a pole's several metres;
+    /// and a person's is wide: nearer their feet it would darken rays 25 degrees off.
+    fn rays(&self) -> (f32, f32) {
+        if self.body.is_some() {
+            (0.5, 0.1)
+        } else {
+            (0.4, 0.2)
+        }
+    }
+
+    /// How far to either side of its shadow the rays must be lit, bins of 2.5 degrees: 20-30
+    /// degrees for a pole's thin shadow, 25-35 for a person's, as wide as their shoulders.
+    fn beside(&self) -> std::ops::RangeInclusive<usize> {
+        if self.body.is_some() { 10..=14 } else { 8..=12 }
+    }
+
+    /// The least height, metres, whose shadow's length measures the elevation: a short edge
+    /// is often part of its thing only; a person is as tall as the box says.
+    fn min_height(&self) -> f32 {
+        if self.body.is_some() { 1.0 } else { 2.0 }
+    }
+}
+
+/// Estimate the sun from the shadows of vertical segments and of the photo's people (the
+/// detector's boxes, `detections`, of which only people on foot count); `None` when no shadow
+/// is clear.
 pub fn sun_from_cast_shadows(
     segments: &[Segment],
+    detections: &[Detection],
     labels: &GrayImage,
     shadow: &GrayImage,
     k: &Intrinsics,
@@ -90,10 +143,10 @@ pub fn sun_from_cast_shadows(
     };
     let pixel = |g: Vec2| k.project(frame.to_camera(GroundFrame::on_ground(g)));
     let bins = 144;
-    let mut votes: Vec<(f32, f32, Vec2)> = Vec::new(); // (shadow azimuth, weight, foot)
+    // (shadow azimuth, weight, foot, a person's)
+    let mut votes: Vec<(f32, f32, Vec2, bool)> = Vec::new();
     let mut elevations: Vec<(f32, f32)> = Vec::new(); // (shadow azimuth, elevation)
-    // Candidate things: (lower end, upper end, foot in camera coordinates, foot on the ground).
-    let mut things: Vec<(Vec2, Vec2, Vec3, Vec2)> = Vec::new();
+    let mut things: Vec<Thing> = Vec::new();
     for s in segments {
         let (bottom, top) = if s.a.y > s.b.y {
             (s.a, s.b)
@@ -122,7 +175,13 @@ pub fn sun_from_cast_shadows(
             continue;
         }
         let f = frame.to_world(foot);
-        things.push((bottom, top, foot, Vec2::new(f.x, f.z)));
+        things.push(Thing {
+            bottom,
+            top,
+            foot,
+            at: Vec2::new(f.x, f.z),
+            body: None,
+        });
     }
     // Poles and trunks stand alone; the edges of doors, windows and corners of a facade stand
     // in rows along its base, at the edge of the shadow band the building casts: a thing with
@@ -132,12 +191,42 @@ pub fn sun_from_cast_shadows(
         .map(|a| {
             things
                 .iter()
-                .filter(|b| (0.4..2.0).contains(&a.3.distance(b.3)))
+                .filter(|b| (0.4..2.0).contains(&a.at.distance(b.at)))
                 .count()
                 < 2
         })
         .collect();
-    for (&(bottom, top, foot, f), _) in things.iter().zip(&isolated).filter(|(_, i)| **i) {
+    things = things
+        .into_iter()
+        .zip(isolated)
+        .filter_map(|(t, alone)| alone.then_some(t))
+        .collect();
+    // The photo's people on foot: upright, and their height known from the box.
+    for d in detections
+        .iter()
+        .filter(|d| d.class == Class::Person && !d.on_wheels(detections))
+    {
+        let (bottom, top) = (d.foot(), Vec2::new(d.foot().x, d.min.y));
+        let Some(foot) = plane.intersect(k, bottom) else {
+            continue;
+        };
+        if foot.z > 30.0
+            || !matches!(label(bottom + Vec2::new(0.0, 3.0)), Some((l, _)) if l.is_ground())
+        {
+            continue;
+        }
+        let f = frame.to_world(foot);
+        things.push(Thing {
+            bottom,
+            top,
+            foot,
+            at: Vec2::new(f.x, f.z),
+            body: Some((d.min, d.max)),
+        });
+    }
+    for thing in &things {
+        let (top, foot, f) = (thing.top, thing.foot, thing.at);
+        let (first, step_m) = thing.rays();
         // The ground straight behind the thing (seen from the camera) is hidden by the thing
         // itself, whose dark pixels would pass for a shadow there: those rays are left out.
         let behind = f.x.atan2(-f.y);
@@ -149,11 +238,11 @@ pub fn sun_from_cast_shadows(
                 }
                 let (mut dark, mut n) = (0, 0);
                 for step in 0..14 {
-                    let t = 0.4 + 0.2 * step as f32;
+                    let t = first + step_m * step as f32;
                     let Some(px) = pixel(f + along(a) * t) else {
                         continue;
                     };
-                    if to_segment(px, bottom, top) < 4.0 {
+                    if thing.covers(px) {
                         continue;
                     }
                     if let Some((_, sh)) = near(px) {
@@ -171,7 +260,7 @@ pub fn sun_from_cast_shadows(
         let mut sorted = known.clone();
         sorted.sort_by(f32::total_cmp);
         let median = sorted[sorted.len() / 2];
-        let Some((best, peak)) = share
+        let Some((darkest, peak)) = share
             .iter()
             .enumerate()
             .filter_map(|(i, s)| s.map(|s| (i, s)))
@@ -179,9 +268,20 @@ pub fn sun_from_cast_shadows(
         else {
             continue;
         };
+        // A shadow as wide as a person is wide in angle near the foot: several rays side by
+        // side are as dark as the darkest. Its direction is the middle of that run.
+        let as_dark = |j: usize| share[j % bins].is_some_and(|s| s >= peak - 1e-3);
+        let run = |step: usize| {
+            (1..bins / 4)
+                .take_while(|&d| as_dark(darkest + step * d))
+                .count()
+        };
+        let (left, right) = (run(bins - 1), run(1));
+        let centre = darkest as f32 + 0.5 * (right as f32 - left as f32);
+        let best = (centre.round() as usize) % bins;
         // A thin thing's shadow is narrow: 20-30 degrees to either side the ground is lit. A
         // facade's or a canopy's shadow band is wide and says nothing of the direction.
-        let lit_beside = (8..=12).all(|d| {
+        let lit_beside = thing.beside().all(|d| {
             [best + d, best + bins - d]
                 .iter()
                 .all(|&j| share[j % bins].is_none_or(|s| s < 0.4))
@@ -191,7 +291,7 @@ pub fn sun_from_cast_shadows(
         if peak < 0.6 || median > MAX_MEDIAN_SHARE || !lit_beside {
             continue;
         }
-        let a = (best as f32 + 0.5) * std::f32::consts::TAU / bins as f32;
+        let a = (centre + 0.5) * std::f32::consts::TAU / bins as f32;
         // And thin in metres: 0.6 m to either side of it the ground is lit, where a facade's
         // shadow band along its base (narrow in angle seen from a foot at its edge) is dark on
         // one side.
@@ -217,15 +317,19 @@ pub fn sun_from_cast_shadows(
             f.y,
             a.to_degrees()
         );
-        votes.push((a, peak - median, f));
+        votes.push((a, peak - median, f, thing.body.is_some()));
         // Elevation: the shadow's end along this ray against the thing's height.
         // (A little to either side too: the ray is only as true as its 2.5-degree bin.)
         let mut end = None;
         'walk: for step in 0..150 {
-            let t = 0.4 + 0.1 * step as f32;
+            let t = first + 0.1 * step as f32;
             let mut lit_ground = 0;
             for off in [-0.15f32, 0.0, 0.15] {
-                match pixel(f + along(a) * t + side * off).and_then(near) {
+                let px = pixel(f + along(a) * t + side * off);
+                if px.is_some_and(|px| thing.covers(px)) {
+                    continue 'walk;
+                }
+                match px.and_then(near) {
                     Some((_, true)) => continue 'walk,
                     Some((_, false)) => lit_ground += 1,
                     None => {}
@@ -241,11 +345,11 @@ pub fn sun_from_cast_shadows(
         // says nothing of the elevation.
         let cut_off = top.y < 3.0;
         if let Some(len) = end.filter(|_| !cut_off) {
-            // Height of the segment's top above the foot: where the foot's vertical meets it.
+            // Height of the thing's top above the foot: where the foot's vertical meets it.
             let height = height_at_row(k, foot, up, top.y);
             // A short segment is often part of its thing only, a short shadow one cut by a
             // gap in the mask: neither measures the sun.
-            if let Some(hgt) = height.filter(|&x| x >= 2.0 && len >= 1.0) {
+            if let Some(hgt) = height.filter(|&x| x >= thing.min_height() && len >= 1.0) {
                 tracing::debug!(
                     "cast shadow: {hgt:.1} m tall, shadow {len:.1} m long: elevation {:.0} deg",
                     hgt.atan2(len).to_degrees()
@@ -266,18 +370,25 @@ pub fn sun_from_cast_shadows(
         .iter()
         .map(|v| (v.0, cluster(v.0)))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
-    let members: Vec<&(f32, f32, Vec2)> = votes
+    let members: Vec<&(f32, f32, Vec2, bool)> = votes
         .iter()
         .filter(|v| angle_between(v.0, centre) < 10f32.to_radians())
         .collect();
     // Distinct things (a pole's two edges are one), and how clear the best is.
-    let mut things_agreeing: Vec<Vec2> = Vec::new();
+    let mut things_agreeing: Vec<(Vec2, bool)> = Vec::new();
     for m in &members {
-        if things_agreeing.iter().all(|t| t.distance(m.2) > 0.5) {
-            things_agreeing.push(m.2);
+        if things_agreeing.iter().all(|t| t.0.distance(m.2) > 0.5) {
+            things_agreeing.push((m.2, m.3));
         }
     }
-    let clearest = members.iter().map(|m| m.1).fold(0.0, f32::max);
+    // One person alone never says it: a person's dark clothes, bag or the kerb at their feet
+    // pass for a shadow too easily (a Cityscapes photo's one walker gave the sun behind the
+    // camera under a high sun).
+    let clearest = members
+        .iter()
+        .filter(|m| !m.3)
+        .map(|m| m.1)
+        .fold(0.0, f32::max);
     if things_agreeing.len() < 2 && clearest < SINGLE_THING_CLARITY {
         return None;
     }
@@ -299,6 +410,7 @@ pub fn sun_from_cast_shadows(
         // One length alone is too easily a shadow cut short by another: two at least.
         elevation_deg: (els.len() >= 2).then(|| els[els.len() / 2]),
         feet: things_agreeing.len(),
+        people: things_agreeing.iter().filter(|t| t.1).count(),
     })
 }
 
@@ -338,6 +450,16 @@ mod tests {
         az: f32,
         el: f32,
     ) -> (Vec<Segment>, GrayImage, GrayImage, Intrinsics, GroundPlane) {
+        scene_of(poles, 0.2, az, el)
+    }
+
+    /// [`scene`] with shadows `width` metres wide.
+    fn scene_of(
+        poles: &[(f32, f32, f32)],
+        width: f32,
+        az: f32,
+        el: f32,
+    ) -> (Vec<Segment>, GrayImage, GrayImage, Intrinsics, GroundPlane) {
         let (w, h) = (800, 600);
         let k = Intrinsics::from_hfov(w, h, 70.0);
         let plane = GroundPlane::from_pose(1.6, 8f32.to_radians(), 0.0);
@@ -357,7 +479,7 @@ mod tests {
                     let d = g - Vec2::new(px, pz);
                     let t = d.dot(away);
                     let across = (d - away * t).length();
-                    if t > 0.0 && t < hgt / el.to_radians().tan() && across < 0.1 {
+                    if t > 0.0 && t < hgt / el.to_radians().tan() && across < width / 2.0 {
                         shadow.put_pixel(x, y, Luma([255]));
                     }
                 }
@@ -387,7 +509,7 @@ mod tests {
             (-30.0, 45.0),
         ] {
             let (segs, labels, shadow, k, plane) = scene(&poles, az, el);
-            let est = sun_from_cast_shadows(&segs, &labels, &shadow, &k, &plane)
+            let est = sun_from_cast_shadows(&segs, &[], &labels, &shadow, &k, &plane)
                 .unwrap_or_else(|| panic!("no estimate for {az}/{el}"));
             let err = angle_between(est.azimuth_deg.to_radians(), az.to_radians()).to_degrees();
             assert!(err < 5.0, "azimuth {} for {az}", est.azimuth_deg);
@@ -412,7 +534,7 @@ mod tests {
                 }
             }
         }
-        let est = sun_from_cast_shadows(&segs, &labels, &shadow, &k, &plane).expect("a sun");
+        let est = sun_from_cast_shadows(&segs, &[], &labels, &shadow, &k, &plane).expect("a sun");
         let err = angle_between(est.azimuth_deg.to_radians(), az.to_radians()).to_degrees();
         assert!(err < 5.0, "azimuth {}", est.azimuth_deg);
         assert_eq!(est.feet, 1);
@@ -423,8 +545,95 @@ mod tests {
         let poles = [(-3.0, -9.0, 3.5), (2.5, -12.0, 4.0)];
         let (segs, labels, _, k, plane) = scene(&poles, 40.0, 40.0);
         let none = GrayImage::new(labels.width(), labels.height());
-        assert!(sun_from_cast_shadows(&segs, &labels, &none, &k, &plane).is_none());
+        assert!(sun_from_cast_shadows(&segs, &[], &labels, &none, &k, &plane).is_none());
         let all = GrayImage::from_pixel(labels.width(), labels.height(), Luma([255]));
-        assert!(sun_from_cast_shadows(&segs, &labels, &all, &k, &plane).is_none());
+        assert!(sun_from_cast_shadows(&segs, &[], &labels, &all, &k, &plane).is_none());
+    }
+
+    /// The detector's boxes of people (feet at ground-frame x, z, height; 0.5 m wide) in a
+    /// [`scene_of`], their pixels labelled as standing things, as a label map has them.
+    fn people_in(
+        people: &[(f32, f32, f32)],
+        labels: &mut GrayImage,
+        k: &Intrinsics,
+        plane: &GroundPlane,
+    ) -> Vec<Detection> {
+        let frame = GroundFrame::new(plane);
+        let boxes: Vec<Detection> = people
+            .iter()
+            .map(|&(x, z, hgt)| {
+                let p = |dx: f32, y: f32| k.project(frame.to_camera(Vec3::new(x + dx, y, z)));
+                let (lo, hi) = (p(-0.25, hgt).unwrap(), p(0.25, 0.0).unwrap());
+                Detection {
+                    class: Class::Person,
+                    score: 0.9,
+                    min: lo,
+                    max: hi,
+                }
+            })
+            .collect();
+        for (x, y, l) in labels.enumerate_pixels_mut() {
+            let px = Vec2::new(x as f32, y as f32);
+            if boxes
+                .iter()
+                .any(|d| px.cmpge(d.min).all() && px.cmplt(d.max - Vec2::new(0.0, 1.0)).all())
+            {
+                *l = Luma([Label::Obstacle.id()]);
+            }
+        }
+        boxes
+    }
+
+    #[test]
+    fn the_photos_people_s_shadows_give_the_sun_and_their_lengths_its_elevation() {
+        let people = [(-3.0, -7.0, 1.75), (0.5, -11.0, 1.65), (3.5, -8.0, 1.8)];
+        for (az, el) in [(-120.0f32, 30.0f32), (60.0, 25.0), (-30.0, 35.0)] {
+            let (_, mut labels, shadow, k, plane) = scene_of(&people, 0.45, az, el);
+            let found = people_in(&people, &mut labels, &k, &plane);
+            let est = sun_from_cast_shadows(&[], &found, &labels, &shadow, &k, &plane)
+                .unwrap_or_else(|| panic!("no estimate for {az}/{el}"));
+            let err = angle_between(est.azimuth_deg.to_radians(), az.to_radians()).to_degrees();
+            assert!(err < 6.0, "azimuth {} for {az}", est.azimuth_deg);
+            assert_eq!((est.feet, est.people), (3, 3));
+            let e = est.elevation_deg.expect("shadows end in view");
+            assert!((e - el).abs() < 5.0, "elevation {e} for {el}");
+        }
+    }
+
+    #[test]
+    fn one_person_people_on_bicycles_or_the_shade_round_their_feet_tell_nothing() {
+        let people = [(-3.0, -7.0, 1.75), (0.5, -11.0, 1.65)];
+        let (_, mut labels, shadow, k, plane) = scene_of(&people, 0.45, -120.0, 30.0);
+        let mut found = people_in(&people, &mut labels, &k, &plane);
+        assert!(sun_from_cast_shadows(&[], &found, &labels, &shadow, &k, &plane).is_some());
+        // One person alone, however clear their shadow.
+        assert!(sun_from_cast_shadows(&[], &found[..1], &labels, &shadow, &k, &plane).is_none());
+        // Riders: a bicycle's box over the lower half of each.
+        let bikes: Vec<Detection> = found
+            .iter()
+            .map(|d| Detection {
+                class: Class::Bicycle,
+                min: Vec2::new(d.min.x, 0.5 * (d.min.y + d.max.y)),
+                ..*d
+            })
+            .collect();
+        found.extend(bikes);
+        assert!(sun_from_cast_shadows(&[], &found, &labels, &shadow, &k, &plane).is_none());
+        // An overcast day: a dark ring of shade 0.5 m round each foot, no direction.
+        let frame = GroundFrame::new(&plane);
+        let mut shade = GrayImage::new(labels.width(), labels.height());
+        for (x, y, p) in shade.enumerate_pixels_mut() {
+            if let Some(c) = plane.intersect(&k, Vec2::new(x as f32, y as f32)) {
+                let g = frame.to_world(c);
+                if people
+                    .iter()
+                    .any(|&(px, pz, _)| Vec2::new(g.x - px, g.z - pz).length() < 0.5)
+                {
+                    *p = Luma([255]);
+                }
+            }
+        }
+        let found = people_in(&people, &mut labels, &k, &plane);
+        assert!(sun_from_cast_shadows(&[], &found, &labels, &shade, &k, &plane).is_none());
     }
 }

@@ -227,8 +227,8 @@ pub fn estimate(
                     a.unwrap_or(c.azimuth_deg),
                     el,
                     format!(
-                        "classical: the shadows of {} vertical things (poles, trunks): azimuth {:.0} deg, elevation {el_note}",
-                        c.feet, c.azimuth_deg
+                        "classical: the shadows of {} vertical things (poles, trunks; {} of the photo's people): azimuth {:.0} deg, elevation {el_note}",
+                        c.feet, c.people, c.azimuth_deg
                     ),
                     0.5,
                 )
