@@ -71,6 +71,23 @@ struct Thing {
 }
 
 impl Thing {
+    fn new(
+        bottom: Vec2,
+        top: Vec2,
+        foot: Vec3,
+        frame: &GroundFrame,
+        body: Option<(Vec2, Vec2)>,
+    ) -> Self {
+        let f = frame.to_world(foot);
+        Self {
+            bottom,
+            top,
+            foot,
+            at: Vec2::new(f.x, f.z),
+            body,
+        }
+    }
+
     /// Whether pixel `px` is the thing itself.
     fn covers(&self, px: Vec2) -> bool {
         match self.body {
@@ -174,14 +191,7 @@ pub fn sun_from_cast_shadows(
         if !matches!(label(bottom + Vec2::new(0.0, 4.0)), Some((l, _)) if l.is_ground()) {
             continue;
         }
-        let f = frame.to_world(foot);
-        things.push(Thing {
-            bottom,
-            top,
-            foot,
-            at: Vec2::new(f.x, f.z),
-            body: None,
-        });
+        things.push(Thing::new(bottom, top, foot, &frame, None));
     }
     // Poles and trunks stand alone; the edges of doors, windows and corners of a facade stand
     // in rows along its base, at the edge of the shadow band the building casts: a thing with
@@ -215,14 +225,7 @@ pub fn sun_from_cast_shadows(
         {
             continue;
         }
-        let f = frame.to_world(foot);
-        things.push(Thing {
-            bottom,
-            top,
-            foot,
-            at: Vec2::new(f.x, f.z),
-            body: Some((d.min, d.max)),
-        });
+        things.push(Thing::new(bottom, top, foot, &frame, Some((d.min, d.max))));
     }
     for thing in &things {
         let (top, foot, f) = (thing.top, thing.foot, thing.at);
