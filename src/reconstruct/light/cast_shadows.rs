@@ -10,13 +10,16 @@
 //!    detector's people on foot standing on the ground within 30 m (their boxes' feet and
 //!    tops).
 //! 2. Around each foot, rays along the ground every 2.5 degrees, sampled 0.4-3 m out (a
-//!    person's, shorter than a pole's: 0.5-1.8 m): the share of shadowed ground on each. A foot inside a large shadow (most rays dark) or in the open sun
-//!    (no ray dark) tells nothing; one narrow ray band (lit 20-30 degrees to either side) much
-//!    darker than the rest is its shadow: a facade's or canopy's wide band is not. The
-//!    thing's own pixels are left out, and so are the rays straight behind it as seen from the
-//!    camera (the thing hides that ground; a dark pole on pale paving looks like shadow).
-//! 3. The feet's shadow azimuths, weighted by how clear each peak is, vote; the strongest 20-degree
-//!    cluster wins (at least two feet, or one pole's very clear shadow). Azimuth of the sun = shadow + 180.
+//!    person's, shorter than a pole's: 0.5-1.8 m): the share of shadowed ground on each. A
+//!    foot inside a large shadow (most rays dark) or in the open sun (no ray dark) tells
+//!    nothing; one narrow ray band (lit 20-30 degrees to either side, 25-35 for a person's
+//!    wider shadow) much darker than the rest is its shadow, its direction the middle of the
+//!    darkest rays: a facade's or canopy's wide band is not. The thing's own pixels are left
+//!    out, and so are the rays straight behind it as seen from the camera (the thing hides
+//!    that ground; a dark pole on pale paving looks like shadow).
+//! 3. The feet's shadow azimuths, weighted by how clear each peak is, vote; the strongest
+//!    20-degree cluster wins (at least two feet, or one pole's very clear shadow; one
+//!    person's never). Azimuth of the sun = shadow + 180.
 //! 4. Elevation: where the shadow along the winning ray ends against the thing's height in the
 //!    photo, for the feet whose shadow ends on lit ground in view; the median of two or more.
 
