@@ -826,7 +826,8 @@ fn kittis_marked_road_without_a_sidewalk_in_reach_sends_nobody_onto_it() {
 /// ground plane a person on them stood 20-40 m away, at half the size of the real people beside
 /// them; over half the crowd's time in view was spent there. Found as steps (their edges
 /// repeating every 20 rows, metres apart on flat ground), they are not walked: nearly all of
-/// the crowd's time in view is on the square below the lowest step (row 1400 of 1536).
+/// the crowd's time in view is on the square below the lowest step (row 1400 of 1536), whose
+/// paving the photo's own people, standing apart, make walkable.
 #[test]
 fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
     use streetlife::simulate::ground::ground_from_scene;
@@ -836,6 +837,9 @@ fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
     let scene = reconstruct(&photo, &ReconstructOptions::default()).unwrap();
     let note = &scene.meta.provenance.estimators["regions"];
     assert!(note.contains("pixels of steps"), "{note}");
+    // Its people stand apart on the square, not in one group crossing a road: the paving the
+    // street model calls road, where they stand, is walkable (`semantics::evidence`).
+    assert!(note.contains("labelled road are walkable"), "{note}");
     let settings = SimSettings {
         pedestrians: 16,
         cars: 0,
