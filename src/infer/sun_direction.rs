@@ -7,8 +7,8 @@
 //! KITTI's 1242x375 frames; Havana's 638x235 enlarged by 1.28 to 814x300, at most
 //! [`MAX_ENLARGE`]), square crops of [`CROP`] px on a grid ([`STRIDE`] apart), each crop's
 //! centre 7/8 resized to 224 and normalised with ImageNet's statistics, and the median over
-//! crops of each component. How
-//! much the crops agree (the median's length against the mean length) is its confidence.
+//! crops of each component. How much the crops agree (the median's length against the mean
+//! length) is its confidence.
 
 use std::path::Path;
 

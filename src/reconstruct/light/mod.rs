@@ -1,4 +1,6 @@
-//! The photo's light: its shadows and their ratio k, the sky (clear, golden or overcast), the sun (options, EXIF place and time, the shadows of vertical things, the learned direction, the sky's say on whether it is out and low), the light's colour, HDR skies.
+//! The photo's light: its shadows and their ratio k, the sky (clear, golden or overcast), the
+//! sun (options, EXIF place and time, the shadows of vertical things and people, the learned
+//! direction, the sky's say on whether it is out and low), the light's colour, HDR skies.
 
 pub mod cast_shadows;
 pub mod hdr;

@@ -10,11 +10,12 @@
 //!    too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
 //!    [`GOLDEN_SATURATION`]) is golden: a low sun is out.
 //!
-//! Where the sun stands (beyond low, under a golden sky) the sky does not say here: a clear-sky luminance model (Perez et al.'s,
-//! fitted as Lalonde et al.'s sky cue does) and a search for the sun's disc were tried and
-//! dropped: on the two Lund photos whose EXIF gives the sun they pointed 65 and 157 degrees
-//! off (a street's slot of sky is brightest toward its far end, whatever the sun), and the
-//! disc was found on a white patch at the end of the street (BENCHMARKS.md).
+//! Where the sun stands (beyond low, under a golden sky) the sky does not say here: a
+//! clear-sky luminance model (Perez et al.'s, fitted as Lalonde et al.'s sky cue does) and a
+//! search for the sun's disc were tried and dropped: on the two Lund photos whose EXIF gives
+//! the sun they pointed 65 and 157 degrees off (a street's slot of sky is brightest toward its
+//! far end, whatever the sun), and the disc was found on a white patch at the end of the
+//! street (BENCHMARKS.md).
 
 use image::{GrayImage, RgbImage};
 
