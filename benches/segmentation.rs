@@ -573,6 +573,20 @@ fn main() {
                         let on_road: Vec<u64> = (0..4)
                             .map(|k| scene_tally.on_road_by[k] - before[k])
                             .collect();
+                        // The model's road the scene made unknown (gravel, a track bed,
+                        // steps), by what the truth says it is: road, or other.
+                        let (mut lost_road, mut lost_other) = (0usize, 0usize);
+                        for (i, &t) in s.truth.iter().enumerate() {
+                            if got.classes[i] == Semantic::Road
+                                && label(i) == streetlife::scene::Label::Unknown
+                            {
+                                if t == Truth::Road {
+                                    lost_road += 1;
+                                } else if t != Truth::Ignore {
+                                    lost_other += 1;
+                                }
+                            }
+                        }
                         let mut out = std::fs::OpenOptions::new()
                             .create(true)
                             .append(true)
@@ -580,7 +594,7 @@ fn main() {
                             .expect("the streets log");
                         writeln!(
                             out,
-                            "{name} {i}: {why}; walkable on road (crossings, sidewalk, road, other) {on_road:?}; regions {regions}"
+                            "{name} {i}: {why}; walkable on road (crossings, sidewalk, road, other) {on_road:?}; model road made unknown: truth road {lost_road}, other {lost_other}; regions {regions}"
                         )
                         .expect("written");
                     }

@@ -402,6 +402,36 @@ fn the_berlin_sun_comes_from_its_exif() {
     assert!((165.0..180.0).contains(&bearing), "{note}");
 }
 
+/// The camera's exposure on real photos: the Arezzo street and piazza, overcast (EV100 11.4 and
+/// 11.9 at 4:43 pm in October), get soft light, though the street's ground has dark patches
+/// beside lit ones that had passed for a sun's shadows; the sunny Lund lanes (14.0 and 14.4)
+/// keep their EXIF sun.
+#[test]
+fn an_exposure_too_dim_for_sun_gives_the_arezzo_photos_soft_light() {
+    use streetlife::scene::LightKind;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/shared_streets");
+    let opts = ReconstructOptions {
+        max_side: 640,
+        detector: streetlife::reconstruct::ModelChoice::Off,
+        ..Default::default()
+    };
+    for (name, want) in [
+        ("arezzo_DSCN0025.jpg", LightKind::Diffuse),
+        ("arezzo_DSCN0027.jpg", LightKind::Diffuse),
+        ("opensfm_lund_13.jpg", LightKind::Directional),
+        ("opensfm_lund_21.jpg", LightKind::Directional),
+    ] {
+        let scene = reconstruct(&dir.join(name), &opts).unwrap();
+        let why = &scene.meta.provenance.estimators["sun"];
+        assert_eq!(scene.meta.sun.kind, want, "{name}: {why}");
+        assert_eq!(
+            why.contains("too dim for direct sun"),
+            want == LightKind::Diffuse,
+            "{name}: {why}"
+        );
+    }
+}
+
 /// The sky's colour on real photos: Lund's blue lanes read clear, the Cityscapes demo's grey
 /// sky overcast (and its light stays soft), KITTI 100's sky, blown out white, says nothing,
 /// Havana's warm dusk golden (a low sun).

@@ -51,7 +51,7 @@ pub use geometry::{
     camera, far_ground, focal_vp, gravity, height, mapillary, plane, segments, upright, vanishing,
     walls,
 };
-pub use light::{cast_shadows, hdr, light_colour, shadows, sky, sun};
+pub use light::{cast_shadows, exposure, hdr, light_colour, shadows, sky, sun};
 pub use plate::inpaint;
 pub use semantics::{
     crosswalks, evidence, free_space, gravel, islands, rails, regions, road, steps,
@@ -140,6 +140,9 @@ pub fn reconstruct_diagnosed(
     let mut opts = opts.clone();
     if opts.capture.is_none() {
         opts.capture = p.exif.as_ref().and_then(sun::capture_from_exif);
+    }
+    if opts.exposure_ev100.is_none() {
+        opts.exposure_ev100 = p.exif.as_ref().and_then(exposure::from_exif);
     }
     if opts.gravity.is_none() && opts.read_gravity {
         opts.gravity = p.exif.as_ref().and_then(gravity::DeviceGravity::from_exif);
@@ -679,18 +682,14 @@ fn regions(
     let (k, plane) = (&camera.k, &ground.plane);
     let keep_objects = !opts.remove_objects;
     let segmentation = labels.segmentation.as_ref();
+    // Rough patches within the road: unknown to the readers of the road's paint and paving
+    // below, drivable after them.
+    let mut rough_road = Vec::new();
     let (mut map, mut depth, mut regions_note) = match segmentation {
         Some(seg) => {
             let (mut l, d) = regions::from_semantics(seg, k, plane, MAX_GROUND_DEPTH, keep_objects);
             // The label map has no class for a track bed's stones: it calls them road.
-            let n = gravel::apply(img, &mut l, k, plane);
-            let gravel = if n > 0 {
-                format!(
-                    "; {n} pixels of gravel labelled road are not drivable (rough against the road at their distance)"
-                )
-            } else {
-                String::new()
-            };
+            let patches = gravel::apply(img, &mut l, k, plane);
             // Nor for rails: it calls a track bed's rails and sleepers sidewalk or road.
             let n = rails::apply(img, &mut l, k, plane);
             let rails = if n > 0 {
@@ -700,6 +699,18 @@ fn regions(
             } else {
                 String::new()
             };
+            // Rough patches where the road ends are gravel; within it, rough road.
+            let on_road = |x, y| seg.at(x, y).is_removable();
+            let found = gravel::sort(patches, &l, k, plane, &on_road);
+            let n = found.beside;
+            let gravel = if n > 0 {
+                format!(
+                    "; {n} pixels of gravel labelled road are not drivable (rough against the road at their distance, where the road ends)"
+                )
+            } else {
+                String::new()
+            };
+            rough_road = found.within;
             // Nor for steps: it calls a flight of steps pavement, which the plane cannot hold.
             let steps = steps::apply(img, &mut l, k, plane).describe();
             (
@@ -767,6 +778,12 @@ fn regions(
         regions_note = format!("{regions_note}{changed}");
     }
     let paving_texture = road::paving_texture(img, &map, k, plane);
+    let n = gravel::restore(&rough_road, &mut map);
+    if n > 0 {
+        regions_note = format!(
+            "{regions_note}; {n} pixels of rough road within it stay drivable (not read for crossings or setts)"
+        );
+    }
     // Depth of things standing on the ground.
     let depth_note = if segmentation.is_some() {
         let n = regions::stand_on_ground(&map, &mut depth, k, plane, learned.depth.as_ref());
@@ -813,7 +830,9 @@ fn regions(
 /// Where the label map's road is walkable after all (the provenance's words for it): the
 /// photo's own people stand on it, unless lines are painted along it (a road, whose people are
 /// crossing it or keeping to its edge: Cityscapes' crowds at a crossing light once made their
-/// lanes walkable); and what is left of it with walkable ground all round, no car could reach.
+/// lanes walkable); the label map's sidewalk is drivable where the photo's cars stand on it and
+/// none of its people; and what is left of the road with walkable ground all round, no car
+/// could reach.
 fn people_and_islands(
     img: &RgbImage,
     map: &mut image::GrayImage,
@@ -831,6 +850,12 @@ fn people_and_islands(
     } else {
         String::new()
     };
+    let (groups, n) = evidence::apply_vehicles(img, map, k, plane, &learned.detections);
+    if n > 0 {
+        note.push_str(&format!(
+            "; {n} pixels labelled sidewalk are drivable: {groups} of the photo's cars, buses or trucks stand on that paving and none of its people"
+        ));
+    }
     let n = islands::apply(map);
     if n > 0 {
         note.push_str(&format!(
@@ -881,12 +906,18 @@ fn light(
     // park's grass), a golden one that it is out and low, a grey one that it is not, whatever
     // the ground's darker patches.
     let sky = sky::read_sky(&plate.image, &regions.labels);
-    let sunny = cast.is_some()
-        || match sky.clearness {
-            sky::Clearness::Clear | sky::Clearness::Golden => true,
-            sky::Clearness::Overcast => false,
-            sky::Clearness::Unknown => shadows::is_sunny(&found),
-        };
+    // The camera's exposure: too dim a scene for direct sun is overcast or in shade.
+    let dim = opts.exposure_ev100.filter(|&ev| {
+        let elevation = opts.capture.map(|c| sun::solar_position(&c).1);
+        exposure::rules_out_sun(ev, elevation, sky.clearness == sky::Clearness::Golden)
+    });
+    let sunny = dim.is_none()
+        && (cast.is_some()
+            || match sky.clearness {
+                sky::Clearness::Clear | sky::Clearness::Golden => true,
+                sky::Clearness::Overcast => false,
+                sky::Clearness::Unknown => shadows::is_sunny(&found),
+            });
     // The learned sun only where it could be used: a sunny photo whose sun nothing measured.
     let heading = opts.capture.is_some_and(|c| c.heading_deg.is_some());
     let (learned, learned_note) =
@@ -912,6 +943,7 @@ fn light(
             learned: learned.as_ref(),
             sunny,
             sky: sky.clearness,
+            dim,
         },
         &found,
     );

@@ -73,6 +73,9 @@ pub struct ReconstructOptions {
     pub sun_elevation_deg: Option<f32>,
     /// Where and when the photo was taken (read from its EXIF by [`reconstruct`]).
     pub capture: Option<sun::Capture>,
+    /// The camera's exposure value at ISO 100 (read from its EXIF by [`reconstruct`]): too dim
+    /// for direct sun rules the sun out ([`super::exposure`]).
+    pub exposure_ev100: Option<f32>,
     /// The phone's accelerometer at capture (read from its EXIF by [`reconstruct`]): the
     /// camera's pitch and roll, where the photo does not give the horizon.
     pub gravity: Option<super::gravity::DeviceGravity>,
@@ -104,6 +107,7 @@ impl Default for ReconstructOptions {
             sun_azimuth_deg: None,
             sun_elevation_deg: None,
             capture: None,
+            exposure_ev100: None,
             gravity: None,
             read_gravity: true,
             traffic_side: crate::scene::lanes::TrafficSide::Right,

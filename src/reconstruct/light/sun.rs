@@ -170,6 +170,8 @@ pub struct SunEvidence<'a> {
     /// What its sky's colour says: clear or golden, the sun is out even where no ground shadow
     /// shows; golden, it is low, so a prior elevation is [`LOW_SUN`]'s.
     pub sky: crate::reconstruct::sky::Clearness,
+    /// The camera's EV100 where it rules out direct sun ([`crate::reconstruct::exposure`]).
+    pub dim: Option<f32>,
 }
 
 /// The photo's light, by confidence: the options (1.0), else the EXIF capture through a solar
@@ -255,6 +257,7 @@ pub fn estimate(
                 format!(
                     "default (no --sun-azimuth/--sun-elevation, no EXIF position, time and heading, no clear cast shadow{})",
                     match (evidence.sunny, evidence.learned) {
+                        (false, _) if evidence.dim.is_some() => ", not sunny",
                         (false, _) =>
                             ", not sunny: no hard shadows beside lit ground, no clear sky",
                         (true, Some(_)) => ", the learned sun's crops disagree",
@@ -270,7 +273,8 @@ pub fn estimate(
     }
     let mut sun = from_angles(plane, az, el.max(1.0));
     sun.confidence = confidence;
-    let overcast = found.coverage < 0.005 && found.ratio.is_none() && confidence < 1.0 && !sun_out;
+    let no_shadows = found.coverage < 0.005 && found.ratio.is_none() && !sun_out;
+    let overcast = (no_shadows || evidence.dim.is_some()) && confidence < 1.0;
     // A guessed direction would cast hard shadows that can cross the photo's own: without a
     // source for the sun, the light is soft, from above.
     let guessed = confidence == 0.0;
@@ -280,7 +284,11 @@ pub fn estimate(
             confidence,
             ..diffuse(plane)
         };
-        if overcast {
+        if let (true, Some(ev)) = (overcast, evidence.dim) {
+            note.push_str(&format!(
+                "; the camera's exposure, EV100 {ev:.1}, is too dim for direct sun: overcast or in shade, diffuse light from above"
+            ));
+        } else if overcast {
             note.push_str("; no ground shadows in the photo: overcast, diffuse light from above");
         } else if guessed {
             note.push_str(
@@ -488,6 +496,17 @@ mod tests {
         let az = angles(&sun, &plane).0.rem_euclid(360.0);
         assert!(az.min(360.0 - az) < 3.0, "{az}: {note}");
         assert!(note.contains("EXIF"), "{note}");
+        // An exposure too dim for direct sun makes even the EXIF's sun soft, the options' not.
+        let dim = SunEvidence {
+            capture: Some(&headed),
+            dim: Some(11.4),
+            ..sunny
+        };
+        let (sun, note) = estimate(&plane, (None, None), dim, &shadows(Some(0.5)));
+        assert_eq!(sun.kind, LightKind::Diffuse, "{note}");
+        assert!(note.contains("EV100 11.4"), "{note}");
+        let (sun, note) = estimate(&plane, (Some(30.0), Some(40.0)), dim, &shadows(Some(0.5)));
+        assert_eq!(sun.kind, LightKind::Directional, "{note}");
     }
 
     #[test]

@@ -225,6 +225,9 @@ pub fn reconstruct_panorama(path: &Path, opts: &ReconstructOptions) -> anyhow::R
     if opts.capture.is_none() {
         opts.capture = p.exif.as_ref().and_then(sun::capture_from_exif);
     }
+    if opts.exposure_ev100.is_none() {
+        opts.exposure_ev100 = p.exif.as_ref().and_then(super::exposure::from_exif);
+    }
     reconstruct_equirect(
         p.image,
         p.radiance.as_ref(),

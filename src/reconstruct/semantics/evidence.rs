@@ -1,7 +1,7 @@
 //! The photo's own people as evidence of where people walk: people standing or walking in the
 //! photo stand on walkable ground (or a crossing), vehicles on drivable ground. Where the label
 //! map calls a piece of paving road but several of the photo's people stand on it and no
-//! vehicle does, it is walkable.
+//! vehicle does, it is walkable; and the reverse for vehicles.
 //!
 //! Steps ([`apply`]):
 //! 1. Each detection whose foot (a person's) or wheels (a vehicle's, a bicycle's or its
@@ -25,13 +25,16 @@
 //! 3. Not on a marked road: where [`MARKED_ROAD_LINES`] or more lines are painted along the
 //!    paving, people on it are crossing it or keeping to its edge, and it stays road
 //!    (`reconstruct::regions` decides; [`would_vote`] says whether that cost anything).
+//! 4. The reverse for vehicles ([`apply_vehicles`]): paving labelled sidewalk that cars, buses
+//!    or trucks of two groups stand on, their wheels on it, and no person on foot's piece
+//!    meets, is drivable within [`VEHICLE_AROUND_M`] of their wheels.
 //!
 //! The detector's boxes come at the working resolution; nothing here runs without a detector.
 
 use glam::{Vec2, Vec3};
 use image::{GrayImage, Luma, RgbImage};
 
-use crate::infer::detector::Detection;
+use crate::infer::detector::{Class, Detection};
 use crate::scene::{GroundPlane, Intrinsics, Label};
 
 /// Side of a cell, pixels: colours are compared on cells, so that paving's texture and
@@ -275,63 +278,143 @@ pub fn apply(
         return ev;
     }
     let cells = Cells::new(img, labels);
-    let mut vehicles = vec![false; cells.colour.len()];
-    for &(_, foot) in feet.iter().filter(|(v, _)| *v) {
-        for i in cells.piece(foot, k, plane) {
-            vehicles[i] = true;
-        }
+    let people: Vec<Vec2> = feet.iter().filter(|(v, _)| !v).map(|f| f.1).collect();
+    let vehicles: Vec<Vec2> = feet.iter().filter(|(v, _)| *v).map(|f| f.1).collect();
+    let vote = Vote {
+        voters: &people,
+        vetoes: &vehicles,
+        from: Label::Drivable,
+        to: Label::Walkable,
+        around_m: AROUND_M,
+    };
+    (ev.groups, ev.walkable) = vote.cast(&cells, labels, k, plane);
+    ev
+}
+
+/// The other way round: walkable ground where cars, buses or trucks of several groups stand,
+/// their wheels on it, and no person on foot does, becomes drivable (a road the label map
+/// called sidewalk, with its traffic on it). Only vehicles whose wheels the label map puts on
+/// walkable ground vote (a car at the kerb has its wheels on the road, and its piece of grey
+/// paving must not take the sidewalk beside it), and only within [`VEHICLE_AROUND_M`] of them.
+/// Two-wheelers are left out: they park on sidewalks. The pixels changed.
+pub fn apply_vehicles(
+    img: &RgbImage,
+    labels: &mut GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    detections: &[Detection],
+) -> (usize, usize) {
+    let feet = |motor: bool| -> Vec<Vec2> {
+        detections
+            .iter()
+            .filter(|d| {
+                if motor {
+                    matches!(d.class, Class::Car | Class::Bus | Class::Truck)
+                } else {
+                    !d.on_wheels(detections)
+                }
+            })
+            .filter_map(|d| standing(d, labels, k, plane))
+            .filter(|&f| !motor || foot_ground(labels, f) == Some(Label::Walkable))
+            .collect()
+    };
+    let vehicles = feet(true);
+    if vehicles.len() < MIN_GROUPS {
+        return (0, 0);
     }
-    // A person's piece that a vehicle's meets is a road with people on it: no vote.
-    let (mut pieces, mut voters): (Vec<Vec<usize>>, Vec<Vec3>) = (Vec::new(), Vec::new());
-    for &(_, foot) in feet.iter().filter(|(v, _)| !v) {
-        let piece = cells.piece(foot, k, plane);
-        if let Some(at) = plane.intersect(k, foot)
-            && piece.iter().all(|&i| !vehicles[i])
-        {
-            pieces.push(piece);
-            voters.push(at);
+    let people = feet(false);
+    let cells = Cells::new(img, labels);
+    let vote = Vote {
+        voters: &vehicles,
+        vetoes: &people,
+        from: Label::Walkable,
+        to: Label::Drivable,
+        around_m: VEHICLE_AROUND_M,
+    };
+    vote.cast(&cells, labels, k, plane)
+}
+
+/// How far from a voting vehicle's wheels (the bottom of its box) its ground becomes drivable,
+/// metres: about its half-width, the ground seen under and round its wheels.
+pub const VEHICLE_AROUND_M: f32 = 1.5;
+
+/// A vote of one kind of the photo's things on the ground they stand on.
+struct Vote<'a> {
+    /// Their feet (or wheels), pixels.
+    voters: &'a [Vec2],
+    /// The other kind's: a voter's piece one of theirs meets votes for nothing.
+    vetoes: &'a [Vec2],
+    from: Label,
+    to: Label,
+    around_m: f32,
+}
+
+impl Vote<'_> {
+    /// Relabel `from` pixels in the pieces of at least [`MIN_GROUPS`] groups of voters, within
+    /// `around_m` of one of them, `to`; the groups that voted, and the pixels changed.
+    fn cast(
+        &self,
+        cells: &Cells,
+        labels: &mut GrayImage,
+        k: &Intrinsics,
+        plane: &GroundPlane,
+    ) -> (usize, usize) {
+        let mut vetoed = vec![false; cells.colour.len()];
+        for &foot in self.vetoes {
+            for i in cells.piece(foot, k, plane) {
+                vetoed[i] = true;
+            }
         }
-    }
-    // Each group votes once for the union of its people's pieces.
-    let (group_of, n_groups) = groups(&voters);
-    ev.groups = n_groups;
-    let mut last_vote = vec![usize::MAX; cells.colour.len()];
-    let mut votes = vec![0usize; cells.colour.len()];
-    for g in 0..n_groups {
-        for (piece, _) in pieces.iter().zip(&group_of).filter(|(_, of)| **of == g) {
-            for &i in piece {
-                if last_vote[i] != g {
-                    last_vote[i] = g;
-                    votes[i] += 1;
+        let (mut pieces, mut voters): (Vec<Vec<usize>>, Vec<Vec3>) = (Vec::new(), Vec::new());
+        for &foot in self.voters {
+            let piece = cells.piece(foot, k, plane);
+            if let Some(at) = plane.intersect(k, foot)
+                && piece.iter().all(|&i| !vetoed[i])
+            {
+                pieces.push(piece);
+                voters.push(at);
+            }
+        }
+        // Each group votes once for the union of its members' pieces.
+        let (group_of, n_groups) = groups(&voters);
+        let mut last_vote = vec![usize::MAX; cells.colour.len()];
+        let mut votes = vec![0usize; cells.colour.len()];
+        for g in 0..n_groups {
+            for (piece, _) in pieces.iter().zip(&group_of).filter(|(_, of)| **of == g) {
+                for &i in piece {
+                    if last_vote[i] != g {
+                        last_vote[i] = g;
+                        votes[i] += 1;
+                    }
                 }
             }
         }
-    }
-    let (w, h) = labels.dimensions();
-    let near_a_voter = |x: u32, y: u32| {
-        plane
-            .intersect(k, Vec2::new(x as f32 + 0.5, y as f32 + 0.5))
-            .is_some_and(|p| voters.iter().any(|v| (p - *v).length() <= AROUND_M))
-    };
-    for y in 0..h {
-        for x in 0..w {
-            let i = ((y / CELL) * cells.w + x / CELL) as usize;
-            if votes[i] >= MIN_GROUPS
-                && labels.get_pixel(x, y)[0] == Label::Drivable.id()
-                && near_a_voter(x, y)
-            {
-                labels.put_pixel(x, y, Luma([Label::Walkable.id()]));
-                ev.walkable += 1;
+        let (w, h) = labels.dimensions();
+        let near_a_voter = |x: u32, y: u32| {
+            plane
+                .intersect(k, Vec2::new(x as f32 + 0.5, y as f32 + 0.5))
+                .is_some_and(|p| voters.iter().any(|v| (p - *v).length() <= self.around_m))
+        };
+        let mut changed = 0;
+        for y in 0..h {
+            for x in 0..w {
+                let i = ((y / CELL) * cells.w + x / CELL) as usize;
+                if votes[i] >= MIN_GROUPS
+                    && labels.get_pixel(x, y)[0] == self.from.id()
+                    && near_a_voter(x, y)
+                {
+                    labels.put_pixel(x, y, Luma([self.to.id()]));
+                    changed += 1;
+                }
             }
         }
+        (n_groups, changed)
     }
-    ev
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::infer::detector::Class;
 
     /// A level camera 1.6 m up over ground the label map calls road everywhere: asphalt (dark
     /// grey) left of column 120, sandstone paving (warm, light) right of it.
@@ -465,6 +548,63 @@ mod tests {
             assert_eq!(ev.walkable, 0, "{found:?}");
             assert_eq!(labels, labels0);
         }
+    }
+
+    /// The street with its sandstone paving labelled sidewalk.
+    fn sidewalk_street() -> (RgbImage, GrayImage, Intrinsics, GroundPlane) {
+        let (img, mut labels, k, plane) = street();
+        for (x, _, l) in labels.enumerate_pixels_mut() {
+            if x >= 120 && l[0] == Label::Drivable.id() {
+                *l = Luma([Label::Walkable.id()]);
+            }
+        }
+        (img, labels, k, plane)
+    }
+
+    #[test]
+    fn paving_labelled_sidewalk_that_two_cars_stand_on_is_drivable_near_them() {
+        let (img, mut labels, k, plane) = sidewalk_street();
+        let cars = [car(160.0, 120.0), car(205.0, 135.0)];
+        let (groups, n) = apply_vehicles(&img, &mut labels, &k, &plane, &cars);
+        assert_eq!(groups, 2);
+        assert!(n > 0);
+        let at = |x, y| Label::from_id(labels.get_pixel(x, y)[0]).unwrap();
+        // Just below each car's wheels; the paving 4 m off stays sidewalk.
+        assert_eq!(at(160, 122), Label::Drivable);
+        assert_eq!(at(205, 137), Label::Drivable);
+        assert_eq!(at(230, 105), Label::Walkable);
+    }
+
+    #[test]
+    fn one_car_cars_among_people_or_cars_at_the_kerb_keep_the_sidewalk() {
+        let (mut img, labels0, k, plane) = sidewalk_street();
+        for found in [
+            vec![car(160.0, 120.0)],
+            vec![car(160.0, 120.0), car(205.0, 135.0), person(185.0, 126.0)],
+            // Bicycles parked on the paving, and motorcycles.
+            vec![
+                standing_box(Class::Motorcycle, 160.0, 120.0, 16.0, 14.0),
+                standing_box(Class::Motorcycle, 205.0, 135.0, 16.0, 14.0),
+                bicycle(180.0, 128.0),
+            ],
+            // Cars parked along the kerb, their wheels on the road.
+            vec![car(100.0, 120.0), car(95.0, 140.0)],
+        ] {
+            let mut labels = labels0.clone();
+            let (_, n) = apply_vehicles(&img, &mut labels, &k, &plane, &found);
+            assert_eq!(n, 0, "{found:?}");
+            assert_eq!(labels, labels0);
+        }
+        // Nor where the sidewalk is the road's own grey: the kerb's cars' pieces run onto it,
+        // but their wheels are not on it.
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            if x >= 120 && y > 90 {
+                *p = image::Rgb([70, 72, 75]);
+            }
+        }
+        let mut labels = labels0.clone();
+        let cars = [car(100.0, 120.0), car(95.0, 140.0)];
+        assert_eq!(apply_vehicles(&img, &mut labels, &k, &plane, &cars).1, 0);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Gravel that the label map calls road: a tram's track bed beside the street (KITTI's), a
-//! railway's ballast. The street segmentation is trained on CamVid, which has no rail or
-//! terrain class, so it labels the ballast road, lanes were laid over it and cars drove on the
-//! stones beside the kerb. Gravel is busy everywhere where asphalt is smooth, and an edge (a
+//! railway's ballast. The street model never predicts rail track (its sets barely label it)
+//! and calls ballast road, so lanes were laid over it and cars drove on the stones beside the
+//! kerb. Gravel is busy everywhere where asphalt is smooth, and an edge (a
 //! kerb, a painted line, a pole's shadow) is busy only along a line:
 //!
 //! 1. Detail: each pixel's luminance less its 3x3 blur, over the mean luminance about it (a
@@ -16,8 +16,13 @@
 //! 4. Only wide patches: the rough pixels are opened (eroded, then dilated, by a square), and
 //!    patches under [`MIN_PATCH`] of the drivable pixels dropped (slabs' joints where they
 //!    cross, a manhole's rim).
-//! 5. [`apply`]: what is left stops being drivable (unknown: neither walked on nor driven; its
-//!    depth stays on the ground plane).
+//! 5. [`apply`]: what is left is unknown (neither walked on nor driven; its depth stays on the
+//!    ground plane), so that the zebra, lane-line and setts readers skip its grain.
+//! 6. [`sort`], after the rails pass: a patch where the road ends (a track bed, a gravel verge)
+//!    stays so; one with road on both hands in most of its rows ([`lies_within_road`]: worn
+//!    asphalt, leaf shade, a patched lane) is rough road, given back as drivable once the
+//!    readers are done ([`restore`]). Measured: the pass had cost 0.013-0.017 of road IoU on
+//!    every labelled set, most of it such road.
 //!
 //! Window sizes are for a photo 1242 pixels wide (KITTI's) and scale with the width.
 
@@ -126,21 +131,35 @@ pub fn gravel_mask(
     k: &Intrinsics,
     plane: &GroundPlane,
 ) -> Vec<bool> {
+    let mut mask = vec![false; img.width() as usize * img.height() as usize];
+    for &i in gravel_patches(img, labels, k, plane).iter().flatten() {
+        mask[i as usize] = true;
+    }
+    mask
+}
+
+/// The patches of [`gravel_mask`], each its pixels' indices (row-major).
+pub fn gravel_patches(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> Vec<Vec<u32>> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     if labels.dimensions() != img.dimensions() {
-        return vec![false; w * h];
+        return Vec::new();
     }
     let drivable = Label::Drivable.id();
     let Some(first) = labels
         .rows()
         .position(|row| row.into_iter().any(|p| p[0] == drivable))
     else {
-        return vec![false; w * h];
+        return Vec::new();
     };
     let reach = scaled(SURFACE_RADIUS, w, 2) + scaled(MEAN_RADIUS, w, 1) + 2;
     let y0 = first.saturating_sub(reach) as u32;
     if y0 == 0 {
-        return gravel_mask_whole(img, labels, k, plane);
+        return gravel_patches_whole(img, labels, k, plane);
     }
     let rows = h as u32 - y0;
     let img = image::imageops::crop_imm(img, 0, y0, w as u32, rows).to_image();
@@ -149,18 +168,21 @@ pub fn gravel_mask(
         cy: k.cy - y0 as f32,
         ..*k
     };
-    let mut mask = vec![false; y0 as usize * w];
-    mask.extend(gravel_mask_whole(&img, &labels, &k, plane));
-    mask
+    let offset = y0 * w as u32;
+    let mut patches = gravel_patches_whole(&img, &labels, &k, plane);
+    for i in patches.iter_mut().flatten() {
+        *i += offset;
+    }
+    patches
 }
 
-/// [`gravel_mask`] over the whole image.
-fn gravel_mask_whole(
+/// [`gravel_patches`] over the whole image.
+fn gravel_patches_whole(
     img: &RgbImage,
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
-) -> Vec<bool> {
+) -> Vec<Vec<u32>> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let detail = detail(img);
     // Each pixel's distance bin on the ground plane (none at or above the horizon).
@@ -211,31 +233,130 @@ fn gravel_mask_whole(
     // Patches, the small ones dropped.
     let count = drivable.iter().filter(|&&d| d).count();
     let least = (MIN_PATCH * count as f32).max(1.0) as usize;
-    let mut keep = vec![false; w * h];
+    let mut patches = Vec::new();
     crate::scene::parts::for_each_part(w as u32, h as u32, opened, |patch| {
         if patch.len() >= least {
-            for &i in patch {
-                keep[i as usize] = true;
-            }
+            patches.push(patch.to_vec());
         }
     });
-    keep
+    patches
 }
 
-/// Gravel stops being drivable (step 5): the pixels relabelled. (Sidewalk-labelled gravel,
-/// tested the same way against the road, was left: its patches came out as blocks, and
-/// paving beside bicycles and a promenade's edge went with them.)
-pub fn apply(img: &RgbImage, labels: &mut GrayImage, k: &Intrinsics, plane: &GroundPlane) -> usize {
-    let mask = gravel_mask(img, labels, k, plane);
-    let w = img.width() as usize;
+/// Road a patch has on a side of it, in its row, for it to lie within the road: a lane's width
+/// less a car's (a patch with road on one side only lies beside the road, as a track bed or a
+/// verge does).
+pub const ROAD_BESIDE_M: f32 = 1.0;
+
+/// Whether a patch lies within the road rather than beside it: in at least half its pixels'
+/// rows the road goes on past it on both hands, for [`ROAD_BESIDE_M`] of drivable pixels or
+/// until a vehicle or person on it (`on_road`: the road goes on under them; the photo's side
+/// says nothing, and a bed beside the road often runs out of the frame). Rough asphalt, a lane's hatching or leaf shade are rough against the road like
+/// gravel, but the road runs on past them on either hand; a track bed or a gravel verge is
+/// where the road ends.
+pub fn lies_within_road(
+    patch: &[u32],
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    on_road: &dyn Fn(u32, u32) -> bool,
+) -> bool {
+    let w = labels.width();
+    let mut rows: HashMap<u32, (u32, u32, usize)> = HashMap::new();
+    for &i in patch {
+        let (x, y) = (i % w, i / w);
+        let e = rows.entry(y).or_insert((x, x, 0));
+        e.0 = e.0.min(x);
+        e.1 = e.1.max(x);
+        e.2 += 1;
+    }
+    // Whether the road goes on from column `from` for `need` pixels in `step`'s direction.
+    let goes_on = |from: u32, y: u32, step: i64, need: u32| {
+        for d in 1..=need as i64 {
+            let x = from as i64 + step * d;
+            if x < 0 || x >= w as i64 {
+                return false;
+            }
+            if on_road(x as u32, y) {
+                return true;
+            }
+            if labels.get_pixel(x as u32, y)[0] != Label::Drivable.id() {
+                return false;
+            }
+        }
+        true
+    };
+    let mut within = 0;
+    for (&y, &(x0, x1, n)) in &rows {
+        let Some(z) = plane.depth_at(k, Vec2::new(0.5 * (x0 + x1) as f32, y as f32)) else {
+            continue;
+        };
+        let need = (ROAD_BESIDE_M * k.fx / z.max(0.1)).ceil() as u32;
+        if goes_on(x0, y, -1, need) && goes_on(x1, y, 1, need) {
+            within += n;
+        }
+    }
+    2 * within >= patch.len()
+}
+
+/// Gravel stops being drivable (step 5): every patch is relabelled unknown (so that the zebra,
+/// lane-line and setts readers after it skip their grain) and returned, for [`sort`] to tell
+/// those beside the road from those within it. (Sidewalk-labelled gravel, tested the same way
+/// against the road, was left: its patches came out as blocks, and paving beside bicycles and
+/// a promenade's edge went with them.)
+pub fn apply(
+    img: &RgbImage,
+    labels: &mut GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> Vec<Vec<u32>> {
+    let patches = gravel_patches(img, labels, k, plane);
+    let w = img.width();
+    for &i in patches.iter().flatten() {
+        labels.put_pixel(i % w, i / w, image::Luma([Label::Unknown.id()]));
+    }
+    patches
+}
+
+/// The patches of [`apply`], sorted.
+#[derive(Debug, Default)]
+pub struct Gravel {
+    /// Pixels of patches beside the road: no longer drivable.
+    pub beside: usize,
+    /// Pixels of patches within the road ([`lies_within_road`]): drivable again once the
+    /// readers of the road's paint and paving are done ([`restore`]).
+    pub within: Vec<u32>,
+}
+
+/// Which patches lie within the road, on the label map as the passes after [`apply`] left it
+/// (a track bed the rails pass took is not road beyond a strip of ballast); `on_road`: the
+/// vehicles and people the road goes on under.
+pub fn sort(
+    patches: Vec<Vec<u32>>,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    on_road: &dyn Fn(u32, u32) -> bool,
+) -> Gravel {
+    let mut sorted = Gravel::default();
+    for patch in patches {
+        if lies_within_road(&patch, labels, k, plane, on_road) {
+            sorted.within.extend(patch);
+        } else {
+            sorted.beside += patch.len();
+        }
+    }
+    sorted
+}
+
+/// The patches within the road made drivable again where nothing after [`apply`] labelled them
+/// otherwise; the pixels given back.
+pub fn restore(within: &[u32], labels: &mut GrayImage) -> usize {
+    let w = labels.width();
     let mut n = 0;
-    for (i, &gravel) in mask.iter().enumerate() {
-        if gravel {
-            labels.put_pixel(
-                (i % w) as u32,
-                (i / w) as u32,
-                image::Luma([Label::Unknown.id()]),
-            );
+    for &i in within {
+        let p = labels.get_pixel_mut(i % w, i / w);
+        if p[0] == Label::Unknown.id() {
+            p[0] = Label::Drivable.id();
             n += 1;
         }
     }
@@ -298,8 +419,11 @@ mod tests {
         let (w, h) = (480, 240);
         let (img, mut labels) = street(w, h);
         let (k, plane) = view(w, h);
-        let n = apply(&img, &mut labels, &k, &plane);
-        assert!(n > 0, "no gravel found");
+        let patches = apply(&img, &mut labels, &k, &plane);
+        assert!(
+            sort(patches, &labels, &k, &plane, &|_, _| false).beside > 0,
+            "no gravel found"
+        );
         let share = |x0: u32, x1: u32, label: Label| {
             let (mut hit, mut all) = (0, 0);
             for y in h / 2 + 20..h {
@@ -323,7 +447,14 @@ mod tests {
         let (k, plane) = view(w, h);
         let mask = gravel_mask(&img, &labels, &k, &plane);
         assert!(mask.iter().any(|&g| g));
-        assert_eq!(mask, gravel_mask_whole(&img, &labels, &k, &plane));
+        let mut whole = vec![false; mask.len()];
+        for &i in gravel_patches_whole(&img, &labels, &k, &plane)
+            .iter()
+            .flatten()
+        {
+            whole[i as usize] = true;
+        }
+        assert_eq!(mask, whole);
         // (The crop is taken: the road starts below the top by more than the windows reach.)
         let reach = scaled(SURFACE_RADIUS, w as usize, 2) + scaled(MEAN_RADIUS, w as usize, 1) + 2;
         assert!((h / 2 + 5) as usize > reach);
@@ -357,6 +488,63 @@ mod tests {
     }
 
     #[test]
+    fn a_rough_patch_with_road_on_both_hands_is_given_back_after_the_readers() {
+        // The stones moved into the middle of the street, asphalt on either side of them: worn
+        // asphalt or leaf shade, not a verge.
+        let (w, h) = (480, 240);
+        let (mut img, mut labels) = street(w, h);
+        let (beside, _) = street(w, h);
+        for y in h / 2 + 5..h {
+            for x in 0..w {
+                let v = if (w * 9 / 20..w * 7 / 10).contains(&x) {
+                    beside.get_pixel(x + w * 3 / 10, y).0
+                } else if x > w * 2 / 3 {
+                    [(85.0 + 12.0 * noise(x, y)) as u8; 3]
+                } else {
+                    img.get_pixel(x, y).0
+                };
+                img.put_pixel(x, y, image::Rgb(v));
+            }
+        }
+        let (k, plane) = view(w, h);
+        let patches = apply(&img, &mut labels, &k, &plane);
+        assert!(!patches.is_empty(), "the patch is rough all the same");
+        let middle = (h * 3 / 4 * w + w * 23 / 40) as usize;
+        assert!(patches.iter().flatten().any(|&i| i as usize == middle));
+        // Unknown while the readers run, drivable after.
+        let at = |l: &GrayImage| l.get_pixel(w * 23 / 40, h * 3 / 4)[0];
+        assert_eq!(at(&labels), Label::Unknown.id());
+        let sorted = sort(patches, &labels, &k, &plane, &|_, _| false);
+        assert_eq!(sorted.beside, 0);
+        assert!(restore(&sorted.within, &mut labels) > 0);
+        assert_eq!(at(&labels), Label::Drivable.id());
+    }
+
+    #[test]
+    fn a_bed_with_road_on_one_hand_only_stays_gravel_unless_a_vehicle_stands_beyond_it() {
+        // The stones beside the road, and beyond them a track (unknown, as the rails pass
+        // leaves it): no road beyond the stones, so they are where the road ends.
+        let (w, h) = (480, 240);
+        let (img, mut labels) = street(w, h);
+        for y in h / 2 + 5..h {
+            for x in w * 9 / 10..w {
+                labels.put_pixel(x, y, image::Luma([Label::Unknown.id()]));
+            }
+        }
+        let (k, plane) = view(w, h);
+        let patches = apply(&img, &mut labels, &k, &plane);
+        let n: usize = patches.iter().map(Vec::len).sum();
+        let sorted = sort(patches.clone(), &labels, &k, &plane, &|_, _| false);
+        assert!(sorted.within.is_empty());
+        assert_eq!(sorted.beside, n);
+        assert!(n > 0);
+        // Were it a bus standing beyond them, the road would go on under it: rough road.
+        let bus = |x: u32, _: u32| x >= w * 9 / 10;
+        let sorted = sort(patches, &labels, &k, &plane, &bus);
+        assert_eq!((sorted.beside, sorted.within.len()), (0, n));
+    }
+
+    #[test]
     fn a_road_all_of_one_rough_paving_stays_road() {
         // Cobbles everywhere: rough, but not against the road at the same distance.
         let (w, h) = (480, 240);
@@ -368,6 +556,6 @@ mod tests {
             }
         }
         let (k, plane) = view(w, h);
-        assert_eq!(apply(&img, &mut labels, &k, &plane), 0);
+        assert!(apply(&img, &mut labels, &k, &plane).is_empty());
     }
 }
