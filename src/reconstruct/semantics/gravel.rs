@@ -176,30 +176,31 @@ pub fn gravel_patches(
     patches
 }
 
-/// [`gravel_patches`] over the whole image.
-fn gravel_patches_whole(
-    img: &RgbImage,
+/// Step 2: whether each pixel (row-major, `detail` from [`detail`]) is busy against the
+/// drivable pixels at its distance on the ground (over `ratio` times their median); `None` where no distance bin of the road
+/// has enough pixels to say (above the horizon, or beyond the road seen).
+pub fn against_the_road(
+    detail: &[f32],
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
-) -> Vec<Vec<u32>> {
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let detail = detail(img);
+    ratio: f32,
+) -> Vec<Option<bool>> {
+    let w = labels.width() as usize;
+    let n = detail.len();
     // Each pixel's distance bin on the ground plane (none at or above the horizon).
-    let bin: Vec<Option<i32>> = (0..w * h)
+    let bin: Vec<Option<i32>> = (0..n)
         .map(|i| {
             let z = plane.depth_at(k, Vec2::new((i % w) as f32, (i / w) as f32))?;
             (z > 0.0).then(|| (z.ln() / BIN_RATIO.ln()).floor() as i32)
         })
         .collect();
-    let drivable: Vec<bool> = labels
-        .as_raw()
-        .iter()
-        .map(|&l| l == Label::Drivable.id())
-        .collect();
+    let drivable = Label::Drivable.id();
     let mut bins: HashMap<i32, Vec<f32>> = HashMap::new();
-    for i in (0..w * h).filter(|&i| drivable[i]) {
-        if let Some(b) = bin[i] {
+    for (i, &l) in labels.as_raw().iter().enumerate() {
+        if l == drivable
+            && let Some(b) = bin[i]
+        {
             bins.entry(b).or_default().push(detail[i]);
         }
     }
@@ -212,11 +213,30 @@ fn gravel_patches_whole(
             (b, *m)
         })
         .collect();
-    let busy: Vec<bool> = (0..w * h)
+    (0..n)
         .map(|i| {
-            let median = bin[i].and_then(|b| medians.get(&b));
-            median.is_some_and(|&m| detail[i] > (BUSY_RATIO * m).max(BUSY_FLOOR))
+            let median = bin[i].and_then(|b| medians.get(&b))?;
+            Some(detail[i] > (ratio * median).max(BUSY_FLOOR))
         })
+        .collect()
+}
+
+/// [`gravel_patches`] over the whole image.
+fn gravel_patches_whole(
+    img: &RgbImage,
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+) -> Vec<Vec<u32>> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let drivable: Vec<bool> = labels
+        .as_raw()
+        .iter()
+        .map(|&l| l == Label::Drivable.id())
+        .collect();
+    let busy: Vec<bool> = against_the_road(&detail(img), labels, k, plane, BUSY_RATIO)
+        .into_iter()
+        .map(|b| b == Some(true))
         .collect();
     let share = busy_share(&busy, w, h);
     let mask: Vec<f32> = (0..w * h)

@@ -16,7 +16,8 @@
 //! 3. Tracks: pairs of lines of one direction a gauge apart ([`GAUGE`]), each at least
 //!    [`MIN_LINE`] metres of edge, with no line between them half as strong (a pavement's
 //!    joints repeat at every slab) and stones between them (over [`BED_BUSY`] of the ground
-//!    between busy, as `gravel` tells ballast from asphalt), strongest pair first, at most
+//!    between busy against the road at its distance, as `gravel` tells ballast from asphalt,
+//!    by [`BED_RATIO`]), strongest pair first, at most
 //!    [`MAX_TRACKS`].
 //! 4. Neighbours: a rail's line parallel to a found track, [`NEIGHBOUR_GAP`] to
 //!    [`TRACK_SPACING`] from its nearer rail with stones between, is the near rail of a second
@@ -62,6 +63,10 @@ pub const NEIGHBOUR_GAP: f32 = 1.5;
 /// rendered or photographed: a few percent).
 pub const BED_BUSY: f32 = 0.45;
 const BED_INSET: f32 = 0.25;
+/// A bed's pixel is busy where its detail is this many times the road's median at its
+/// distance (gravel's test, milder: 1.0 let two CamVid lanes between painted lines through as
+/// beds, 2.0 began to lose KITTI 100's).
+pub const BED_RATIO: f32 = 1.5;
 /// Candidate pairs of lines checked for a bed of stones, strongest first.
 const MAX_CANDIDATES: usize = 24;
 /// An edge pixel votes for directions within this of its own on the ground, degrees.
@@ -168,6 +173,10 @@ pub fn find_tracks(
     // A track's bed is stones between its rails; a pavement's slabs are smooth. The ground
     // that could be a bed, every other pixel, with whether it is busy (once for all candidates).
     let detail = crate::reconstruct::gravel::detail(img);
+    // Busy against the road at the same distance, as gravel is told (a grainy frame's asphalt,
+    // cracked and dappled, is busy at the pixel's scale everywhere: CamVid's lanes between
+    // painted lines had passed for beds); the fixed floor beyond the road's distances.
+    let busy = crate::reconstruct::gravel::against_the_road(&detail, labels, k, plane, BED_RATIO);
     // Each point: where it is, whether it is busy, and whether a first track's bed may lie
     // there (sidewalk, road, unknown; a neighbour's may lie on building too).
     let bed: Vec<(Vec2, bool, bool)> =
@@ -178,7 +187,10 @@ pub fn find_tracks(
                 let l = Label::from_id(labels.get_pixel(x, y)[0]);
                 (
                     g,
-                    detail[y as usize * w + x as usize] > crate::reconstruct::gravel::BUSY_FLOOR,
+                    busy[y as usize * w + x as usize].unwrap_or(
+                        detail[y as usize * w + x as usize]
+                            > crate::reconstruct::gravel::BUSY_FLOOR,
+                    ),
                     l.is_some_and(|l| on_ground(l) || l == Label::Unknown),
                 )
             })
