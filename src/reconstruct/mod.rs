@@ -781,7 +781,7 @@ fn regions(
     let n = gravel::restore(&rough_road, &mut map);
     if n > 0 {
         regions_note = format!(
-            "{regions_note}; {n} pixels of rough road within it stay drivable (not read for crossings or setts)"
+            "{regions_note}; {n} pixels rough like gravel but with the road going on past them on both hands stay drivable (not read for crossings or setts)"
         );
     }
     // Depth of things standing on the ground.
