@@ -59,6 +59,9 @@ pub const MARKED_ROAD_LINES: usize = 2;
 /// few steps: where people are seen is where they walk; IDD Lite's val photos, with 8 m, had
 /// 0.33 of their scenes' walkable pixels on roads people walked along the edge of).
 pub const AROUND_M: f32 = 3.0;
+/// How far from a voting vehicle's wheels (the bottom of its box) its ground becomes drivable,
+/// metres: about its half-width, the ground seen under and round its wheels.
+pub const VEHICLE_AROUND_M: f32 = 1.5;
 
 /// What the evidence changed, for the provenance.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -304,25 +307,20 @@ pub fn apply_vehicles(
     plane: &GroundPlane,
     detections: &[Detection],
 ) -> (usize, usize) {
-    let feet = |motor: bool| -> Vec<Vec2> {
-        detections
-            .iter()
-            .filter(|d| {
-                if motor {
-                    matches!(d.class, Class::Car | Class::Bus | Class::Truck)
-                } else {
-                    !d.on_wheels(detections)
-                }
-            })
-            .filter_map(|d| standing(d, labels, k, plane))
-            .filter(|&f| !motor || foot_ground(labels, f) == Some(Label::Walkable))
-            .collect()
-    };
-    let vehicles = feet(true);
+    let vehicles: Vec<Vec2> = detections
+        .iter()
+        .filter(|d| matches!(d.class, Class::Car | Class::Bus | Class::Truck))
+        .filter_map(|d| standing(d, labels, k, plane))
+        .filter(|&f| foot_ground(labels, f) == Some(Label::Walkable))
+        .collect();
     if vehicles.len() < MIN_GROUPS {
         return (0, 0);
     }
-    let people = feet(false);
+    let people: Vec<Vec2> = detections
+        .iter()
+        .filter(|d| !d.on_wheels(detections))
+        .filter_map(|d| standing(d, labels, k, plane))
+        .collect();
     let cells = Cells::new(img, labels);
     let vote = Vote {
         voters: &vehicles,
@@ -333,10 +331,6 @@ pub fn apply_vehicles(
     };
     vote.cast(&cells, labels, k, plane)
 }
-
-/// How far from a voting vehicle's wheels (the bottom of its box) its ground becomes drivable,
-/// metres: about its half-width, the ground seen under and round its wheels.
-pub const VEHICLE_AROUND_M: f32 = 1.5;
 
 /// A vote of one kind of the photo's things on the ground they stand on.
 struct Vote<'a> {

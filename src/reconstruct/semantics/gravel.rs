@@ -119,26 +119,13 @@ pub fn busy_share(busy: &[bool], w: usize, h: usize) -> Vec<f32> {
     box_mean(&v, w, h, scaled(SURFACE_RADIUS, w, 2))
 }
 
-/// Which drivable pixels are gravel (steps 2 to 4), row-major; `labels` at `img`'s size.
+/// The patches of gravel among the drivable pixels (steps 2 to 4), each its pixels' indices
+/// (row-major); `labels` at `img`'s size.
 ///
 /// Only the rows from the first drivable one (less the windows' reach: a pixel's detail reads
 /// its mean's square, its busy share the squares about it) to the bottom are worked on, which
-/// gives the same mask: on a photo whose road is a strip at the bottom (Berlin's square: 34 of
-/// 1536 rows) that is most of the work saved.
-pub fn gravel_mask(
-    img: &RgbImage,
-    labels: &GrayImage,
-    k: &Intrinsics,
-    plane: &GroundPlane,
-) -> Vec<bool> {
-    let mut mask = vec![false; img.width() as usize * img.height() as usize];
-    for &i in gravel_patches(img, labels, k, plane).iter().flatten() {
-        mask[i as usize] = true;
-    }
-    mask
-}
-
-/// The patches of [`gravel_mask`], each its pixels' indices (row-major).
+/// gives the same patches: on a photo whose road is a strip at the bottom (Berlin's square: 34
+/// of 1536 rows) that is most of the work saved.
 pub fn gravel_patches(
     img: &RgbImage,
     labels: &GrayImage,
@@ -177,8 +164,9 @@ pub fn gravel_patches(
 }
 
 /// Step 2: whether each pixel (row-major, `detail` from [`detail`]) is busy against the
-/// drivable pixels at its distance on the ground (over `ratio` times their median); `None` where no distance bin of the road
-/// has enough pixels to say (above the horizon, or beyond the road seen).
+/// drivable pixels at its distance on the ground (over `ratio` times their median); `None`
+/// where no distance bin of the road has enough pixels to say (above the horizon, or beyond
+/// the road seen).
 pub fn against_the_road(
     detail: &[f32],
     labels: &GrayImage,
@@ -270,9 +258,9 @@ pub const ROAD_BESIDE_M: f32 = 1.0;
 /// Whether a patch lies within the road rather than beside it: in at least half its pixels'
 /// rows the road goes on past it on both hands, for [`ROAD_BESIDE_M`] of drivable pixels or
 /// until a vehicle or person on it (`on_road`: the road goes on under them; the photo's side
-/// says nothing, and a bed beside the road often runs out of the frame). Rough asphalt, a lane's hatching or leaf shade are rough against the road like
-/// gravel, but the road runs on past them on either hand; a track bed or a gravel verge is
-/// where the road ends.
+/// says nothing, and a bed beside the road often runs out of the frame). Rough asphalt, a
+/// lane's hatching or leaf shade are rough against the road like gravel, but the road runs on
+/// past them on either hand; a track bed or a gravel verge is where the road ends.
 pub fn lies_within_road(
     patch: &[u32],
     labels: &GrayImage,
@@ -465,16 +453,19 @@ mod tests {
         let (w, h) = (480, 240);
         let (img, labels) = street(w, h);
         let (k, plane) = view(w, h);
-        let mask = gravel_mask(&img, &labels, &k, &plane);
+        let as_mask = |patches: Vec<Vec<u32>>| {
+            let mut mask = vec![false; (w * h) as usize];
+            for &i in patches.iter().flatten() {
+                mask[i as usize] = true;
+            }
+            mask
+        };
+        let mask = as_mask(gravel_patches(&img, &labels, &k, &plane));
         assert!(mask.iter().any(|&g| g));
-        let mut whole = vec![false; mask.len()];
-        for &i in gravel_patches_whole(&img, &labels, &k, &plane)
-            .iter()
-            .flatten()
-        {
-            whole[i as usize] = true;
-        }
-        assert_eq!(mask, whole);
+        assert_eq!(
+            mask,
+            as_mask(gravel_patches_whole(&img, &labels, &k, &plane))
+        );
         // (The crop is taken: the road starts below the top by more than the windows reach.)
         let reach = scaled(SURFACE_RADIUS, w as usize, 2) + scaled(MEAN_RADIUS, w as usize, 1) + 2;
         assert!((h / 2 + 5) as usize > reach);
