@@ -689,9 +689,15 @@ fn regions(
         Some(seg) => {
             let (mut l, d) = regions::from_semantics(seg, k, plane, MAX_GROUND_DEPTH, keep_objects);
             // The label map has no class for a track bed's stones: it calls them road.
-            let patches = gravel::apply(img, &mut l, k, plane);
+            let mut patches = gravel::apply(img, &mut l, k, plane);
             // Nor for rails: it calls a track bed's rails and sleepers sidewalk or road.
             let n = rails::apply(img, &mut l, k, plane);
+            if n > 0 {
+                // Where a track is, edges running one way may be its rails in the ballast.
+                for p in &mut patches {
+                    p.painted = false;
+                }
+            }
             let rails = if n > 0 {
                 format!(
                     "; {n} pixels of a track bed labelled sidewalk or road are not ground (rails a gauge apart)"
@@ -703,13 +709,19 @@ fn regions(
             let on_road = |x, y| seg.at(x, y).is_removable();
             let found = gravel::sort(patches, &l, k, plane, &on_road);
             let n = found.beside;
-            let gravel = if n > 0 {
+            let mut gravel = if n > 0 {
                 format!(
                     "; {n} pixels of gravel labelled road are not drivable (rough against the road at their distance, where the road ends)"
                 )
             } else {
                 String::new()
             };
+            if found.painted > 0 {
+                gravel += &format!(
+                    "; {} pixels rough against the road but with their edges running one way are painted lines in it",
+                    found.painted
+                );
+            }
             rough_road = found.within;
             // Nor for steps: it calls a flight of steps pavement, which the plane cannot hold.
             let steps = steps::apply(img, &mut l, k, plane).describe();
@@ -781,7 +793,7 @@ fn regions(
     let n = gravel::restore(&rough_road, &mut map);
     if n > 0 {
         regions_note = format!(
-            "{regions_note}; {n} pixels rough like gravel but with the road going on past them on both hands stay drivable (not read for crossings or setts)"
+            "{regions_note}; {n} pixels rough like gravel but painted or with the road going on past them on both hands stay drivable (not read for crossings or setts)"
         );
     }
     // Depth of things standing on the ground.

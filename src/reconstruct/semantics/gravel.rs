@@ -15,14 +15,17 @@
 //!    [`ROUGH_SHARE`] (an edge's band keeps under it, as does a pole's thin shadow).
 //! 4. Only wide patches: the rough pixels are opened (eroded, then dilated, by a square), and
 //!    patches under [`MIN_PATCH`] of the drivable pixels dropped (slabs' joints where they
-//!    cross, a manhole's rim).
+//!    cross, a manhole's rim). A patch whose edges run one way ([`coherence`] over
+//!    [`MAX_COHERENCE`] at its median pixel) is [`Patch::painted`]: a bundle of painted lines
+//!    (UK double yellows beside a kerb, a lane's hatching) or tram rails in the asphalt;
+//!    stones' edges run every way.
 //! 5. [`apply`]: what is left is unknown (neither walked on nor driven; its depth stays on the
 //!    ground plane), so that the zebra, lane-line and setts readers skip its grain.
 //! 6. [`sort`], after the rails pass: a patch where the road ends (a track bed, a gravel verge)
-//!    stays so; one with road on both hands in most of its rows ([`lies_within_road`]: worn
-//!    asphalt, leaf shade, a patched lane) is rough road, given back as drivable once the
-//!    readers are done ([`restore`]). Measured: the pass had cost 0.013-0.017 of road IoU on
-//!    every labelled set, most of it such road.
+//!    stays so; a painted one, or one with road on both hands in most of its rows
+//!    ([`lies_within_road`]: worn asphalt, leaf shade, a patched lane), is rough road, given
+//!    back as drivable once the readers are done ([`restore`]). Measured: the pass had cost
+//!    0.013-0.017 of road IoU on every labelled set, most of it such road.
 //!
 //! Window sizes are for a photo 1242 pixels wide (KITTI's) and scale with the width.
 
@@ -45,6 +48,10 @@ pub const BUSY_FLOOR: f32 = 0.03;
 pub const ROUGH_SHARE: f32 = 0.35;
 /// The least share of the drivable pixels a patch of gravel covers.
 pub const MIN_PATCH: f32 = 0.02;
+/// The median [`coherence`] of a patch above which its edges run one way: painted lines, not
+/// stones. Measured: CamVid's double yellow lines and gutter 0.93 (a tenth of their pixels
+/// under 0.73), KITTI's track beds, their rails in them, 0.5-0.56.
+pub const MAX_COHERENCE: f32 = 0.8;
 /// Window radii at 1242 pixels wide: the mean luminance's, the busy share's, the opening's.
 const MEAN_RADIUS: f32 = 4.0;
 const SURFACE_RADIUS: f32 = 10.0;
@@ -113,14 +120,76 @@ pub fn detail(img: &RgbImage) -> Vec<f32> {
     out
 }
 
+/// How much the luminance's edges about each pixel run one way (step 4), row-major: the
+/// coherence (l1 - l2) / (l1 + l2) of the structure tensor (the Sobel gradient's outer
+/// product, averaged over the busy share's square): 1 for parallel edges, 0 for edges every
+/// way.
+pub fn coherence(img: &RgbImage) -> Vec<f32> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let lum: Vec<f32> = img
+        .pixels()
+        .map(crate::reconstruct::road::luminance)
+        .collect();
+    let at = |x: usize, y: usize, dx: isize, dy: isize| {
+        let x = (x as isize + dx).clamp(0, w as isize - 1) as usize;
+        let y = (y as isize + dy).clamp(0, h as isize - 1) as usize;
+        lum[y * w + x]
+    };
+    let (mut jxx, mut jyy, mut jxy) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
+    for y in 0..h {
+        for x in 0..w {
+            let gx = at(x, y, 1, -1) + 2.0 * at(x, y, 1, 0) + at(x, y, 1, 1)
+                - at(x, y, -1, -1)
+                - 2.0 * at(x, y, -1, 0)
+                - at(x, y, -1, 1);
+            let gy = at(x, y, -1, 1) + 2.0 * at(x, y, 0, 1) + at(x, y, 1, 1)
+                - at(x, y, -1, -1)
+                - 2.0 * at(x, y, 0, -1)
+                - at(x, y, 1, -1);
+            let i = y * w + x;
+            (jxx[i], jyy[i], jxy[i]) = (gx * gx, gy * gy, gx * gy);
+        }
+    }
+    let r = scaled(SURFACE_RADIUS, w, 2);
+    let (jxx, jyy, jxy) = (
+        box_mean(&jxx, w, h, r),
+        box_mean(&jyy, w, h, r),
+        box_mean(&jxy, w, h, r),
+    );
+    (0..w * h)
+        .map(|i| {
+            let trace = jxx[i] + jyy[i];
+            if trace <= 1e-12 {
+                return 0.0;
+            }
+            ((jxx[i] - jyy[i]).powi(2) + 4.0 * jxy[i].powi(2)).sqrt() / trace
+        })
+        .collect()
+}
+
+/// The median of `v` over a patch's pixels.
+fn median_over(v: &[f32], patch: &[u32]) -> f32 {
+    let mut s: Vec<f32> = patch.iter().map(|&i| v[i as usize]).collect();
+    let mid = s.len() / 2;
+    *s.select_nth_unstable_by(mid, f32::total_cmp).1
+}
+
 /// The share of busy pixels about each pixel (step 3), row-major.
 pub fn busy_share(busy: &[bool], w: usize, h: usize) -> Vec<f32> {
     let v: Vec<f32> = busy.iter().map(|&b| f32::from(u8::from(b))).collect();
     box_mean(&v, w, h, scaled(SURFACE_RADIUS, w, 2))
 }
 
-/// The patches of gravel among the drivable pixels (steps 2 to 4), each its pixels' indices
-/// (row-major); `labels` at `img`'s size.
+/// A patch of rough drivable pixels (steps 2 to 4).
+#[derive(Clone, Debug)]
+pub struct Patch {
+    /// Its pixels' indices, row-major.
+    pub pixels: Vec<u32>,
+    /// Whether its edges run one way: painted lines or rails in the road, not stones.
+    pub painted: bool,
+}
+
+/// The patches of gravel among the drivable pixels (steps 2 to 4); `labels` at `img`'s size.
 ///
 /// Only the rows from the first drivable one (less the windows' reach: a pixel's detail reads
 /// its mean's square, its busy share the squares about it) to the bottom are worked on, which
@@ -131,7 +200,7 @@ pub fn gravel_patches(
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
-) -> Vec<Vec<u32>> {
+) -> Vec<Patch> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     if labels.dimensions() != img.dimensions() {
         return Vec::new();
@@ -157,7 +226,7 @@ pub fn gravel_patches(
     };
     let offset = y0 * w as u32;
     let mut patches = gravel_patches_whole(&img, &labels, &k, plane);
-    for i in patches.iter_mut().flatten() {
+    for i in patches.iter_mut().flat_map(|p| &mut p.pixels) {
         *i += offset;
     }
     patches
@@ -215,7 +284,7 @@ fn gravel_patches_whole(
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
-) -> Vec<Vec<u32>> {
+) -> Vec<Patch> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let drivable: Vec<bool> = labels
         .as_raw()
@@ -241,13 +310,23 @@ fn gravel_patches_whole(
     // Patches, the small ones dropped.
     let count = drivable.iter().filter(|&&d| d).count();
     let least = (MIN_PATCH * count as f32).max(1.0) as usize;
-    let mut patches = Vec::new();
+    let mut patches: Vec<Vec<u32>> = Vec::new();
     crate::scene::parts::for_each_part(w as u32, h as u32, opened, |patch| {
         if patch.len() >= least {
             patches.push(patch.to_vec());
         }
     });
+    if patches.is_empty() {
+        return Vec::new();
+    }
+    let coherence = coherence(img);
     patches
+        .into_iter()
+        .map(|pixels| Patch {
+            painted: median_over(&coherence, &pixels) > MAX_COHERENCE,
+            pixels,
+        })
+        .collect()
 }
 
 /// Road a patch has on a side of it, in its row, for it to lie within the road: a lane's width
@@ -316,10 +395,10 @@ pub fn apply(
     labels: &mut GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
-) -> Vec<Vec<u32>> {
+) -> Vec<Patch> {
     let patches = gravel_patches(img, labels, k, plane);
     let w = img.width();
-    for &i in patches.iter().flatten() {
+    for &i in patches.iter().flat_map(|p| &p.pixels) {
         labels.put_pixel(i % w, i / w, image::Luma([Label::Unknown.id()]));
     }
     patches
@@ -330,16 +409,19 @@ pub fn apply(
 pub struct Gravel {
     /// Pixels of patches beside the road: no longer drivable.
     pub beside: usize,
-    /// Pixels of patches within the road ([`lies_within_road`]): drivable again once the
-    /// readers of the road's paint and paving are done ([`restore`]).
+    /// Pixels of patches within the road ([`lies_within_road`]) or painted: drivable again
+    /// once the readers of the road's paint and paving are done ([`restore`]).
     pub within: Vec<u32>,
+    /// How many of `within` are painted patches'.
+    pub painted: usize,
 }
 
 /// Which patches lie within the road, on the label map as the passes after [`apply`] left it
 /// (a track bed the rails pass took is not road beyond a strip of ballast); `on_road`: the
-/// vehicles and people the road goes on under.
+/// vehicles and people the road goes on under. Painted patches are road, whatever lies
+/// beside them (double yellows run along the kerb).
 pub fn sort(
-    patches: Vec<Vec<u32>>,
+    patches: Vec<Patch>,
     labels: &GrayImage,
     k: &Intrinsics,
     plane: &GroundPlane,
@@ -347,10 +429,13 @@ pub fn sort(
 ) -> Gravel {
     let mut sorted = Gravel::default();
     for patch in patches {
-        if lies_within_road(&patch, labels, k, plane, on_road) {
-            sorted.within.extend(patch);
+        if patch.painted {
+            sorted.painted += patch.pixels.len();
+            sorted.within.extend(patch.pixels);
+        } else if lies_within_road(&patch.pixels, labels, k, plane, on_road) {
+            sorted.within.extend(patch.pixels);
         } else {
-            sorted.beside += patch.len();
+            sorted.beside += patch.pixels.len();
         }
     }
     sorted
@@ -449,13 +534,76 @@ mod tests {
     }
 
     #[test]
+    fn a_bundle_of_painted_lines_is_rough_but_stays_road() {
+        // Six yellow lines 2 px wide, 2 px apart, along the asphalt (UK double yellows and a
+        // gutter's edges, a lane's hatching): busy all across, as stones are, but every edge
+        // runs one way.
+        let (w, h) = (480, 240);
+        let (mut img, mut labels) = street(w, h);
+        let band = 60..84;
+        for y in h / 2 + 5..h {
+            for x in band.clone() {
+                if (x - band.start) % 4 < 2 {
+                    img.put_pixel(x, y, image::Rgb([220, 190, 40]));
+                }
+            }
+            // The sidewalk beyond the kerb: the road ends at the lines.
+            for x in 0..band.start {
+                labels.put_pixel(x, y, image::Luma([Label::Walkable.id()]));
+            }
+        }
+        let (k, plane) = view(w, h);
+        let (wu, hu) = (w as usize, h as usize);
+        let busy: Vec<bool> = against_the_road(&detail(&img), &labels, &k, &plane, BUSY_RATIO)
+            .into_iter()
+            .map(|b| b == Some(true))
+            .collect();
+        let share = busy_share(&busy, wu, hu);
+        let coherence = coherence(&img);
+        let inside: Vec<usize> = (h / 2 + 20..h)
+            .flat_map(|y| (band.start + 4..band.end - 4).map(move |x| (y * w + x) as usize))
+            .collect();
+        let rough = inside.iter().filter(|&&i| share[i] > ROUGH_SHARE).count();
+        assert!(
+            rough * 10 > inside.len() * 9,
+            "the bundle is not rough: {rough} of {}",
+            inside.len()
+        );
+        let idx: Vec<u32> = inside.iter().map(|&i| i as u32).collect();
+        assert!(median_over(&coherence, &idx) > MAX_COHERENCE);
+        // Found as a painted patch, unknown while the readers run (hatching is no zebra),
+        // given back after them though the sidewalk's kerb were beside it; the stones, their
+        // edges every way, stay gravel.
+        let patches = apply(&img, &mut labels, &k, &plane);
+        let painted: Vec<&Patch> = patches.iter().filter(|p| p.painted).collect();
+        assert_eq!(painted.len(), 1, "{} painted patches", painted.len());
+        let bundle: std::collections::HashSet<u32> = painted[0].pixels.iter().copied().collect();
+        assert!(idx.iter().all(|i| bundle.contains(i)));
+        assert!(
+            inside
+                .iter()
+                .all(|&i| labels.as_raw()[i] == Label::Unknown.id())
+        );
+        let stones = patches.iter().filter(|p| !p.painted).count();
+        assert_eq!(stones, 1, "{stones} patches of stones");
+        let sorted = sort(patches, &labels, &k, &plane, &|_, _| false);
+        assert!(sorted.beside > 0 && sorted.painted == bundle.len());
+        restore(&sorted.within, &mut labels);
+        assert!(
+            inside
+                .iter()
+                .all(|&i| labels.as_raw()[i] == Label::Drivable.id())
+        );
+    }
+
+    #[test]
     fn the_mask_worked_on_the_road_rows_alone_is_the_whole_images() {
         let (w, h) = (480, 240);
         let (img, labels) = street(w, h);
         let (k, plane) = view(w, h);
-        let as_mask = |patches: Vec<Vec<u32>>| {
+        let as_mask = |patches: Vec<Patch>| {
             let mut mask = vec![false; (w * h) as usize];
-            for &i in patches.iter().flatten() {
+            for &i in patches.iter().flat_map(|p| &p.pixels) {
                 mask[i as usize] = true;
             }
             mask
@@ -521,7 +669,12 @@ mod tests {
         let patches = apply(&img, &mut labels, &k, &plane);
         assert!(!patches.is_empty(), "the patch is rough all the same");
         let middle = (h * 3 / 4 * w + w * 23 / 40) as usize;
-        assert!(patches.iter().flatten().any(|&i| i as usize == middle));
+        assert!(
+            patches
+                .iter()
+                .flat_map(|p| &p.pixels)
+                .any(|&i| i as usize == middle)
+        );
         // Unknown while the readers run, drivable after.
         let at = |l: &GrayImage| l.get_pixel(w * 23 / 40, h * 3 / 4)[0];
         assert_eq!(at(&labels), Label::Unknown.id());
@@ -544,7 +697,7 @@ mod tests {
         }
         let (k, plane) = view(w, h);
         let patches = apply(&img, &mut labels, &k, &plane);
-        let n: usize = patches.iter().map(Vec::len).sum();
+        let n: usize = patches.iter().map(|p| p.pixels.len()).sum();
         let sorted = sort(patches.clone(), &labels, &k, &plane, &|_, _| false);
         assert!(sorted.within.is_empty());
         assert_eq!(sorted.beside, n);
