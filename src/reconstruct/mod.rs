@@ -8,7 +8,9 @@
 //!    present; a photo whose sky lies below its ground is turned upright ([`upright`]).
 //! 3. [`camera_pose`] ([`segments`], [`vanishing`], [`camera`], [`focal_vp`]): line segments;
 //!    the focal length (options, EXIF, two orthogonal vanishing points, else a default); world
-//!    up from the vertical (else the street's) vanishing point, or `--horizon-y`.
+//!    up from the phone's accelerometer (unless the label map's sky and ground side with the
+//!    lines where the two disagree), the vertical (else the street's) vanishing point, or
+//!    `--horizon-y`.
 //! 4. [`learned_geometry`] ([`learned`]): people and vehicles (detector), metric depth (model
 //!    or `--depth-map`).
 //! 5. [`ground_plane`] ([`plane`], [`height`], [`far_ground`]): the plane fit to metric depth,
@@ -173,7 +175,7 @@ fn run(
     clock.lap("working resolution");
     let (photo, labels) = label_map(photo, opts, &manifest)?;
     clock.lap("segmentation");
-    let camera = camera_pose(&photo, focal, opts)?;
+    let camera = camera_pose(&photo, &labels, focal, opts)?;
     clock.lap("camera");
     let learned = learned_geometry(&photo, opts, &manifest)?;
     clock.lap("detector and depth");
@@ -346,8 +348,42 @@ pub struct CameraPose {
     pub camera_up: Option<vanishing::CameraUp>,
 }
 
+/// The phone's up, or the photo's lines' where the two disagree by more than either's error
+/// ([`gravity::MAX_DISAGREEMENT_DEG`]) and the label map's sky and ground lie on the right
+/// sides of the lines' horizon clearly more often than of the phone's; with why the phone was
+/// overruled, if it was.
+fn judged(
+    phone: vanishing::CameraUp,
+    lines: Option<vanishing::CameraUp>,
+    labels: &LabelMap,
+    k: &Intrinsics,
+    size: (u32, u32),
+) -> (vanishing::CameraUp, Option<String>) {
+    let (Some(lines), Some(seg)) = (lines, labels.segmentation.as_ref()) else {
+        return (phone, None);
+    };
+    let apart = phone.up.angle_between(lines.up).to_degrees();
+    if apart <= gravity::MAX_DISAGREEMENT_DEG {
+        return (phone, None);
+    }
+    let wrong = |up| upright::wrong_side(seg, k, size, up);
+    match (wrong(phone.up), wrong(lines.up)) {
+        (Some(by_phone), Some(by_lines)) if by_lines + gravity::JUDGE_MARGIN < by_phone => {
+            let (pitch, roll) = phone.pitch_roll_deg();
+            let why = format!(
+                "it said pitch {pitch:.1} deg, roll {roll:.1} deg, {apart:.0} degrees from the photo's lines, and its horizon puts {:.0}% of the label map's sky and ground on the wrong side (the lines' {:.0}%)",
+                100.0 * by_phone,
+                100.0 * by_lines
+            );
+            (lines, Some(why))
+        }
+        _ => (phone, None),
+    }
+}
+
 fn camera_pose(
     photo: &WorkingPhoto,
+    labels: &LabelMap,
     focal: Option<camera::Focal>,
     opts: &ReconstructOptions,
 ) -> anyhow::Result<CameraPose> {
@@ -371,6 +407,7 @@ fn camera_pose(
     let k = Intrinsics::centred(w0, h0, focal.f_px / photo.scale)
         .scaled(w as f32 / w0 as f32, h as f32 / h0 as f32);
     let horizon = photo.horizon_y.unwrap_or(k.cy);
+    let mut overruled = None;
     let camera_up = if opts.horizon_y.is_some() || shared {
         None
     } else {
@@ -382,12 +419,23 @@ fn camera_pose(
                 .cropped(photo.original)
                 .map_or_else(|| g.camera_up(lines.as_ref().map(|u| u.up)), Err)
             {
-                Ok(up) => Some(vanishing::CameraUp {
-                    up,
-                    source: vanishing::UpSource::Accelerometer {
-                        vanishing: lines.as_ref().map(|u| u.pitch_roll_deg()),
-                    },
-                }),
+                Ok(up) => {
+                    let phone = vanishing::CameraUp {
+                        up,
+                        source: vanishing::UpSource::Accelerometer {
+                            vanishing: lines.as_ref().map(|u| u.pitch_roll_deg()),
+                        },
+                    };
+                    let (up, why) = judged(phone, lines, labels, &k, (w, h));
+                    if let Some(why) = &why {
+                        tracing::warn!(
+                            "{}: the phone's accelerometer is not used: {why}",
+                            photo.source
+                        );
+                    }
+                    overruled = why;
+                    Some(up)
+                }
                 Err(why) => {
                     tracing::warn!(
                         "{}: the phone's accelerometer is not used: {why}; the horizon comes from the photo's lines",
@@ -408,7 +456,16 @@ fn camera_pose(
             plane::plane_from_horizon(&k, horizon, 1.0),
             "option --horizon-y".to_string(),
         ),
-        (None, None, Some(up)) => (plane::plane_from_up(up.up, 1.0), up.describe()),
+        (None, None, Some(up)) => (
+            plane::plane_from_up(up.up, 1.0),
+            match &overruled {
+                Some(why) => format!(
+                    "{} (the phone's accelerometer not used: {why})",
+                    up.describe()
+                ),
+                None => up.describe(),
+            },
+        ),
         (None, None, None) => {
             tracing::warn!(
                 "{}: no vanishing lines found (no verticals, no lines into the distance): assuming a level camera; give --horizon-y ROW to set the horizon",
@@ -1160,4 +1217,69 @@ fn removed_objects(
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::infer::segmentation::Semantic;
+
+    /// A level street's label map: sky above row 40, road below row 60.
+    fn level_street() -> LabelMap {
+        let (w, h) = (100u32, 100u32);
+        let classes = (0..h)
+            .flat_map(|y| {
+                (0..w).map(move |_| match y {
+                    0..40 => Semantic::Sky,
+                    40..60 => Semantic::Building,
+                    _ => Semantic::Road,
+                })
+            })
+            .collect();
+        LabelMap {
+            segmentation: Some(Segmentation {
+                width: w,
+                height: h,
+                classes,
+                seconds: 0.0,
+            }),
+            note: String::new(),
+            upright_note: String::new(),
+        }
+    }
+
+    fn up(pitch_deg: f32, roll_deg: f32) -> vanishing::CameraUp {
+        let (p, r) = (pitch_deg.to_radians(), roll_deg.to_radians());
+        vanishing::CameraUp {
+            up: Vec3::new(r.sin() * p.cos(), -r.cos() * p.cos(), -p.sin()),
+            source: vanishing::UpSource::Accelerometer { vanishing: None },
+        }
+    }
+
+    #[test]
+    fn the_label_map_judges_a_phone_and_lines_that_disagree() {
+        let labels = level_street();
+        let k = Intrinsics::centred(100, 100, 80.0);
+        let judge = |phone, lines| judged(phone, Some(lines), &labels, &k, (100, 100));
+        // A reading of 31 degrees' roll for a level photo (taken as the phone was raised):
+        // the lines.
+        let (lines, why) = judge(up(0.0, 31.0), up(0.0, 0.0));
+        let why = why.expect("the phone overruled");
+        assert!(lines.up.y < -0.999 && why.contains("wrong side"), "{why}");
+        // Lines that pitch a level photo 20 degrees down: the phone.
+        let (phone, why) = judge(up(0.0, 0.0), up(20.0, 0.0));
+        assert!(why.is_none() && phone.up.y < -0.999);
+        // Within a few degrees the phone stands, whatever the map says.
+        let (phone, why) = judge(up(3.0, 1.0), up(0.0, 0.0));
+        assert!(why.is_none() && phone.up.z < -0.05);
+        // No label map: the phone.
+        let none = LabelMap {
+            segmentation: None,
+            ..level_street()
+        };
+        let (phone, why) = judged(up(0.0, 31.0), Some(up(0.0, 0.0)), &none, &k, (100, 100));
+        assert!(why.is_none() && phone.up.x > 0.5);
+    }
 }

@@ -8,7 +8,10 @@
 //! both ways up where its map is not clearly a street, and turned when the turned photo's map
 //! is clearly more of one ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
 
+use glam::{Vec2, Vec3};
+
 use crate::infer::segmentation::{Segmentation, Semantic};
+use crate::scene::Intrinsics;
 
 /// Least share of the photo a class must cover to count.
 const MIN_SHARE: f32 = 0.02;
@@ -98,6 +101,32 @@ pub fn sky_ground_order(seg: &Segmentation) -> SkyGroundOrder {
     }
 }
 
+/// The share of the label map's sky and ground (road, sidewalk) on the wrong side of the
+/// horizon that world up `up` (camera coordinates) gives a camera `k` of an image `size`:
+/// sky below it, ground above it (every fourth pixel each way); `None` where the map has
+/// neither. How two estimates of the horizon that disagree are told apart.
+pub fn wrong_side(seg: &Segmentation, k: &Intrinsics, size: (u32, u32), up: Vec3) -> Option<f32> {
+    let (sx, sy) = (
+        size.0 as f32 / seg.width as f32,
+        size.1 as f32 / seg.height as f32,
+    );
+    let (mut wrong, mut all) = (0usize, 0usize);
+    for y in (0..seg.height).step_by(4) {
+        for x in (0..seg.width).step_by(4) {
+            let sky = match seg.at(x, y) {
+                Semantic::Sky => true,
+                Semantic::Road | Semantic::Sidewalk => false,
+                _ => continue,
+            };
+            let px = Vec2::new((x as f32 + 0.5) * sx - 0.5, (y as f32 + 0.5) * sy - 0.5);
+            let above = k.ray(px).dot(up) > 0.0;
+            all += 1;
+            wrong += usize::from(above != sky);
+        }
+    }
+    (all > 0).then(|| wrong as f32 / all as f32)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,5 +184,35 @@ mod tests {
             }
         }));
         assert!(!speck.is_upside_down(), "{speck:?}");
+    }
+
+    #[test]
+    fn a_level_horizon_splits_a_level_street_and_a_tilted_one_does_not() {
+        // Sky above row 40, ground below row 60, a level camera's horizon at row 50.
+        let seg = map(100, 100, |_, y| match y {
+            0..40 => Semantic::Sky,
+            40..60 => Semantic::Building,
+            _ => Semantic::Road,
+        });
+        let k = Intrinsics {
+            fx: 80.0,
+            fy: 80.0,
+            cx: 50.0,
+            cy: 50.0,
+        };
+        let level = Vec3::new(0.0, -1.0, 0.0);
+        assert_eq!(wrong_side(&seg, &k, (100, 100), level), Some(0.0));
+        // Rolled 30 degrees, the horizon crosses the sky on one side, the road on the other.
+        let r = 30f32.to_radians();
+        let rolled = Vec3::new(r.sin(), -r.cos(), 0.0);
+        let wrong = wrong_side(&seg, &k, (100, 100), rolled).unwrap();
+        assert!(wrong > 0.05, "{wrong}");
+        // Pitched 20 degrees down, the horizon is above the sky's lower part.
+        let p = 20f32.to_radians();
+        let pitched = Vec3::new(0.0, -p.cos(), -p.sin());
+        assert!(wrong_side(&seg, &k, (100, 100), pitched).unwrap() > 0.05);
+        // A map of walls says nothing.
+        let walls = map(100, 100, |_, _| Semantic::Building);
+        assert_eq!(wrong_side(&walls, &k, (100, 100), level), None);
     }
 }
