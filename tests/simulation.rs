@@ -722,3 +722,35 @@ fn cars_placed_at_start_up_keep_clear_of_a_lane_start_in_plain_view() {
     r.step();
     assert_eq!(r.agents().len(), 0);
 }
+
+#[test]
+fn a_path_the_label_map_calls_road_is_walked_and_never_driven() {
+    use streetlife::scene::street::StreetKind;
+    let mut scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    let settings = SimSettings {
+        pedestrians: 10,
+        cars: 5,
+        ..Default::default()
+    };
+    // The demo's road, as a road: lanes.
+    assert!(!ground_from_scene(&scene, &settings).lanes.is_empty());
+    // The same ground read as an unpaved path: no lanes, its road walkable, nobody drives.
+    scene.meta.street = StreetKind::Path;
+    let g = ground_from_scene(&scene, &settings);
+    assert!(g.lanes.is_empty(), "{} lanes", g.lanes.len());
+    assert!(
+        g.bev
+            .cells
+            .iter()
+            .filter(|&&c| c & streetlife::scene::bev::DRIVABLE != 0)
+            .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
+        "the path's road is walkable"
+    );
+    let mut r = SimRunner::new(g, settings, 3, RATE);
+    for _ in 0..(10.0 * RATE) as usize {
+        r.step();
+    }
+    let agents = r.agents();
+    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
+    assert!(agents.len() >= 5, "{} pedestrians", agents.len());
+}

@@ -19,6 +19,11 @@
 //! lanes at [`SHARED_SPEED_LIMIT`], and the simulation lets people walk all of its paving,
 //! keeping to the edges where they can (`simulate::ground`); cars yield to people in their lane
 //! as everywhere.
+//!
+//! Ground busier still ([`MIN_UNPAVED_TEXTURE`]: gravel, dirt, a park's avenue under fallen
+//! leaves) with no vehicle on it is a path ([`StreetKind::Path`]): the label map calls it road,
+//! but no car drives there; people walk all of it. (Its leaves' edges may read as painted lines,
+//! and its verges as sidewalk: neither makes it a road.)
 
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +38,8 @@ pub enum StreetKind {
     Road,
     /// One paving for both: people walk on all of it and cars go at walking pace.
     Shared,
+    /// Unpaved ground (gravel, dirt, a park's path): people walk on all of it, no car drives.
+    Path,
 }
 
 impl StreetKind {
@@ -40,7 +47,7 @@ impl StreetKind {
     pub fn speed_limit(self) -> f32 {
         match self {
             StreetKind::Road => super::limits::DEFAULT_SPEED_LIMIT,
-            StreetKind::Shared => SHARED_SPEED_LIMIT,
+            StreetKind::Shared | StreetKind::Path => SHARED_SPEED_LIMIT,
         }
     }
 }
@@ -65,6 +72,13 @@ pub const MAX_SHARED_VEHICLES: usize = 2;
 /// The least share of busy pixels on a shared street's near paving (the test photos' lanes and
 /// squares 0.22-0.57; Cityscapes val's unmarked roads: 16 of 18 under 0.2, IDD's 49 of 52).
 pub const MIN_SHARED_TEXTURE: f32 = 0.2;
+
+/// The least share of busy pixels on the near ground that is unpaved: no street's paving is
+/// so busy. Measured: Arezzo's park avenue of gravel and fallen leaves 0.82, a park's gravel
+/// square 0.85, a hillside 0.72; the test photos' setts, cobbles and asphalt 0.04-0.52, and
+/// no photo of Cityscapes val, IDD Lite val or CamVid test over 0.61 (IDD's, three vehicles
+/// on it).
+pub const MIN_UNPAVED_TEXTURE: f32 = 0.65;
 
 /// What the street's kind was decided from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,6 +130,14 @@ impl StreetEvidence {
         );
         if self.drivable <= 0.0 {
             return (StreetKind::Road, format!("no road ({seen})"));
+        }
+        if self.paving_texture >= MIN_UNPAVED_TEXTURE && self.vehicles == 0 {
+            return (
+                StreetKind::Path,
+                format!(
+                    "a path: unpaved, busier than any paving, and no vehicle on it ({seen}); people walk on all of it, no car drives"
+                ),
+            );
         }
         if self.lane_lines == 0
             && share < MIN_SIDEWALK_SHARE
@@ -176,6 +198,22 @@ mod tests {
             ..evidence(0, 10.0, 200.0)
         };
         assert_eq!(asphalt.decide().0, StreetKind::Road);
+        // Gravel or dirt busier than any paving, nobody's car on it: a path, whatever its
+        // leaves' edges and verges read as; with a car on it, what it was.
+        let gravel = |lines, vehicles| StreetEvidence {
+            paving_texture: 0.82,
+            vehicles,
+            ..evidence(lines, 54.0, 186.0)
+        };
+        assert_eq!(gravel(6, 0).decide().0, StreetKind::Path);
+        assert!(gravel(6, 0).decide().1.contains("no car drives"));
+        assert_eq!(gravel(6, 1).decide().0, StreetKind::Road);
+        let lane = StreetEvidence {
+            vehicles: 1,
+            paving_texture: 0.82,
+            ..evidence(0, 10.0, 200.0)
+        };
+        assert_eq!(lane.decide().0, StreetKind::Shared);
         // No paving at all: nothing to share.
         assert_eq!(evidence(0, 120.0, 0.0).decide().0, StreetKind::Road);
         assert!(

@@ -414,7 +414,12 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             100.0 * share
         );
     }
-    let drivable = !on_square && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
+    // A path (gravel, dirt) the label map calls road: no car drives it, people walk all of it.
+    let path = rig.primary().meta.street == StreetKind::Path;
+    if path {
+        tracing::info!("the ground is an unpaved path: pedestrians only, on all of it");
+    }
+    let drivable = !on_square && !path && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
     // A shared street (no painted lines, no sidewalk): people walk all of its paving.
     let street = if drivable {
         rig.primary().meta.street
@@ -436,8 +441,9 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             }
         }
     }
-    if on_square {
-        // Origins and destinations across the square, not only on its sidewalk patches.
+    if on_square || path {
+        // Origins and destinations across the square or the path, not only on its sidewalk
+        // patches (a park's avenue has a verge's scraps, where its crowd would gather).
         pool = square_pool(&mut bev, 12);
     }
     let crosswalks: Vec<Vec<Vec2>> = if drivable {
