@@ -8,9 +8,9 @@
 //!    present; a photo whose sky lies below its ground is turned upright ([`upright`]).
 //! 3. [`camera_pose`] ([`segments`], [`vanishing`], [`camera`], [`focal_vp`]): line segments;
 //!    the focal length (options, EXIF, two orthogonal vanishing points, else a default); world
-//!    up from the phone's accelerometer (unless the label map's sky and ground side with the
-//!    lines where the two disagree), the vertical (else the street's) vanishing point, or
-//!    `--horizon-y`.
+//!    up from the phone's accelerometer, the vertical (else the street's) vanishing point, or
+//!    `--horizon-y`; where two of them disagree, the one that puts less of the label map's sky
+//!    below its horizon.
 //! 4. [`learned_geometry`] ([`learned`]): people and vehicles (detector), metric depth (model
 //!    or `--depth-map`).
 //! 5. [`ground_plane`] ([`plane`], [`height`], [`far_ground`]): the plane fit to metric depth,
@@ -348,36 +348,37 @@ pub struct CameraPose {
     pub camera_up: Option<vanishing::CameraUp>,
 }
 
-/// The phone's up, or the photo's lines' where the two disagree by more than either's error
-/// ([`gravity::MAX_DISAGREEMENT_DEG`]) and the label map's sky and ground lie on the right
-/// sides of the lines' horizon clearly more often than of the phone's; with why the phone was
-/// overruled, if it was.
+/// The first estimate of world up (the phone's, the vertical vanishing point's), or the other
+/// (`other_name`: the photo's lines, the street's vanishing point) where the two disagree by
+/// more than either's error ([`gravity::MAX_DISAGREEMENT_DEG`]) and the first puts clearly more
+/// of the label map's sky below its horizon; with why the first was overruled, if it was.
 fn judged(
-    phone: vanishing::CameraUp,
-    lines: Option<vanishing::CameraUp>,
+    first: vanishing::CameraUp,
+    other: Option<vanishing::CameraUp>,
+    other_name: &str,
     labels: &LabelMap,
     k: &Intrinsics,
     size: (u32, u32),
 ) -> (vanishing::CameraUp, Option<String>) {
-    let (Some(lines), Some(seg)) = (lines, labels.segmentation.as_ref()) else {
-        return (phone, None);
+    let (Some(other), Some(seg)) = (other, labels.segmentation.as_ref()) else {
+        return (first, None);
     };
-    let apart = phone.up.angle_between(lines.up).to_degrees();
+    let apart = first.up.angle_between(other.up).to_degrees();
     if apart <= gravity::MAX_DISAGREEMENT_DEG {
-        return (phone, None);
+        return (first, None);
     }
-    let wrong = |up| upright::wrong_side(seg, k, size, up);
-    match (wrong(phone.up), wrong(lines.up)) {
-        (Some(by_phone), Some(by_lines)) if by_lines + gravity::JUDGE_MARGIN < by_phone => {
-            let (pitch, roll) = phone.pitch_roll_deg();
+    let wrong = |up| upright::sky_below(seg, k, size, up);
+    match (wrong(first.up), wrong(other.up)) {
+        (Some(by_first), Some(by_other)) if by_other + gravity::JUDGE_MARGIN < by_first => {
+            let (pitch, roll) = first.pitch_roll_deg();
             let why = format!(
-                "it said pitch {pitch:.1} deg, roll {roll:.1} deg, {apart:.0} degrees from the photo's lines, and its horizon puts {:.0}% of the label map's sky and ground on the wrong side (the lines' {:.0}%)",
-                100.0 * by_phone,
-                100.0 * by_lines
+                "it said pitch {pitch:.1} deg, roll {roll:.1} deg, {apart:.0} degrees from {other_name}, and its horizon puts {:.0}% of the label map's sky below it ({other_name}: {:.0}%)",
+                100.0 * by_first,
+                100.0 * by_other
             );
-            (lines, Some(why))
+            (other, Some(why))
         }
-        _ => (phone, None),
+        _ => (first, None),
     }
 }
 
@@ -411,7 +412,31 @@ fn camera_pose(
     let camera_up = if opts.horizon_y.is_some() || shared {
         None
     } else {
-        let lines = vanishing::camera_up(&k, &segments, &vanishing::VanishingParams::default());
+        let (vertical, street) =
+            vanishing::candidates(&k, &segments, &vanishing::VanishingParams::default());
+        // The vertical point first; the street's where the label map sides with it (a long
+        // lens's nearly parallel verticals place the vertical point poorly).
+        let lines = match vertical {
+            Some(v) => {
+                let (up, why) = judged(
+                    v,
+                    street,
+                    "the street's vanishing point",
+                    labels,
+                    &k,
+                    (w, h),
+                );
+                if let Some(why) = why {
+                    tracing::warn!(
+                        "{}: the vertical vanishing point is not used: {why}",
+                        photo.source
+                    );
+                    overruled = Some(format!("the vertical vanishing point not used: {why}"));
+                }
+                Some(up)
+            }
+            None => street,
+        };
         match &opts.gravity {
             // A photo found upside down was not upright as the phone held it: its reading
             // would put the sky below.
@@ -426,14 +451,17 @@ fn camera_pose(
                             vanishing: lines.as_ref().map(|u| u.pitch_roll_deg()),
                         },
                     };
-                    let (up, why) = judged(phone, lines, labels, &k, (w, h));
-                    if let Some(why) = &why {
+                    let (up, why) = judged(phone, lines, "the photo's lines", labels, &k, (w, h));
+                    // The phone's reading stands or falls alone: which of the lines' points
+                    // was taken is its note's business only if it is overruled.
+                    overruled = None;
+                    if let Some(why) = why {
                         tracing::warn!(
                             "{}: the phone's accelerometer is not used: {why}",
                             photo.source
                         );
+                        overruled = Some(format!("the phone's accelerometer not used: {why}"));
                     }
-                    overruled = why;
                     Some(up)
                 }
                 Err(why) => {
@@ -459,10 +487,7 @@ fn camera_pose(
         (None, None, Some(up)) => (
             plane::plane_from_up(up.up, 1.0),
             match &overruled {
-                Some(why) => format!(
-                    "{} (the phone's accelerometer not used: {why})",
-                    up.describe()
-                ),
+                Some(why) => format!("{} ({why})", up.describe()),
                 None => up.describe(),
             },
         ),
@@ -1262,12 +1287,12 @@ mod tests {
     fn the_label_map_judges_a_phone_and_lines_that_disagree() {
         let labels = level_street();
         let k = Intrinsics::centred(100, 100, 80.0);
-        let judge = |phone, lines| judged(phone, Some(lines), &labels, &k, (100, 100));
+        let judge = |phone, lines| judged(phone, Some(lines), "the lines", &labels, &k, (100, 100));
         // A reading of 31 degrees' roll for a level photo (taken as the phone was raised):
         // the lines.
         let (lines, why) = judge(up(0.0, 31.0), up(0.0, 0.0));
         let why = why.expect("the phone overruled");
-        assert!(lines.up.y < -0.999 && why.contains("wrong side"), "{why}");
+        assert!(lines.up.y < -0.999 && why.contains("sky below"), "{why}");
         // Lines that pitch a level photo 20 degrees down: the phone.
         let (phone, why) = judge(up(0.0, 0.0), up(20.0, 0.0));
         assert!(why.is_none() && phone.up.y < -0.999);
@@ -1279,7 +1304,14 @@ mod tests {
             segmentation: None,
             ..level_street()
         };
-        let (phone, why) = judged(up(0.0, 31.0), Some(up(0.0, 0.0)), &none, &k, (100, 100));
+        let (phone, why) = judged(
+            up(0.0, 31.0),
+            Some(up(0.0, 0.0)),
+            "the lines",
+            &none,
+            &k,
+            (100, 100),
+        );
         assert!(why.is_none() && phone.up.x > 0.5);
     }
 }

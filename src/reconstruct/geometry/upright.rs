@@ -101,30 +101,27 @@ pub fn sky_ground_order(seg: &Segmentation) -> SkyGroundOrder {
     }
 }
 
-/// The share of the label map's sky and ground (road, sidewalk) on the wrong side of the
-/// horizon that world up `up` (camera coordinates) gives a camera `k` of an image `size`:
-/// sky below it, ground above it (every fourth pixel each way); `None` where the map has
-/// neither. How two estimates of the horizon that disagree are told apart.
-pub fn wrong_side(seg: &Segmentation, k: &Intrinsics, size: (u32, u32), up: Vec3) -> Option<f32> {
+/// The share of the label map's sky below the horizon that world up `up` (camera
+/// coordinates) gives a camera `k` of an image `size` (every fourth pixel each way); `None`
+/// where the map has no sky. The sky is never below the horizon, while ground may rise above
+/// it (steps, a street uphill): how two estimates of the horizon that disagree are told apart.
+pub fn sky_below(seg: &Segmentation, k: &Intrinsics, size: (u32, u32), up: Vec3) -> Option<f32> {
     let (sx, sy) = (
         size.0 as f32 / seg.width as f32,
         size.1 as f32 / seg.height as f32,
     );
-    let (mut wrong, mut all) = (0usize, 0usize);
+    let (mut below, mut all) = (0usize, 0usize);
     for y in (0..seg.height).step_by(4) {
         for x in (0..seg.width).step_by(4) {
-            let sky = match seg.at(x, y) {
-                Semantic::Sky => true,
-                Semantic::Road | Semantic::Sidewalk => false,
-                _ => continue,
-            };
+            if seg.at(x, y) != Semantic::Sky {
+                continue;
+            }
             let px = Vec2::new((x as f32 + 0.5) * sx - 0.5, (y as f32 + 0.5) * sy - 0.5);
-            let above = k.ray(px).dot(up) > 0.0;
             all += 1;
-            wrong += usize::from(above != sky);
+            below += usize::from(k.ray(px).dot(up) <= 0.0);
         }
     }
-    (all > 0).then(|| wrong as f32 / all as f32)
+    (all > 0).then(|| below as f32 / all as f32)
 }
 
 #[cfg(test)]
@@ -187,7 +184,7 @@ mod tests {
     }
 
     #[test]
-    fn a_level_horizon_splits_a_level_street_and_a_tilted_one_does_not() {
+    fn the_sky_lies_above_a_level_cameras_horizon_and_below_a_tilted_ones() {
         // Sky above row 40, ground below row 60, a level camera's horizon at row 50.
         let seg = map(100, 100, |_, y| match y {
             0..40 => Semantic::Sky,
@@ -201,18 +198,22 @@ mod tests {
             cy: 50.0,
         };
         let level = Vec3::new(0.0, -1.0, 0.0);
-        assert_eq!(wrong_side(&seg, &k, (100, 100), level), Some(0.0));
-        // Rolled 30 degrees, the horizon crosses the sky on one side, the road on the other.
+        assert_eq!(sky_below(&seg, &k, (100, 100), level), Some(0.0));
+        // Rolled 30 degrees, the horizon crosses the sky on one side.
         let r = 30f32.to_radians();
         let rolled = Vec3::new(r.sin(), -r.cos(), 0.0);
-        let wrong = wrong_side(&seg, &k, (100, 100), rolled).unwrap();
-        assert!(wrong > 0.05, "{wrong}");
+        let below = sky_below(&seg, &k, (100, 100), rolled).unwrap();
+        assert!(below > 0.05, "{below}");
         // Pitched 20 degrees down, the horizon is above the sky's lower part.
         let p = 20f32.to_radians();
         let pitched = Vec3::new(0.0, -p.cos(), -p.sin());
-        assert!(wrong_side(&seg, &k, (100, 100), pitched).unwrap() > 0.05);
+        assert!(sky_below(&seg, &k, (100, 100), pitched).unwrap() > 0.05);
+        // Pitched 20 degrees up, the road's far end is above the horizon (a street uphill, or
+        // steps): no sky below it, nothing wrong.
+        let up_hill = Vec3::new(0.0, -p.cos(), p.sin());
+        assert_eq!(sky_below(&seg, &k, (100, 100), up_hill), Some(0.0));
         // A map of walls says nothing.
         let walls = map(100, 100, |_, _| Semantic::Building);
-        assert_eq!(wrong_side(&walls, &k, (100, 100), level), None);
+        assert_eq!(sky_below(&walls, &k, (100, 100), level), None);
     }
 }

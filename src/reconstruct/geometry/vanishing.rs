@@ -292,26 +292,48 @@ fn smallest_eigenvector(mut a: [[f64; 3]; 3]) -> DVec3 {
 /// World up from the photo's segments: the vertical vanishing point where there are enough
 /// near-vertical lines, else the street's vanishing point with zero roll.
 pub fn camera_up(k: &Intrinsics, segments: &[Segment], p: &VanishingParams) -> Option<CameraUp> {
+    let (vertical, street) = candidates(k, segments, p);
+    vertical.or(street)
+}
+
+/// Both estimates of world up: from the vertical vanishing point and from the street's (zero
+/// roll), each where the lines give it. Nearly parallel verticals (a long lens) place the
+/// vertical point poorly; the caller may judge between the two.
+pub fn candidates(
+    k: &Intrinsics,
+    segments: &[Segment],
+    p: &VanishingParams,
+) -> (Option<CameraUp>, Option<CameraUp>) {
     let cos_vertical = p.vertical_within_deg.to_radians().cos();
     let (vertical, other): (Vec<usize>, Vec<usize>) =
         (0..segments.len()).partition(|&i| segments[i].direction().y.abs() >= cos_vertical);
     // Within 35 degrees of the image's vertical axis: |pitch| and |roll| below 35 degrees.
-    if let Some(vp) = ransac(k, segments, &vertical, p, 1, |v| v.y.abs() > 0.82) {
+    let vertical = ransac(k, segments, &vertical, p, 1, |v| v.y.abs() > 0.82).and_then(|vp| {
         let mut up = vp.direction;
         if up.y > 0.0 {
             up = -up;
         }
         // Up must point into the upper half of the view, not along the optical axis.
-        if -up.y > 0.6 {
-            return Some(CameraUp {
-                up: up.normalize(),
-                source: UpSource::Vertical(vp),
-            });
-        }
-    }
+        (-up.y > 0.6).then(|| CameraUp {
+            up: up.normalize(),
+            source: UpSource::Vertical(vp),
+        })
+    });
+    (vertical, street_up(k, segments, &other, p))
+}
+
+/// World up from the street's vanishing point (`other`: the segments not near vertical), roll
+/// taken as zero.
+fn street_up(
+    k: &Intrinsics,
+    segments: &[Segment],
+    other: &[usize],
+    p: &VanishingParams,
+) -> Option<CameraUp> {
     // Lines going into the distance: their vanishing point is on the horizon, in front.
     let receding: Vec<usize> = other
-        .into_iter()
+        .iter()
+        .copied()
         .filter(|&i| segments[i].direction().y.abs() > 0.1)
         .collect();
     let vp = ransac(k, segments, &receding, p, 2, |v| {
