@@ -648,6 +648,17 @@ fn a_shown_field_is_solved_everywhere_even_with_nobody_walking_to_it() {
     assert_eq!(reached, crowd.walkable.iter().filter(|&&w| w).count());
 }
 
+/// Ten seconds on `g`: people walk (five or more) and nothing else moves.
+fn pedestrians_only_for_ten_seconds(g: Ground, settings: SimSettings) {
+    let mut r = SimRunner::new(g, settings, 3, RATE);
+    for _ in 0..(10.0 * RATE) as usize {
+        r.step();
+    }
+    let agents = r.agents();
+    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
+    assert!(agents.len() >= 5, "{} pedestrians", agents.len());
+}
+
 #[test]
 fn a_scene_with_too_little_road_is_pedestrian_only_and_its_road_walkable() {
     use streetlife::scene::Label;
@@ -687,13 +698,7 @@ fn a_scene_with_too_little_road_is_pedestrian_only_and_its_road_walkable() {
             .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
         "the remaining road is walkable"
     );
-    let mut r = SimRunner::new(g, settings, 3, RATE);
-    for _ in 0..(10.0 * RATE) as usize {
-        r.step();
-    }
-    let agents = r.agents();
-    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
-    assert!(agents.len() >= 5, "{} pedestrians", agents.len());
+    pedestrians_only_for_ten_seconds(g, settings);
 }
 
 #[test]
@@ -746,11 +751,5 @@ fn a_path_the_label_map_calls_road_is_walked_and_never_driven() {
             .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
         "the path's road is walkable"
     );
-    let mut r = SimRunner::new(g, settings, 3, RATE);
-    for _ in 0..(10.0 * RATE) as usize {
-        r.step();
-    }
-    let agents = r.agents();
-    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
-    assert!(agents.len() >= 5, "{} pedestrians", agents.len());
+    pedestrians_only_for_ten_seconds(g, settings);
 }

@@ -350,7 +350,7 @@ pub struct CameraPose {
 
 /// The first estimate of world up (the phone's, the vertical vanishing point's), or the other
 /// (`other_name`: the photo's lines, the street's vanishing point) where the two disagree by
-/// more than either's error ([`gravity::MAX_DISAGREEMENT_DEG`]) and the first puts clearly more
+/// more than either's error ([`upright::MAX_DISAGREEMENT_DEG`]) and the first puts clearly more
 /// of the label map's sky below its horizon; with why the first was overruled, if it was.
 fn judged(
     first: vanishing::CameraUp,
@@ -364,12 +364,12 @@ fn judged(
         return (first, None);
     };
     let apart = first.up.angle_between(other.up).to_degrees();
-    if apart <= gravity::MAX_DISAGREEMENT_DEG {
+    if apart <= upright::MAX_DISAGREEMENT_DEG {
         return (first, None);
     }
     let wrong = |up| upright::sky_below(seg, k, size, up);
     match (wrong(first.up), wrong(other.up)) {
-        (Some(by_first), Some(by_other)) if by_other + gravity::JUDGE_MARGIN < by_first => {
+        (Some(by_first), Some(by_other)) if by_other + upright::JUDGE_MARGIN < by_first => {
             let (pitch, roll) = first.pitch_roll_deg();
             let why = format!(
                 "it said pitch {pitch:.1} deg, roll {roll:.1} deg, {apart:.0} degrees from {other_name}, and its horizon puts {:.0}% of the label map's sky below it ({other_name}: {:.0}%)",
@@ -408,6 +408,11 @@ fn camera_pose(
     let k = Intrinsics::centred(w0, h0, focal.f_px / photo.scale)
         .scaled(w as f32 / w0 as f32, h as f32 / h0 as f32);
     let horizon = photo.horizon_y.unwrap_or(k.cy);
+    // An estimate of up the sky's judge set aside: warned of, and noted in the provenance.
+    let set_aside = |what: &str, why: String| {
+        tracing::warn!("{}: the {what} is not used: {why}", photo.source);
+        format!("the {what} not used: {why}")
+    };
     let mut overruled = None;
     let camera_up = if opts.horizon_y.is_some() || shared {
         None
@@ -426,13 +431,7 @@ fn camera_pose(
                     &k,
                     (w, h),
                 );
-                if let Some(why) = why {
-                    tracing::warn!(
-                        "{}: the vertical vanishing point is not used: {why}",
-                        photo.source
-                    );
-                    overruled = Some(format!("the vertical vanishing point not used: {why}"));
-                }
+                overruled = why.map(|why| set_aside("vertical vanishing point", why));
                 Some(up)
             }
             None => street,
@@ -454,14 +453,7 @@ fn camera_pose(
                     let (up, why) = judged(phone, lines, "the photo's lines", labels, &k, (w, h));
                     // The phone's reading stands or falls alone: which of the lines' points
                     // was taken is its note's business only if it is overruled.
-                    overruled = None;
-                    if let Some(why) = why {
-                        tracing::warn!(
-                            "{}: the phone's accelerometer is not used: {why}",
-                            photo.source
-                        );
-                        overruled = Some(format!("the phone's accelerometer not used: {why}"));
-                    }
+                    overruled = why.map(|why| set_aside("phone's accelerometer", why));
                     Some(up)
                 }
                 Err(why) => {

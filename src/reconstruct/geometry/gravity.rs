@@ -26,15 +26,6 @@ use crate::reconstruct::mapillary;
 pub const MAX_G_ERROR: f32 = 0.08;
 /// The pitch's error, one sigma, degrees: a hand-held phone's reading and the camera's mounting.
 pub const PITCH_SIGMA_DEG: f32 = 1.0;
-/// Beyond this angle between the reading's up and the photo's lines' up one of them is wrong
-/// (a reading taken as the phone was raised, lines on a leaning facade): the label map's sky
-/// judges ([`crate::reconstruct::upright::sky_below`]). Berlin's lines and phone
-/// differ by 3 degrees, Lund's by 0.4-4.5; a Lund photo's reading said 31 degrees of roll for a
-/// level photo, another's lines 20 degrees of pitch for a level one.
-pub const MAX_DISAGREEMENT_DEG: f32 = 5.0;
-/// How much less of the sky the other estimate must put below the horizon than the first does
-/// to be taken instead.
-pub const JUDGE_MARGIN: f32 = 0.02;
 /// Without a vanishing point to choose the sign, a reading is used only within this pitch.
 const UNSIGNED_MAX_PITCH_DEG: f32 = 2.0;
 

@@ -7,6 +7,9 @@
 //! poor street (little ground, sky or walls where the ground is). So the photo is segmented
 //! both ways up where its map is not clearly a street, and turned when the turned photo's map
 //! is clearly more of one ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
+//!
+//! The same map judges two estimates of the camera's up that disagree ([`sky_below`]): the sky
+//! is never below the horizon.
 
 use glam::{Vec2, Vec3};
 
@@ -100,6 +103,16 @@ pub fn sky_ground_order(seg: &Segmentation) -> SkyGroundOrder {
         score: score as f32 / n,
     }
 }
+
+/// Beyond this angle between two estimates of up one of them is wrong (a phone's reading taken
+/// as it was raised, a vertical vanishing point placed by a long lens's nearly parallel lines):
+/// [`sky_below`] judges. Berlin's lines and phone differ by 3 degrees, Lund's by 0.4-4.5; a
+/// Lund photo's reading said 31 degrees of roll for a level photo, another's vertical point 20
+/// degrees of pitch for a level one.
+pub const MAX_DISAGREEMENT_DEG: f32 = 5.0;
+/// How much less of the sky the other estimate must put below the horizon than the first does
+/// to be taken instead.
+pub const JUDGE_MARGIN: f32 = 0.02;
 
 /// The share of the label map's sky below the horizon that world up `up` (camera
 /// coordinates) gives a camera `k` of an image `size` (every fourth pixel each way); `None`
