@@ -292,8 +292,8 @@ fn smallest_eigenvector(mut a: [[f64; 3]; 3]) -> DVec3 {
 /// World up from the photo's segments: the vertical vanishing point where there are enough
 /// near-vertical lines, else the street's vanishing point with zero roll.
 pub fn camera_up(k: &Intrinsics, segments: &[Segment], p: &VanishingParams) -> Option<CameraUp> {
-    let (vertical, street) = candidates(k, segments, p);
-    vertical.or(street)
+    let (vertical, other) = split(segments, p);
+    vertical_up(k, segments, &vertical, p).or_else(|| street_up(k, segments, &other, p))
 }
 
 /// Both estimates of world up: from the vertical vanishing point and from the street's (zero
@@ -304,11 +304,28 @@ pub fn candidates(
     segments: &[Segment],
     p: &VanishingParams,
 ) -> (Option<CameraUp>, Option<CameraUp>) {
+    let (vertical, other) = split(segments, p);
+    (
+        vertical_up(k, segments, &vertical, p),
+        street_up(k, segments, &other, p),
+    )
+}
+
+/// The segments' indices near vertical in the image, and the others.
+fn split(segments: &[Segment], p: &VanishingParams) -> (Vec<usize>, Vec<usize>) {
     let cos_vertical = p.vertical_within_deg.to_radians().cos();
-    let (vertical, other): (Vec<usize>, Vec<usize>) =
-        (0..segments.len()).partition(|&i| segments[i].direction().y.abs() >= cos_vertical);
+    (0..segments.len()).partition(|&i| segments[i].direction().y.abs() >= cos_vertical)
+}
+
+/// World up from the vertical vanishing point of the near-vertical segments `vertical`.
+fn vertical_up(
+    k: &Intrinsics,
+    segments: &[Segment],
+    vertical: &[usize],
+    p: &VanishingParams,
+) -> Option<CameraUp> {
     // Within 35 degrees of the image's vertical axis: |pitch| and |roll| below 35 degrees.
-    let vertical = ransac(k, segments, &vertical, p, 1, |v| v.y.abs() > 0.82).and_then(|vp| {
+    ransac(k, segments, vertical, p, 1, |v| v.y.abs() > 0.82).and_then(|vp| {
         let mut up = vp.direction;
         if up.y > 0.0 {
             up = -up;
@@ -318,8 +335,7 @@ pub fn candidates(
             up: up.normalize(),
             source: UpSource::Vertical(vp),
         })
-    });
-    (vertical, street_up(k, segments, &other, p))
+    })
 }
 
 /// World up from the street's vanishing point (`other`: the segments not near vertical), roll

@@ -50,7 +50,7 @@ pub const ROUGH_SHARE: f32 = 0.35;
 pub const MIN_PATCH: f32 = 0.02;
 /// The median [`coherence`] of a patch above which its edges run one way: painted lines, not
 /// stones. Measured: CamVid's double yellow lines and gutter 0.93 (a tenth of their pixels
-/// under 0.73), KITTI's track beds, their rails in them, 0.5-0.56.
+/// under 0.73), KITTI 50's and 100's track beds, their rails in them, 0.38 and 0.23.
 pub const MAX_COHERENCE: f32 = 0.8;
 /// Window radii at 1242 pixels wide: the mean luminance's, the busy share's, the opening's.
 const MEAN_RADIUS: f32 = 4.0;
@@ -91,18 +91,31 @@ fn scaled(r: f32, w: usize, least: usize) -> usize {
     ((r * w as f32 / REFERENCE_WIDTH).round() as usize).max(least)
 }
 
+/// Each pixel's luminance, row-major.
+fn luminance_of(img: &RgbImage) -> Vec<f32> {
+    img.pixels()
+        .map(crate::reconstruct::road::luminance)
+        .collect()
+}
+
+/// A reader of `v` (w x h, row-major) at any pixel, clamped to the image's edges.
+fn clamped(v: &[f32], w: usize, h: usize) -> impl Fn(isize, isize) -> f32 + '_ {
+    move |x, y| {
+        let (x, y) = (x.clamp(0, w as isize - 1), y.clamp(0, h as isize - 1));
+        v[y as usize * w + x as usize]
+    }
+}
+
 /// Each pixel's detail (step 1), row-major.
 pub fn detail(img: &RgbImage) -> Vec<f32> {
     let (w, h) = (img.width() as usize, img.height() as usize);
-    let lum: Vec<f32> = img
-        .pixels()
-        .map(crate::reconstruct::road::luminance)
-        .collect();
-    let at = |x: isize, y: isize| {
-        let (x, y) = (x.clamp(0, w as isize - 1), y.clamp(0, h as isize - 1));
-        lum[y as usize * w + x as usize]
-    };
-    let mean = box_mean(&lum, w, h, scaled(MEAN_RADIUS, w, 1));
+    detail_of(&luminance_of(img), w, h)
+}
+
+/// [`detail`] from the luminance `lum` (w x h).
+fn detail_of(lum: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let at = clamped(lum, w, h);
+    let mean = box_mean(lum, w, h, scaled(MEAN_RADIUS, w, 1));
     let mut out = vec![0.0f32; w * h];
     for y in 0..h as isize {
         for x in 0..w as isize {
@@ -123,18 +136,10 @@ pub fn detail(img: &RgbImage) -> Vec<f32> {
 /// How much the luminance's edges about each pixel run one way (step 4), row-major: the
 /// coherence (l1 - l2) / (l1 + l2) of the structure tensor (the Sobel gradient's outer
 /// product, averaged over the busy share's square): 1 for parallel edges, 0 for edges every
-/// way.
-pub fn coherence(img: &RgbImage) -> Vec<f32> {
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let lum: Vec<f32> = img
-        .pixels()
-        .map(crate::reconstruct::road::luminance)
-        .collect();
-    let at = |x: usize, y: usize, dx: isize, dy: isize| {
-        let x = (x as isize + dx).clamp(0, w as isize - 1) as usize;
-        let y = (y as isize + dy).clamp(0, h as isize - 1) as usize;
-        lum[y * w + x]
-    };
+/// way. `lum`: the luminance (w x h).
+pub fn coherence(lum: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let read = clamped(lum, w, h);
+    let at = |x: usize, y: usize, dx: isize, dy: isize| read(x as isize + dx, y as isize + dy);
     let (mut jxx, mut jyy, mut jxy) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
     for y in 0..h {
         for x in 0..w {
@@ -291,7 +296,8 @@ fn gravel_patches_whole(
         .iter()
         .map(|&l| l == Label::Drivable.id())
         .collect();
-    let busy: Vec<bool> = against_the_road(&detail(img), labels, k, plane, BUSY_RATIO)
+    let lum = luminance_of(img);
+    let busy: Vec<bool> = against_the_road(&detail_of(&lum, w, h), labels, k, plane, BUSY_RATIO)
         .into_iter()
         .map(|b| b == Some(true))
         .collect();
@@ -319,7 +325,7 @@ fn gravel_patches_whole(
     if patches.is_empty() {
         return Vec::new();
     }
-    let coherence = coherence(img);
+    let coherence = coherence(&lum, w, h);
     patches
         .into_iter()
         .map(|pixels| Patch {
@@ -559,7 +565,7 @@ mod tests {
             .map(|b| b == Some(true))
             .collect();
         let share = busy_share(&busy, wu, hu);
-        let coherence = coherence(&img);
+        let coherence = coherence(&luminance_of(&img), wu, hu);
         let inside: Vec<usize> = (h / 2 + 20..h)
             .flat_map(|y| (band.start + 4..band.end - 4).map(move |x| (y * w + x) as usize))
             .collect();
