@@ -767,9 +767,11 @@ fn regions(
             // Nor for rails: it calls a track bed's rails and sleepers sidewalk or road.
             let n = rails::apply(img, &mut l, k, plane);
             if n > 0 {
-                // Where a track is, edges running one way may be its rails in the ballast.
+                // Where a track is, edges running one way may be its rails in the ballast, and a
+                // dark patch its bed in shade.
                 for p in &mut patches {
                     p.painted = false;
+                    p.shaded = false;
                 }
             }
             let rails = if n > 0 {
@@ -794,6 +796,12 @@ fn regions(
                 gravel += &format!(
                     "; {} pixels rough against the road but with their edges running one way are painted lines in it",
                     found.painted
+                );
+            }
+            if found.shaded > 0 {
+                gravel += &format!(
+                    "; {} pixels rough against the road but much darker than the rest of it are the road in a tree's shade",
+                    found.shaded
                 );
             }
             rough_road = found.within;
@@ -867,7 +875,7 @@ fn regions(
     let n = gravel::restore(&rough_road, &mut map);
     if n > 0 {
         regions_note = format!(
-            "{regions_note}; {n} pixels rough like gravel but painted or with the road going on past them on both hands stay drivable (not read for crossings or setts)"
+            "{regions_note}; {n} pixels rough like gravel but painted, in shade or with the road going on past them on both hands stay drivable (not read for crossings or setts)"
         );
     }
     // Depth of things standing on the ground.

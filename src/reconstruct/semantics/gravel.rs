@@ -18,11 +18,14 @@
 //!    cross, a manhole's rim). A patch whose edges run one way ([`coherence`] over
 //!    [`MAX_COHERENCE`] at its median pixel) is [`Patch::painted`]: a bundle of painted lines
 //!    (UK double yellows beside a kerb, a lane's hatching) or tram rails in the asphalt;
-//!    stones' edges run every way.
+//!    stones' edges run every way. A patch whose median luminance is under [`SHADE_RATIO`] of
+//!    the rest of the road's is [`Patch::shaded`]: a tree's dappled shade over the road's edge
+//!    (sun flecks through leaves are as busy as stones), where a bed of stones is about as
+//!    bright as the asphalt beside it.
 //! 5. [`apply`]: what is left is unknown (neither walked on nor driven; its depth stays on the
 //!    ground plane), so that the zebra, lane-line and setts readers skip its grain.
 //! 6. [`sort`], after the rails pass: a patch where the road ends (a track bed, a gravel verge)
-//!    stays so; a painted one, or one with road on both hands in most of its rows
+//!    stays so; a painted or shaded one, or one with road on both hands in most of its rows
 //!    ([`lies_within_road`]: worn asphalt, leaf shade, a patched lane), is rough road, given
 //!    back as drivable once the readers are done ([`restore`]). Measured: the pass had cost
 //!    0.013-0.017 of road IoU on every labelled set, most of it such road.
@@ -52,6 +55,11 @@ pub const MIN_PATCH: f32 = 0.02;
 /// stones. Measured: CamVid's double yellow lines and gutter 0.93 (a tenth of their pixels
 /// under 0.73), KITTI 50's and 100's track beds, their rails in them, 0.38 and 0.23.
 pub const MAX_COHERENCE: f32 = 0.8;
+/// A patch's median luminance under this share of the rest of the road's is the road in
+/// shade, not gravel. Measured: IDD Lite val's leaf shade at the road's edge 0.14-0.59 (val
+/// 180, 170, 51, 194, 97: a third of the true road its scenes made unknown), KITTI 50's and
+/// 100's track beds 0.75 and 1.22.
+pub const SHADE_RATIO: f32 = 0.65;
 /// Window radii at 1242 pixels wide: the mean luminance's, the busy share's, the opening's.
 const MEAN_RADIUS: f32 = 4.0;
 const SURFACE_RADIUS: f32 = 10.0;
@@ -192,6 +200,8 @@ pub struct Patch {
     pub pixels: Vec<u32>,
     /// Whether its edges run one way: painted lines or rails in the road, not stones.
     pub painted: bool,
+    /// Whether it is much darker than the rest of the road: the road in a tree's shade.
+    pub shaded: bool,
 }
 
 /// The patches of gravel among the drivable pixels (steps 2 to 4); `labels` at `img`'s size.
@@ -326,10 +336,22 @@ fn gravel_patches_whole(
         return Vec::new();
     }
     let coherence = coherence(&lum, w, h);
+    // The rest of the road's luminance, against which a patch is in shade.
+    let mut road = drivable.clone();
+    for &i in patches.iter().flatten() {
+        road[i as usize] = false;
+    }
+    let road: Vec<u32> = (0..(w * h) as u32).filter(|&i| road[i as usize]).collect();
+    let road_lum = if road.is_empty() {
+        0.0
+    } else {
+        median_over(&lum, &road)
+    };
     patches
         .into_iter()
         .map(|pixels| Patch {
             painted: median_over(&coherence, &pixels) > MAX_COHERENCE,
+            shaded: road_lum > 0.0 && median_over(&lum, &pixels) < SHADE_RATIO * road_lum,
             pixels,
         })
         .collect()
@@ -418,14 +440,15 @@ pub struct Gravel {
     /// Pixels of patches within the road ([`lies_within_road`]) or painted: drivable again
     /// once the readers of the road's paint and paving are done ([`restore`]).
     pub within: Vec<u32>,
-    /// How many of `within` are painted patches'.
+    /// How many of `within` are painted patches', and how many shaded ones'.
     pub painted: usize,
+    pub shaded: usize,
 }
 
 /// Which patches lie within the road, on the label map as the passes after [`apply`] left it
 /// (a track bed the rails pass took is not road beyond a strip of ballast); `on_road`: the
-/// vehicles and people the road goes on under. Painted patches are road, whatever lies
-/// beside them (double yellows run along the kerb).
+/// vehicles and people the road goes on under. Painted and shaded patches are road, whatever
+/// lies beside them (double yellows run along the kerb, a tree's shade over its edge).
 pub fn sort(
     patches: Vec<Patch>,
     labels: &GrayImage,
@@ -437,6 +460,9 @@ pub fn sort(
     for patch in patches {
         if patch.painted {
             sorted.painted += patch.pixels.len();
+            sorted.within.extend(patch.pixels);
+        } else if patch.shaded {
+            sorted.shaded += patch.pixels.len();
             sorted.within.extend(patch.pixels);
         } else if lies_within_road(&patch.pixels, labels, k, plane, on_road) {
             sorted.within.extend(patch.pixels);
@@ -599,6 +625,49 @@ mod tests {
             inside
                 .iter()
                 .all(|&i| labels.as_raw()[i] == Label::Drivable.id())
+        );
+    }
+
+    #[test]
+    fn a_trees_dappled_shade_at_the_roads_edge_is_rough_but_stays_road() {
+        // The left quarter of the asphalt in a tree's shade, a third as bright, with sun flecks
+        // through the leaves (blobs of 3 px as bright as the lit asphalt): busy as stones are,
+        // and the road ends on its left (the photo's edge), as a bed's does; but much darker
+        // than the rest of the road, which stones are not.
+        let (w, h) = (480, 240);
+        let (mut img, mut labels) = street(w, h);
+        let shade = 0..w / 4;
+        for y in h / 2 + 5..h {
+            for x in shade.clone() {
+                let v = img.get_pixel(x, y)[0] as f32;
+                let fleck = noise(x / 3 + 1000, y / 3) > 0.65;
+                let v = if fleck { v } else { 0.33 * v };
+                img.put_pixel(x, y, image::Rgb([v as u8; 3]));
+            }
+        }
+        let (k, plane) = view(w, h);
+        let patches = apply(&img, &mut labels, &k, &plane);
+        let inside: Vec<u32> = (h / 2 + 20..h)
+            .flat_map(|y| (24..w / 4 - 24).map(move |x| y * w + x))
+            .collect();
+        let shaded: Vec<&Patch> = patches.iter().filter(|p| p.shaded).collect();
+        assert_eq!(shaded.len(), 1, "{} shaded patches", shaded.len());
+        let found: std::collections::HashSet<u32> = shaded[0].pixels.iter().copied().collect();
+        let covered = inside.iter().filter(|i| found.contains(i)).count();
+        assert!(
+            covered * 10 > inside.len() * 9,
+            "the shade is not rough: {covered} of {}",
+            inside.len()
+        );
+        // The stones beside the asphalt are as bright as it: gravel still.
+        assert_eq!(patches.iter().filter(|p| !p.shaded).count(), 1);
+        let sorted = sort(patches, &labels, &k, &plane, &|_, _| false);
+        assert!(sorted.beside > 0 && sorted.shaded == found.len());
+        restore(&sorted.within, &mut labels);
+        assert!(
+            inside
+                .iter()
+                .all(|&i| labels.as_raw()[i as usize] == Label::Drivable.id())
         );
     }
 
