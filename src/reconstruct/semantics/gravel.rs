@@ -57,7 +57,7 @@ pub const MIN_PATCH: f32 = 0.02;
 pub const MAX_COHERENCE: f32 = 0.8;
 /// A patch's median luminance under this share of the rest of the road's is the road in
 /// shade, not gravel. Measured: IDD Lite val's leaf shade at the road's edge 0.14-0.59 (val
-/// 180, 170, 51, 194, 97: a third of the true road its scenes made unknown), KITTI 50's and
+/// 180, 170, 51, 194, 97: 30% of the true road its scenes made unknown), KITTI 50's and
 /// 100's track beds 0.75 and 1.22.
 pub const SHADE_RATIO: f32 = 0.65;
 /// Window radii at 1242 pixels wide: the mean luminance's, the busy share's, the opening's.
@@ -437,11 +437,12 @@ pub fn apply(
 pub struct Gravel {
     /// Pixels of patches beside the road: no longer drivable.
     pub beside: usize,
-    /// Pixels of patches within the road ([`lies_within_road`]) or painted: drivable again
-    /// once the readers of the road's paint and paving are done ([`restore`]).
+    /// Pixels of patches within the road ([`lies_within_road`]), painted or shaded: drivable
+    /// again once the readers of the road's paint and paving are done ([`restore`]).
     pub within: Vec<u32>,
-    /// How many of `within` are painted patches', and how many shaded ones'.
+    /// How many of `within` are painted patches'.
     pub painted: usize,
+    /// How many of `within` are shaded patches'.
     pub shaded: usize,
 }
 
