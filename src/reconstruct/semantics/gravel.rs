@@ -342,6 +342,7 @@ fn gravel_patches_whole(
         road[i as usize] = false;
     }
     let road: Vec<u32> = (0..(w * h) as u32).filter(|&i| road[i as usize]).collect();
+    // (No road left: nothing is darker than it.)
     let road_lum = if road.is_empty() {
         0.0
     } else {
@@ -351,7 +352,7 @@ fn gravel_patches_whole(
         .into_iter()
         .map(|pixels| Patch {
             painted: median_over(&coherence, &pixels) > MAX_COHERENCE,
-            shaded: road_lum > 0.0 && median_over(&lum, &pixels) < SHADE_RATIO * road_lum,
+            shaded: median_over(&lum, &pixels) < SHADE_RATIO * road_lum,
             pixels,
         })
         .collect()
