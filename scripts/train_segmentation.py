@@ -28,7 +28,8 @@ data is written into the project (a decoded copy is cached in `--work`).
 
 The network: a MobileNetV2 encoder (Sandler et al. 2018) and an FPN-style decoder, as the
 CamVid model had. `--init` starts from that model's ONNX graph (every weight read back, its
-head's rows mapped onto the new classes), else the encoder starts from the COCO detector's
+head's rows mapped onto the new classes) or from a street model's (to train it further: the
+class weights its export divided out are put back), else the encoder starts from the COCO detector's
 feature extractor in `../shared/models` (an SSD-MobileNetV2; its batch norms folded). Logits
 come out at 1/4 of the input size. Input: RGB, (x / 255 - 0.5) / 0.5, height and width
 multiples of 32 (stride-2 convolutions pad TensorFlow's "SAME" way, bottom and right).
@@ -481,10 +482,12 @@ def conv_bn_pairs(model):
     return pairs
 
 
-def init_from_onnx(model, path):
+def init_from_onnx(model, path, weights):
     """Every weight of an exported StreetSeg graph (batch norms folded into its convolutions)
     back into `model`: convolutions matched in execution order; a folded bias goes to the
-    batch norm after the convolution, which becomes the identity plus that bias."""
+    batch norm after the convolution, which becomes the identity plus that bias. A CamVid
+    graph's head rows are mapped onto our classes; a street model's (our classes already) get
+    back the class weights its export divided out, so training goes on where it stopped."""
     g = onnx.load(path).graph
     inits = {i.name: numpy_helper.to_array(i) for i in g.initializer}
     nodes = [n for n in g.node if n.op_type == "Conv"]
@@ -505,10 +508,12 @@ def init_from_onnx(model, path):
             w = torch.from_numpy(inits[node.input[1]].copy())
             b = torch.from_numpy(inits[node.input[2]].copy()) if len(node.input) > 2 \
                 else torch.zeros(w.shape[0])
-            if mod is head:
+            if mod is head and w.shape[0] == len(CAMVID_ROWS) + 1:
                 w, b = w[CAMVID_ROWS].clone(), b[CAMVID_ROWS].clone()
                 for c, shift in NEW_ROWS.items():
                     b[c] += shift
+            elif mod is head and w.shape[0] == C:
+                b = b + torch.log(weights)
             if tuple(mod.weight.shape) != tuple(w.shape):
                 sys.exit(f"{path}: {node.name} has {tuple(w.shape)}, the network "
                          f"{tuple(mod.weight.shape)}")
@@ -521,6 +526,24 @@ def init_from_onnx(model, path):
                 bn.bias.copy_(b)
                 bn.running_mean.zero_()
                 bn.running_var.fill_(1.0 - bn.eps)
+
+
+def check_init(model, path, weights):
+    """A street model read back must give its graph's logits (the class weights divided out
+    again): else the layers were matched wrongly and training would start from noise."""
+    import onnxruntime as ort
+    sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
+    if sess.get_outputs()[0].shape[1] != C:
+        return
+    x = torch.from_numpy(np.random.default_rng(0).uniform(-1, 1, (1, 3, 128, 160)).astype(np.float32))
+    model.eval()
+    with torch.no_grad():
+        ours = model(x) - torch.log(weights).view(1, -1, 1, 1)
+    theirs = sess.run(None, {sess.get_inputs()[0].name: x.numpy()})[0]
+    diff = float(np.abs(ours.numpy() - theirs).max())
+    if diff > 1e-3:
+        sys.exit(f"{path}: read back, the network's logits differ from the graph's by {diff:.3g}")
+    print(f"  read back within {diff:.1e} of the graph", flush=True)
 
 
 # --- evaluation ---------------------------------------------------------------------------
@@ -585,7 +608,8 @@ def main():
     ap.add_argument("--mix", default="cityscapes=0.5,idd=0.25,camvid=0.25",
                     help="each set's share of the samples")
     ap.add_argument("--init", default="models/camvid_mnv2_fpn.onnx",
-                    help="an exported CamVid StreetSeg to start from ('' for the detector's encoder)")
+                    help="an exported StreetSeg to start from: the CamVid model (its classes mapped) or a "
+                         "street model (fine-tuned further); '' for the detector's encoder")
     ap.add_argument("--detector", default="../shared/models/ssd_mobilenet_v2_coco.onnx",
                     help="the COCO SSD-MobileNetV2 ONNX whose encoder weights start training")
     ap.add_argument("--out", default="models/streets_mnv2_fpn.onnx")
@@ -651,6 +675,7 @@ def main():
     # Started from an exported graph, the batch norms keep the statistics they were folded
     # with (batches of 8 would only make them noisy); their scales and shifts still learn.
     frozen_bn = bool(args.init)
+    weights = class_weights([y for _, ys in train.values() for y in ys])
     if ckpt_path.exists():
         ck = torch.load(ckpt_path, weights_only=False)
         model.load_state_dict(ck["model"])
@@ -660,13 +685,13 @@ def main():
         torch.manual_seed(args.seed + start_epoch)
         print(f"resuming after epoch {start_epoch} ({seconds / 60:.1f} min trained)", flush=True)
     elif args.init:
-        init_from_onnx(model, args.init)
+        init_from_onnx(model, args.init, weights)
         print(f"weights: every layer from {args.init}", flush=True)
+        check_init(model, args.init, weights)
     else:
         model.encoder.load(detector_encoder_weights(args.detector))
         print(f"encoder: {N_CONVS} convolutions from {args.detector}", flush=True)
 
-    weights = class_weights([y for _, ys in train.values() for y in ys])
     masks = set_masks()
     # Each set's base scale: its photos' height to streetlife's input rows.
     base = {k: INPUT_HEIGHT / np.median([x.shape[0] for x in xs]) for k, (xs, _) in train.items()}
