@@ -1018,7 +1018,21 @@ fn simulate(
     Ok(())
 }
 
+/// Mesa's device-select Vulkan layer asks the Wayland compositor which GPU drives the display;
+/// with no `XDG_RUNTIME_DIR` (a headless machine, a batch worker) there is no session to ask,
+/// and libwayland prints "error: XDG_RUNTIME_DIR is invalid" twice on every run, which reads as
+/// a failure. There is then nothing for the layer to select by, so it is left out.
+fn quiet_device_select() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("NODEVICE_SELECT").is_none()
+    {
+        // SAFETY: the first thing `main` does, before any thread exists to read the environment.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") }
+    }
+}
+
 fn main() -> ExitCode {
+    quiet_device_select();
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
