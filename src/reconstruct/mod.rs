@@ -6,8 +6,8 @@
 //! 1. [`working_photo`] ([`photo`]): the photo checked, at the working resolution.
 //! 2. [`label_map`] ([`crate::infer::segmentation`]): the learned label map where a model is
 //!    present; a photo whose sky lies below its ground is turned upright ([`upright`]).
-//! 3. [`camera_pose`] ([`segments`], [`vanishing`], [`camera`], [`focal_vp`]): line segments;
-//!    the focal length (options, EXIF, two orthogonal vanishing points, else a default); world
+//! 3. [`camera_pose`] ([`segments`], [`vanishing`], [`camera`], [`focal_vp`]): line segments
+//!    (those on the label map's people and vehicles left out: they lean); the focal length (options, EXIF, two orthogonal vanishing points, else a default); world
 //!    up from the phone's accelerometer, the vertical (else the street's) vanishing point, or
 //!    `--horizon-y`; where two of them disagree, the one that puts less of the label map's sky
 //!    below its horizon.
@@ -396,7 +396,11 @@ fn camera_pose(
     let segments = if (opts.horizon_y.is_some() || shared) && focal.is_some() {
         Vec::new()
     } else {
-        segments::detect_segments(&photo.image, &segments::SegmentParams::default())
+        let found = segments::detect_segments(&photo.image, &segments::SegmentParams::default());
+        match &labels.segmentation {
+            Some(seg) => segments::on_the_built_world(found, seg, (w, h)),
+            None => found,
+        }
     };
     let focal = match focal {
         Some(f) => camera::Focal {

@@ -25,9 +25,11 @@ pub struct Focal {
     pub source: String,
 }
 
-/// The horizontal field of view assumed when neither options, EXIF nor vanishing points tell
-/// it, degrees (a phone's main camera is 65-70, a car's 50-90).
-pub const DEFAULT_HFOV_DEG: f32 = 60.0;
+/// The field of view across the photo's longer side assumed when neither options, EXIF nor
+/// vanishing points tell it, degrees (a phone's main camera is 65-70, a car's 50-90). The
+/// longer side, so that a photo held upright gets the focal length of the same camera held
+/// level.
+pub const DEFAULT_FOV_DEG: f32 = 60.0;
 
 /// Focal length in pixels for an upright image of `w` x `h`, options first, then EXIF; `None`
 /// when neither says (see [`from_photo`]).
@@ -83,7 +85,7 @@ pub fn focal_length(
 
 /// The focal length of a `w` x `h` photo that neither options nor EXIF gave: from two
 /// orthogonal vanishing points of its `segments` (found at the same size), else
-/// [`DEFAULT_HFOV_DEG`] with a warning.
+/// [`DEFAULT_FOV_DEG`] across the longer side, with a warning.
 pub fn from_photo(w: u32, h: u32, segments: &[crate::reconstruct::segments::Segment]) -> Focal {
     let found = crate::reconstruct::focal_vp::focal_from_vanishing_points(
         w,
@@ -106,12 +108,12 @@ pub fn from_photo(w: u32, h: u32, segments: &[crate::reconstruct::segments::Segm
         },
         None => {
             tracing::warn!(
-                "no focal length in the EXIF and no two orthogonal vanishing points: assuming a {DEFAULT_HFOV_DEG} degree field of view; give --fov-deg DEG (or --focal-mm MM) if it is wrong"
+                "no focal length in the EXIF and no two orthogonal vanishing points: assuming a {DEFAULT_FOV_DEG} degree field of view across the photo's longer side; give --fov-deg DEG (or --focal-mm MM) if it is wrong"
             );
             Focal {
-                f_px: Intrinsics::from_hfov(w, h, DEFAULT_HFOV_DEG).fx,
+                f_px: Intrinsics::from_hfov(w.max(h), h, DEFAULT_FOV_DEG).fx,
                 source: format!(
-                    "default: {DEFAULT_HFOV_DEG} deg field of view (no EXIF focal length, no two orthogonal vanishing points; --fov-deg sets it)"
+                    "default: {DEFAULT_FOV_DEG} deg field of view across the longer side (no EXIF focal length, no two orthogonal vanishing points; --fov-deg sets it)"
                 ),
             }
         }

@@ -27,8 +27,11 @@ pub struct FocalFromLines {
     pub support: f32,
 }
 
-/// Fields of view the estimate may give, degrees (horizontal).
-const HFOV_RANGE: (f32, f32) = (25.0, 115.0);
+/// Fields of view the estimate may give, degrees, across the photo's diagonal (a camera's
+/// field of view does not change when it is turned to portrait): from a short telephoto's to
+/// the widest phone lens's (13 mm equivalent, 120 degrees). A pair of points that gives more
+/// is a mismeasure (lines on a bus's side or on people taken for a family of parallels).
+const DIAGONAL_FOV_RANGE: (f32, f32) = (30.0, 120.0);
 /// A vanishing point farther than this many image sizes from the centre is too poorly placed
 /// to measure f from (a near-parallel set of lines).
 const MAX_DISTANCE: f32 = 4.0;
@@ -42,6 +45,7 @@ pub fn focal_from_vanishing_points(
     p: &VanishingParams,
 ) -> Option<FocalFromLines> {
     let size = w.max(h) as f32;
+    let diagonal = (w as f32).hypot(h as f32);
     // Any focal length will do for the search; this one is a common phone camera's.
     let k = Intrinsics::centred(w, h, 0.8 * size);
     let centre = Vec2::new(k.cx, k.cy);
@@ -69,8 +73,8 @@ pub fn focal_from_vanishing_points(
                 continue;
             }
             let f = f2.sqrt();
-            let hfov = 2.0 * (0.5 * w as f32 / f).atan().to_degrees();
-            if !(HFOV_RANGE.0..=HFOV_RANGE.1).contains(&hfov) {
+            let fov = 2.0 * (0.5 * diagonal / f).atan().to_degrees();
+            if !(DIAGONAL_FOV_RANGE.0..=DIAGONAL_FOV_RANGE.1).contains(&fov) {
                 continue;
             }
             let support = sa.min(sb);
@@ -144,6 +148,24 @@ mod tests {
                 "f {f} pitch {pitch} yaw {yaw}: {}",
                 got.f_px
             );
+        }
+    }
+
+    #[test]
+    fn a_field_of_view_no_camera_has_is_refused_held_level_or_upright() {
+        // The widest phone lens (13 mm equivalent) is about 120 degrees across the diagonal:
+        // f = 370 px for 1024x768 (diagonal 1280); 300 px is 129 degrees, wider than any.
+        // Upright, its width sees only 104 degrees: the diagonal is what tells.
+        for (w, h) in [(1024, 768), (768, 1024)] {
+            let wide = box_lines(w, h, 300.0, 0.15, 0.7);
+            assert!(
+                focal_from_vanishing_points(w, h, &wide, &VanishingParams::default()).is_none(),
+                "{w}x{h}: f 300 px (a 129 degree diagonal) was taken"
+            );
+            let lines = box_lines(w, h, 700.0, 0.15, 0.7);
+            let got = focal_from_vanishing_points(w, h, &lines, &VanishingParams::default())
+                .unwrap_or_else(|| panic!("{w}x{h}: f 700 px refused"));
+            assert!((got.f_px - 700.0).abs() < 21.0, "{w}x{h}: {}", got.f_px);
         }
     }
 

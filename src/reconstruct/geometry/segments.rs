@@ -11,6 +11,8 @@
 use glam::Vec2;
 use image::{GrayImage, RgbImage, imageops};
 
+use crate::infer::segmentation::Segmentation;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
     pub a: Vec2,
@@ -54,6 +56,44 @@ impl Default for SegmentParams {
             min_aspect: 5.0,
         }
     }
+}
+
+/// The `segments` that lie on the built world, not on people or vehicles (the label map's
+/// removable classes, `seg` of any size): a person's outline and a vehicle's pillars lean and
+/// curve, and taken for verticals they tilt the camera (a minibus's sloped side put a Madrid
+/// sidewalk photo's vertical point 19 degrees off the facades'). A segment is dropped where
+/// most of five points along it have a removable pixel within 2 px to either side.
+pub fn on_the_built_world(
+    segments: Vec<Segment>,
+    seg: &Segmentation,
+    size: (u32, u32),
+) -> Vec<Segment> {
+    let (sx, sy) = (
+        seg.width as f32 / size.0 as f32,
+        seg.height as f32 / size.1 as f32,
+    );
+    let removable = |q: Vec2| {
+        let (x, y) = ((q.x * sx).floor(), (q.y * sy).floor());
+        x >= 0.0
+            && y >= 0.0
+            && (x as u32) < seg.width
+            && (y as u32) < seg.height
+            && seg.at(x as u32, y as u32).is_removable()
+    };
+    segments
+        .into_iter()
+        .filter(|s| {
+            let d = s.direction();
+            let across = 2.0 * Vec2::new(-d.y, d.x);
+            let on_things = (0..5)
+                .filter(|&i| {
+                    let q = s.a.lerp(s.b, (i as f32 + 0.5) / 5.0);
+                    removable(q) || removable(q + across) || removable(q - across)
+                })
+                .count();
+            on_things < 3
+        })
+        .collect()
 }
 
 /// Segments of `photo`, in its own pixel coordinates.
@@ -195,6 +235,7 @@ fn fit(region: &[usize], w: usize, mag: &[f32], p: &SegmentParams) -> Option<Seg
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::infer::segmentation::Semantic;
 
     #[test]
     fn the_edges_of_a_rectangle_are_found_where_they_are() {
@@ -222,6 +263,36 @@ mod tests {
             });
             assert!(found, "no segment on {a}-{b}: {segs:?}");
         }
+    }
+
+    #[test]
+    fn lines_on_people_and_vehicles_are_dropped_and_the_walls_kept() {
+        // A 100x100 label map: a bus over x 40-79, a wall elsewhere; the image twice its size.
+        let seg = Segmentation {
+            width: 100,
+            height: 100,
+            classes: (0..100 * 100)
+                .map(|i| {
+                    if (40..80).contains(&(i % 100)) {
+                        Semantic::Bus
+                    } else {
+                        Semantic::Building
+                    }
+                })
+                .collect(),
+            seconds: 0.0,
+        };
+        let at = |x: f32| Segment {
+            a: Vec2::new(x, 20.0),
+            b: Vec2::new(x + 8.0, 180.0),
+        };
+        // On the wall left of the bus; inside it; along its edge (its outline); right of it.
+        let kept = on_the_built_world(
+            vec![at(20.0), at(110.0), at(76.0), at(170.0)],
+            &seg,
+            (200, 200),
+        );
+        assert_eq!(kept, vec![at(20.0), at(170.0)]);
     }
 
     #[test]
