@@ -702,6 +702,52 @@ fn a_scene_with_too_little_road_is_pedestrian_only_and_its_road_walkable() {
 }
 
 #[test]
+fn a_paving_too_small_to_drive_and_without_sidewalk_is_walked_between_goals_of_its_own() {
+    use streetlife::scene::Label;
+    // A sidewalk photographed from itself, which the model calls road: only the near rows
+    // are ground, all of it road (well under 40 m^2), and the scene had no origins or
+    // destinations (it drew them on walkable ground, and there was none).
+    let mut scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    let (w, h) = (scene.width(), scene.height());
+    for y in 0..h {
+        for x in 0..w {
+            let l = Label::from_id(scene.labels.get_pixel(x, y)[0]);
+            let ground = matches!(
+                l,
+                Some(Label::Drivable | Label::Crosswalk | Label::Walkable)
+            );
+            let near = y > h - h / 8;
+            let to = if near && ground {
+                Label::Drivable
+            } else if ground {
+                Label::Unknown
+            } else {
+                continue;
+            };
+            scene.labels.put_pixel(x, y, image::Luma([to.id()]));
+        }
+    }
+    scene.meta.od_pool.clear();
+    let settings = SimSettings {
+        pedestrians: 6,
+        cars: 3,
+        ..Default::default()
+    };
+    let g = ground_from_scene(&scene, &settings);
+    assert!(g.lanes.is_empty(), "{} lanes", g.lanes.len());
+    let road = g.bev.area(streetlife::scene::bev::DRIVABLE);
+    assert!(road > 4.0 && road < 40.0, "{road} m2 of road");
+    assert!(!g.trips.is_empty() && g.room >= 1, "room for {}", g.room);
+    let mut r = SimRunner::new(g, settings, 3, RATE);
+    for _ in 0..(10.0 * RATE) as usize {
+        r.step();
+    }
+    let agents = r.agents();
+    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
+    assert!(!agents.is_empty(), "nobody walks");
+}
+
+#[test]
 fn cars_placed_at_start_up_keep_clear_of_a_lane_start_in_plain_view() {
     let settings = SimSettings {
         pedestrians: 0,

@@ -440,6 +440,12 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
                 *c |= WALKABLE;
             }
         }
+        // The scene's pool was drawn on its walkable ground alone: where that had no room
+        // (a sidewalk the model calls road, too small to drive), the ground now walked gets
+        // goals of its own.
+        if pool.len() < 2 {
+            pool = crate::scene::od_pool::scene_od_pool(&bev);
+        }
     }
     if on_square || path {
         // Origins and destinations across the square or the path, not only on its sidewalk

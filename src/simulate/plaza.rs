@@ -81,7 +81,9 @@ pub fn square_pool(bev: &mut BevGrid, n: usize) -> Vec<Vec2> {
 /// A shared street's paving (see [`crate::scene::street`]): all of `bev`'s drivable ground
 /// made walkable too, and `pool` replaced by origins and destinations away from the lanes
 /// (`near_lane`: within the street's clearance of one), where people may stop without
-/// standing in a car's way; the scene's own are kept where the paving has too little room off the lanes.
+/// standing in a car's way; where the paving has too little room off the lanes, the scene's
+/// own are kept, and without those the paving's own (people then walk in the lanes, whose
+/// cars give way to them).
 /// Returns how many cells were opened.
 pub fn open_shared_street(
     bev: &mut BevGrid,
@@ -109,6 +111,13 @@ pub fn open_shared_street(
     let off_lanes = crate::scene::od_pool::scene_od_pool(&away);
     if off_lanes.len() >= 2 {
         *pool = off_lanes;
+    } else if pool.len() < 2 {
+        // A strip of paving no wider than the car's clearance (a sidewalk the model calls
+        // road, a bus at its kerb): people walk the paving itself, and the cars give way.
+        let anywhere = crate::scene::od_pool::scene_od_pool(bev);
+        if anywhere.len() >= 2 {
+            *pool = anywhere;
+        }
     }
     opened
 }
@@ -193,6 +202,29 @@ mod tests {
         assert!(
             pool.iter().all(|&p| !near_lane(p)),
             "a goal in a lane: {pool:?}"
+        );
+    }
+
+    #[test]
+    fn a_strip_of_paving_all_in_the_cars_clearance_is_walked_between_its_own_goals() {
+        // 6 m of paving ahead of the camera, 8 m across, a lane along x at z = -5: every
+        // cell is within the lane's clearance, and the scene had no goals of its own.
+        let mut g = BevGrid::empty(Vec2::new(-20.0, -40.0), 0.25, UVec2::new(160, 160));
+        for j in 0..160 {
+            for i in 0..160 {
+                let c = g.center(i, j);
+                if c.x.abs() < 4.0 && (-7.0..-1.0).contains(&c.y) {
+                    g.cells[(j * 160 + i) as usize] = VISIBLE | DRIVABLE;
+                }
+            }
+        }
+        let near_lane = |p: Vec2| (p.y + 5.0).abs() <= 4.0;
+        let mut pool = Vec::new();
+        open_shared_street(&mut g, &near_lane, &mut pool);
+        assert!(pool.len() >= 2, "{pool:?}");
+        assert!(
+            pool.iter().all(|&p| g.has(p, WALKABLE)),
+            "a goal off the paving: {pool:?}"
         );
     }
 }
