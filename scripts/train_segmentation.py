@@ -44,6 +44,7 @@ started again with the same arguments carries on from it.
 """
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -676,21 +677,27 @@ def main():
     # with (batches of 8 would only make them noisy); their scales and shifts still learn.
     frozen_bn = bool(args.init)
     weights = class_weights([y for _, ys in train.values() for y in ys])
+    # Which file training started from, kept in the checkpoint: a street model trained further
+    # is written over the very file it started from.
+    start_from = args.init or args.detector
     if ckpt_path.exists():
         ck = torch.load(ckpt_path, weights_only=False)
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["opt"])
         start_epoch, seconds = ck["epoch"], ck["seconds"]
+        init_sha = ck.get("init_sha256", "not recorded")
         rng = np.random.default_rng([args.seed, start_epoch])
         torch.manual_seed(args.seed + start_epoch)
         print(f"resuming after epoch {start_epoch} ({seconds / 60:.1f} min trained)", flush=True)
-    elif args.init:
-        init_from_onnx(model, args.init, weights)
-        print(f"weights: every layer from {args.init}", flush=True)
-        check_init(model, args.init, weights)
     else:
-        model.encoder.load(detector_encoder_weights(args.detector))
-        print(f"encoder: {N_CONVS} convolutions from {args.detector}", flush=True)
+        init_sha = hashlib.sha256(Path(start_from).read_bytes()).hexdigest()
+        if args.init:
+            init_from_onnx(model, args.init, weights)
+            print(f"weights: every layer from {args.init}", flush=True)
+            check_init(model, args.init, weights)
+        else:
+            model.encoder.load(detector_encoder_weights(args.detector))
+            print(f"encoder: {N_CONVS} convolutions from {args.detector}", flush=True)
 
     masks = set_masks()
     # Each set's base scale: its photos' height to streetlife's input rows.
@@ -752,7 +759,7 @@ def main():
         log.flush()
         tmp = ckpt_path.with_suffix(".tmp")
         torch.save({"model": model.state_dict(), "opt": opt.state_dict(),
-                    "epoch": epoch + 1, "seconds": seconds}, tmp)
+                    "epoch": epoch + 1, "seconds": seconds, "init_sha256": init_sha}, tmp)
         os.replace(tmp, ckpt_path)
 
     # The class weights made rare classes likelier than they are (weighted cross-entropy's
@@ -795,7 +802,7 @@ def main():
         "classes": CLASSES,
         "data": {k: f"trained on {'+'.join(TRAIN_SPLITS[k])} ({len(train[k][0])}), "
                     f"scored on {EVAL_SPLIT[k]} ({len(evals[k][0])})" for k in train},
-        "mix": mix, "init": args.init or args.detector,
+        "mix": mix, "init": start_from, "init_sha256": init_sha,
         "class_weights_divided_out": [round(float(v), 3) for v in weights],
         "epochs": args.epochs, "samples_per_epoch": args.samples, "batch": args.batch,
         "crop": args.crop, "training_minutes": round(seconds / 60, 1),

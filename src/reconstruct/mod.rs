@@ -286,7 +286,7 @@ fn label_map(
         return Ok((photo, labels));
     };
     let order = upright::sky_ground_order(&seg);
-    if opts.horizon_y.is_some() || order.score >= upright::CLEAR_SCORE {
+    if opts.horizon_y.is_some() {
         let labels = LabelMap {
             segmentation: Some(seg),
             note,
@@ -294,7 +294,8 @@ fn label_map(
         };
         return Ok((photo, labels));
     }
-    // Not clearly a street this way up: is it one the other way up?
+    // Is it more of a street the other way up? Asked of every photo: a model may read one
+    // turned over as a fair street.
     let turned = image::imageops::rotate180(&photo.image);
     let (again, again_note) = learned::segment(&turned, opts, manifest)?;
     let turned_order = again.as_ref().map(upright::sky_ground_order);

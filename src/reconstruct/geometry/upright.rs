@@ -4,9 +4,11 @@
 //!
 //! The label map says where the sky and the ground (road, sidewalk) are. A network trained on
 //! upright photos does not say "sky" at the bottom of an upside-down one: it reads it as a
-//! poor street (little ground, sky or walls where the ground is). So the photo is segmented
-//! both ways up where its map is not clearly a street, and turned when the turned photo's map
-//! is clearly more of one ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
+//! poorer street (little ground, sky or walls where the ground is), though it may read it as a
+//! fair one (the street model gave the Cityscapes demo photo turned over 0.31, the right way up
+//! 0.54). So every photo is segmented both ways up (one more inference, tens of milliseconds),
+//! and turned when the turned photo's map is clearly more of a street
+//! ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
 //!
 //! The same map judges two estimates of the camera's up that disagree ([`sky_below`]): the sky
 //! is never below the horizon.
@@ -21,9 +23,6 @@ const MIN_SHARE: f32 = 0.02;
 /// How far apart (in image heights) the two mean rows must be for an order to be claimed.
 const MIN_GAP: f32 = 0.1;
 
-/// Below this [`SkyGroundOrder::score`] a label map is not clearly a street the right way up:
-/// the photo turned over is tried too.
-pub const CLEAR_SCORE: f32 = 0.3;
 /// How much better the turned photo's score must be for the turn to be kept.
 pub const TURN_MARGIN: f32 = 0.1;
 
