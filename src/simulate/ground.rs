@@ -25,6 +25,10 @@ use crate::scene::{Rig, RigView, Scene};
 pub const CROWD_CELL: f32 = 0.5;
 /// Shortest trip worth walking, metres.
 pub const MIN_TRIP: f32 = 4.0;
+/// Shorter than this no trip is a walk, however small its ground, metres: a person would
+/// arrive where they appear (KITTI 100's far pool: three goals half a metre apart where its
+/// one sliver of footpath leaves the view, and its one walker gone at the first step).
+pub const MIN_WALK: f32 = 2.0;
 /// A panorama's BEV grid reaches this far each way from the camera, metres.
 pub const PANORAMA_HALF_WIDTH: f32 = 60.0;
 /// The most a lane is carried on past an end to take its cars out of the photo's view, metres
@@ -250,14 +254,15 @@ impl Ground {
                     .is_some_and(|k| static_potentials[g][k].is_finite())
         };
         // A trip is at least MIN_TRIP long, or half the extent of its piece of ground (the
-        // farthest goal reachable from its origin) where that piece is smaller.
+        // farthest goal reachable from its origin) where that piece is smaller, but never
+        // under MIN_WALK.
         let mut trips = Vec::new();
         for (o, &origin) in goals.iter().enumerate() {
             let extent = (0..goals.len())
                 .filter(|&g| reachable(o, g))
                 .map(|g| origin.distance(goals[g]))
                 .fold(0.0, f32::max);
-            let min_trip = MIN_TRIP.min(0.5 * extent);
+            let min_trip = MIN_TRIP.min(0.5 * extent).max(MIN_WALK);
             for (g, &goal) in goals.iter().enumerate() {
                 if reachable(o, g) && origin.distance(goal) >= min_trip {
                     trips.push((o, g));
