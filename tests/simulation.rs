@@ -648,15 +648,15 @@ fn a_shown_field_is_solved_everywhere_even_with_nobody_walking_to_it() {
     assert_eq!(reached, crowd.walkable.iter().filter(|&&w| w).count());
 }
 
-/// Ten seconds on `g`: people walk (five or more) and nothing else moves.
-fn pedestrians_only_for_ten_seconds(g: Ground, settings: SimSettings) {
+/// Ten seconds on `g`: people walk (`at_least` of them) and nothing else moves.
+fn pedestrians_only_for_ten_seconds(g: Ground, settings: SimSettings, at_least: usize) {
     let mut r = SimRunner::new(g, settings, 3, RATE);
     for _ in 0..(10.0 * RATE) as usize {
         r.step();
     }
     let agents = r.agents();
     assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
-    assert!(agents.len() >= 5, "{} pedestrians", agents.len());
+    assert!(agents.len() >= at_least, "{} pedestrians", agents.len());
 }
 
 #[test]
@@ -698,7 +698,7 @@ fn a_scene_with_too_little_road_is_pedestrian_only_and_its_road_walkable() {
             .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
         "the remaining road is walkable"
     );
-    pedestrians_only_for_ten_seconds(g, settings);
+    pedestrians_only_for_ten_seconds(g, settings, 5);
 }
 
 #[test]
@@ -738,13 +738,7 @@ fn a_paving_too_small_to_drive_and_without_sidewalk_is_walked_between_goals_of_i
     let road = g.bev.area(streetlife::scene::bev::DRIVABLE);
     assert!(road > 4.0 && road < 40.0, "{road} m2 of road");
     assert!(!g.trips.is_empty() && g.room >= 1, "room for {}", g.room);
-    let mut r = SimRunner::new(g, settings, 3, RATE);
-    for _ in 0..(10.0 * RATE) as usize {
-        r.step();
-    }
-    let agents = r.agents();
-    assert!(agents.iter().all(|a| a.kind == AgentKind::Pedestrian));
-    assert!(!agents.is_empty(), "nobody walks");
+    pedestrians_only_for_ten_seconds(g, settings, 1);
 }
 
 #[test]
@@ -797,5 +791,5 @@ fn a_path_the_label_map_calls_road_is_walked_and_never_driven() {
             .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
         "the path's road is walkable"
     );
-    pedestrians_only_for_ten_seconds(g, settings);
+    pedestrians_only_for_ten_seconds(g, settings, 5);
 }
