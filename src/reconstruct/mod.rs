@@ -7,8 +7,9 @@
 //! 2. [`label_map`] ([`crate::infer::segmentation`]): the learned label map where a model is
 //!    present; a photo whose sky lies below its ground is turned upright ([`upright`]).
 //! 3. [`camera_pose`] ([`segments`], [`vanishing`], [`camera`], [`focal_vp`]): line segments
-//!    (those on the label map's people and vehicles left out: they lean); the focal length (options, EXIF, two orthogonal vanishing points, else a default); world
-//!    up from the phone's accelerometer, the vertical (else the street's) vanishing point, or
+//!    (those on the label map's people and vehicles left out: they lean); the focal length
+//!    (options, EXIF, two orthogonal vanishing points, else a default); world up from the
+//!    phone's accelerometer, the vertical (else the street's) vanishing point, or
 //!    `--horizon-y`; where two of them disagree, the one that puts less of the label map's sky
 //!    below its horizon.
 //! 4. [`learned_geometry`] ([`learned`]): people and vehicles (detector), metric depth (model

@@ -26,8 +26,8 @@ pub const CROWD_CELL: f32 = 0.5;
 /// Shortest trip worth walking, metres.
 pub const MIN_TRIP: f32 = 4.0;
 /// Shorter than this no trip is a walk, however small its ground, metres: a person would
-/// arrive where they appear (KITTI 100's far pool: three goals half a metre apart where its
-/// one sliver of footpath leaves the view, and its one walker gone at the first step).
+/// arrive where they appear (a further-trained model's KITTI 100: three goals half a metre
+/// apart where its one sliver of footpath leaves the view, its one walker gone at once).
 pub const MIN_WALK: f32 = 2.0;
 /// A panorama's BEV grid reaches this far each way from the camera, metres.
 pub const PANORAMA_HALF_WIDTH: f32 = 60.0;

@@ -60,8 +60,9 @@ impl Default for SegmentParams {
 
 /// The `segments` that lie on the built world, not on people or vehicles (the label map's
 /// removable classes, `seg` of any size): a person's outline and a vehicle's pillars lean and
-/// curve, and taken for verticals they tilt the camera (a minibus's sloped side put a Madrid
-/// sidewalk photo's vertical point 19 degrees off the facades'). A segment is dropped where
+/// curve, and taken for verticals they tilt the camera (a minibus's sloped side and the people
+/// beside it had a Madrid sidewalk photo 22.6 degrees pitched up; 2.1 down without them). A
+/// segment is dropped where
 /// most of five points along it have a removable pixel within 2 px to either side.
 pub fn on_the_built_world(
     segments: Vec<Segment>,

@@ -5,8 +5,8 @@
 //! The label map says where the sky and the ground (road, sidewalk) are. A network trained on
 //! upright photos does not say "sky" at the bottom of an upside-down one: it reads it as a
 //! poorer street (little ground, sky or walls where the ground is), though it may read it as a
-//! fair one (the street model gave the Cityscapes demo photo turned over 0.31, the right way up
-//! 0.54). So every photo is segmented both ways up (one more inference, tens of milliseconds),
+//! fair one (a further-trained street model gave the Cityscapes demo photo turned over 0.31,
+//! the right way up 0.54). So every photo is segmented both ways up (one more inference, tens of milliseconds),
 //! and turned when the turned photo's map is clearly more of a street
 //! ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
 //!
