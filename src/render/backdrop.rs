@@ -28,18 +28,36 @@ pub const MASK_WIDENING: u32 = 3;
 
 /// `mask` with each pixel the largest within `r` pixels (a square max filter, separable).
 pub fn widen(mask: &image::GrayImage, r: u32) -> image::GrayImage {
+    square_filter(mask, r, u8::max)
+}
+
+/// `mask` with each pixel the smallest within `r` pixels (a square min filter).
+pub fn narrow(mask: &image::GrayImage, r: u32) -> image::GrayImage {
+    square_filter(mask, r, u8::min)
+}
+
+/// The photo's shadow mask as the backdrop takes it: specks under 3 px across dropped (an
+/// opening by a 3x3 square), then widened by [`MASK_WIDENING`]. The mask marks where agents
+/// cast no shadow of their own (the photo's ground already in shade); widened, a dappled
+/// pavement's one- and two-pixel specks cut an agent's shadow into 7 px squares (a Madrid
+/// sidewalk in leaf shade), whereas a leaf's shadow large enough to see stays.
+pub fn backdrop_mask(mask: &image::GrayImage) -> image::GrayImage {
+    widen(&widen(&narrow(mask, 1), 1), MASK_WIDENING)
+}
+
+fn square_filter(mask: &image::GrayImage, r: u32, pick: fn(u8, u8) -> u8) -> image::GrayImage {
     let (w, h) = mask.dimensions();
-    let max_of = |get: &dyn Fn(u32) -> u8, n: u32, i: u32| {
+    let along = |get: &dyn Fn(u32) -> u8, n: u32, i: u32| {
         (i.saturating_sub(r)..(i + r + 1).min(n))
             .map(get)
-            .max()
+            .reduce(pick)
             .unwrap_or(0)
     };
     let rows = image::GrayImage::from_fn(w, h, |x, y| {
-        image::Luma([max_of(&|i| mask.get_pixel(i, y)[0], w, x)])
+        image::Luma([along(&|i| mask.get_pixel(i, y)[0], w, x)])
     });
     image::GrayImage::from_fn(w, h, |x, y| {
-        image::Luma([max_of(&|j| rows.get_pixel(x, j)[0], h, y)])
+        image::Luma([along(&|j| rows.get_pixel(x, j)[0], h, y)])
     })
 }
 
@@ -197,7 +215,7 @@ pub fn scene_images(
     let shadow = Image::new(
         size,
         TextureDimension::D2,
-        widen(&scene.shadow, MASK_WIDENING).into_raw(),
+        backdrop_mask(&scene.shadow).into_raw(),
         TextureFormat::R8Unorm,
         RenderAssetUsages::RENDER_WORLD,
     );
@@ -287,6 +305,27 @@ pub fn backdrop_bundle(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_backdrops_mask_drops_specks_and_keeps_a_shadow_widened() {
+        // A 2x2 speck and a 6x6 shadow: the speck goes, the shadow is kept and widened by
+        // MASK_WIDENING.
+        let mut m = image::GrayImage::new(30, 20);
+        for (x, y) in [(3, 3), (4, 3), (3, 4), (4, 4)] {
+            m.put_pixel(x, y, image::Luma([255]));
+        }
+        for y in 8..14 {
+            for x in 15..21 {
+                m.put_pixel(x, y, image::Luma([255]));
+            }
+        }
+        let b = backdrop_mask(&m);
+        let r = MASK_WIDENING;
+        for (x, y, p) in b.enumerate_pixels() {
+            let shadow = (15 - r..21 + r).contains(&x) && (8 - r..14 + r).contains(&y);
+            assert_eq!(p[0], if shadow { 255 } else { 0 }, "({x}, {y})");
+        }
+    }
 
     #[test]
     fn widening_reaches_r_pixels_and_no_further() {
