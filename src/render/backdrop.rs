@@ -42,7 +42,8 @@ pub fn narrow(mask: &image::GrayImage, r: u32) -> image::GrayImage {
 /// pavement's one- and two-pixel specks cut an agent's shadow into 7 px squares (a Madrid
 /// sidewalk in leaf shade), whereas a leaf's shadow large enough to see stays.
 pub fn backdrop_mask(mask: &image::GrayImage) -> image::GrayImage {
-    widen(&widen(&narrow(mask, 1), 1), MASK_WIDENING)
+    // The opening's own widening and MASK_WIDENING in one pass: square max filters add.
+    widen(&narrow(mask, 1), 1 + MASK_WIDENING)
 }
 
 fn square_filter(mask: &image::GrayImage, r: u32, pick: fn(u8, u8) -> u8) -> image::GrayImage {
