@@ -188,24 +188,23 @@ fn a_model_of_the_wrong_task_or_a_damaged_file_is_a_clear_error() {
     assert!(err.contains("not found"), "{err}");
 }
 
-/// The sun-direction model's crops are ImageNet-normalised and its (forward, left) median
-/// becomes an azimuth clockwise from the view: the tiny graph answers each crop's mean
-/// normalised (R, G), so a red photo's sun is at atan2(-2.04, 2.25) to the right (42 degrees)
-/// and a green one's behind on the left (229 degrees).
+/// The sun-direction model's crops are ImageNet-normalised, each also run mirrored with its
+/// answer mirrored back, and the (forward, left) median becomes an azimuth clockwise from the
+/// view: the tiny graph answers each crop's mean normalised (R, G) whichever way it faces, so a
+/// red photo's crops say (2.25, -2.04) and, mirrored back, (2.25, 2.04): the median is straight
+/// ahead, the crops agreeing 2.25 / 3.04; a green one's (-2.12, +-2.43) is straight behind.
 #[test]
 fn the_sun_direction_models_crops_are_normalised_and_its_answer_turned_into_an_azimuth() {
     use streetlife::infer::sun_direction::SunDirectionEstimator;
     let e = entry(Task::SunDirection, None);
     let mut m = SunDirectionEstimator::load(&tiny("tiny_suncompass.onnx"), &e).unwrap();
-    for (colour, azimuth) in [([255, 0, 0], 42.2), ([0, 255, 0], 228.9)] {
+    for (colour, azimuth, agreement) in [([255, 0, 0], 0.0, 0.741), ([0, 255, 0], 180.0, 0.657)] {
         let photo = RgbImage::from_pixel(1280, 960, Rgb(colour));
         let (sun, _) = m.estimate(&photo).unwrap();
-        assert!(
-            (sun.azimuth_deg - azimuth).abs() < 0.5,
-            "{colour:?}: {sun:?}, expected {azimuth}"
-        );
+        let off = (sun.azimuth_deg - azimuth + 180.0).rem_euclid(360.0) - 180.0;
+        assert!(off.abs() < 0.5, "{colour:?}: {sun:?}, expected {azimuth}");
         assert_eq!(sun.crops, 20);
-        assert!(sun.agreement > 0.99, "{sun:?}");
+        assert!((sun.agreement - agreement).abs() < 0.01, "{sun:?}");
     }
     // A photo too small for one crop even enlarged twice is a clear error, not a panic.
     let err = m

@@ -1036,3 +1036,49 @@ fn pedestrians_in_view(
         }
     }
 }
+
+/// The learned sun of a mirrored photo is the mirror of its sun: each crop is run both ways
+/// round. SunCompass alone is not so (it leans to a sun behind on the right), and the three
+/// photos whose EXIF gives the sun show it: the Lund lane facing away from the sun read 224
+/// degrees as taken and 19 mirrored (mirrored back 341; the EXIF says 295). With both ways
+/// round it says 315 and the mirror 45 (= 360 - 315), and the three photos' mean error is 44
+/// degrees (Berlin 78, Lund 13 20, Lund 21 34), not 65.
+#[test]
+fn the_learned_sun_of_a_mirrored_photo_is_mirrored_and_near_the_exif_sun() {
+    use streetlife::infer::manifest::{Manifest, Task};
+    use streetlife::infer::sun_direction::SunDirectionEstimator;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let entry = Manifest::builtin()
+        .of_task(Task::SunDirection)
+        .next()
+        .unwrap()
+        .clone();
+    let mut model =
+        SunDirectionEstimator::load(&root.join("models").join(&entry.file), &entry).unwrap();
+    let off = |a: f32, b: f32| ((a - b + 180.0).rem_euclid(360.0) - 180.0).abs();
+    let mut errors = Vec::new();
+    for (photo, exif_sun) in [
+        ("photos/opensfm_berlin_02.jpg", 116.0),
+        ("shared_streets/opensfm_lund_13.jpg", 295.0),
+        ("shared_streets/opensfm_lund_21.jpg", 152.0),
+    ] {
+        let img = image::open(root.join("../shared/testdata").join(photo))
+            .unwrap()
+            .to_rgb8();
+        let (sun, _) = model.estimate(&img).unwrap();
+        let (mirror, _) = model
+            .estimate(&image::imageops::flip_horizontal(&img))
+            .unwrap();
+        assert!(
+            off(mirror.azimuth_deg, 360.0 - sun.azimuth_deg) < 1.0,
+            "{photo}: {sun:?}, mirrored {mirror:?}"
+        );
+        assert!((mirror.agreement - sun.agreement).abs() < 0.02, "{photo}");
+        errors.push(off(sun.azimuth_deg, exif_sun));
+    }
+    let mean = errors.iter().sum::<f32>() / errors.len() as f32;
+    assert!(
+        mean < 50.0,
+        "azimuth errors {errors:?} against the EXIF sun"
+    );
+}

@@ -5,10 +5,16 @@
 //! As SunCompass runs it: the photo scaled to [`WORK_SIDE`] on its longer side (or, for a
 //! photo so wide that its height would fall under a crop, to [`CROP`] on its shorter side:
 //! KITTI's 1242x375 frames; Havana's 638x235 enlarged by 1.28 to 814x300, at most
-//! [`MAX_ENLARGE`]), square crops of [`CROP`] px on a grid ([`STRIDE`] apart), each crop's
+//! [`MAX_ENLARGE`]), square crops of [`CROP`] px on a grid (at most [`STRIDE`] apart), each crop's
 //! centre 7/8 resized to 224 and normalised with ImageNet's statistics, and the median over
 //! crops of each component. How much the crops agree (the median's length against the mean
 //! length) is its confidence.
+//!
+//! Each crop is also run mirrored, its answer mirrored back (left becomes right): the sun of
+//! a mirrored photo is the mirror of its sun, and the network alone does not know it (it leans
+//! to a sun behind on the right). On the sun set's 40 real-sky views this took the model's
+//! mean azimuth error from 61 to 46 degrees, and on the three test photos whose EXIF gives
+//! the sun from 65 to 44 (BENCHMARKS.md).
 
 use std::path::Path;
 
@@ -40,6 +46,7 @@ pub struct LearnedSun {
     /// Agreement of the crops, 0..1: the median (forward, left)'s length over the crops' mean
     /// length (crops that point every way give a short median).
     pub agreement: f32,
+    /// The photo's crops (each also run mirrored).
     pub crops: usize,
 }
 
@@ -65,7 +72,7 @@ impl SunDirectionEstimator {
 
     /// The sun's direction in `photo`, and the inference time (s).
     pub fn estimate(&mut self, photo: &RgbImage) -> anyhow::Result<(LearnedSun, f64)> {
-        let crops = crops(photo);
+        let mut crops = crops(photo);
         if crops.is_empty() {
             bail!(
                 "sun-direction model: the photo ({}x{}) is too small for a {CROP} px crop at {WORK_SIDE} px",
@@ -73,6 +80,9 @@ impl SunDirectionEstimator {
                 photo.height()
             );
         }
+        let plain = crops.len();
+        let mirrored: Vec<RgbImage> = crops.iter().map(image::imageops::flip_horizontal).collect();
+        crops.extend(mirrored);
         let norm = Normalisation::IMAGENET;
         let plane = (INPUT * INPUT) as usize;
         let mut data = vec![0f32; crops.len() * 3 * plane];
@@ -100,9 +110,23 @@ impl SunDirectionEstimator {
                 crops.len()
             );
         }
-        let pairs: Vec<(f32, f32)> = values.chunks(2).map(|v| (v[0], v[1])).collect();
+        let pairs: Vec<(f32, f32)> = values
+            .chunks(2)
+            .enumerate()
+            .map(|(n, v)| {
+                if n < plain {
+                    (v[0], v[1])
+                } else {
+                    (v[0], -v[1])
+                }
+            })
+            .collect();
         drop(outputs);
-        Ok((combine(&pairs), self.runner.last_seconds))
+        let sun = LearnedSun {
+            crops: plain,
+            ..combine(&pairs)
+        };
+        Ok((sun, self.runner.last_seconds))
     }
 }
 
@@ -121,13 +145,14 @@ pub fn crops(photo: &RgbImage) -> Vec<RgbImage> {
         return Vec::new();
     }
     let small = resize(photo, sw, sh, FilterType::Triangle);
+    // Evenly spaced, at most STRIDE apart, from edge to edge: the grid of a mirrored photo is
+    // the mirror of its grid.
     let starts = |n: u32| -> Vec<u32> {
         let last = n - CROP;
-        let mut v: Vec<u32> = (0..=last).step_by(STRIDE as usize).collect();
-        if v.last() != Some(&last) {
-            v.push(last);
-        }
-        v
+        let steps = last.div_ceil(STRIDE);
+        (0..=steps)
+            .map(|i| (i * last + steps / 2).checked_div(steps).unwrap_or(0))
+            .collect()
     };
     let inner = CROP * 7 / 8;
     let margin = (CROP - inner) / 2;
