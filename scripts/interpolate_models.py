@@ -15,8 +15,12 @@ training venv has it)
 import os
 import sys
 
-import onnx
-from onnx import numpy_helper
+try:
+    import onnx
+    from onnx import numpy_helper
+except ImportError:
+    sys.exit("interpolate_models.py needs the onnx package: run it with the training venv's python "
+             "(~/.cache/streetlife/train-venv/bin/python, made by scripts/train_venv.sh)")
 
 
 def main() -> None:
