@@ -1039,10 +1039,10 @@ fn pedestrians_in_view(
 
 /// The learned sun of a mirrored photo is the mirror of its sun: each crop is run both ways
 /// round. SunCompass alone is not so (it leans to a sun behind on the right), and the three
-/// photos whose EXIF gives the sun show it: the Lund lane facing away from the sun read 224
-/// degrees as taken and 19 mirrored (mirrored back 341; the EXIF says 295). With both ways
-/// round it says 315 and the mirror 45 (= 360 - 315), and the three photos' mean error is 44
-/// degrees (Berlin 78, Lund 13 20, Lund 21 34), not 65.
+/// photos whose EXIF gives the sun show it: run one way round (measured in Python), the Lund
+/// lane with the sun ahead on its left read 224 degrees as taken and 19 mirrored (mirrored back
+/// 341; the EXIF says 295). With both ways round it says 315 and the mirror 45 (= 360 - 315),
+/// and the three photos' mean error is 44 degrees (Berlin 78, Lund 13 20, Lund 21 34), not 65.
 #[test]
 fn the_learned_sun_of_a_mirrored_photo_is_mirrored_and_near_the_exif_sun() {
     use streetlife::infer::manifest::{Manifest, Task};

@@ -5,15 +5,15 @@
 //! As SunCompass runs it: the photo scaled to [`WORK_SIDE`] on its longer side (or, for a
 //! photo so wide that its height would fall under a crop, to [`CROP`] on its shorter side:
 //! KITTI's 1242x375 frames; Havana's 638x235 enlarged by 1.28 to 814x300, at most
-//! [`MAX_ENLARGE`]), square crops of [`CROP`] px on a grid (at most [`STRIDE`] apart), each crop's
-//! centre 7/8 resized to 224 and normalised with ImageNet's statistics, and the median over
-//! crops of each component. How much the crops agree (the median's length against the mean
+//! [`MAX_ENLARGE`]), square crops of [`CROP`] px on a grid (at most [`STRIDE`] apart), each
+//! crop's centre 7/8 resized to 224 and normalised with ImageNet's statistics, and the median
+//! over crops of each component. How much the crops agree (the median's length against the mean
 //! length) is its confidence.
 //!
 //! Each crop is also run mirrored, its answer mirrored back (left becomes right): the sun of
 //! a mirrored photo is the mirror of its sun, and the network alone does not know it (it leans
 //! to a sun behind on the right). On the sun set's 40 real-sky views this took the model's
-//! mean azimuth error from 61 to 46 degrees, and on the three test photos whose EXIF gives
+//! mean azimuth error from 63 to 47 degrees, and on the three test photos whose EXIF gives
 //! the sun from 65 to 44 (BENCHMARKS.md).
 
 use std::path::Path;
@@ -146,7 +146,7 @@ pub fn crops(photo: &RgbImage) -> Vec<RgbImage> {
     }
     let small = resize(photo, sw, sh, FilterType::Triangle);
     // Evenly spaced, at most STRIDE apart, from edge to edge: the grid of a mirrored photo is
-    // the mirror of its grid.
+    // the mirror of its grid (within a pixel's rounding).
     let starts = |n: u32| -> Vec<u32> {
         let last = n - CROP;
         let steps = last.div_ceil(STRIDE);
