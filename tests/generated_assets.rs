@@ -220,3 +220,54 @@ fn built_in_people_stand_still_on_their_stance_foot() {
         }
     }
 }
+
+/// The rest-pose positions of each material's vertices in a built-in person's near mesh.
+fn positions_by_material(bytes: &[u8]) -> std::collections::BTreeMap<String, Vec<glam::Vec3>> {
+    let glb = gltf::Gltf::from_slice(bytes).unwrap();
+    let blob = glb.blob.as_deref().expect("a GLB's binary chunk");
+    let mut out: std::collections::BTreeMap<String, Vec<glam::Vec3>> = Default::default();
+    let mesh = glb.document.meshes().next().unwrap();
+    for prim in mesh.primitives() {
+        let name = prim.material().name().unwrap_or("").to_string();
+        let reader = prim.reader(|_| Some(blob));
+        out.entry(name)
+            .or_default()
+            .extend(reader.read_positions().unwrap().map(glam::Vec3::from));
+    }
+    out
+}
+
+/// A skirted person's legs under the skirt are not drawn: walking, the knees came through it
+/// as patches of skin on the cloth (the rest pose's skin between 12 cm over the hem and the
+/// hips, within 12 cm of the middle: 163-188 vertices before, 30-32 now).
+#[test]
+fn the_legs_under_a_skirt_are_not_drawn() {
+    use streetlife::agents::people::{self, PEOPLE, persona::Bottoms};
+    let mut skirted = 0;
+    for (p, (name, bytes)) in PEOPLE.iter().zip(people::BUILTIN.iter()) {
+        if p.bottoms != Bottoms::Skirt {
+            continue;
+        }
+        skirted += 1;
+        let parts = positions_by_material(bytes);
+        let (skin, skirt) = (&parts["skin"], &parts["pants"]);
+        let hem = skirt.iter().map(|q| q.y).fold(f32::MAX, f32::min);
+        let hips = 0.5 * p.height;
+        assert!(hem < hips - 0.2, "{name}: hem {hem}");
+        let legs = skin
+            .iter()
+            .filter(|q| q.y > hem + 0.12 && q.y < hips && q.x.abs() < 0.12)
+            .count();
+        assert!(
+            legs < 50,
+            "{name}: {legs} skin vertices of the legs under the skirt"
+        );
+        // Below a hem above the ankles the legs are drawn (girl_15's skirt reaches the
+        // floor).
+        assert!(
+            hem < 0.25 || skin.iter().any(|q| q.y < hem && q.y > 0.2),
+            "{name}: no shins"
+        );
+    }
+    assert_eq!(skirted, 3);
+}

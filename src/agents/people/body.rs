@@ -33,6 +33,8 @@ const LOD1_REFERENCE_HEIGHT: f32 = 1.75;
 pub fn lod1_distance(focal_px: f32) -> f32 {
     focal_px.max(0.0) * LOD1_REFERENCE_HEIGHT / LOD1_MAX_PIXELS
 }
+/// Bare leg drawn this far above a skirt's hem (rest pose, metres for a 1.75 m person).
+const HEM_OVERLAP: f32 = 0.08;
 /// Triangle budgets: the body (all its colour regions together), hair, skirt, each eye.
 const BODY_TRIANGLES: usize = 4000;
 const HAIR_TRIANGLES: usize = 400;
@@ -194,12 +196,16 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
         let front = ((at.z - neck.z) / (0.05 * body_scale)).clamp(0.0, 1.0);
         neck.y + (0.015 - 0.055 * front) * body_scale
     };
-    let part_of_vertex = |i: usize| -> Part {
+    // A vertex's strongest bone, sides alike.
+    let strongest = |i: usize| -> &str {
         let bone = influences[i]
             .first()
             .map_or("pelvis", |b| names[b.0 as usize].as_str());
+        bone.trim_end_matches("_l").trim_end_matches("_r")
+    };
+    let part_of_vertex = |i: usize| -> Part {
         let y = v[i].y;
-        let base = bone.trim_end_matches("_l").trim_end_matches("_r");
+        let base = strongest(i);
         if matches!(base, "neck_01" | "spine_03" | "clavicle")
             && (v[i].x - neck.x).hypot(v[i].z - neck.z) < 0.09 * body_scale
         {
@@ -255,13 +261,31 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     for i in 0..v.len() {
         positions[i] += normals[i] * offsets[i];
     }
+    // The legs under a skirt are not drawn: walking, the knees came through its shell as
+    // patches of skin on the cloth. Bare leg from [`HEM_OVERLAP`] above the hem (at rest) down
+    // stays, so that a swinging hem never shows a gap.
+    let hem = (p.bottoms == Bottoms::Skirt).then(|| {
+        quads_of(data, "helper-skirt")
+            .iter()
+            .flatten()
+            .map(|&i| v[i as usize].y)
+            .fold(f32::INFINITY, f32::min)
+    });
+    let under_skirt = |q: &[u32; 4]| {
+        hem.is_some_and(|hem| {
+            q.iter().all(|&i| {
+                let i = i as usize;
+                matches!(strongest(i), "thigh" | "calf") && v[i].y > hem + HEM_OVERLAP * body_scale
+            })
+        })
+    };
     // Helper shells stand off along their own normals.
     let mut pieces: Vec<(Part, Vec<[u32; 4]>, usize)> = Vec::new();
     for part in [Part::Skin, Part::Shirt, Part::Pants, Part::Shoes] {
         let quads: Vec<[u32; 4]> = body
             .iter()
             .zip(&body_parts)
-            .filter(|(_, bp)| **bp == part)
+            .filter(|(q, bp)| **bp == part && !under_skirt(q))
             .map(|(q, _)| *q)
             .collect();
         let share = BODY_TRIANGLES * quads.len() / body.len().max(1);
