@@ -271,3 +271,47 @@ fn the_legs_under_a_skirt_are_not_drawn() {
     }
     assert_eq!(skirted, 3);
 }
+
+/// A haired person's scalp is hair-coloured (the decimated hair shell has gaps, through which
+/// a scalp of skin showed as light dashes in dark hair), and the face stays skin. Skin
+/// vertices on the back of the crown (its top 5%, behind the head's middle): 40-55 before,
+/// 12-29 now, the bald man's 54; on the face
+/// between the chin and the brows, in front of the eyes and within their width: 151-237 before
+/// and now.
+#[test]
+fn the_scalp_under_the_hair_is_hair_and_the_face_skin() {
+    use streetlife::agents::people::{self, PEOPLE};
+    let face_of = |parts: &std::collections::BTreeMap<String, Vec<glam::Vec3>>| {
+        let eyes = &parts["eyes"];
+        let eye = eyes.iter().sum::<glam::Vec3>() / eyes.len() as f32;
+        parts["skin"]
+            .iter()
+            .filter(|q| {
+                q.x.abs() < 0.045 && q.z > eye.z - 0.015 && q.y < eye.y + 0.02 && q.y > eye.y - 0.09
+            })
+            .count()
+    };
+    for (p, (name, bytes)) in PEOPLE.iter().zip(people::BUILTIN.iter()) {
+        let parts = positions_by_material(bytes);
+        let skin = &parts["skin"];
+        let top = skin
+            .iter()
+            .chain(parts.get("hair").into_iter().flatten())
+            .map(|q| q.y)
+            .fold(f32::MIN, f32::max);
+        let head: Vec<_> = skin
+            .iter()
+            .filter(|q| q.y > top - 0.12 * p.height)
+            .collect();
+        let middle = head.iter().map(|q| q.z).sum::<f32>() / head.len().max(1) as f32;
+        let crown = head
+            .iter()
+            .filter(|q| q.y > top - 0.05 * p.height && q.z < middle)
+            .count();
+        let face = face_of(&parts);
+        if p.hair.is_some() {
+            assert!(crown <= 30, "{name}: {crown} skin vertices on the crown");
+        }
+        assert!(face > 120, "{name}: {face} skin vertices on the face");
+    }
+}

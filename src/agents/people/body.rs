@@ -33,6 +33,8 @@ const LOD1_REFERENCE_HEIGHT: f32 = 1.75;
 pub fn lod1_distance(focal_px: f32) -> f32 {
     focal_px.max(0.0) * LOD1_REFERENCE_HEIGHT / LOD1_MAX_PIXELS
 }
+/// The hairline over the eyes' middle, metres for a 1.75 m person.
+const HAIRLINE: f32 = 0.055;
 /// Bare leg drawn this far above a skirt's hem (rest pose, metres for a 1.75 m person).
 const HEM_OVERLAP: f32 = 0.08;
 /// Triangle budgets: the body (all its colour regions together), hair, skirt, each eye.
@@ -203,9 +205,29 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
             .map_or("pelvis", |b| names[b.0 as usize].as_str());
         bone.trim_end_matches("_l").trim_end_matches("_r")
     };
+    // The scalp under the hair is hair-coloured (a scalp texture's job): the decimated hair
+    // shell has gaps, and skin showed through them as light dashes in dark hair. Above the
+    // forehead ([`HAIRLINE`] over the eyes) and, behind the ears, above the short cut's nape
+    // line.
+    let eye = {
+        let e: Vec<Vec3> = quads_of(data, "helper-l-eye")
+            .iter()
+            .flatten()
+            .map(|&i| v[i as usize])
+            .collect();
+        e.iter().sum::<Vec3>() / e.len().max(1) as f32
+    };
+    let scalp = |at: Vec3| {
+        p.hair.is_some()
+            && (at.y > eye.y + HAIRLINE * body_scale
+                || (at.z < neck.z - 0.03 * body_scale && at.y > neck.y + 0.2 * (p.height - neck.y)))
+    };
     let part_of_vertex = |i: usize| -> Part {
         let y = v[i].y;
         let base = strongest(i);
+        if base == "head" && scalp(v[i]) {
+            return Part::Hair;
+        }
         if matches!(base, "neck_01" | "spine_03" | "clavicle")
             && (v[i].x - neck.x).hypot(v[i].z - neck.z) < 0.09 * body_scale
         {
