@@ -35,6 +35,10 @@ pub fn lod1_distance(focal_px: f32) -> f32 {
 }
 /// The hairline over the eyes' middle, metres for a 1.75 m person.
 const HAIRLINE: f32 = 0.055;
+/// Short hair is cut this share of the way from the neck's base to the crown behind the head
+/// (and at [`SHORT_HAIR_FRONT`] in front, above the ears); the scalp behind is hair above it.
+const NAPE_CUT: f32 = 0.2;
+const SHORT_HAIR_FRONT: f32 = 0.5;
 /// Bare leg drawn this far above a skirt's hem (rest pose, metres for a 1.75 m person).
 const HEM_OVERLAP: f32 = 0.08;
 /// Triangle budgets: the body (all its colour regions together), hair, skirt, each eye.
@@ -220,7 +224,8 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     let scalp = |at: Vec3| {
         p.hair.is_some()
             && (at.y > eye.y + HAIRLINE * body_scale
-                || (at.z < neck.z - 0.03 * body_scale && at.y > neck.y + 0.2 * (p.height - neck.y)))
+                || (at.z < neck.z - 0.03 * body_scale
+                    && at.y > neck.y + NAPE_CUT * (p.height - neck.y)))
     };
     let part_of_vertex = |i: usize| -> Part {
         let y = v[i].y;
@@ -333,7 +338,11 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
             hair.1.retain(|q| {
                 q.iter().all(|&i| {
                     let at = v[i as usize];
-                    let keep_above = if at.z > neck.z { 0.5 } else { 0.2 };
+                    let keep_above = if at.z > neck.z {
+                        SHORT_HAIR_FRONT
+                    } else {
+                        NAPE_CUT
+                    };
                     at.y > neck.y + keep_above * (top - neck.y)
                 })
             });

@@ -62,8 +62,8 @@ impl Default for SegmentParams {
 /// removable classes, `seg` of any size): a person's outline and a vehicle's pillars lean and
 /// curve, and taken for verticals they tilt the camera (a minibus's sloped side and the people
 /// beside it had a Madrid sidewalk photo 22.6 degrees pitched up; 2.1 down without them). A
-/// segment is dropped where
-/// most of five points along it have a removable pixel within 2 px to either side.
+/// segment is dropped where most of five points along it have a removable pixel within 2 px
+/// to either side.
 pub fn on_the_built_world(
     segments: Vec<Segment>,
     seg: &Segmentation,

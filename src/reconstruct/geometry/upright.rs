@@ -6,8 +6,8 @@
 //! upright photos does not say "sky" at the bottom of an upside-down one: it reads it as a
 //! poorer street (little ground, sky or walls where the ground is), though it may read it as a
 //! fair one (a further-trained street model gave the Cityscapes demo photo turned over 0.31,
-//! the right way up 0.54). So every photo is segmented both ways up (one more inference, tens of milliseconds),
-//! and turned when the turned photo's map is clearly more of a street
+//! the right way up 0.54). So every photo is segmented both ways up (one more inference, tens
+//! of milliseconds), and turned when the turned photo's map is clearly more of a street
 //! ([`SkyGroundOrder::score`]: ground low and sky high in the frame).
 //!
 //! The same map judges two estimates of the camera's up that disagree ([`sky_below`]): the sky
