@@ -943,6 +943,8 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         let (mut people, mut near) = (HashSet::new(), HashSet::new());
         let (mut most_cars, mut fastest, mut closest) = (0, 0.0f32, f32::INFINITY);
         let mut run_into = Vec::new();
+        let (mut stood, mut longest_stand, mut driven) =
+            (std::collections::HashMap::<u64, f32>::new(), 0.0f32, 0.0f32);
         for _ in 0..600 {
             runner.step();
             let agents = runner.agents();
@@ -950,6 +952,14 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
             most_cars = most_cars.max(cars.len());
             for c in &cars {
                 fastest = fastest.max(c.velocity.length());
+                driven += c.velocity.length() * 0.1;
+                let t = stood.entry(c.id).or_insert(0.0);
+                *t = if c.velocity.length() < 0.1 {
+                    *t + 0.1
+                } else {
+                    0.0
+                };
+                longest_stand = longest_stand.max(*t);
             }
             for p in agents.iter().filter(|a| a.kind == AgentKind::Pedestrian) {
                 people.insert(p.id);
@@ -971,7 +981,8 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         }
         eprintln!(
             "{name}: {} people, {} within 15 m; at most {most_cars} cars, fastest {fastest:.2} m/s, \
-             nearest a person came to a car's centre {closest:.2} m",
+             nearest a person came to a car's centre {closest:.2} m; driven {driven:.1} m, \
+             longest stand {longest_stand:.1} s",
             people.len(),
             near.len()
         );
@@ -982,6 +993,17 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         );
         assert!(near.len() >= 3, "{name}: {} people within 15 m", near.len());
         assert!(most_cars <= 1, "{name}: {most_cars} cars at once");
+        // Its car gets through at walking pace: people step out of its way, and it never
+        // waits long behind them (measured 29-106 m in the minute, stands of 2.3 s at most
+        // but Lund 13's 10.7 s behind a group).
+        assert!(
+            driven >= 15.0,
+            "{name}: its cars drove {driven:.1} m in a minute"
+        );
+        assert!(
+            longest_stand <= 20.0,
+            "{name}: a car stood {longest_stand:.1} s in the way"
+        );
         assert!(
             fastest <= SHARED_SPEED_LIMIT + 0.2,
             "{name}: a car at {fastest} m/s"
