@@ -657,6 +657,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             opts,
             ..
         } => {
+            if input::is_panorama(&photo) {
+                // Read flat, a 360-degree image is squeezed into one perspective camera: its
+                // lines curve, its focal length is a guess and its distances are wrong.
+                tracing::warn!(
+                    "{} looks like a 360-degree panorama (an .hdr, or 2:1 with its left and right edges meeting): reading it as one flat photo, as asked; give --panorama to reconstruct it as a panorama",
+                    photo.display()
+                );
+            }
             let (scene, diagnostics) =
                 reconstruct::reconstruct_diagnosed(&photo, &opts.options(traffic_side))?;
             io::save(&scene, &out, Overwrite::from_force(force))?;

@@ -298,7 +298,8 @@ fn panoramas_reconstruct_into_faces_and_bad_ones_are_refused() {
 /// A GLB's JSON and binary chunks (the format's two chunks, as `streetlife assets` writes them).
 /// A panorama image given to `simulate` (as to `view` and `record`) is reconstructed as a
 /// panorama, saying so (it was read as one flat photo 360 degrees wide); a 2:1 street photo
-/// whose sides do not meet is still a photo.
+/// whose sides do not meet is still a photo. `reconstruct` reads what it is given as asked, and
+/// warns where a flat photo looks like a panorama.
 #[test]
 fn a_panorama_image_is_simulated_as_a_panorama_and_a_wide_photo_as_a_photo() {
     let tmp = tempfile::tempdir().unwrap();
@@ -318,6 +319,28 @@ fn a_panorama_image_is_simulated_as_a_panorama_and_a_wide_photo_as_a_photo() {
     let (ok, msg) = run(&data.join("panoramas/dresden_square_1k.hdr"));
     assert!(ok && msg.contains("as a 360-degree panorama"), "{msg}");
     let (ok, msg) = run(&data.join("photos/cityscapes_mmseg_demo.png"));
+    assert!(ok && !msg.contains("panorama"), "{msg}");
+    // `reconstruct` without --panorama reads it flat, as asked, and says what it looks like.
+    let flat = |input: &Path, out: &str| {
+        streetlife(
+            &[
+                "reconstruct",
+                input.to_str().unwrap(),
+                "-o",
+                out,
+                "--no-detector",
+                "--no-segmentation",
+            ],
+            tmp.path(),
+        )
+    };
+    let (ok, msg) = flat(&data.join("panoramas/dresden_square_1k.hdr"), "flat");
+    assert!(
+        ok && msg.contains("looks like a 360-degree panorama") && msg.contains("--panorama"),
+        "{msg}"
+    );
+    assert!(tmp.path().join("flat/scene.json").is_file());
+    let (ok, msg) = flat(&data.join("photos/cityscapes_mmseg_demo.png"), "photo");
     assert!(ok && !msg.contains("panorama"), "{msg}");
 }
 
