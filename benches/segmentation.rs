@@ -246,6 +246,9 @@ struct Tally {
     sidewalk: (u64, u64),
     walkable: u64,
     walkable_on_road: u64,
+    /// Truth's road pixels: what the walkable on road is, measured against the road (IDD's
+    /// streets have little sidewalk, so a few shoulders are a large share of what is walkable).
+    truth_road: u64,
     /// The scene's walkable pixels on truth's road by where they came from: marked crossings,
     /// ground the model called sidewalk, road, or anything else (terrain, people, cars).
     on_road_by: [u64; 4],
@@ -273,6 +276,7 @@ impl Tally {
             }
             self.walkable += s as u64;
             self.walkable_on_road += (s && t == Truth::Road) as u64;
+            self.truth_road += (t == Truth::Road) as u64;
         }
     }
 
@@ -355,10 +359,11 @@ impl Tally {
             }
         };
         format!(
-            "{what}: road IoU {}, sidewalk IoU {}, walkable on road {:.3}",
+            "{what}: road IoU {}, sidewalk IoU {}, walkable on road {:.3} ({:.2}% of the road walkable)",
             r(self.road),
             r(self.sidewalk),
-            self.walkable_on_road as f64 / self.walkable.max(1) as f64
+            self.walkable_on_road as f64 / self.walkable.max(1) as f64,
+            100.0 * self.walkable_on_road as f64 / self.truth_road.max(1) as f64
         )
     }
 }
