@@ -897,13 +897,11 @@ fn berlins_crowd_walks_the_square_not_the_cathedral_steps() {
     );
 }
 
-/// Run `runner` `steps` steps, calling `each(time, id, pixel)` for every pedestrian whose feet
-/// are in the photo's view.
 /// Streets without sidewalks (two cobbled Lund lanes and an Arezzo street, phone photos, and a
 /// cobbled square; the label map calls their paving road): no painted line runs along them and no sidewalk beside
 /// them, so they are shared streets. People walk on the paving, near the camera too; the one
-/// car at a time goes at walking pace and never runs into anyone. The test photos' roads stay
-/// roads.
+/// car at a time goes at walking pace, gets through and never runs into anyone. The test
+/// photos' roads stay roads.
 #[test]
 fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
     use std::collections::HashSet;
@@ -943,6 +941,7 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
         let (mut people, mut near) = (HashSet::new(), HashSet::new());
         let (mut most_cars, mut fastest, mut closest) = (0, 0.0f32, f32::INFINITY);
         let mut run_into = Vec::new();
+        let dt = runner.dt();
         let (mut stood, mut longest_stand, mut driven) =
             (std::collections::HashMap::<u64, f32>::new(), 0.0f32, 0.0f32);
         for _ in 0..600 {
@@ -952,10 +951,10 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
             most_cars = most_cars.max(cars.len());
             for c in &cars {
                 fastest = fastest.max(c.velocity.length());
-                driven += c.velocity.length() * 0.1;
+                driven += c.velocity.length() * dt;
                 let t = stood.entry(c.id).or_insert(0.0);
                 *t = if c.velocity.length() < 0.1 {
-                    *t + 0.1
+                    *t + dt
                 } else {
                     0.0
                 };
@@ -1031,6 +1030,8 @@ fn lanes_without_sidewalks_are_shared_streets_whose_paving_people_walk() {
     }
 }
 
+/// Run `runner` `steps` steps, calling `each(time, id, pixel)` for every pedestrian whose feet
+/// are in the photo's view.
 fn pedestrians_in_view(
     runner: &mut streetlife::simulate::runner::SimRunner,
     scene: &streetlife::scene::Scene,
