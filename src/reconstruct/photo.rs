@@ -121,9 +121,15 @@ pub const MIN_WORKING_SIDE: u32 = 32;
 /// makes, and enough pixels at the working resolution (`max_side`).
 pub fn check_perspective(path: &Path, w: u32, h: u32, max_side: u32) -> anyhow::Result<()> {
     let aspect = w.max(h) as f32 / w.min(h).max(1) as f32;
-    if aspect > MAX_ASPECT {
+    if aspect > MAX_ASPECT && w >= h {
         bail!(
             "{}: is {w}x{h}, {aspect:.1}:1, wider than any camera's frame (at most {MAX_ASPECT}:1): crop it to the street, or give a 2:1 equirectangular 360 image with --panorama",
+            path.display()
+        );
+    }
+    if aspect > MAX_ASPECT {
+        bail!(
+            "{}: is {w}x{h}, 1:{aspect:.1}, taller than any camera's frame (at most 1:{MAX_ASPECT}): crop it to the street (a stitched or scrolling screenshot is no photo)",
             path.display()
         );
     }
@@ -294,6 +300,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("strip.png") && e.contains("--panorama"), "{e}");
+        // A sliver on its end is too tall, not too wide, and no panorama.
+        let e = check_perspective(p, 300, 4000, 2048)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1:13.3, taller") && !e.contains("--panorama"),
+            "{e}"
+        );
         let e = check_perspective(p, 1600, 480, 100)
             .unwrap_err()
             .to_string();
