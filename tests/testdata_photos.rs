@@ -28,9 +28,9 @@ fn photos() -> Vec<PathBuf> {
     v
 }
 
-/// Simulated on each photo's reconstructed ground for 5 s: the people asked for are there
-/// from the start, always on walkable ground or a crosswalk; where the photo's road is found,
-/// cars drive on it, in their lanes.
+/// Simulated on each photo's reconstructed ground for 5 s: its sidewalks hold a crowd, the
+/// people asked for are there from the start, always on walkable ground or a crosswalk; where
+/// the photo's road is found, cars drive on it, in their lanes.
 #[test]
 fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
     use streetlife::scene::bev::{CROSSWALK, DRIVABLE, GROUND_SEEN, OBSTACLE, VISIBLE, WALKABLE};
@@ -60,18 +60,30 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
         }
         let bev = ground.bev.clone();
         let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
-        // The crowd asked for, or as many as the sidewalk holds (8 m2 each); nobody where no
-        // walkable ground is in reach (KITTI 100's footpaths lie 70-110 m off).
+        // The crowd asked for, or as many as the sidewalk holds (8 m2 each).
         let reachable = !ground.trips.is_empty();
-        assert!(
-            reachable || name.contains("kitti_0000000100"),
-            "{name}: nowhere to walk"
-        );
-        let crowd = if reachable {
-            settings.pedestrians.min(ground.room)
-        } else {
-            0
-        };
+        assert!(reachable, "{name}: nowhere to walk");
+        // The sidewalks each photo shows hold at least this many people: about two thirds of
+        // what the committed street model finds (Cityscapes 23, KITTI 4 and 4, Havana 15,
+        // Berlin 24). A label map that thins them is what a viewer sees first, and no other
+        // figure here catches it (a further-trained model: 20, 1, 0, 8, 17).
+        let least_room = [
+            ("cityscapes", 15),
+            ("kitti", 3),
+            ("havana", 10),
+            ("berlin", 16),
+        ];
+        for (photo, least) in least_room {
+            if name.contains(photo) {
+                assert!(
+                    ground.room >= least,
+                    "{name}: its walkable ground has room for {} ({:.0} m2), not {least}",
+                    ground.room,
+                    ground.walkable_area()
+                );
+            }
+        }
+        let crowd = settings.pedestrians.min(ground.room);
         assert!(
             ground.room as f32 >= ground.walkable_area() / 10.0,
             "{name}: {} people on {:.0} m2",
