@@ -61,8 +61,7 @@ fn real_photos_have_people_on_sidewalks_and_cars_on_roads() {
         let bev = ground.bev.clone();
         let lanes: Vec<_> = ground.lanes.iter().map(|l| l.path.clone()).collect();
         // The crowd asked for, or as many as the sidewalk holds (8 m2 each).
-        let reachable = !ground.trips.is_empty();
-        assert!(reachable, "{name}: nowhere to walk");
+        assert!(!ground.trips.is_empty(), "{name}: nowhere to walk");
         // The sidewalks each photo shows hold at least this many people: about two thirds of
         // what the committed street model finds (Cityscapes 23, KITTI 4 and 4, Havana 15,
         // Berlin 24). A label map that thins them is what a viewer sees first, and no other

@@ -126,8 +126,7 @@ pub fn check_perspective(path: &Path, w: u32, h: u32, max_side: u32) -> anyhow::
             "{}: is {w}x{h}, {aspect:.1}:1, wider than any camera's frame (at most {MAX_ASPECT}:1): crop it to the street, or give a 2:1 equirectangular 360 image with --panorama",
             path.display()
         );
-    }
-    if aspect > MAX_ASPECT {
+    } else if aspect > MAX_ASPECT {
         bail!(
             "{}: is {w}x{h}, 1:{aspect:.1}, taller than any camera's frame (at most 1:{MAX_ASPECT}): crop it to the street (a stitched or scrolling screenshot is no photo)",
             path.display()

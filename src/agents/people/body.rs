@@ -202,6 +202,16 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
         let front = ((at.z - neck.z) / (0.05 * body_scale)).clamp(0.0, 1.0);
         neck.y + (0.015 - 0.055 * front) * body_scale
     };
+    // Where short hair is cut: [`SHORT_HAIR_FRONT`] of the way from the neck's base to the crown
+    // in front, [`NAPE_CUT`] behind.
+    let short_cut = |at: Vec3| {
+        let share = if at.z > neck.z {
+            SHORT_HAIR_FRONT
+        } else {
+            NAPE_CUT
+        };
+        neck.y + share * (p.height - neck.y)
+    };
     // A vertex's strongest bone, sides alike.
     let strongest = |i: usize| -> &str {
         let bone = influences[i]
@@ -224,8 +234,7 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
     let scalp = |at: Vec3| {
         p.hair.is_some()
             && (at.y > eye.y + HAIRLINE * body_scale
-                || (at.z < neck.z - 0.03 * body_scale
-                    && at.y > neck.y + NAPE_CUT * (p.height - neck.y)))
+                || (at.z < neck.z - 0.03 * body_scale && at.y > short_cut(at)))
     };
     let part_of_vertex = |i: usize| -> Part {
         let y = v[i].y;
@@ -333,17 +342,10 @@ pub fn build(data: &Mpfb2, p: &Persona) -> anyhow::Result<Built> {
         let mut hair = shell("helper-hair", Part::Hair, HAIR_TRIANGLES, &mut positions);
         if !p.long_hair {
             // Short hair: the helper cut above the ears in front, above the nape behind.
-            let neck = sk.rest[idx("neck_01")];
-            let top = p.height;
             hair.1.retain(|q| {
                 q.iter().all(|&i| {
                     let at = v[i as usize];
-                    let keep_above = if at.z > neck.z {
-                        SHORT_HAIR_FRONT
-                    } else {
-                        NAPE_CUT
-                    };
-                    at.y > neck.y + keep_above * (top - neck.y)
+                    at.y > short_cut(at)
                 })
             });
         }
