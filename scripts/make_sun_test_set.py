@@ -2,11 +2,12 @@
 known yaw and pitch, tone-mapped as a phone would, with the sun's true direction relative to
 each view (the panorama's brightest spot is the sun). Nothing here is committed: the HDRIs are
 read from where they are (the CC0 Poly Haven presets of npm @pmndrs/assets, `hdri/*.exr.js`,
-or any .exr file), and the set is written to OUT.
+any .exr file, or Radiance .hdr files such as three.js's `textures/equirectangular/*_1k.hdr`),
+and the set is written to OUT.
 
     python scripts/make_sun_test_set.py OUT HDRI... [--yaws 0,45,...] [--pitch -8]
 
-Needs numpy, Pillow and OpenEXR (pip install OpenEXR). OUT gets NAME_yawDDD.jpg (640x480, 65 degrees across) and truth.json: for each photo its
+Needs numpy, Pillow, OpenEXR (for .exr) and opencv-python-headless (for .hdr). OUT gets NAME_yawDDD.jpg (640x480, 65 degrees across) and truth.json: for each photo its
 file, the HDRI, the sun's azimuth clockwise from the view direction and its elevation
 (degrees). Only HDRIs whose sun shows (over SUNNY_PEAK times the sky's median, between
 ELEVATION's degrees up) are used. `cargo bench --bench sun -- --set OUT` scores streetlife's sun on it.
@@ -32,6 +33,13 @@ ELEVATION = (2.0, 70.0)
 
 def read_hdri(path: Path) -> np.ndarray:
     """Linear RGB, float32, H x W x 3 (equirectangular)."""
+    if path.suffix.lower() == ".hdr":
+        import cv2
+
+        bgr = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if bgr is None or bgr.ndim != 3:
+            sys.exit(f"{path}: not a Radiance HDR image OpenCV can read")
+        return np.ascontiguousarray(bgr[..., ::-1]).astype(np.float32).clip(0.0, None)
     import OpenEXR
 
     data = path.read_bytes()

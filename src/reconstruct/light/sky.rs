@@ -5,9 +5,10 @@
 //!    facade's or a tree's fringe is no sky); clipped pixels (every channel at the top) are
 //!    set apart, as they have no colour left.
 //! 2. [`Clearness`]: a clear sky's unclipped pixels have a median share of blue in linear light
-//!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`] and unsaturated, and not much
-//!    clipped ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky mostly clipped, or
-//!    too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
+//!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`], unsaturated and of one
+//!    colour across ([`GREY_SPREAD`]: a cloud deck is, a clear sky whitened round the sun is
+//!    not), and not much clipped ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky
+//!    mostly clipped, or too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
 //!    [`GOLDEN_SATURATION`]) is golden: a low sun is out.
 //!
 //! Where the sun stands (beyond low, under a golden sky) the sky does not say here: a
@@ -30,6 +31,13 @@ pub const CLEAR_BLUE: f32 = 0.38;
 /// is overcast: the Cityscapes demo's 0.34.
 pub const GREY_BLUE: f32 = 0.35;
 pub const GREY_SATURATION: f32 = 0.1;
+/// Nor is a sky overcast whose blue share spreads more than this between its 10th and 90th
+/// percentiles. A cloud deck scatters all colours alike, so it is one grey across (the overcast
+/// Cityscapes demo 0.006, Dresden 0.010, an overcast Arezzo lane 0.022); a clear sky is
+/// whitened by the aureole round the sun and deepens to blue away from it, so a view toward a
+/// low sun reads grey on the whole but spreads (the sun test set's 1k views facing the sun
+/// 0.047-0.070, a hazy sunrise's views 0.039-0.078).
+pub const GREY_SPREAD: f32 = 0.03;
 /// A sky under this blue share and at least [`GOLDEN_SATURATION`] saturated is golden: warm and
 /// coloured, lit by a low sun through a long path of air (Havana's dusk 0.27 and 0.14). No grey
 /// or blue sky is so (the overcast Cityscapes demo 0.34 / 0.06, the sun set's grey sunset views
@@ -68,6 +76,8 @@ pub struct SkyReading {
     pub clipped: f32,
     /// Median blue share and saturation of the unclipped sky (linear light).
     pub blue: f32,
+    /// The blue share's spread: its 90th percentile less its 10th.
+    pub blue_spread: f32,
     pub saturation: f32,
     pub clearness: Clearness,
 }
@@ -88,10 +98,11 @@ impl SkyReading {
             Clearness::Unknown => "neither clear nor overcast",
         };
         format!(
-            "{:.0}% of the photo, {:.0}% of it clipped, blue share {:.2}, saturation {:.2}: {clearness}",
+            "{:.0}% of the photo, {:.0}% of it clipped, blue share {:.2} (spread {:.3}), saturation {:.2}: {clearness}",
             100.0 * self.share,
             100.0 * self.clipped,
             self.blue,
+            self.blue_spread,
             self.saturation
         )
     }
@@ -135,7 +146,15 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
     }
     let share = total as f32 / (w * h).max(1) as f32;
     let clipped_share = clipped as f32 / total.max(1) as f32;
-    let blue = median(&mut blues).unwrap_or(0.0);
+    blues.sort_by(f32::total_cmp);
+    let quantile = |q: f32| {
+        let last = blues.len().saturating_sub(1);
+        blues.get((q * last as f32).round() as usize).copied()
+    };
+    let blue = blues.get(blues.len() / 2).copied().unwrap_or(0.0);
+    let blue_spread = quantile(0.9)
+        .zip(quantile(0.1))
+        .map_or(0.0, |(hi, lo)| hi - lo);
     let saturation = median(&mut sats).unwrap_or(0.0);
     let clearness = if share < MIN_SKY_SHARE || clipped_share > MAX_CLIPPED {
         Clearness::Unknown
@@ -143,7 +162,10 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
         Clearness::Clear
     } else if blue < GOLDEN_BLUE && saturation >= GOLDEN_SATURATION {
         Clearness::Golden
-    } else if blue < GREY_BLUE && saturation < GREY_SATURATION && clipped_share <= MAX_CLIPPED_GREY
+    } else if blue < GREY_BLUE
+        && saturation < GREY_SATURATION
+        && blue_spread < GREY_SPREAD
+        && clipped_share <= MAX_CLIPPED_GREY
     {
         Clearness::Overcast
     } else {
@@ -153,6 +175,7 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
         share,
         clipped: clipped_share,
         blue,
+        blue_spread,
         saturation,
         clearness,
     }
@@ -204,6 +227,30 @@ mod tests {
             assert_eq!(r.clearness, want, "{rgb:?}: {}", r.note());
             assert!((r.share - 60.0 / 150.0).abs() < 0.02, "{}", r.note());
         }
+    }
+
+    #[test]
+    fn a_grey_sky_that_turns_blue_away_from_the_sun_is_not_overcast() {
+        // Toward a low sun a clear sky is whitened (its left 70% here, grey on the whole), away
+        // from it blue: not one grey across, so not a cloud deck.
+        let (mut img, labels) = photo([205, 208, 212]);
+        for y in 0..60 {
+            for x in 140..200 {
+                img.put_pixel(x, y, Rgb([150, 180, 230]));
+            }
+        }
+        let r = read_sky(&img, &labels);
+        assert!(
+            r.blue < GREY_BLUE && r.blue_spread > GREY_SPREAD,
+            "{}",
+            r.note()
+        );
+        assert_eq!(r.clearness, Clearness::Unknown, "{}", r.note());
+        // The same grey all across is overcast.
+        let (img, labels) = photo([205, 208, 212]);
+        let r = read_sky(&img, &labels);
+        assert!(r.blue_spread < GREY_SPREAD, "{}", r.note());
+        assert_eq!(r.clearness, Clearness::Overcast, "{}", r.note());
     }
 
     #[test]
