@@ -335,6 +335,7 @@ impl ReconstructArgs {
             sun_azimuth_deg: self.sun_azimuth,
             sun_elevation_deg: self.sun_elevation,
             capture: None,
+            clock: None,
             exposure_ev100: None,
             gravity: None,
             read_gravity: !self.no_accelerometer,

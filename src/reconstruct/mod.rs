@@ -144,6 +144,9 @@ pub fn reconstruct_diagnosed(
     if opts.capture.is_none() {
         opts.capture = p.exif.as_ref().and_then(sun::capture_from_exif);
     }
+    if opts.clock.is_none() {
+        opts.clock = p.exif.as_ref().and_then(sun::clock_from_exif);
+    }
     if opts.exposure_ev100.is_none() {
         opts.exposure_ev100 = p.exif.as_ref().and_then(exposure::from_exif);
     }
@@ -1039,6 +1042,7 @@ fn light(
         (opts.sun_azimuth_deg, opts.sun_elevation_deg),
         sun::SunEvidence {
             capture: opts.capture.as_ref(),
+            clock: opts.clock.as_ref(),
             cast: cast.as_ref(),
             learned: learned.as_ref(),
             sunny,

@@ -73,6 +73,9 @@ pub struct ReconstructOptions {
     pub sun_elevation_deg: Option<f32>,
     /// Where and when the photo was taken (read from its EXIF by [`reconstruct`]).
     pub capture: Option<sun::Capture>,
+    /// The camera's clock (read from its EXIF by [`reconstruct`]), for the sun's elevation
+    /// where `capture` is not known.
+    pub clock: Option<sun::Clock>,
     /// The camera's exposure value at ISO 100 (read from its EXIF by [`reconstruct`]): too dim
     /// for direct sun rules the sun out ([`super::exposure`]).
     pub exposure_ev100: Option<f32>,
@@ -107,6 +110,7 @@ impl Default for ReconstructOptions {
             sun_azimuth_deg: None,
             sun_elevation_deg: None,
             capture: None,
+            clock: None,
             exposure_ev100: None,
             gravity: None,
             read_gravity: true,

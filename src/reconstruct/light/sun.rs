@@ -1,7 +1,8 @@
 //! The sun from where and when the photo was taken: EXIF GPS position, capture time and compass
 //! heading (or a Mapillary description carrying them) through a solar position algorithm (the
 //! `sun` crate, a port of suncalc), turned into the view's frame; and the scene's light from
-//! that, the options or a default ([`estimate`]).
+//! that, the options or a default ([`estimate`]). Where the EXIF has the camera's clock but
+//! not the place, the hour still says how high the sun stands ([`hour_prior`]).
 
 use glam::Vec3;
 
@@ -17,6 +18,34 @@ pub struct Capture {
     /// Compass heading of the view, degrees clockwise from true north (EXIF often has the
     /// place and time without it: then the sun's elevation is known, its azimuth is not).
     pub heading_deg: Option<f64>,
+}
+
+/// The camera's clock at capture (EXIF DateTimeOriginal), where the place is not known: local
+/// time, in no stated time zone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clock {
+    pub date: (i64, u32, u32),
+    pub time: (u32, u32, f64),
+}
+
+/// The latitude [`hour_prior`] assumes: the middle of where most street photos are taken
+/// (Europe, North America, East Asia lie between 30 and 60 degrees north).
+pub const PRIOR_LATITUDE: f64 = 45.0;
+
+/// The sun's elevation (degrees) at `clock`'s hour and date where the place is unknown: at
+/// [`PRIOR_LATITUDE`] north, the clock read as local solar time, less the hour a clock runs
+/// ahead of the sun from April to October (daylight saving in Europe and North America). At
+/// 45 degrees north the elevation changes by 10-12 degrees an hour in the morning and
+/// evening, and by the latitude's difference at noon: a prior, not a measure, but the hour
+/// alone tells a low morning sun from a high noon one.
+pub fn hour_prior(clock: &Clock) -> f32 {
+    let saving = if (4..=10).contains(&clock.date.1) {
+        3600
+    } else {
+        0
+    };
+    let ms = unix_ms(clock.date, clock.time, saving);
+    sun::pos(ms, PRIOR_LATITUDE, 0.0).altitude.to_degrees() as f32
 }
 
 /// The sun's compass bearing (degrees clockwise from true north) and elevation above the
@@ -80,6 +109,18 @@ fn ascii(f: &exif::Field) -> Option<String> {
     }
 }
 
+/// The camera's clock from EXIF DateTimeOriginal ("YYYY:MM:DD HH:MM:SS").
+pub fn clock_from_exif(e: &exif::Exif) -> Option<Clock> {
+    let s = ascii(e.get_field(exif::Tag::DateTimeOriginal, exif::In::PRIMARY)?)?;
+    let (d, t) = s.trim().split_once(' ')?;
+    let mut hms = t.split(':').map(|x| x.parse::<f64>().ok());
+    let time = (hms.next()?? as u32, hms.next()?? as u32, hms.next()??);
+    (time.0 < 24 && time.1 < 60).then_some(Clock {
+        date: parse_date(d)?,
+        time,
+    })
+}
+
 /// The capture from EXIF: GPS position (GPSLatitude/Longitude), time (GPSDateStamp +
 /// GPSTimeStamp in UTC, else DateTimeOriginal with OffsetTimeOriginal), heading
 /// (GPSImgDirection); missing parts from a Mapillary JSON ImageDescription. `None` unless the
@@ -108,11 +149,9 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
         ))
     };
     let exif_time = || -> Option<i64> {
-        let s = ascii(field(Tag::DateTimeOriginal)?)?;
-        let (d, t) = s.trim().split_once(' ')?;
-        let mut hms = t.split(':').map(|x| x.parse::<f64>().ok());
-        let time = (hms.next()?? as u32, hms.next()?? as u32, hms.next()??);
-        // "+02:00"; without it the time is taken as UTC (said nowhere: a guess).
+        let clock = clock_from_exif(e)?;
+        // "+02:00"; without it the clock is taken to keep its longitude's solar zone (15
+        // degrees an hour; said nowhere: a guess, nearer than UTC).
         let offset = field(Tag::OffsetTimeOriginal)
             .and_then(ascii)
             .and_then(|o| {
@@ -120,8 +159,8 @@ pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
                 let (h, m) = o.trim_start_matches(['+', '-']).split_once(':')?;
                 Some(sign * (h.parse::<i64>().ok()? * 3600 + m.parse::<i64>().ok()? * 60))
             })
-            .unwrap_or(0);
-        Some(unix_ms(parse_date(d)?, time, offset))
+            .unwrap_or((longitude / 15.0).round() as i64 * 3600);
+        Some(unix_ms(clock.date, clock.time, offset))
     };
     let mapillary_time = || -> Option<i64> {
         let m = mapillary.as_ref()?;
@@ -160,6 +199,8 @@ pub const MIN_AGREEMENT: f32 = 0.5;
 pub struct SunEvidence<'a> {
     /// Where and when it was taken (with or without the view's heading).
     pub capture: Option<&'a Capture>,
+    /// The camera's clock, where the place is not known ([`hour_prior`]).
+    pub clock: Option<&'a Clock>,
     /// The shadows of vertical things.
     pub cast: Option<&'a crate::reconstruct::cast_shadows::CastShadowSun>,
     /// The learned direction (SunCompass), run only where the photo is sunny.
@@ -222,7 +263,7 @@ pub fn estimate(
                     (None, Some(e), _) => (e, format!("{e:.0} deg from their lengths")),
                     (None, None, Some(t)) => (t, timed_note(t)),
                     (None, None, None) => {
-                        prior_elevation(low_sun, "default: no shadow's end in view")
+                        prior_elevation(low_sun, evidence.clock, "default: no shadow's end in view")
                     }
                 };
                 (
@@ -239,7 +280,9 @@ pub fn estimate(
                 let (el, el_note) = match (e, timed) {
                     (Some(e), _) => (e, format!("{e:.0} deg (--sun-elevation)")),
                     (None, Some(t)) => (t, timed_note(t)),
-                    (None, None) => prior_elevation(low_sun, "a prior: no EXIF place and time"),
+                    (None, None) => {
+                        prior_elevation(low_sun, evidence.clock, "a prior: no EXIF place and time")
+                    }
                 };
                 (
                     a.unwrap_or(l.azimuth_deg),
@@ -299,17 +342,37 @@ pub fn estimate(
     (sun, note)
 }
 
-/// A sun's elevation where nothing measures it, and its words: a golden sky's low sun, else
-/// the default.
-fn prior_elevation(low_sun: bool, why: &str) -> (f32, String) {
+/// A sun's elevation where nothing measures it, and its words: a golden sky's low sun (the
+/// photo's own evidence), else the camera's clock's [`hour_prior`] (at least [`LOW_SUN`]: the
+/// photo is sunny, so the sun is up), else the default. A clock that puts a sunny photo's sun
+/// below the horizon is wrong (or its zone is far from the prior's): the default then.
+fn prior_elevation(low_sun: bool, clock: Option<&Clock>, why: &str) -> (f32, String) {
     if low_sun {
-        (
+        return (
             LOW_SUN,
             format!("{LOW_SUN} deg ({why}; a golden sky: a low sun)"),
-        )
-    } else {
-        (DEFAULT_SUN.1, format!("{} deg ({why})", DEFAULT_SUN.1))
+        );
     }
+    let default = (DEFAULT_SUN.1, format!("{} deg ({why})", DEFAULT_SUN.1));
+    let Some(c) = clock else {
+        return default;
+    };
+    let prior = hour_prior(c);
+    let at = format!(
+        "{:02}:{:02} on {}-{:02}-{:02} by the camera's clock",
+        c.time.0, c.time.1, c.date.0, c.date.1, c.date.2
+    );
+    if prior <= 0.0 {
+        let (e, note) = default;
+        return (e, format!("{note}; {at} the sun would be down there"));
+    }
+    let e = prior.max(LOW_SUN);
+    (
+        e,
+        format!(
+            "{e:.0} deg (a prior for the hour, no EXIF place: {at}, at {PRIOR_LATITUDE} deg north)"
+        ),
+    )
 }
 
 /// Light from the whole sky: from above, soft, and no cast shadow of its own.
@@ -396,6 +459,135 @@ mod tests {
             (320.0..360.0).contains(&az) && (10.0..30.0).contains(&el),
             "{az} {el}"
         );
+    }
+
+    /// EXIF as a camera writes it: these ASCII and rational fields in the primary IFD.
+    fn exif_with(ascii: &[(exif::Tag, &str)], rational: &[(exif::Tag, &[f64])]) -> exif::Exif {
+        use exif::{Field, In, Rational, Value};
+        let mut fields: Vec<Field> = ascii
+            .iter()
+            .map(|&(tag, s)| Field {
+                tag,
+                ifd_num: In::PRIMARY,
+                value: Value::Ascii(vec![s.as_bytes().to_vec()]),
+            })
+            .collect();
+        fields.extend(rational.iter().map(|&(tag, v)| {
+            Field {
+                tag,
+                ifd_num: In::PRIMARY,
+                value: Value::Rational(
+                    v.iter()
+                        .map(|&x| Rational::from(((x * 1000.0).round() as u32, 1000)))
+                        .collect(),
+                ),
+            }
+        }));
+        let mut w = exif::experimental::Writer::new();
+        for f in &fields {
+            w.push_field(f);
+        }
+        let mut buf = std::io::Cursor::new(Vec::new());
+        w.write(&mut buf, true).unwrap();
+        exif::Reader::new().read_raw(buf.into_inner()).unwrap()
+    }
+
+    #[test]
+    fn the_cameras_clock_alone_gives_a_prior_for_the_hour() {
+        use exif::Tag;
+        let e = exif_with(&[(Tag::DateTimeOriginal, "2021:06:21 08:00:00")], &[]);
+        // No place: no capture, but the clock.
+        assert_eq!(capture_from_exif(&e), None);
+        let clock = clock_from_exif(&e).unwrap();
+        assert_eq!(clock.date, (2021, 6, 21));
+        // 08:00 summer time is 07:00 by the sun: at 45 degrees north on midsummer's day the
+        // sun is 26 degrees up; at 13:00 (solar noon) 68.4; at noon in midwinter 21.6; at
+        // 23:00 it is down.
+        let at = |date, h| {
+            hour_prior(&Clock {
+                date,
+                time: (h, 0, 0.0),
+            })
+        };
+        assert!(
+            (hour_prior(&clock) - 26.5).abs() < 1.0,
+            "{}",
+            hour_prior(&clock)
+        );
+        assert!((at((2021, 6, 21), 13) - 68.4).abs() < 1.0);
+        assert!((at((2021, 12, 21), 12) - 21.6).abs() < 1.0);
+        assert!(at((2021, 6, 21), 23) < 0.0);
+        // A clock that is not a time says nothing.
+        let bad = exif_with(&[(Tag::DateTimeOriginal, "2021:06:21 27:00:00")], &[]);
+        assert_eq!(clock_from_exif(&bad), None);
+    }
+
+    #[test]
+    fn a_clock_with_no_zone_keeps_its_longitudes_solar_zone() {
+        use exif::Tag;
+        // Arezzo (11.9 E) at 16:43 by the camera, no offset and no GPS time: taken as one hour
+        // ahead of UTC (its longitude's zone), not as UTC.
+        let e = exif_with(
+            &[
+                (Tag::DateTimeOriginal, "2008:10:22 16:43:00"),
+                (Tag::GPSLatitudeRef, "N"),
+                (Tag::GPSLongitudeRef, "E"),
+            ],
+            &[
+                (Tag::GPSLatitude, &[43.0, 28.0, 6.1]),
+                (Tag::GPSLongitude, &[11.0, 52.0, 53.9]),
+            ],
+        );
+        let c = capture_from_exif(&e).unwrap();
+        assert!((c.longitude - 11.88).abs() < 0.01);
+        assert_eq!(c.unix_ms, unix_ms((2008, 10, 22), (16, 43, 0.0), 3600));
+    }
+
+    #[test]
+    fn a_sunny_photos_learned_sun_takes_its_elevation_from_the_hour() {
+        use crate::infer::sun_direction::LearnedSun;
+        let plane = crate::scene::GroundPlane::from_pose(1.6, 0.0, 0.0);
+        let learned = LearnedSun {
+            azimuth_deg: 100.0,
+            agreement: 0.9,
+            crops: 20,
+        };
+        let morning = Clock {
+            date: (2021, 6, 21),
+            time: (8, 0, 0.0),
+        };
+        let night = Clock {
+            time: (23, 0, 0.0),
+            ..morning
+        };
+        let evidence = SunEvidence {
+            learned: Some(&learned),
+            sunny: true,
+            clock: Some(&morning),
+            ..Default::default()
+        };
+        let (sun, note) = estimate(&plane, (None, None), evidence, &shadows(Some(0.5)));
+        assert!((angles(&sun, &plane).1 - 26.5).abs() < 1.0, "{note}");
+        assert!(note.contains("a prior for the hour"), "{note}");
+        // A golden sky is the photo's own word: low.
+        let golden = SunEvidence {
+            sky: crate::reconstruct::sky::Clearness::Golden,
+            ..evidence
+        };
+        let (sun, note) = estimate(&plane, (None, None), golden, &shadows(Some(0.5)));
+        assert!((angles(&sun, &plane).1 - LOW_SUN).abs() < 0.5, "{note}");
+        // A clock that puts a sunny photo's sun below the horizon is not believed.
+        let wrong = SunEvidence {
+            clock: Some(&night),
+            ..evidence
+        };
+        let (sun, note) = estimate(&plane, (None, None), wrong, &shadows(Some(0.5)));
+        assert_eq!(sun.kind, LightKind::Directional, "{note}");
+        assert!(
+            (angles(&sun, &plane).1 - DEFAULT_SUN.1).abs() < 0.5,
+            "{note}"
+        );
+        assert!(note.contains("would be down"), "{note}");
     }
 
     fn shadows(ratio: Option<f32>) -> crate::reconstruct::shadows::PhotoShadows {
