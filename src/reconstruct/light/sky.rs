@@ -5,7 +5,7 @@
 //!    facade's or a tree's fringe is no sky); clipped pixels (every channel at the top) are
 //!    set apart, as they have no colour left.
 //! 2. [`Clearness`]: a clear sky's unclipped pixels have a median share of blue in linear light
-//!    over [`CLEAR_BLUE`]; an overcast one is under [`GREY_BLUE`], unsaturated and of one
+//!    over [`CLEAR_BLUE`], or spread from white to blue ([`CLEAR_SPREAD`]); an overcast one is under [`GREY_BLUE`], unsaturated and of one
 //!    colour across ([`GREY_SPREAD`]: a cloud deck is, a clear sky whitened round the sun is
 //!    not), and not much clipped ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky
 //!    mostly clipped, or too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
@@ -38,6 +38,14 @@ pub const GREY_SATURATION: f32 = 0.1;
 /// low sun reads grey on the whole but spreads (the sun test set's 1k views facing the sun
 /// 0.047-0.070, a hazy sunrise's views 0.039-0.078).
 pub const GREY_SPREAD: f32 = 0.03;
+/// A sky whose blue share spreads this much or more is clear, however pale on the whole (and
+/// unless much of it is clipped, [`MAX_CLIPPED_GREY`], where the spread is a glare's fringe,
+/// or it is warm, under [`GOLDEN_BLUE`]): whitened toward the sun, blue away from it. Of 84
+/// Cityscapes and 42 IDD val photos and the test photos, none whose sky spreads so is
+/// overcast (the widest of Cityscapes' 0.038; the IDD photos it makes clear are sunny, their
+/// trucks' shadows hard); the sun test sets' views across and toward a low sun, 0.05-0.08, are
+/// clear by it. A partly cloudy sky spreads too, its sun out or not: a weakness.
+pub const CLEAR_SPREAD: f32 = 0.05;
 /// A sky under this blue share and at least [`GOLDEN_SATURATION`] saturated is golden: warm and
 /// coloured, lit by a low sun through a long path of air (Havana's dusk 0.27 and 0.14). No grey
 /// or blue sky is so (the overcast Cityscapes demo 0.34 / 0.06, the sun set's grey sunset views
@@ -158,7 +166,9 @@ pub fn read_sky(photo: &RgbImage, labels: &GrayImage) -> SkyReading {
     let saturation = median(&mut sats).unwrap_or(0.0);
     let clearness = if share < MIN_SKY_SHARE || clipped_share > MAX_CLIPPED {
         Clearness::Unknown
-    } else if blue >= CLEAR_BLUE {
+    } else if blue >= CLEAR_BLUE
+        || (blue_spread >= CLEAR_SPREAD && clipped_share <= MAX_CLIPPED_GREY && blue >= GOLDEN_BLUE)
+    {
         Clearness::Clear
     } else if blue < GOLDEN_BLUE && saturation >= GOLDEN_SATURATION {
         Clearness::Golden
@@ -230,7 +240,7 @@ mod tests {
     }
 
     #[test]
-    fn a_grey_sky_that_turns_blue_away_from_the_sun_is_not_overcast() {
+    fn a_grey_sky_that_turns_blue_away_from_the_sun_is_clear() {
         // Toward a low sun a clear sky is whitened (its left 70% here, grey on the whole), away
         // from it blue: not one grey across, so not a cloud deck.
         let (mut img, labels) = photo([205, 208, 212]);
@@ -241,7 +251,21 @@ mod tests {
         }
         let r = read_sky(&img, &labels);
         assert!(
-            r.blue < GREY_BLUE && r.blue_spread > GREY_SPREAD,
+            r.blue < GREY_BLUE && r.blue_spread > CLEAR_SPREAD,
+            "{}",
+            r.note()
+        );
+        assert_eq!(r.clearness, Clearness::Clear, "{}", r.note());
+        // Whitened less (a hazier sky, its far side only a little bluer): neither.
+        let (mut img, labels) = photo([205, 208, 212]);
+        for y in 0..60 {
+            for x in 140..200 {
+                img.put_pixel(x, y, Rgb([196, 205, 222]));
+            }
+        }
+        let r = read_sky(&img, &labels);
+        assert!(
+            r.blue_spread > GREY_SPREAD && r.blue_spread < CLEAR_SPREAD,
             "{}",
             r.note()
         );
