@@ -5,10 +5,11 @@
 //!    facade's or a tree's fringe is no sky); clipped pixels (every channel at the top) are
 //!    set apart, as they have no colour left.
 //! 2. [`Clearness`]: a clear sky's unclipped pixels have a median share of blue in linear light
-//!    over [`CLEAR_BLUE`], or spread from white to blue ([`CLEAR_SPREAD`]); an overcast one is under [`GREY_BLUE`], unsaturated and of one
-//!    colour across ([`GREY_SPREAD`]: a cloud deck is, a clear sky whitened round the sun is
-//!    not), and not much clipped ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky
-//!    mostly clipped, or too little of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
+//!    over [`CLEAR_BLUE`], or spread from white to blue ([`CLEAR_SPREAD`]); an overcast one is
+//!    under [`GREY_BLUE`], unsaturated and of one colour across ([`GREY_SPREAD`]: a cloud deck
+//!    is, a clear sky whitened round the sun is not), and not much clipped
+//!    ([`MAX_CLIPPED_GREY`]: a glare's fringe is grey too); a sky mostly clipped, or too little
+//!    of it, says neither. A warm, coloured one (under [`GOLDEN_BLUE`], at least
 //!    [`GOLDEN_SATURATION`]) is golden: a low sun is out.
 //!
 //! Where the sun stands (beyond low, under a golden sky) the sky does not say here: a

@@ -122,7 +122,8 @@ pub fn clock_from_exif(e: &exif::Exif) -> Option<Clock> {
 }
 
 /// The capture from EXIF: GPS position (GPSLatitude/Longitude), time (GPSDateStamp +
-/// GPSTimeStamp in UTC, else DateTimeOriginal with OffsetTimeOriginal), heading
+/// GPSTimeStamp in UTC, else DateTimeOriginal with OffsetTimeOriginal or, without it, the
+/// longitude's solar zone), heading
 /// (GPSImgDirection); missing parts from a Mapillary JSON ImageDescription. `None` unless the
 /// position and time are known (the heading may be missing).
 pub fn capture_from_exif(e: &exif::Exif) -> Option<Capture> {
@@ -364,7 +365,10 @@ fn prior_elevation(low_sun: bool, clock: Option<&Clock>, why: &str) -> (f32, Str
     );
     if prior <= 0.0 {
         let (e, note) = default;
-        return (e, format!("{note}; {at} the sun would be down there"));
+        return (
+            e,
+            format!("{note}; at {at} the sun would be down: the clock is not believed"),
+        );
     }
     let e = prior.max(LOW_SUN);
     (
