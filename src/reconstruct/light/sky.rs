@@ -214,13 +214,18 @@ mod tests {
         (img, labels)
     }
 
-    /// The sky's top `rows` blown out white.
-    fn clip_rows(img: &mut RgbImage, rows: u32) {
-        for y in 0..rows {
-            for x in 0..img.width() {
-                img.put_pixel(x, y, Rgb([255, 255, 255]));
+    /// The pixels of `xs` by `ys` painted `rgb`.
+    fn paint(img: &mut RgbImage, xs: std::ops::Range<u32>, ys: std::ops::Range<u32>, rgb: [u8; 3]) {
+        for y in ys {
+            for x in xs.clone() {
+                img.put_pixel(x, y, Rgb(rgb));
             }
         }
+    }
+
+    /// The sky's top `rows` blown out white.
+    fn clip_rows(img: &mut RgbImage, rows: u32) {
+        paint(img, 0..img.width(), 0..rows, [255, 255, 255]);
     }
 
     #[test]
@@ -245,11 +250,7 @@ mod tests {
         // Toward a low sun a clear sky is whitened (its left 70% here, grey on the whole), away
         // from it blue: not one grey across, so not a cloud deck.
         let (mut img, labels) = photo([205, 208, 212]);
-        for y in 0..60 {
-            for x in 140..200 {
-                img.put_pixel(x, y, Rgb([150, 180, 230]));
-            }
-        }
+        paint(&mut img, 140..200, 0..60, [150, 180, 230]);
         let r = read_sky(&img, &labels);
         assert!(
             r.blue < GREY_BLUE && r.blue_spread > CLEAR_SPREAD,
@@ -259,11 +260,7 @@ mod tests {
         assert_eq!(r.clearness, Clearness::Clear, "{}", r.note());
         // Whitened less (a hazier sky, its far side only a little bluer): neither.
         let (mut img, labels) = photo([205, 208, 212]);
-        for y in 0..60 {
-            for x in 140..200 {
-                img.put_pixel(x, y, Rgb([196, 205, 222]));
-            }
-        }
+        paint(&mut img, 140..200, 0..60, [196, 205, 222]);
         let r = read_sky(&img, &labels);
         assert!(
             r.blue_spread > GREY_SPREAD && r.blue_spread < CLEAR_SPREAD,
@@ -308,11 +305,7 @@ mod tests {
         // A blue sky whose fringe, two pixels deep along a roofline, is a grey facade's
         // mislabelled: the reading stays clear, and the fringe is not counted.
         let (mut img, labels) = photo([90, 150, 225]);
-        for y in 58..60 {
-            for x in 0..200 {
-                img.put_pixel(x, y, Rgb([200, 200, 200]));
-            }
-        }
+        paint(&mut img, 0..200, 58..60, [200, 200, 200]);
         let r = read_sky(&img, &labels);
         assert_eq!(r.clearness, Clearness::Clear, "{}", r.note());
         assert!((r.share - 58.0 / 150.0).abs() < 0.005, "{}", r.note());

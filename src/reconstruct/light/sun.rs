@@ -549,13 +549,8 @@ mod tests {
 
     #[test]
     fn a_sunny_photos_learned_sun_takes_its_elevation_from_the_hour() {
-        use crate::infer::sun_direction::LearnedSun;
         let plane = crate::scene::GroundPlane::from_pose(1.6, 0.0, 0.0);
-        let learned = LearnedSun {
-            azimuth_deg: 100.0,
-            agreement: 0.9,
-            crops: 20,
-        };
+        let learned = learned_on_the_right();
         let morning = Clock {
             date: (2021, 6, 21),
             time: (8, 0, 0.0),
@@ -594,6 +589,15 @@ mod tests {
         assert!(note.contains("would be down"), "{note}");
     }
 
+    /// The model's sun 100 degrees clockwise from the view, its crops agreeing.
+    fn learned_on_the_right() -> crate::infer::sun_direction::LearnedSun {
+        crate::infer::sun_direction::LearnedSun {
+            azimuth_deg: 100.0,
+            agreement: 0.9,
+            crops: 20,
+        }
+    }
+
     fn shadows(ratio: Option<f32>) -> crate::reconstruct::shadows::PhotoShadows {
         crate::reconstruct::shadows::PhotoShadows {
             mask: image::GrayImage::new(4, 4),
@@ -606,13 +610,8 @@ mod tests {
 
     #[test]
     fn a_learned_sun_lights_a_sunny_photo_and_never_overrides_a_measured_one() {
-        use crate::infer::sun_direction::LearnedSun;
         let plane = crate::scene::GroundPlane::from_pose(1.6, 0.0, 0.0);
-        let learned = LearnedSun {
-            azimuth_deg: 100.0,
-            agreement: 0.9,
-            crops: 20,
-        };
+        let learned = learned_on_the_right();
         let sunny = SunEvidence {
             learned: Some(&learned),
             sunny: true,
@@ -661,7 +660,7 @@ mod tests {
         let (sun, note) = estimate(&plane, (None, None), dull, &shadows(Some(0.9)));
         assert_eq!(sun.kind, LightKind::Diffuse, "{note}");
         // Crops that disagree are no evidence.
-        let unsure = LearnedSun {
+        let unsure = crate::infer::sun_direction::LearnedSun {
             agreement: 0.2,
             ..learned
         };
