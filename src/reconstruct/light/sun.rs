@@ -109,16 +109,20 @@ fn ascii(f: &exif::Field) -> Option<String> {
     }
 }
 
-/// The camera's clock from EXIF DateTimeOriginal ("YYYY:MM:DD HH:MM:SS").
+/// The camera's clock from EXIF DateTimeOriginal ("YYYY:MM:DD HH:MM:SS"); `None` for a clock
+/// never set ("0000:00:00 00:00:00", as many cameras write) or not a time.
 pub fn clock_from_exif(e: &exif::Exif) -> Option<Clock> {
     let s = ascii(e.get_field(exif::Tag::DateTimeOriginal, exif::In::PRIMARY)?)?;
     let (d, t) = s.trim().split_once(' ')?;
     let mut hms = t.split(':').map(|x| x.parse::<f64>().ok());
     let time = (hms.next()?? as u32, hms.next()?? as u32, hms.next()??);
-    (time.0 < 24 && time.1 < 60).then_some(Clock {
-        date: parse_date(d)?,
-        time,
-    })
+    let date = parse_date(d)?;
+    let valid = date.0 >= 1900
+        && (1..=12).contains(&date.1)
+        && (1..=31).contains(&date.2)
+        && time.0 < 24
+        && time.1 < 60;
+    valid.then_some(Clock { date, time })
 }
 
 /// The capture from EXIF: GPS position (GPSLatitude/Longitude), time (GPSDateStamp +
@@ -521,9 +525,15 @@ mod tests {
         assert!((at((2021, 6, 21), 13) - 68.4).abs() < 1.0);
         assert!((at((2021, 12, 21), 12) - 21.6).abs() < 1.0);
         assert!(at((2021, 6, 21), 23) < 0.0);
-        // A clock that is not a time says nothing.
-        let bad = exif_with(&[(Tag::DateTimeOriginal, "2021:06:21 27:00:00")], &[]);
-        assert_eq!(clock_from_exif(&bad), None);
+        // A clock that is not a time, or was never set, says nothing.
+        for bad in [
+            "2021:06:21 27:00:00",
+            "0000:00:00 00:00:00",
+            "    :  :     :  :  ",
+        ] {
+            let e = exif_with(&[(Tag::DateTimeOriginal, bad)], &[]);
+            assert_eq!(clock_from_exif(&e), None, "{bad}");
+        }
     }
 
     #[test]
