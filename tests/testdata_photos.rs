@@ -413,6 +413,61 @@ fn the_berlin_sun_comes_from_its_exif() {
     assert!((165.0..180.0).contains(&bearing), "{note}");
 }
 
+/// The camera's clock alone gives a sunny photo's sun its elevation: Berlin's photo written
+/// again as a JPEG whose EXIF holds only its DateTimeOriginal (12:56 local time on 26 May 2014;
+/// no GPS place, no heading) is lit from the hour's prior at 45 degrees north, about 66 degrees
+/// up (the sun stood 57-59 degrees up there), not from the 45-degree default.
+#[test]
+fn a_photos_clock_alone_gives_its_sun_an_elevation_for_the_hour() {
+    use exif::{Field, In, Tag, Value};
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
+    let img = image::open(&photo).unwrap().to_rgb8();
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 92)
+        .encode_image(&img)
+        .unwrap();
+    let field = Field {
+        tag: Tag::DateTimeOriginal,
+        ifd_num: In::PRIMARY,
+        value: Value::Ascii(vec![b"2014:05:26 12:56:11".to_vec()]),
+    };
+    let mut writer = exif::experimental::Writer::new();
+    writer.push_field(&field);
+    let mut tiff = std::io::Cursor::new(Vec::new());
+    writer.write(&mut tiff, false).unwrap();
+    let tiff = tiff.into_inner();
+    // An APP1 "Exif" segment right after the JPEG's start-of-image marker.
+    let mut file = jpeg[..2].to_vec();
+    file.extend([0xFF, 0xE1]);
+    file.extend(((2 + 6 + tiff.len()) as u16).to_be_bytes());
+    file.extend(b"Exif\0\0");
+    file.extend(&tiff);
+    file.extend(&jpeg[2..]);
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("berlin_clock_only.jpg");
+    std::fs::write(&path, file).unwrap();
+
+    let opts = ReconstructOptions {
+        max_side: 640,
+        ..Default::default()
+    };
+    let scene = reconstruct(&path, &opts).unwrap();
+    let why = &scene.meta.provenance.estimators["sun"];
+    assert_eq!(
+        scene.meta.sun.kind,
+        streetlife::scene::LightKind::Directional,
+        "{why}"
+    );
+    assert!(why.contains("a prior for the hour"), "{why}");
+    let d = scene
+        .frame()
+        .dir_to_world(scene.meta.sun.direction)
+        .normalize();
+    let el = d.y.asin().to_degrees();
+    assert!((el - 66.0).abs() < 2.0, "elevation {el} ({why})");
+}
+
 /// The camera's exposure on real photos: the Arezzo street and piazza, overcast (EV100 11.4 and
 /// 11.9 at 4:43 pm in October), get soft light, though the street's ground has dark patches
 /// beside lit ones that had passed for a sun's shadows; the sunny Lund lanes (14.0 and 14.4)
