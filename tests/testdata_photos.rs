@@ -413,59 +413,109 @@ fn the_berlin_sun_comes_from_its_exif() {
     assert!((165.0..180.0).contains(&bearing), "{note}");
 }
 
-/// The camera's clock alone gives a sunny photo's sun its elevation: Berlin's photo written
-/// again as a JPEG whose EXIF holds only its DateTimeOriginal (12:56 local time on 26 May 2014;
-/// no GPS place, no heading) is lit from the hour's prior at 45 degrees north, about 66 degrees
-/// up (the sun stood 57-59 degrees up there), not from the 45-degree default.
-#[test]
-fn a_photos_clock_alone_gives_its_sun_an_elevation_for_the_hour() {
-    use exif::{Field, In, Tag, Value};
-    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
-    let img = image::open(&photo).unwrap().to_rgb8();
+/// `img` as a JPEG file at `path` whose EXIF holds only `fields` (an APP1 "Exif" segment right
+/// after the start-of-image marker), as a camera without GPS writes it.
+fn write_jpeg_with_exif(img: &image::RgbImage, fields: &[exif::Field], path: &Path) {
     let mut jpeg = Vec::new();
     image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 92)
-        .encode_image(&img)
+        .encode_image(img)
         .unwrap();
-    let field = Field {
-        tag: Tag::DateTimeOriginal,
-        ifd_num: In::PRIMARY,
-        value: Value::Ascii(vec![b"2014:05:26 12:56:11".to_vec()]),
-    };
     let mut writer = exif::experimental::Writer::new();
-    writer.push_field(&field);
+    for f in fields {
+        writer.push_field(f);
+    }
     let mut tiff = std::io::Cursor::new(Vec::new());
     writer.write(&mut tiff, false).unwrap();
     let tiff = tiff.into_inner();
-    // An APP1 "Exif" segment right after the JPEG's start-of-image marker.
     let mut file = jpeg[..2].to_vec();
     file.extend([0xFF, 0xE1]);
     file.extend(((2 + 6 + tiff.len()) as u16).to_be_bytes());
     file.extend(b"Exif\0\0");
     file.extend(&tiff);
     file.extend(&jpeg[2..]);
-    let tmp = tempfile::tempdir().unwrap();
-    let path = tmp.path().join("berlin_clock_only.jpg");
-    std::fs::write(&path, file).unwrap();
+    std::fs::write(path, file).unwrap();
+}
 
+/// Berlin's sunny photo with no EXIF but `fields`: its sun's kind, elevation (degrees) and the
+/// provenance's words.
+fn berlin_with_exif(fields: &[exif::Field]) -> (streetlife::scene::LightKind, f32, String) {
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/testdata/photos/opensfm_berlin_02.jpg");
+    let img = image::open(&photo).unwrap().to_rgb8();
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("berlin.jpg");
+    write_jpeg_with_exif(&img, fields, &path);
     let opts = ReconstructOptions {
         max_side: 640,
         ..Default::default()
     };
     let scene = reconstruct(&path, &opts).unwrap();
-    let why = &scene.meta.provenance.estimators["sun"];
-    assert_eq!(
-        scene.meta.sun.kind,
-        streetlife::scene::LightKind::Directional,
-        "{why}"
-    );
-    assert!(why.contains("a prior for the hour"), "{why}");
     let d = scene
         .frame()
         .dir_to_world(scene.meta.sun.direction)
         .normalize();
-    let el = d.y.asin().to_degrees();
+    (
+        scene.meta.sun.kind,
+        d.y.asin().to_degrees(),
+        scene.meta.provenance.estimators["sun"].clone(),
+    )
+}
+
+fn exif_field(tag: exif::Tag, value: exif::Value) -> exif::Field {
+    exif::Field {
+        tag,
+        ifd_num: exif::In::PRIMARY,
+        value,
+    }
+}
+
+fn clock(at: &str) -> exif::Field {
+    exif_field(
+        exif::Tag::DateTimeOriginal,
+        exif::Value::Ascii(vec![at.as_bytes().to_vec()]),
+    )
+}
+
+/// The camera's clock alone gives a sunny photo's sun its elevation: Berlin's photo written
+/// again as a JPEG whose EXIF holds only its DateTimeOriginal (12:56 local time on 26 May 2014;
+/// no GPS place, no heading) is lit from the hour's prior at 45 degrees north, about 66 degrees
+/// up (the sun stood 57-59 degrees up there), not from the 45-degree default.
+#[test]
+fn a_photos_clock_alone_gives_its_sun_an_elevation_for_the_hour() {
+    use streetlife::scene::LightKind;
+    let (kind, el, why) = berlin_with_exif(&[clock("2014:05:26 12:56:11")]);
+    assert_eq!(kind, LightKind::Directional, "{why}");
+    assert!(why.contains("a prior for the hour"), "{why}");
     assert!((el - 66.0).abs() < 2.0, "elevation {el} ({why})");
+}
+
+/// A dim exposure (EV100 11.2) rules the sun out at noon by the camera's clock (the winter
+/// sun 22 degrees up at 45 north) but not at ten to four, when the clock puts it 4 degrees up:
+/// the last light is dim and still casts shadows, and the sun is given the low sun's 8
+/// degrees.
+#[test]
+fn a_dim_exposure_at_a_low_suns_hour_keeps_the_sun() {
+    use exif::{Rational, Tag, Value};
+    use streetlife::scene::LightKind;
+    let exposure = [
+        exif_field(
+            Tag::FNumber,
+            Value::Rational(vec![Rational::from((24, 10))]),
+        ),
+        exif_field(
+            Tag::ExposureTime,
+            Value::Rational(vec![Rational::from((1, 400))]),
+        ),
+        exif_field(Tag::PhotographicSensitivity, Value::Short(vec![100])),
+    ];
+    let (kind, _, why) =
+        berlin_with_exif(&[&exposure[..], &[clock("2014:12:20 12:00:00")]].concat());
+    assert_eq!(kind, LightKind::Diffuse, "{why}");
+    assert!(why.contains("too dim for direct sun"), "{why}");
+    let (kind, el, why) =
+        berlin_with_exif(&[&exposure[..], &[clock("2014:12:20 15:50:00")]].concat());
+    assert_eq!(kind, LightKind::Directional, "{why}");
+    assert!((el - 8.0).abs() < 1.0, "elevation {el} ({why})");
 }
 
 /// The camera's exposure on real photos: the Arezzo street and piazza, overcast (EV100 11.4 and

@@ -1011,7 +1011,11 @@ fn light(
     let sky = sky::read_sky(&plate.image, &regions.labels);
     // The camera's exposure: too dim a scene for direct sun is overcast or in shade.
     let dim = opts.exposure_ev100.filter(|&ev| {
-        let elevation = opts.capture.map(|c| sun::solar_position(&c).1);
+        // The place and time, else the camera's clock alone, say whether the sun is low.
+        let elevation = opts
+            .capture
+            .map(|c| sun::solar_position(&c).1)
+            .or_else(|| opts.clock.as_ref().map(sun::hour_prior));
         exposure::rules_out_sun(ev, elevation, sky.clearness == sky::Clearness::Golden)
     });
     let sunny = dim.is_none()

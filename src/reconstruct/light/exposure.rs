@@ -7,8 +7,9 @@
 //! in October, with the sun 15 degrees up).
 //!
 //! So a photo exposed under [`NO_DIRECT_SUN_EV100`] is not sunny, whatever darker patches its
-//! ground has, unless its sun is low (under [`LOW_SUN_DEG`] by the EXIF place and time, or a
-//! golden sky): the last light of the day is dim and still casts shadows.
+//! ground has, unless its sun is low (under [`LOW_SUN_DEG`] by the EXIF place and time, else
+//! by the camera's clock's prior for the hour, `sun::hour_prior`; or a golden sky): the last
+//! light of the day is dim and still casts shadows.
 
 /// EV100 under which no ground of the photo is in direct sun.
 pub const NO_DIRECT_SUN_EV100: f32 = 12.0;
