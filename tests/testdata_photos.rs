@@ -450,13 +450,11 @@ fn berlin_with_exif(fields: &[exif::Field]) -> (streetlife::scene::LightKind, f3
         ..Default::default()
     };
     let scene = reconstruct(&path, &opts).unwrap();
-    let d = scene
-        .frame()
-        .dir_to_world(scene.meta.sun.direction)
-        .normalize();
+    let (_, elevation) =
+        streetlife::reconstruct::light::sun::angles(&scene.meta.sun, &scene.meta.ground_plane);
     (
         scene.meta.sun.kind,
-        d.y.asin().to_degrees(),
+        elevation,
         scene.meta.provenance.estimators["sun"].clone(),
     )
 }
