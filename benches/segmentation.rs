@@ -568,8 +568,9 @@ fn main() {
                             _ => 3,
                         },
                     );
+                    // A shared street or a car-free place: either way not the road it is.
                     shared += usize::from(
-                        scene.meta.street == streetlife::scene::street::StreetKind::Shared,
+                        scene.meta.street != streetlife::scene::street::StreetKind::Road,
                     );
                     if let Ok(f) = std::env::var("STREETLIFE_BENCH_STREETS") {
                         use std::io::Write;
@@ -622,7 +623,7 @@ fn main() {
             println!("  {}", scene_tally.road_breakdown());
             // Every photo of these sets is a street with a road: a shared street is a miss.
             println!(
-                "  shared streets: {shared} of {} (all of these sets' photos are roads)",
+                "  shared streets, paths or pedestrian places: {shared} of {} (all of these sets' photos are roads)",
                 samples.len()
             );
         }

@@ -769,7 +769,7 @@ fn cars_placed_at_start_up_keep_clear_of_a_lane_start_in_plain_view() {
 }
 
 #[test]
-fn a_path_the_label_map_calls_road_is_walked_and_never_driven() {
+fn a_path_or_a_pedestrian_place_the_label_map_calls_road_is_walked_and_never_driven() {
     use streetlife::scene::street::StreetKind;
     let mut scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
     let settings = SimSettings {
@@ -779,17 +779,20 @@ fn a_path_the_label_map_calls_road_is_walked_and_never_driven() {
     };
     // The demo's road, as a road: lanes.
     assert!(!ground_from_scene(&scene, &settings).lanes.is_empty());
-    // The same ground read as an unpaved path: no lanes, its road walkable, nobody drives.
-    scene.meta.street = StreetKind::Path;
-    let g = ground_from_scene(&scene, &settings);
-    assert!(g.lanes.is_empty(), "{} lanes", g.lanes.len());
-    assert!(
-        g.bev
-            .cells
-            .iter()
-            .filter(|&&c| c & streetlife::scene::bev::DRIVABLE != 0)
-            .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
-        "the path's road is walkable"
-    );
-    pedestrians_only_for_ten_seconds(g, settings, 5);
+    // The same ground read as an unpaved path, or as a piazza its people stand all over: no
+    // lanes, its road walkable, nobody drives.
+    for kind in [StreetKind::Path, StreetKind::Pedestrian] {
+        scene.meta.street = kind;
+        let g = ground_from_scene(&scene, &settings);
+        assert!(g.lanes.is_empty(), "{kind:?}: {} lanes", g.lanes.len());
+        assert!(
+            g.bev
+                .cells
+                .iter()
+                .filter(|&&c| c & streetlife::scene::bev::DRIVABLE != 0)
+                .all(|&c| c & streetlife::scene::bev::WALKABLE != 0),
+            "{kind:?}: the road is walkable"
+        );
+        pedestrians_only_for_ten_seconds(g, settings.clone(), 5);
+    }
 }

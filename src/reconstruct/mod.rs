@@ -748,6 +748,9 @@ pub struct Regions {
     pub lane_lines: Vec<f32>,
     /// Share of the near road's pixels that are busy: setts and cobbles, not asphalt.
     pub paving_texture: f32,
+    /// Groups of the photo's people standing where the label map says road, before their
+    /// evidence made any of it walkable (`evidence::groups_on_road`).
+    pub people_on_road: usize,
     pub regions_note: String,
     pub depth_note: String,
 }
@@ -876,6 +879,7 @@ fn regions(
     let lane_lines = split.road.map_or_else(Vec::new, |band| {
         road::lane_lines(img, &map, k, plane, split.frame, band)
     });
+    let people_on_road = evidence::groups_on_road(&map, k, plane, &learned.detections);
     if segmentation.is_some() {
         let changed = people_and_islands(img, &mut map, k, plane, learned, lane_lines.len());
         regions_note = format!("{regions_note}{changed}");
@@ -925,6 +929,7 @@ fn regions(
         zebras,
         lane_lines,
         paving_texture,
+        people_on_road,
         regions_note,
         depth_note,
     }
@@ -1188,10 +1193,13 @@ fn assemble(
     };
     let frame = scene.frame();
     let grid = BevGrid::from_scene(&scene, BevConfig::default());
-    // A road, or a shared street (no lines painted along the paving, no sidewalk beside it).
+    // A road, a shared street (no lines painted along the paving, no sidewalk beside it) or a
+    // pedestrian place (the photo's people all over its paving, no vehicle in view).
     let vehicles = traffic_near(&learned.detections, &k, &plane);
     let (street, street_note) = StreetEvidence {
         paving_texture: regions.paving_texture,
+        people_on_road: regions.people_on_road,
+        vehicles_in_view: motor_vehicles(&learned.detections),
         ..StreetEvidence::measure(&grid, regions.lane_lines.len(), vehicles)
     }
     .decide();
@@ -1235,6 +1243,21 @@ fn traffic_near(detections: &[Detection], k: &Intrinsics, plane: &GroundPlane) -
             plane
                 .depth_at(k, d.foot())
                 .is_some_and(|z| z <= crate::scene::street::NEAR)
+        })
+        .count()
+}
+
+/// The photo's motor vehicles, near or far, parked or moving: where one is in view, cars
+/// come there.
+fn motor_vehicles(detections: &[Detection]) -> usize {
+    use crate::infer::detector::Class;
+    detections
+        .iter()
+        .filter(|d| {
+            matches!(
+                d.class,
+                Class::Car | Class::Bus | Class::Truck | Class::Motorcycle
+            )
         })
         .count()
 }

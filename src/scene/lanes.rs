@@ -54,7 +54,7 @@ impl LaneParams {
 
 /// The lanes of a street's drivable ground: a road's split by its width
 /// ([`lanes_from_drivable`]), a shared street's one down the middle of its paving, driven either
-/// way (one car at a time: the simulation's limit), a path's none.
+/// way (one car at a time: the simulation's limit), a path's and a pedestrian place's none.
 pub fn street_lanes(
     bev: &BevGrid,
     side: TrafficSide,
@@ -70,7 +70,7 @@ pub fn street_lanes(
                 .collect();
             one.into_iter().chain(back).collect()
         }
-        super::street::StreetKind::Path => Vec::new(),
+        super::street::StreetKind::Path | super::street::StreetKind::Pedestrian => Vec::new(),
     }
 }
 

@@ -24,6 +24,14 @@
 //! leaves) with no vehicle on it is a path ([`StreetKind::Path`]): the label map calls it road,
 //! but no car drives there; people walk all of it. (Its leaves' edges may read as painted lines,
 //! and its verges as sidewalk: neither makes it a road.)
+//!
+//! Paving the photo's own people stand all over, [`MIN_CROWD_GROUPS`] groups of them where the
+//! label map says road, with no motor vehicle anywhere in view and no more than
+//! [`MAX_PEDESTRIAN_LINES`] painted line, is a pedestrian place ([`StreetKind::Pedestrian`]: a
+//! piazza, a pedestrian zone, a street closed for a market): people walk all of it and no car
+//! drives, whatever its smoothness (a wet square is as smooth as asphalt) or its sidewalks say.
+//! One couple or one group crossing a road is one group; a road's traffic, near or far, keeps it
+//! a road.
 
 use serde::{Deserialize, Serialize};
 
@@ -40,6 +48,9 @@ pub enum StreetKind {
     Shared,
     /// Unpaved ground (gravel, dirt, a park's path): people walk on all of it, no car drives.
     Path,
+    /// Paving for people alone (a piazza, a pedestrian zone): the photo's people stand all over
+    /// it and no vehicle is in view; people walk on all of it, no car drives.
+    Pedestrian,
 }
 
 impl StreetKind {
@@ -47,8 +58,13 @@ impl StreetKind {
     pub fn speed_limit(self) -> f32 {
         match self {
             StreetKind::Road => super::limits::DEFAULT_SPEED_LIMIT,
-            StreetKind::Shared | StreetKind::Path => SHARED_SPEED_LIMIT,
+            StreetKind::Shared | StreetKind::Path | StreetKind::Pedestrian => SHARED_SPEED_LIMIT,
         }
+    }
+
+    /// Whether no car drives there and people walk on all of its ground.
+    pub fn car_free(self) -> bool {
+        matches!(self, StreetKind::Path | StreetKind::Pedestrian)
     }
 }
 
@@ -80,6 +96,18 @@ pub const MIN_SHARED_TEXTURE: f32 = 0.2;
 /// on it).
 pub const MIN_UNPAVED_TEXTURE: f32 = 0.65;
 
+/// The least groups of the photo's people (`reconstruct::evidence::GROUP_M` apart) standing
+/// on its road for a pedestrian place: more than a couple, a crowd crossing at the lights and
+/// a few waiting at the far kerb. Measured: two Piazza San Marco photos 6 and 4 (no vehicle in
+/// view); a guards' parade in a London street 3 (a van in view); the test photos' roads and
+/// lanes 0-2; of Cityscapes val's 500 and CamVid test's 233 roads none over 3, and one with 3
+/// and no vehicle the detector saw (a Frankfurt crossing, people waiting across it, a tram cut
+/// by the frame's edge).
+pub const MIN_CROWD_GROUPS: usize = 4;
+/// The most lines painted along a pedestrian place's paving: one may be a glare's streak or a
+/// square's stripe of stone; two make a marked road (`reconstruct::evidence::MARKED_ROAD_LINES`).
+pub const MAX_PEDESTRIAN_LINES: usize = 1;
+
 /// What the street's kind was decided from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StreetEvidence {
@@ -92,6 +120,10 @@ pub struct StreetEvidence {
     /// Walkable and drivable ground seen within [`NEAR`] of the camera, square metres.
     pub walkable: f32,
     pub drivable: f32,
+    /// Groups of the photo's people standing where the label map says road.
+    pub people_on_road: usize,
+    /// The photo's cars, buses, lorries and motorcycles, at any distance.
+    pub vehicles_in_view: usize,
 }
 
 impl StreetEvidence {
@@ -118,6 +150,8 @@ impl StreetEvidence {
             paving_texture: 0.0,
             walkable: walkable as f32 * cell,
             drivable: drivable as f32 * cell,
+            people_on_road: 0,
+            vehicles_in_view: 0,
         }
     }
 
@@ -125,8 +159,14 @@ impl StreetEvidence {
     pub fn decide(&self) -> (StreetKind, String) {
         let share = self.walkable / self.drivable.max(1e-3);
         let seen = format!(
-            "{} painted lines along the paving; walkable ground {:.0} m2 beside {:.0} m2 of road within {NEAR:.0} m ({share:.2}); {} vehicles on it; paving {:.2} busy",
-            self.lane_lines, self.walkable, self.drivable, self.vehicles, self.paving_texture
+            "{} painted lines along the paving; walkable ground {:.0} m2 beside {:.0} m2 of road within {NEAR:.0} m ({share:.2}); {} vehicles on it, {} in view; {} groups of people on it; paving {:.2} busy",
+            self.lane_lines,
+            self.walkable,
+            self.drivable,
+            self.vehicles,
+            self.vehicles_in_view,
+            self.people_on_road,
+            self.paving_texture
         );
         if self.drivable <= 0.0 {
             return (StreetKind::Road, format!("no road ({seen})"));
@@ -136,6 +176,17 @@ impl StreetEvidence {
                 StreetKind::Path,
                 format!(
                     "a path: unpaved, busier than any paving, and no vehicle on it ({seen}); people walk on all of it, no car drives"
+                ),
+            );
+        }
+        if self.people_on_road >= MIN_CROWD_GROUPS
+            && self.vehicles_in_view == 0
+            && self.lane_lines <= MAX_PEDESTRIAN_LINES
+        {
+            return (
+                StreetKind::Pedestrian,
+                format!(
+                    "a pedestrian place: the photo's people stand all over its paving and no vehicle is in view ({seen}); people walk on all of it, no car drives"
                 ),
             );
         }
@@ -176,6 +227,8 @@ mod tests {
             paving_texture: 0.5,
             walkable,
             drivable,
+            people_on_road: 0,
+            vehicles_in_view: 0,
         }
     }
 
@@ -222,6 +275,39 @@ mod tests {
                 .1
                 .contains("shared street")
         );
+    }
+
+    #[test]
+    fn a_crowd_on_paving_with_no_vehicle_in_view_is_a_pedestrian_place() {
+        let square = |people_on_road, vehicles_in_view, lines| StreetEvidence {
+            people_on_road,
+            vehicles_in_view,
+            // Smooth and wet, with patches of sidewalk: alone, a road.
+            paving_texture: 0.18,
+            ..evidence(lines, 45.0, 214.0)
+        };
+        assert_eq!(square(0, 0, 1).decide().0, StreetKind::Road);
+        let (kind, why) = square(6, 0, 1).decide();
+        assert_eq!(kind, StreetKind::Pedestrian, "{why}");
+        assert!(
+            why.contains("no car drives") && why.contains("6 groups"),
+            "{why}"
+        );
+        assert!(kind.car_free());
+        // A couple, a crowd crossing at the lights and a few waiting across the road are
+        // three groups: still a road.
+        assert_eq!(square(3, 0, 1).decide().0, StreetKind::Road);
+        // A parade down a street with a van in view, however far: a road.
+        assert_eq!(square(6, 1, 0).decide().0, StreetKind::Road);
+        // Lines painted along it: a road whose people are crossing it.
+        assert_eq!(square(6, 0, 2).decide().0, StreetKind::Road);
+        // A lane's shared paving with its walkers on it and no car: no car drives it either.
+        let lane = StreetEvidence {
+            people_on_road: 4,
+            ..evidence(0, 10.0, 200.0)
+        };
+        assert_eq!(lane.decide().0, StreetKind::Pedestrian);
+        assert!(!StreetKind::Shared.car_free() && !StreetKind::Road.car_free());
     }
 
     #[test]

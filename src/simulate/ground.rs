@@ -419,10 +419,19 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             100.0 * share
         );
     }
-    // A path (gravel, dirt) the label map calls road: no car drives it, people walk all of it.
-    let path = rig.primary().meta.street == StreetKind::Path;
+    // A path (gravel, dirt) or a pedestrian place (a piazza its people stand all over) the
+    // label map calls road: no car drives it, people walk all of it.
+    let street_kind = rig.primary().meta.street;
+    let path = street_kind.car_free();
     if path {
-        tracing::info!("the ground is an unpaved path: pedestrians only, on all of it");
+        tracing::info!(
+            "the ground is {}: pedestrians only, on all of it",
+            if street_kind == StreetKind::Path {
+                "an unpaved path"
+            } else {
+                "a pedestrian place"
+            }
+        );
     }
     let drivable = !on_square && !path && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
     // A shared street (no painted lines, no sidewalk): people walk all of its paving.

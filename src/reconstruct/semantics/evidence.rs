@@ -243,6 +243,24 @@ pub fn groups(feet: &[Vec3]) -> (Vec<usize>, usize) {
     (of, ids.len())
 }
 
+/// How many groups ([`GROUP_M`]) of the photo's people on foot stand where the label map
+/// says road.
+pub fn groups_on_road(
+    labels: &GrayImage,
+    k: &Intrinsics,
+    plane: &GroundPlane,
+    detections: &[Detection],
+) -> usize {
+    let on_road: Vec<Vec3> = detections
+        .iter()
+        .filter(|d| !d.on_wheels(detections))
+        .filter_map(|d| standing(d, labels, k, plane))
+        .filter(|&f| foot_ground(labels, f) == Some(Label::Drivable))
+        .filter_map(|f| plane.intersect(k, f))
+        .collect();
+    groups(&on_road).1
+}
+
 /// Whether people on foot in at least [`MIN_GROUPS`] groups stand where the label map says
 /// road (the evidence would have something to say).
 pub fn would_vote(
@@ -251,14 +269,7 @@ pub fn would_vote(
     plane: &GroundPlane,
     detections: &[Detection],
 ) -> bool {
-    let on_road: Vec<Vec3> = detections
-        .iter()
-        .filter(|d| !d.on_wheels(detections))
-        .filter_map(|d| standing(d, labels, k, plane))
-        .filter(|&f| foot_ground(labels, f) == Some(Label::Drivable))
-        .filter_map(|f| plane.intersect(k, f))
-        .collect();
-    groups(&on_road).1 >= MIN_GROUPS
+    groups_on_road(labels, k, plane, detections) >= MIN_GROUPS
 }
 
 /// Drivable ground where people of several groups stand and no vehicle does becomes
@@ -542,6 +553,32 @@ mod tests {
             assert_eq!(ev.walkable, 0, "{found:?}");
             assert_eq!(labels, labels0);
         }
+    }
+
+    #[test]
+    fn groups_on_the_road_count_people_on_foot_where_the_label_map_says_road() {
+        let (_, labels, k, plane) = sidewalk_street();
+        let on_road = |found: &[Detection]| groups_on_road(&labels, &k, &plane, found);
+        // A pair 1 m apart (22 px at 11 m) and one alone on the road: two groups.
+        assert_eq!(
+            on_road(&[
+                person(30.0, 110.0),
+                person(52.0, 110.0),
+                person(90.0, 130.0)
+            ]),
+            2
+        );
+        // On the sidewalk, cycling, or cut by the photo's bottom edge: none.
+        assert_eq!(
+            on_road(&[
+                person(170.0, 120.0),
+                person(200.0, 130.0),
+                person(40.0, 118.0),
+                bicycle(40.0, 120.0),
+                person(60.0, 159.5)
+            ]),
+            0
+        );
     }
 
     /// The street with its sandstone paving labelled sidewalk.
