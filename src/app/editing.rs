@@ -2,7 +2,8 @@
 //! [`crate::editor::Editor`] model and a brush on the photo.
 //!
 //! Systems: [`editor_panel`] (egui: the brush, the click tools (lane, crosswalk, origin,
-//! erase), the drag tools (points, horizon, a shadow), camera, sun, undo, redo, save, the label
+//! erase), the drag tools (points, horizon, a shadow), camera, sun, the street's kind, undo,
+//! redo, save, the label
 //! overlay, the shapes drawn over the photo), [`shortcuts`] (P paint on/off, L labels shown, G
 //! ground grid shown, M move points, H drag the horizon, 1-5 the label, Ctrl+Z undo, Ctrl+Y
 //! redo, Ctrl+S save), [`brush`] (the left button on the photo, outside the panels: paints,
@@ -22,6 +23,7 @@ use bevy_egui::{EguiContexts, egui};
 use crate::editor::{Edit, Editor, Point, horizon_through, shadow_azimuth};
 use crate::render::plugin::PhotoCamera;
 use crate::render::projection::PhotoProjection;
+use crate::scene::street::StreetKind;
 use crate::scene::{Label, LightKind};
 use crate::simulate::ground::ground_from_scene;
 use crate::simulate::{Car, CrowdFields, Pedestrian, SimSettings};
@@ -451,6 +453,23 @@ pub fn editor_panel(
                 });
             }
             ui.separator();
+            // The street's kind, where the reconstruction's call was wrong.
+            let street = st.editor.scene.meta.street;
+            let mut kind = street;
+            ui.horizontal(|ui| {
+                ui.label("street:");
+                for (k, name) in [
+                    (StreetKind::Road, "road"),
+                    (StreetKind::Shared, "shared"),
+                    (StreetKind::Path, "path"),
+                    (StreetKind::Pedestrian, "pedestrian"),
+                ] {
+                    ui.selectable_value(&mut kind, k, name);
+                }
+            });
+            if kind != street {
+                st.apply(Edit::Street(kind));
+            }
             let m = &st.editor.scene.meta;
             ui.label(format!(
                 "{} lanes, {} crosswalks, {} origins",

@@ -4,8 +4,8 @@
 //!
 //! Edits: paint labels with a round brush; the camera's height and horizon (pitch, roll),
 //! which move the ground plane and with it the ground's depth, lanes, crosswalks and origins;
-//! the sun (direction or overcast); lanes, crosswalks and origins added, moved point by point,
-//! or removed. A drag (a brush stroke, a slider, a point or the horizon dragged) is one undo
+//! the sun (direction or overcast); the street's kind (road, shared street, path or
+//! pedestrian place); lanes, crosswalks and origins added, moved point by point, or removed. A drag (a brush stroke, a slider, a point or the horizon dragged) is one undo
 //! step: [`Editor::drag`] until [`Editor::end_gesture`]. [`horizon_through`] and
 //! [`shadow_azimuth`] turn what a person drags on the photo into a pose and a sun. The live
 //! app rebuilds the simulation's ground from [`Editor::scene`] after each edit
@@ -14,6 +14,7 @@
 use glam::{Vec2, Vec3};
 
 use crate::scene::io::{self, Overwrite};
+use crate::scene::street::StreetKind;
 use crate::scene::{Crosswalk, GroundPlane, Label, Lane, LightKind, Scene, SceneMeta};
 
 /// One correction.
@@ -41,6 +42,11 @@ pub enum Edit {
         elevation_deg: f32,
         overcast: bool,
     },
+    /// What the street is: a road, a shared street, a path or a pedestrian place (where the
+    /// reconstruction's call was wrong). Its lanes stay (a path's and a pedestrian place's are
+    /// not driven); a shared street's go at walking pace, and a road's at walking pace at a
+    /// road's speed.
+    Street(StreetKind),
     /// A lane through ground points under these photo pixels, driven first to last.
     AddLane {
         pixels: Vec<Vec2>,
@@ -83,6 +89,7 @@ impl Edit {
             Edit::CameraHeight(_) => "camera_height",
             Edit::Horizon { .. } => "horizon",
             Edit::Sun { .. } => "sun",
+            Edit::Street(_) => "street",
             Edit::AddLane { .. }
             | Edit::RemoveLane(_)
             | Edit::ReverseLane(_)
@@ -490,6 +497,22 @@ impl Editor {
                     .ok_or_else(|| Refused(format!("there is no lane {i}")))?;
                 lane.points.reverse();
             }
+            Edit::Street(kind) => {
+                // A shared street's lanes are driven at walking pace; a road's lanes at
+                // walking pace (a shared street's, once) at a road's. A path's and a
+                // pedestrian place's are not driven: they keep theirs for a change back.
+                let walking = StreetKind::Shared.speed_limit();
+                for lane in &mut meta.lanes {
+                    match kind {
+                        StreetKind::Shared => lane.speed_limit = walking,
+                        StreetKind::Road if lane.speed_limit <= walking + 1e-3 => {
+                            lane.speed_limit = StreetKind::Road.speed_limit()
+                        }
+                        _ => {}
+                    }
+                }
+                meta.street = *kind;
+            }
             Edit::LaneSpeed { lane, speed_limit } => {
                 if !(1.0..=40.0).contains(speed_limit) {
                     return Err(Refused(format!(
@@ -772,6 +795,12 @@ mod tests {
         assert_eq!(e.scene.meta.lanes.len(), n + 1);
         e.apply(Edit::RemoveLane(n)).unwrap();
         assert_eq!(e.scene.meta.lanes.len(), n);
+        // The street called a pedestrian place: nobody drives, its road is walked.
+        assert!(!ground_from_scene(&e.scene, &settings).lanes.is_empty());
+        e.apply(Edit::Street(StreetKind::Pedestrian)).unwrap();
+        let car_free = ground_from_scene(&e.scene, &settings);
+        assert!(car_free.lanes.is_empty(), "{} lanes", car_free.lanes.len());
+        assert!(car_free.bev.area(WALKABLE) > after + 50.0);
     }
 
     #[test]
@@ -869,6 +898,29 @@ mod tests {
             .is_err()
         );
         assert!(e.undo() && e.undo());
+        assert_eq!(e.scene.meta.lanes[0], lane);
+        // The street called a shared street, then a pedestrian place, then a road again: its
+        // lanes slow to walking pace and take a road's speed back, a pedestrian place leaves
+        // them as they are.
+        let road_speed = StreetKind::Road.speed_limit();
+        assert_eq!(e.scene.meta.street, StreetKind::Road);
+        e.apply(Edit::Street(StreetKind::Shared)).unwrap();
+        assert_eq!(e.scene.meta.street, StreetKind::Shared);
+        assert_eq!(
+            e.scene.meta.lanes[0].speed_limit,
+            StreetKind::Shared.speed_limit()
+        );
+        assert_eq!(e.scene.meta.provenance.estimators["street"], EDITED);
+        e.apply(Edit::Street(StreetKind::Pedestrian)).unwrap();
+        assert_eq!(e.scene.meta.street, StreetKind::Pedestrian);
+        assert_eq!(
+            e.scene.meta.lanes[0].speed_limit,
+            StreetKind::Shared.speed_limit()
+        );
+        e.apply(Edit::Street(StreetKind::Road)).unwrap();
+        assert_eq!(e.scene.meta.lanes[0].speed_limit, road_speed);
+        assert!(e.undo() && e.undo() && e.undo());
+        assert_eq!(e.scene.meta.street, StreetKind::Road);
         assert_eq!(e.scene.meta.lanes[0], lane);
         // Slider drags: many heights, one step.
         for h in [1.7, 1.8, 1.9, 2.0] {
