@@ -3,13 +3,12 @@
 //!
 //! Systems: [`editor_panel`] (egui: the brush, the click tools (lane, crosswalk, origin,
 //! erase), the drag tools (points, horizon, a shadow), camera, sun, the street's kind, undo,
-//! redo, save, the label
-//! overlay, the shapes drawn over the photo), [`shortcuts`] (P paint on/off, L labels shown, G
-//! ground grid shown, M move points, H drag the horizon, 1-5 the label, Ctrl+Z undo, Ctrl+Y
-//! redo, Ctrl+S save), [`brush`] (the left button on the photo, outside the panels: paints,
-//! clicks with a click tool, drags with a drag tool; a drag is one undo step) and
-//! [`rebuild_ground`] (after an edit: the BEV grid, fields, lanes and lights anew, and the
-//! crowd and traffic placed again on them).
+//! redo, save, the label overlay, the shapes drawn over the photo), [`shortcuts`] (P paint
+//! on/off, L labels shown, G ground grid shown, M move points, H drag the horizon, 1-5 the
+//! label, Ctrl+Z undo, Ctrl+Y redo, Ctrl+S save), [`brush`] (the left button on the photo,
+//! outside the panels: paints, clicks with a click tool, drags with a drag tool; a drag is one
+//! undo step) and [`rebuild_ground`] (after an edit: the BEV grid, fields, lanes and lights
+//! anew, and the crowd and traffic placed again on them).
 //!
 //! [`follow_edits`] takes camera, horizon and sun edits into the picture at once (the camera's
 //! pose, the backdrop's depth, the sun and the shadow occluder); the 1 m grid shows the ground

@@ -5,8 +5,9 @@
 //! Edits: paint labels with a round brush; the camera's height and horizon (pitch, roll),
 //! which move the ground plane and with it the ground's depth, lanes, crosswalks and origins;
 //! the sun (direction or overcast); the street's kind (road, shared street, path or
-//! pedestrian place); lanes, crosswalks and origins added, moved point by point, or removed. A drag (a brush stroke, a slider, a point or the horizon dragged) is one undo
-//! step: [`Editor::drag`] until [`Editor::end_gesture`]. [`horizon_through`] and
+//! pedestrian place); lanes, crosswalks and origins added, moved point by point, or removed.
+//! A drag (a brush stroke, a slider, a point or the horizon dragged) is one undo step:
+//! [`Editor::drag`] until [`Editor::end_gesture`]. [`horizon_through`] and
 //! [`shadow_azimuth`] turn what a person drags on the photo into a pose and a sun. The live
 //! app rebuilds the simulation's ground from [`Editor::scene`] after each edit
 //! ([`crate::simulate::ground::ground_from_scene`]).
