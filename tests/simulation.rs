@@ -796,3 +796,49 @@ fn a_path_or_a_pedestrian_place_the_label_map_calls_road_is_walked_and_never_dri
         pedestrians_only_for_ten_seconds(g, settings.clone(), 5);
     }
 }
+
+#[test]
+fn a_road_too_small_to_drive_is_walked_unless_the_photos_own_cars_stand_on_it() {
+    use streetlife::scene::Label;
+    use streetlife::scene::bev::{CROSSWALK, DRIVABLE, WALKABLE};
+    use streetlife::simulate::ground::MIN_DRIVABLE_AREA;
+    let mut scene = streetlife::demo::render(&streetlife::demo::DemoParams::default());
+    // The road kept only in the photo's bottom rows, a few metres before the camera: too
+    // little to drive (a sidewalk the model calls road, or the road before a parked taxi).
+    let h = scene.height();
+    for (_, y, l) in scene.labels.enumerate_pixels_mut() {
+        if l[0] == Label::Drivable.id() && y < h * 17 / 20 {
+            *l = image::Luma([Label::Unknown.id()]);
+        }
+    }
+    let settings = SimSettings {
+        pedestrians: 10,
+        cars: 5,
+        ..Default::default()
+    };
+    let road_walked = |g: &Ground| {
+        let road: Vec<u8> = g
+            .bev
+            .cells
+            .iter()
+            .copied()
+            // A crossing is walked either way.
+            .filter(|&c| c & DRIVABLE != 0 && c & CROSSWALK == 0)
+            .collect();
+        let walked = road.iter().filter(|&&c| c & WALKABLE != 0).count();
+        (road.len(), walked)
+    };
+    let g = ground_from_scene(&scene, &settings);
+    let area = g.bev.area(DRIVABLE);
+    assert!(area > 2.0 && area < MIN_DRIVABLE_AREA, "{area} m2 of road");
+    assert!(g.lanes.is_empty());
+    let (road, walked) = road_walked(&g);
+    assert_eq!(walked, road, "the small road is walked");
+    // The photo's own cars stand on it, none of its people: a road, not walked, not driven.
+    scene.meta.traffic_on_road = true;
+    let g = ground_from_scene(&scene, &settings);
+    assert!(g.lanes.is_empty());
+    let (road, walked) = road_walked(&g);
+    assert!(road > 0);
+    assert_eq!(walked, 0, "{walked} of {road} road cells walked");
+}

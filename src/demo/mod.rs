@@ -238,6 +238,7 @@ pub fn render(p: &DemoParams) -> Scene {
         crosswalks,
         od_pool,
         street: Default::default(),
+        traffic_on_road: false,
         removed: Vec::new(),
         files: SceneFiles::default(),
         provenance: Provenance {

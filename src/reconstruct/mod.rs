@@ -1154,6 +1154,7 @@ fn assemble(
             .collect(),
         od_pool: Vec::new(),
         street: Default::default(),
+        traffic_on_road: false,
         removed: if opts.remove_objects {
             removed_objects(&learned.detections, &k, &plane)
         } else {
@@ -1196,14 +1197,15 @@ fn assemble(
     // A road, a shared street (no lines painted along the paving, no sidewalk beside it) or a
     // pedestrian place (the photo's people all over its paving, no vehicle in view).
     let vehicles = traffic_near(&learned.detections, &k, &plane);
-    let (street, street_note) = StreetEvidence {
+    let evidence = StreetEvidence {
         paving_texture: regions.paving_texture,
         people_on_road: regions.people_on_road,
         vehicles_in_view: motor_vehicles(&learned.detections),
         ..StreetEvidence::measure(&grid, regions.lane_lines.len(), vehicles)
-    }
-    .decide();
+    };
+    let (street, street_note) = evidence.decide();
     meta.street = street;
+    meta.traffic_on_road = evidence.traffic_on_road();
     meta.provenance
         .estimators
         .insert("street".into(), street_note);

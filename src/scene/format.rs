@@ -148,9 +148,15 @@ pub struct SceneMeta {
     /// Origins and destinations of pedestrians: points on the walkable ground, camera coordinates.
     #[serde(default)]
     pub od_pool: Vec<Vec3>,
-    /// A road, or a shared street whose paving people walk on (see [`super::street`]).
+    /// A road, a shared street whose paving people walk on, a path or a pedestrian place (see
+    /// [`super::street`]).
     #[serde(default)]
     pub street: super::street::StreetKind,
+    /// The photo's own cars, buses or lorries stand on its road near the camera and none of its
+    /// people do: a road, however little of it is seen (the simulation walks no road too small
+    /// to drive where this is set; see [`super::street::StreetEvidence::traffic_on_road`]).
+    #[serde(default)]
+    pub traffic_on_road: bool,
     /// People and vehicles removed from the clean plate and where they stood (their contacts
     /// told the camera height).
     #[serde(default)]

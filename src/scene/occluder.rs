@@ -300,6 +300,7 @@ mod tests {
                 crosswalks: vec![],
                 od_pool: vec![],
                 street: Default::default(),
+                traffic_on_road: false,
                 removed: vec![],
                 files: SceneFiles::default(),
                 provenance: Provenance::default(),

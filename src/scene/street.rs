@@ -155,6 +155,13 @@ impl StreetEvidence {
         }
     }
 
+    /// Whether the photo's own vehicles stand on the road near the camera and none of its
+    /// people do: it is a road in use, however little of it is seen. (A sidewalk the label map
+    /// calls road has the photo's people on it, a bus at its kerb or not.)
+    pub fn traffic_on_road(&self) -> bool {
+        self.vehicles > 0 && self.people_on_road == 0
+    }
+
     /// The street's kind, and why (for the provenance).
     pub fn decide(&self) -> (StreetKind, String) {
         let share = self.walkable / self.drivable.max(1e-3);
@@ -275,6 +282,19 @@ mod tests {
                 .1
                 .contains("shared street")
         );
+    }
+
+    #[test]
+    fn a_road_the_photos_cars_stand_on_and_none_of_its_people_is_in_use() {
+        let with = |vehicles, people_on_road| StreetEvidence {
+            vehicles,
+            people_on_road,
+            ..evidence(0, 1.0, 14.0)
+        };
+        assert!(with(1, 0).traffic_on_road());
+        // A bus at the kerb of a sidewalk the label map calls road, its people on it.
+        assert!(!with(1, 1).traffic_on_road());
+        assert!(!with(0, 0).traffic_on_road());
     }
 
     #[test]

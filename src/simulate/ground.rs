@@ -434,6 +434,16 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
         );
     }
     let drivable = !on_square && !path && bev.area(DRIVABLE) >= MIN_DRIVABLE_AREA;
+    // Too little road to drive is walked (a sidewalk the model calls road), unless the photo's
+    // own cars stand on it and none of its people: the road in front of a parked taxi, its far
+    // sidewalk a sliver behind it, is still a road.
+    let in_use = !drivable && !on_square && !path && rig.primary().meta.traffic_on_road;
+    if in_use {
+        tracing::info!(
+            "too little drivable ground to drive, but the photo's own vehicles stand on it and \
+             none of its people: a road, neither driven nor walked"
+        );
+    }
     // A shared street (no painted lines, no sidewalk): people walk all of its paving.
     let street = if drivable {
         rig.primary().meta.street
@@ -448,7 +458,7 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             100.0 * square.unwrap_or(1.0)
         );
     }
-    if !drivable {
+    if !drivable && !in_use {
         for c in &mut bev.cells {
             if *c & DRIVABLE != 0 {
                 *c |= WALKABLE;
@@ -670,7 +680,7 @@ pub fn ground_from_rig(rig: &Rig, settings: &SimSettings) -> Ground {
             "no walkable way between the scene's origins and destinations: no pedestrians"
         );
     }
-    if !drivable {
+    if !drivable && !in_use {
         tracing::info!("too little drivable ground: a pedestrian-only scene");
     }
     ground

@@ -60,6 +60,7 @@ pub fn flat_scene(w: u32, h: u32, grey: u8) -> Scene {
         crosswalks: vec![],
         od_pool: vec![],
         street: Default::default(),
+        traffic_on_road: false,
         removed: vec![],
         files: SceneFiles::default(),
         provenance: Provenance::default(),

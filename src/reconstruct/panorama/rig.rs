@@ -85,6 +85,7 @@ pub fn polar_scene(image: RgbImage, face: &Face, plane: &GroundPlane, sun: &Sun)
         crosswalks: Vec::new(),
         od_pool: Vec::new(),
         street: Default::default(),
+        traffic_on_road: false,
         removed: Vec::new(),
         files: SceneFiles::default(),
         provenance: Provenance {
