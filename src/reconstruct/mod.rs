@@ -881,7 +881,15 @@ fn regions(
     });
     let people_on_road = evidence::groups_on_road(&map, k, plane, &learned.detections);
     if segmentation.is_some() {
-        let changed = people_and_islands(img, &mut map, k, plane, learned, lane_lines.len());
+        let changed = people_and_islands(
+            img,
+            &mut map,
+            k,
+            plane,
+            learned,
+            lane_lines.len(),
+            people_on_road,
+        );
         regions_note = format!("{regions_note}{changed}");
     }
     let paving_texture = road::paving_texture(img, &map, k, plane);
@@ -948,10 +956,11 @@ fn people_and_islands(
     plane: &GroundPlane,
     learned: &LearnedGeometry,
     lane_lines: usize,
+    people_on_road: usize,
 ) -> String {
     let mut note = if lane_lines < evidence::MARKED_ROAD_LINES {
         evidence::apply(img, map, k, plane, &learned.detections).describe()
-    } else if evidence::would_vote(map, k, plane, &learned.detections) {
+    } else if people_on_road >= evidence::MIN_GROUPS {
         format!(
             "; the photo's people on the road are taken as crossing it ({lane_lines} lines painted along it)"
         )

@@ -24,7 +24,7 @@
 //!
 //! 3. Not on a marked road: where [`MARKED_ROAD_LINES`] or more lines are painted along the
 //!    paving, people on it are crossing it or keeping to its edge, and it stays road
-//!    (`reconstruct::regions` decides; [`would_vote`] says whether that cost anything).
+//!    (`reconstruct::regions` decides; [`groups_on_road`] says whether that cost anything).
 //! 4. The reverse for vehicles ([`apply_vehicles`]): paving labelled sidewalk that cars, buses
 //!    or trucks of two groups stand on, their wheels on it, and no person on foot's piece
 //!    meets, is drivable within [`VEHICLE_AROUND_M`] of their wheels.
@@ -259,17 +259,6 @@ pub fn groups_on_road(
         .filter_map(|f| plane.intersect(k, f))
         .collect();
     groups(&on_road).1
-}
-
-/// Whether people on foot in at least [`MIN_GROUPS`] groups stand where the label map says
-/// road (the evidence would have something to say).
-pub fn would_vote(
-    labels: &GrayImage,
-    k: &Intrinsics,
-    plane: &GroundPlane,
-    detections: &[Detection],
-) -> bool {
-    groups_on_road(labels, k, plane, detections) >= MIN_GROUPS
 }
 
 /// Drivable ground where people of several groups stand and no vehicle does becomes
